@@ -1,0 +1,86 @@
+"""Session-wide test set-up: a virtual X display when none is given, and no silent skips in CI."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import time
+
+import pytest
+
+_xvfb: subprocess.Popen | None = None
+
+
+def in_ci() -> bool:
+    return os.environ.get("CI", "").lower() in ("1", "true", "yes")
+
+
+def _start_xvfb() -> None:
+    """Start Xvfb on a free display (so the GLFW and xdotool tests have a real X server)."""
+    global _xvfb
+    if os.environ.get("DISPLAY") or not shutil.which("Xvfb"):
+        return
+    for n in range(90, 140):
+        if os.path.exists(f"/tmp/.X11-unix/X{n}") or os.path.exists(f"/tmp/.X{n}-lock"):
+            continue
+        proc = subprocess.Popen(
+            ["Xvfb", f":{n}", "-screen", "0", "1600x1000x24", "-nolisten", "tcp", "+extension", "GLX"],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        for _ in range(100):
+            if os.path.exists(f"/tmp/.X11-unix/X{n}"):
+                break
+            if proc.poll() is not None:
+                break
+            time.sleep(0.05)
+        if proc.poll() is None:
+            _xvfb = proc
+            os.environ["DISPLAY"] = f":{n}"
+            return
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    _start_xvfb()
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    if _xvfb is not None:
+        _xvfb.terminate()
+        try:
+            _xvfb.wait(5)
+        except subprocess.TimeoutExpired:
+            _xvfb.kill()
+
+
+@pytest.fixture
+def display() -> str:
+    """The X display for window tests (Xvfb started above); a failure in CI when there is none."""
+    from support import need
+
+    need(bool(os.environ.get("DISPLAY")), "no X display (install xvfb)")
+    return os.environ["DISPLAY"]
+
+
+@pytest.fixture(scope="session")
+def _egl_context():
+    from support import need
+
+    try:
+        import moderngl
+
+        ctx = moderngl.create_standalone_context(backend="egl")
+    except Exception as e:  # any failure to get EGL means: no offscreen GL on this machine
+        need(False, f"no EGL OpenGL context ({e})")
+    yield ctx
+    ctx.release()
+
+
+@pytest.fixture
+def gl_ctx(_egl_context):
+    """One offscreen EGL context for the session, with its error flag checked before and after each test."""
+    ctx = _egl_context
+    assert ctx.error == "GL_NO_ERROR"
+    yield ctx
+    assert ctx.error == "GL_NO_ERROR"

@@ -1,0 +1,347 @@
+"""Time-stamped pen samples in a view plane: the acted-out timing, and its JSON / CSV file format.
+
+Pure numpy and the standard library, no pxr: the devices package records into this format and must
+stay free of USD. The format is DESIGN.md's ``usdretime.sketch`` version 1.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from usdretime.errors import SketchError, WriteError
+
+FORMAT = "usdretime.sketch"
+VERSION = 1
+REQUIRED = ("t", "x", "y")
+OPTIONAL = ("pressure", "down", "z")
+KNOWN = REQUIRED + OPTIONAL
+MAX_BYTES = 256 * 1024 * 1024  # a sketch file larger than this is refused, not read into memory
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Sketch:
+    """A validated sketch: strictly increasing times (seconds), positions in the view plane, y up.
+
+    ``view`` is what the file said the sketch was drawn in (a named view, a camera prim path, or
+    ``{"matrix": [...16]}``); ``info`` keeps free-form provenance (device, how it was generated).
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    pressure: np.ndarray | None = None
+    down: np.ndarray | None = None
+    z: np.ndarray | None = None
+    view: Any = None
+    info: Mapping[str, Any] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    @property
+    def xy(self) -> np.ndarray:
+        """The positions as an (n, 2) array."""
+        return np.column_stack([self.x, self.y])
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1] - self.t[0])
+
+    def columns(self) -> list[str]:
+        return [c for c in KNOWN if getattr(self, c) is not None]
+
+    def rows(self) -> np.ndarray:
+        return np.column_stack([getattr(self, c) for c in self.columns()])
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON document for this sketch (DESIGN.md's file format)."""
+        doc: dict[str, Any] = {"format": FORMAT, "version": VERSION}
+        if self.view is not None:
+            doc["view"] = self.view
+        if self.info:
+            doc["info"] = dict(self.info)
+        doc["columns"] = self.columns()
+        doc["samples"] = [[_num(v) for v in row] for row in self.rows().tolist()]
+        return doc
+
+
+def _num(v: float) -> float | int:
+    return int(v) if float(v).is_integer() and abs(v) < 2**53 else float(v)
+
+
+def make_sketch(
+    t: Sequence[float] | np.ndarray,
+    x: Sequence[float] | np.ndarray,
+    y: Sequence[float] | np.ndarray,
+    pressure: Sequence[float] | np.ndarray | None = None,
+    down: Sequence[float] | np.ndarray | None = None,
+    z: Sequence[float] | np.ndarray | None = None,
+    *,
+    view: Any = None,
+    info: Mapping[str, Any] | None = None,
+    source: str = "sketch",
+    min_samples: int = 2,
+) -> Sketch:
+    """Validate columns into a Sketch: finite numbers, times never going back, equal times merged.
+
+    ``source`` names the file in error messages. Samples sharing a time are merged into one (their
+    mean position; pen down if any was down), because two positions at one instant carry no timing.
+    """
+    cols: dict[str, np.ndarray | None] = {}
+    n = None
+    for name, values in (("t", t), ("x", x), ("y", y), ("pressure", pressure), ("down", down), ("z", z)):
+        if values is None:
+            cols[name] = None
+            continue
+        try:
+            arr = np.asarray(values, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError):
+            raise SketchError(f"{source}: column {name!r} holds something that is not a number") from None
+        if n is None:
+            n = arr.shape[0]
+        elif arr.shape[0] != n:
+            raise SketchError(f"{source}: column {name!r} has {arr.shape[0]} values but 't' has {n}")
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if bad.size:
+            raise SketchError(
+                f"{source}: sample {int(bad[0])} has a non-finite {name} ({arr[bad[0]]!r}); "
+                "remove or fix that sample"
+            )
+        cols[name] = arr
+    tt = cols["t"]
+    assert tt is not None
+    if tt.shape[0] < min_samples:
+        raise SketchError(
+            f"{source}: sketch has {tt.shape[0]} sample(s); at least {min_samples} are needed — "
+            "record a longer stroke"
+        )
+    back = np.flatnonzero(np.diff(tt) < 0)
+    if back.size:
+        i = int(back[0]) + 1
+        raise SketchError(
+            f"{source}: sample {i} goes back in time ({tt[i]:g} s after {tt[i - 1]:g} s); "
+            "sketch times must never decrease"
+        )
+    if cols["pressure"] is not None:
+        p = cols["pressure"]
+        if np.any((p < 0) | (p > 1)):
+            i = int(np.flatnonzero((p < 0) | (p > 1))[0])
+            raise SketchError(f"{source}: sample {i} has pressure {p[i]:g}; pressure must lie in 0..1")
+    # merge samples that share a time stamp (mean position, max pressure, pen down if any)
+    starts = np.concatenate([[True], np.diff(tt) > 0])
+    if not starts.all():
+        group = np.cumsum(starts) - 1
+        counts = np.bincount(group)
+        for name in ("x", "y", "z"):
+            if cols[name] is not None:
+                cols[name] = np.bincount(group, weights=cols[name]) / counts
+        for name in ("pressure", "down"):
+            if cols[name] is not None:
+                out = np.full(counts.shape[0], -np.inf)
+                np.maximum.at(out, group, cols[name])
+                cols[name] = out
+        cols["t"] = tt[starts]
+    if cols["t"].shape[0] < min_samples:
+        raise SketchError(
+            f"{source}: sketch has only {cols['t'].shape[0]} distinct time stamp(s); at least "
+            f"{min_samples} are needed — record a longer stroke"
+        )
+    return Sketch(
+        t=_frozen(cols["t"]),
+        x=_frozen(cols["x"]),
+        y=_frozen(cols["y"]),
+        pressure=None if cols["pressure"] is None else _frozen(cols["pressure"]),
+        down=None if cols["down"] is None else _frozen(cols["down"]),
+        z=None if cols["z"] is None else _frozen(cols["z"]),
+        view=view,
+        info=dict(info or {}),
+    )
+
+
+def _from_rows(rows: Sequence[Sequence[Any]], columns: Sequence[str] | None, source: str, **kw: Any) -> Sketch:
+    if columns is None:
+        widths = {len(r) if isinstance(r, (list, tuple)) else -1 for r in rows}
+        if widths == {3}:
+            columns = ["t", "x", "y"]
+        elif widths == {4}:
+            columns = ["t", "x", "y", "pressure"]
+        elif not rows:
+            raise SketchError(f"{source}: sketch has no samples; record a stroke first")
+        else:
+            raise SketchError(
+                f"{source}: without 'columns', every sample must be [t, x, y] or [t, x, y, pressure]"
+            )
+    columns = [str(c).strip().lower() for c in columns]
+    unknown = [c for c in columns if c not in KNOWN]
+    if unknown:
+        raise SketchError(f"{source}: unknown column {unknown[0]!r}; known columns are {', '.join(KNOWN)}")
+    missing = [c for c in REQUIRED if c not in columns]
+    if missing:
+        raise SketchError(f"{source}: the sketch has no {missing[0]!r} column; 't', 'x' and 'y' are required")
+    if len(set(columns)) != len(columns):
+        raise SketchError(f"{source}: a column is named twice in {columns}")
+    width = len(columns)
+    data: dict[str, list[float]] = {c: [] for c in columns}
+    for i, row in enumerate(rows):
+        if not isinstance(row, (list, tuple)) or len(row) != width:
+            raise SketchError(f"{source}: sample {i} does not have the {width} values the columns name")
+        for c, v in zip(columns, row):
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                try:
+                    v = float(v)  # CSV cells arrive as text
+                except (TypeError, ValueError):
+                    raise SketchError(f"{source}: sample {i} has {c} = {v!r}, which is not a number") from None
+            data[c].append(float(v))
+    return make_sketch(**data, source=source, **kw)  # type: ignore[arg-type]
+
+
+def sketch_from_dict(doc: Any, source: str = "sketch") -> Sketch:
+    """Read a sketch from its JSON document (a dict), validating everything."""
+    if isinstance(doc, list):
+        return _from_rows(doc, None, source)
+    if not isinstance(doc, dict):
+        raise SketchError(f"{source}: a sketch must be a JSON object with 'samples'")
+    fmt = doc.get("format", FORMAT)
+    if fmt != FORMAT:
+        raise SketchError(f"{source}: format is {fmt!r}, expected {FORMAT!r}")
+    version = doc.get("version", VERSION)
+    if version != VERSION:
+        raise SketchError(f"{source}: sketch version {version!r} is not supported (this tool reads {VERSION})")
+    samples = doc.get("samples")
+    if not isinstance(samples, list):
+        raise SketchError(f"{source}: the sketch has no 'samples' list")
+    columns = doc.get("columns")
+    if columns is not None and (not isinstance(columns, list) or not all(isinstance(c, str) for c in columns)):
+        raise SketchError(f"{source}: 'columns' must be a list of column names")
+    view = doc.get("view")
+    if view is not None and not _valid_view(view):
+        raise SketchError(
+            f"{source}: 'view' must be a view name, a camera prim path, or {{\"matrix\": [16 numbers]}}"
+        )
+    info = doc.get("info") if isinstance(doc.get("info"), dict) else {}
+    return _from_rows(samples, columns, source, view=view, info=info)
+
+
+def _valid_view(view: Any) -> bool:
+    if isinstance(view, str):
+        return 0 < len(view) < 4096
+    if isinstance(view, dict) and set(view) == {"matrix"}:
+        m = view["matrix"]
+        return (
+            isinstance(m, list)
+            and len(m) == 16
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in m)
+        )
+    return False
+
+
+def read_sketch(path: str | os.PathLike[str]) -> Sketch:
+    """Read a sketch file (``.json``, or ``.csv`` with a header row naming the columns)."""
+    p = Path(path)
+    try:
+        size = p.stat().st_size
+    except FileNotFoundError:
+        raise SketchError(f"{p}: no such sketch file") from None
+    except OSError as e:
+        raise SketchError(f"{p}: cannot read the sketch ({e.strerror})") from None
+    if not p.is_file():
+        raise SketchError(f"{p}: not a file; give a sketch .json or .csv")
+    if size > MAX_BYTES:
+        raise SketchError(f"{p}: {size} bytes is too large for a sketch (limit {MAX_BYTES})")
+    try:
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise SketchError(f"{p}: not a text file; give a sketch .json or .csv") from None
+    except OSError as e:
+        raise SketchError(f"{p}: cannot read the sketch ({e.strerror})") from None
+    if p.suffix.lower() == ".csv" or (p.suffix.lower() != ".json" and not text.lstrip().startswith(("{", "["))):
+        return _read_csv(text, str(p))
+    try:
+        doc = json.loads(text, parse_constant=_reject_constant)
+    except ValueError as e:
+        raise SketchError(f"{p}: not valid JSON ({e}); give a usdretime sketch") from None
+    except RecursionError:
+        raise SketchError(f"{p}: JSON nested too deeply; give a usdretime sketch") from None
+    return sketch_from_dict(doc, str(p))
+
+
+def _reject_constant(name: str) -> float:
+    raise ValueError(f"{name} is not a number JSON allows")
+
+
+def _read_csv(text: str, source: str) -> Sketch:
+    reader = csv.reader(io.StringIO(text))
+    try:
+        rows = [r for r in reader if r and any(cell.strip() for cell in r)]
+    except csv.Error as e:
+        raise SketchError(f"{source}: not a readable CSV file ({e})") from None
+    if not rows:
+        raise SketchError(f"{source}: the CSV file is empty; it needs a header row naming t,x,y")
+    header, body = rows[0], rows[1:]
+    return _from_rows([tuple(c.strip() for c in r) for r in body], header, source)
+
+
+def dumps_sketch(sketch: Sketch) -> str:
+    """The sketch as JSON text (one sample per line, so diffs of recorded sketches stay readable)."""
+    doc = sketch.to_dict()
+    samples = doc.pop("samples")
+    head = json.dumps(doc)[:-1]
+    body = ",\n  ".join(json.dumps(s) for s in samples)
+    return f'{head}, "samples": [\n  {body}\n]}}\n'
+
+
+def write_sketch(path: str | os.PathLike[str], sketch: Sketch, *, force: bool = False) -> Path:
+    """Write a sketch as JSON (or CSV for a ``.csv`` name), whole or not at all."""
+    p = Path(path)
+    if p.suffix.lower() == ".csv":
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(sketch.columns())
+        w.writerows([[_num(v) for v in row] for row in sketch.rows().tolist()])
+        text = buf.getvalue()
+    else:
+        text = dumps_sketch(sketch)
+    atomic_write_text(p, text, force=force)
+    return p
+
+
+def atomic_write_text(path: Path, text: str, *, force: bool = False) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename, so it appears whole or not at all."""
+    if path.exists() and not force:
+        raise WriteError(f"{path}: already exists; pass --force to overwrite it")
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except OSError as e:
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
+        raise WriteError(f"{path}: cannot write ({e.strerror or e}); nothing was written") from None
+
+
+def resample_uniform(sketch: Sketch, rate: float) -> Iterable[tuple[float, float, float]]:
+    """Yield (t, x, y) at a fixed rate along the sketch, linearly interpolated (for players/simulators)."""
+    times = np.arange(sketch.t[0], sketch.t[-1] + 1e-12, 1.0 / rate)
+    xs = np.interp(times, sketch.t, sketch.x)
+    ys = np.interp(times, sketch.t, sketch.y)
+    return zip(times.tolist(), xs.tolist(), ys.tolist())
