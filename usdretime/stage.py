@@ -1,0 +1,101 @@
+"""Opening shots and finding prims, with one clear error for each way it can go wrong."""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+from usdretime.errors import PrimError, ShotError, UsageError
+
+LAYER_METADATA = ("timeCodesPerSecond", "framesPerSecond", "upAxis", "metersPerUnit", "defaultPrim")
+
+
+def open_stage(path: str | os.PathLike[str]) -> Any:
+    """Open a USD file as a stage for reading; the user's layers are never saved by this tool."""
+    from pxr import Sdf, Tf, Usd
+
+    p = Path(path)
+    if not p.exists():
+        raise ShotError(f"{p}: no such USD file")
+    if not p.is_file():
+        raise ShotError(f"{p}: not a file; give a .usda, .usdc or .usd shot")
+    if not os.access(p, os.R_OK):
+        raise ShotError(f"{p}: cannot read the file (permission denied)")
+    if not Sdf.FileFormat.FindByExtension(p.suffix.lstrip(".")):
+        raise ShotError(f"{p}: '{p.suffix}' is not a USD file extension; give a .usda, .usdc or .usd shot")
+    try:
+        layer = Sdf.Layer.FindOrOpen(str(p))
+    except Tf.ErrorException as e:
+        raise ShotError(f"{p}: not a readable USD file ({_first_line(e)})") from None
+    if layer is None:
+        raise ShotError(f"{p}: not a readable USD file")
+    try:
+        stage = Usd.Stage.Open(layer)
+    except Tf.ErrorException as e:
+        raise ShotError(f"{p}: cannot compose the stage ({_first_line(e)})") from None
+    check_stage(stage, str(p))
+    return stage
+
+
+def check_stage(stage: Any, source: str) -> None:
+    """Refuse stage metadata that would make retiming meaningless (e.g. ``timeCodesPerSecond`` of 0)."""
+    tcps = stage.GetTimeCodesPerSecond()
+    if not math.isfinite(tcps) or tcps <= 0:
+        raise ShotError(f"{source}: timeCodesPerSecond is {tcps:g}; it must be a positive number")
+
+
+def _first_line(e: BaseException) -> str:
+    text = str(e).strip().splitlines()
+    for line in text:
+        line = line.strip()
+        if line and not line.startswith(("Error in", "Traceback")):
+            return line[:200]
+    return "unknown error"
+
+
+def get_prim(stage: Any, path: str, what: str = "prim") -> Any:
+    """The prim at ``path``, or a clear error for bad syntax or a path that names nothing."""
+    from pxr import Sdf
+
+    if not isinstance(path, str) or not Sdf.Path.IsValidPathString(path) or not path.startswith("/"):
+        raise UsageError(f"{what} {path!r} is not an absolute prim path (like /World/Ball)")
+    sdf_path = Sdf.Path(path)
+    if not sdf_path.IsPrimPath():
+        raise UsageError(f"{what} {path!r} names a property, not a prim")
+    prim = stage.GetPrimAtPath(sdf_path)
+    if not prim or not prim.IsValid():
+        raise PrimError(f"{what} {path}: no such prim in {_stage_name(stage)}")
+    return prim
+
+
+def _stage_name(stage: Any) -> str:
+    ident = stage.GetRootLayer().identifier
+    return Path(ident).name if ident else "the stage"
+
+
+def shot_metadata(stage: Any) -> dict[str, Any]:
+    """The root layer's metadata that every layer the tool writes must copy (DESIGN.md)."""
+    from pxr import UsdGeom
+
+    root = stage.GetRootLayer()
+    meta: dict[str, Any] = {
+        "timeCodesPerSecond": stage.GetTimeCodesPerSecond(),
+        "framesPerSecond": stage.GetFramesPerSecond(),
+        "upAxis": str(UsdGeom.GetStageUpAxis(stage)),
+        "metersPerUnit": UsdGeom.GetStageMetersPerUnit(stage),
+    }
+    if root.defaultPrim:
+        meta["defaultPrim"] = root.defaultPrim
+    return meta
+
+
+def apply_metadata(layer: Any, meta: dict[str, Any]) -> None:
+    """Write shot metadata onto a new layer (pseudo-root fields)."""
+    layer.timeCodesPerSecond = float(meta["timeCodesPerSecond"])
+    layer.framesPerSecond = float(meta["framesPerSecond"])
+    if meta.get("defaultPrim"):
+        layer.defaultPrim = meta["defaultPrim"]
+    layer.pseudoRoot.SetInfo("upAxis", meta["upAxis"])
+    layer.pseudoRoot.SetInfo("metersPerUnit", float(meta["metersPerUnit"]))
