@@ -1,0 +1,155 @@
+"""Features of a 2D curve — the paper's "peaks" — and their in-order correspondence.
+
+A feature is a local extremum of the curve's horizontal or vertical coordinate whose prominence is
+at least ``threshold`` × the curve's own bounding-box diagonal (so the sketch's scale does not
+matter), plus the start and the end. Extrema that fall within a small arclength of each other (a
+corner that is both an x-max and a y-min) are one feature with several kinds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+from scipy.signal import find_peaks
+
+from usdretime.errors import MatchError
+
+DEFAULT_THRESHOLD = 0.04
+"""Default noise threshold (fraction of each curve's bounding-box diagonal); chosen on the built-in shots."""
+
+MERGE_FRACTION = 0.015
+"""Extrema closer than this fraction of the curve's arclength are one feature."""
+
+AXES = (("x", 0), ("y", 1))
+
+
+@dataclass(frozen=True)
+class Feature:
+    """One feature: its sample index on the curve, its kinds, and its normalized arclength 0..1."""
+
+    index: int
+    kinds: tuple[str, ...]
+    s: float
+
+    @property
+    def kind(self) -> str:
+        return "+".join(self.kinds)
+
+    def to_dict(self) -> dict:
+        return {"index": self.index, "kind": self.kind, "s": round(self.s, 9)}
+
+
+def arclength(xy: np.ndarray) -> np.ndarray:
+    """Cumulative arclength along a polyline (n, d), starting at 0."""
+    seg = np.linalg.norm(np.diff(xy, axis=0), axis=1)
+    return np.concatenate([[0.0], np.cumsum(seg)])
+
+
+def diagonal(xy: np.ndarray) -> float:
+    """The bounding-box diagonal of a curve."""
+    return float(np.linalg.norm(xy.max(axis=0) - xy.min(axis=0))) if len(xy) else 0.0
+
+
+def extrema(xy: np.ndarray, threshold: float) -> list[tuple[int, str]]:
+    """(index, kind) of every x/y maximum and minimum with prominence ≥ threshold × diagonal."""
+    diag = diagonal(xy)
+    if diag <= 0:
+        return []
+    prominence = threshold * diag
+    found: list[tuple[int, str]] = []
+    for name, axis in AXES:
+        v = xy[:, axis]
+        for sign, suffix in ((1.0, "max"), (-1.0, "min")):
+            peaks, _ = find_peaks(sign * v, prominence=prominence)
+            found.extend((int(i), f"{name}-{suffix}") for i in peaks)
+    found.sort()
+    return found
+
+
+def find_features(xy: np.ndarray, threshold: float = DEFAULT_THRESHOLD) -> list[Feature]:
+    """The curve's features in order along it: start, the thresholded extrema, end."""
+    xy = np.asarray(xy, dtype=np.float64)
+    n = len(xy)
+    s = arclength(xy)
+    total = s[-1] if n else 0.0
+    norm = s / total if total > 0 else np.linspace(0.0, 1.0, n)
+    tol = MERGE_FRACTION
+    raw = extrema(xy, threshold)
+    groups: list[list[tuple[int, str]]] = []
+    for i, kind in raw:
+        if norm[i] <= tol or norm[i] >= 1.0 - tol:
+            continue  # an extremum at the very start or end is that end, already a feature
+        if groups and norm[i] - norm[groups[-1][0][0]] <= tol:
+            groups[-1].append((i, kind))
+        else:
+            groups.append([(i, kind)])
+    out = [Feature(0, ("start",), 0.0)]
+    for g in groups:
+        idx = int(round(np.mean([i for i, _ in g])))
+        kinds = tuple(sorted({k for _, k in g}))
+        out.append(Feature(idx, kinds, float(norm[idx])))
+    out.append(Feature(n - 1, ("end",), 1.0))
+    return out
+
+
+@dataclass(frozen=True)
+class Correspondence:
+    """Matched features: ``path[i]`` corresponds to ``sketch[i]``; both start with start, end with end."""
+
+    path: tuple[Feature, ...]
+    sketch: tuple[Feature, ...]
+    method: str = "peaks"
+
+    def __post_init__(self) -> None:
+        if len(self.path) != len(self.sketch) or len(self.path) < 2:
+            raise MatchError("a correspondence needs the same number (≥ 2) of features on both curves")
+
+    def pairs(self) -> list[tuple[int, int]]:
+        return [(p.index, q.index) for p, q in zip(self.path, self.sketch)]
+
+    def to_dict(self) -> dict:
+        return {
+            "method": self.method,
+            "path": [f.to_dict() for f in self.path],
+            "sketch": [f.to_dict() for f in self.sketch],
+        }
+
+
+def _kinds_agree(a: Feature, b: Feature) -> bool:
+    return bool(set(a.kinds) & set(b.kinds))
+
+
+def match_peaks(
+    path: Sequence[Feature], sketch: Sequence[Feature], *, threshold: float | None = None
+) -> Correspondence:
+    """Match features in order; counts and kinds must agree, else a MatchError that says how."""
+    hint = "try a different --threshold" + (f" (now {threshold:g})" if threshold is not None else "")
+    if len(path) != len(sketch):
+        raise MatchError(
+            f"--match peaks: the motion path has {len(path) - 2} feature(s) between start and end "
+            f"({_kinds(path)}) but the sketch has {len(sketch) - 2} ({_kinds(sketch)}); {hint}, "
+            "or edit the features"
+        )
+    for i, (a, b) in enumerate(zip(path, sketch)):
+        if not _kinds_agree(a, b):
+            raise MatchError(
+                f"--match peaks: feature {i} is a {a.kind} on the motion path but a {b.kind} on the "
+                f"sketch; sketch the same shape in the same view, {hint}, or edit the features"
+            )
+    return Correspondence(tuple(path), tuple(sketch), "peaks")
+
+
+def _kinds(features: Sequence[Feature]) -> str:
+    inner = [f.kind for f in features[1:-1]]
+    if not inner:
+        return "none"
+    if len(inner) > 8:
+        return ", ".join(inner[:8]) + ", …"
+    return ", ".join(inner)
+
+
+def features_agree(path: Sequence[Feature], sketch: Sequence[Feature]) -> bool:
+    """Whether the two feature lists can be matched in order (same count, kinds agree)."""
+    return len(path) == len(sketch) and all(_kinds_agree(a, b) for a, b in zip(path, sketch))

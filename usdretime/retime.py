@@ -1,0 +1,262 @@
+"""The public retime API: an open ``Usd.Stage`` and a sketch in, a timing pass (in memory) out.
+
+Runs in any Python that has ``pxr`` — usd-core, Houdini's, Maya's. The CLI is a thin layer over
+:func:`retime` and :meth:`TimingPass.save`.
+
+    stage = Usd.Stage.Open("shot.usda")
+    sketch = usdretime.read_sketch("take1.json")
+    tp = usdretime.retime(stage, target="/World/Ball", sketch=sketch)
+    print(tp.old_key_times, tp.new_key_times)
+    tp.save("ball.pass.usda", root="ball.retimed.usda")
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from usdretime.errors import MatchError, PrimError, UsageError
+from usdretime.features import DEFAULT_THRESHOLD, Correspondence, diagonal, find_features, match_peaks
+from usdretime.mapping import map_keys, smooth, to_stage_times
+from usdretime.motion import MotionPath, motion_path
+from usdretime.sketch import Sketch
+from usdretime.views import View, resolve_view
+from usdretime.warp import TimeWarp
+
+METHODS = ("peaks",)
+
+
+@dataclass(frozen=True, eq=False)
+class Timing:
+    """The new timing of a target's keys, before anything is written: match, key times, warp."""
+
+    correspondence: Correspondence
+    old_key_times: np.ndarray
+    new_key_times: np.ndarray
+    key_seconds: np.ndarray
+    warp: TimeWarp
+    method: str
+    threshold: float
+    warnings: tuple[str, ...] = ()
+    holds: tuple[tuple[int, int], ...] = ()
+
+
+def correspond(
+    path_xy: np.ndarray, sketch_xy: np.ndarray, *, method: str = "peaks", threshold: float = DEFAULT_THRESHOLD
+) -> Correspondence:
+    """Features of both curves put in correspondence by ``method``."""
+    if method not in METHODS:
+        raise UsageError(f"unknown --match {method!r}; use one of {', '.join(METHODS)}")
+    return match_peaks(find_features(path_xy, threshold), find_features(sketch_xy, threshold), threshold=threshold)
+
+
+def check_moves(path: MotionPath, path_xy: np.ndarray, view: View) -> None:
+    """Refuse a target whose path has no extent in the view (nothing to trace)."""
+    extent3 = path.extent
+    extent2 = diagonal(path_xy)
+    if extent2 <= 1e-9 * max(extent3, 1.0):
+        others = [v for v in ("front", "side", "top") if v != view.name]
+        hint = f"; try --view {others[0]} or {others[1]}" if len(others) == 2 else ""
+        what = "does not move at all" if extent3 <= 1e-12 else f"does not move in the {view.name} view"
+        raise PrimError(f"target {path.prim}: {what}{hint}")
+
+
+def time_keys(
+    path: MotionPath,
+    view: View,
+    sketch: Sketch,
+    *,
+    tcps: float,
+    method: str = "peaks",
+    threshold: float = DEFAULT_THRESHOLD,
+    fit: bool = False,
+    correspondence: Correspondence | None = None,
+) -> Timing:
+    """Match the sketch to the path in ``view`` and give every key its new stage time (no USD writes)."""
+    if not (0 < threshold < 1):
+        raise UsageError(f"--threshold {threshold:g} must lie between 0 and 1 (a fraction of each curve's size)")
+    path_xy = view.project(path.positions)
+    check_moves(path, path_xy, view)
+    sk_xy = smooth(sketch.t, sketch.xy)
+    if diagonal(sk_xy) <= 0:
+        raise MatchError("the sketch does not move; trace the motion, not a single point")
+    corr = correspondence or correspond(path_xy, sk_xy, method=method, threshold=threshold)
+    timing = map_keys(
+        path_xy,
+        path.key_index,
+        np.array([f.index for f in corr.path]),
+        sketch.t,
+        sk_xy,
+        np.array([f.index for f in corr.sketch]),
+        key_times=path.key_times,
+        smoothed=True,
+    )
+    if fit and timing.seconds[-1] - timing.seconds[0] <= 0:
+        raise MatchError("--fit: the sketch's keys all fall at one instant; sketch the whole motion")
+    new = to_stage_times(timing.seconds, path.key_times, tcps, fit=fit)
+    warp = TimeWarp(path.key_times, new)
+    return Timing(
+        correspondence=corr,
+        old_key_times=path.key_times,
+        new_key_times=new,
+        key_seconds=timing.seconds,
+        warp=warp,
+        method=corr.method,
+        threshold=threshold,
+        warnings=timing.warnings,
+        holds=timing.holds,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class TimingPass:
+    """A computed timing pass: the in-memory layer (not yet saved) and everything that made it."""
+
+    layer: Any  # Sdf.Layer, anonymous until saved
+    timing: Timing
+    target: str
+    group: tuple[str, ...]
+    view: View
+    meta: dict[str, Any]
+    shot: str | None
+    start: float
+    end: float
+    attributes: int
+    samples: int
+    warnings: tuple[str, ...] = ()
+    skipped: tuple[Any, ...] = ()
+    record: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def warp(self) -> TimeWarp:
+        return self.timing.warp
+
+    @property
+    def old_key_times(self) -> np.ndarray:
+        return self.timing.old_key_times
+
+    @property
+    def new_key_times(self) -> np.ndarray:
+        return self.timing.new_key_times
+
+    @property
+    def correspondence(self) -> Correspondence:
+        return self.timing.correspondence
+
+    def save(
+        self,
+        path: str | Path,
+        *,
+        root: str | Path | None = None,
+        shot: str | Path | None = None,
+        force: bool = False,
+    ) -> tuple[Path, Path | None]:
+        """Write the pass to ``path`` and, if ``root`` is given, a root layer ``[pass, shot]`` beside it."""
+        from usdretime.layers import check_writable, export_layer, new_root_layer, relative_asset_path
+
+        pass_path = Path(path)
+        shot_path = Path(shot or self.shot) if (shot or self.shot) else None
+        protected = [shot_path] if shot_path else []
+        check_writable(pass_path, force, protected)
+        root_path = Path(root) if root is not None else None
+        if root_path is not None:
+            if shot_path is None:
+                raise UsageError("a root layer needs the shot's file: pass shot=...")
+            check_writable(root_path, force, protected + [pass_path])
+        export_layer(self.layer, pass_path)
+        if root_path is not None:
+            anchor = root_path.parent
+            subs = [relative_asset_path(pass_path, anchor), relative_asset_path(shot_path, anchor)]
+            export_layer(new_root_layer(self.meta, subs, self.start, self.end), root_path)
+        return pass_path, root_path
+
+
+def _sketch_record(sketch: Sketch) -> dict[str, Any]:
+    cols = {c: getattr(sketch, c) for c in sketch.columns()}
+    rec: dict[str, Any] = {"columns": list(cols)}
+    rec.update({c: np.asarray(v, dtype=np.float64) for c, v in cols.items()})
+    if sketch.view is not None:
+        rec["view"] = sketch.view if isinstance(sketch.view, str) else {"matrix": list(sketch.view["matrix"])}
+    return rec
+
+
+def retime(
+    stage: Any,
+    target: str,
+    sketch: Sketch,
+    *,
+    group: Sequence[str] | None = None,
+    view: Any = None,
+    match: str = "peaks",
+    threshold: float = DEFAULT_THRESHOLD,
+    fit: bool = False,
+    correspondence: Correspondence | None = None,
+) -> TimingPass:
+    """Retime ``target``'s group on ``stage`` from ``sketch``; returns the pass, not yet saved.
+
+    ``view`` defaults to the sketch's own view, then ``front``. ``group`` defaults to the subtree
+    of the target's highest animated ancestor.
+    """
+    from usdretime.group import collect, default_group, group_warnings
+    from usdretime.layers import new_pass_layer, write_warped
+    from usdretime.stage import check_stage, shot_metadata
+
+    root_id = stage.GetRootLayer().identifier
+    check_stage(stage, root_id or "stage")
+    warnings: list[str] = []
+    if view is None:
+        view = sketch.view if sketch.view is not None else "front"
+    elif sketch.view is not None and sketch.view != view and not isinstance(view, View):
+        warnings.append(f"the sketch says it was drawn in view {sketch.view!r}; using {view!r} as asked")
+    v = resolve_view(stage, view)
+    path = motion_path(stage, target)
+    tcps = stage.GetTimeCodesPerSecond()
+    timing = time_keys(path, v, sketch, tcps=tcps, method=match, threshold=threshold, fit=fit, correspondence=correspondence)
+    warnings.extend(timing.warnings)
+    roots = list(group) if group else default_group(stage, path.prim)
+    warnings.extend(group_warnings(stage, path.prim, roots))
+    attrs = collect(stage, roots)
+    meta = shot_metadata(stage)
+    start = float(timing.warp(stage.GetStartTimeCode()))
+    end = float(timing.warp(stage.GetEndTimeCode()))
+    moved = int(np.sum(np.abs(timing.new_key_times - timing.old_key_times) > 1e-9))
+    record = {
+        "version": 1,
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "shot": root_id,
+        "target": path.prim,
+        "group": list(attrs.roots),
+        "view": v.spec() if not isinstance(v.spec(), dict) else {"matrix": v.spec()["matrix"]},
+        "method": timing.method,
+        "threshold": float(threshold),
+        "fit": bool(fit),
+        "features": timing.correspondence.to_dict(),
+        "warp": timing.warp.to_dict(),
+        "keys": {"old": timing.old_key_times, "new": timing.new_key_times, "moved": moved},
+        "range": {"old": [stage.GetStartTimeCode(), stage.GetEndTimeCode()], "new": [start, end]},
+        "sketch": _sketch_record(sketch),
+    }
+    layer = new_pass_layer(meta, record)
+    n_attrs, n_samples = write_warped(layer, attrs.sampled, attrs.splined, timing.warp)
+    for s in attrs.skipped:
+        warnings.append(f"{s.path}: not retimed — {s.reason}")
+    return TimingPass(
+        layer=layer,
+        timing=timing,
+        target=path.prim,
+        group=attrs.roots,
+        view=v,
+        meta=meta,
+        shot=root_id if root_id and not root_id.startswith("anon:") else None,
+        start=start,
+        end=end,
+        attributes=n_attrs,
+        samples=n_samples,
+        warnings=tuple(warnings),
+        skipped=attrs.skipped,
+        record=record,
+    )

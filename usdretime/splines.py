@@ -1,0 +1,72 @@
+"""Retiming ``Ts`` splines through a piecewise-linear time warp without changing their shape.
+
+A Bezier (or Hermite) segment stays the same curve under an affine change of time if its tangent
+widths are scaled by the slope and its tangent slopes divided by it (the paper's Figure 5). The
+warp is affine only between its knots, so a knot is first inserted wherever a warp knot falls
+inside a spline segment (``Ts.Spline.Breakdown``, which preserves the shape), then every knot is
+moved and its tangents on each side are scaled by the warp's slope on that side.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from usdretime.errors import InputError
+from usdretime.warp import TimeWarp
+
+
+def _is_held(extrapolation: Any) -> bool:
+    from pxr import Ts
+
+    return extrapolation.mode in (Ts.ExtrapHeld, Ts.ExtrapValueBlock)
+
+
+def warp_spline(spline: Any, warp: TimeWarp, where: str = "spline") -> Any:
+    """A new spline whose value at ``warp(t)`` equals ``spline``'s value at ``t`` for every t."""
+    from pxr import Ts
+
+    if spline.IsEmpty():
+        return Ts.Spline(spline)
+    if spline.HasExtrapolatingLoops():
+        raise InputError(
+            f"{where}: the spline loops beyond its knots, and a loop cannot follow a non-linear "
+            "time warp; bake the loops into knots first (Ts.Spline.GetKnotsWithLoopsBaked) or "
+            "leave this prim out of the group"
+        )
+    s = Ts.Spline(spline)
+    if s.HasInnerLoops():
+        s.BakeInnerLoops()  # inner loops are echoes of knots: baking keeps the shape exactly
+    times = list(s.GetKnots().keys())
+    lo, hi = times[0], times[-1]
+    pre_held = _is_held(s.GetPreExtrapolation())
+    post_held = _is_held(s.GetPostExtrapolation())
+    existing = set(times)
+    for wk in warp.old.tolist():
+        if wk in existing:
+            continue
+        inside = lo < wk < hi
+        outside_moving = (wk < lo and not pre_held) or (wk > hi and not post_held)
+        if inside or outside_moving:
+            if not s.CanBreakdown(wk):
+                raise InputError(f"{where}: cannot insert a knot at time {wk:g} to follow the warp")
+            s.Breakdown(wk)
+    out = Ts.Spline(s.GetValueTypeName())
+    out.SetCurveType(s.GetCurveType())
+    out.SetPreExtrapolation(s.GetPreExtrapolation())
+    out.SetPostExtrapolation(s.GetPostExtrapolation())
+    knots = s.GetKnots()
+    slopes = warp.slopes()
+    old = warp.old
+    for t in knots.keys():
+        k = knots[t]
+        left = float(slopes[int(np.searchsorted(old, t, side="left"))])
+        right = float(slopes[int(np.searchsorted(old, t, side="right"))])
+        k.SetTime(float(warp(t)))
+        k.SetPreTanWidth(k.GetPreTanWidth() * left)
+        k.SetPreTanSlope(k.GetPreTanSlope() / left)
+        k.SetPostTanWidth(k.GetPostTanWidth() * right)
+        k.SetPostTanSlope(k.GetPostTanSlope() / right)
+        out.SetKnot(k)
+    return out
