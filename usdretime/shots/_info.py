@@ -1,0 +1,32 @@
+"""What a built shot is (pxr-free, so the registry imports without USD)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+
+@dataclass(frozen=True)
+class ShotInfo:
+    """What a built shot is: its file, target, view, group, and the timing its sketch performs.
+
+    ``old_times``/``new_times`` are the target's key times (the motion path's: the union over the
+    target and its animated ancestors) and the stage times the built-in sketch means them to take.
+    ``group`` is what DESIGN.md's default-group rule picks for the target.
+    """
+
+    name: str
+    file: Path
+    target: str
+    view: str
+    group: tuple[str, ...]
+    description: str
+    old_times: tuple[float, ...]
+    new_times: tuple[float, ...]
+
+    def timing(self) -> Any:
+        """The intended timing as a callable old → new stage time (a ``usdretime.warp.TimeWarp``)."""
+        from usdretime.synth import timing_from_keys
+
+        return timing_from_keys(self.old_times, self.new_times)

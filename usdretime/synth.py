@@ -1,0 +1,197 @@
+"""A synthetic performer: traces a projected motion path with a known timing, like a hand with a pen.
+
+Pure numpy, no pxr, so the tests, the built-in shots' sketches and the device simulators share one
+performer. The pen at motion second ``s`` is where the path is at old stage time
+``u = timing⁻¹(timing(times[0]) + s · tcps)``; sampling, shape changes and hand noise come on top::
+
+    pen(s) = c + offset + scale · R(tilt) · (path(u(s)) − c) + wobble(s) + jitter(s)
+
+with ``c`` the centre of the path's bounding box. Sketch time of motion second ``s`` is ``start + s``;
+the pen rests ``lead_in`` seconds before moving and ``lead_out`` seconds after, so the first sample is
+at ``start − lead_in`` and the last at ``start + duration + lead_out`` (both recorded exactly).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from usdretime.sketch import Sketch, make_sketch
+from usdretime.warp import TimeWarp
+
+GENERATOR = "usdretime.synth.perform"
+WOBBLE_BAND_HZ = (2.0, 4.0)  # hand wobble: slow drift of a drawing hand, not tremor
+WOBBLE_PARTIALS = 5  # sinusoids per axis summed into the wobble
+PRESSURE_RANGE = (0.3, 0.9)
+
+
+def timing_from_keys(old_key_times: Sequence[float] | np.ndarray, new_key_times: Sequence[float] | np.ndarray) -> TimeWarp:
+    """The timing that sends each old key time to its new one: the ``TimeWarp`` through those pairs."""
+    return TimeWarp(np.asarray(old_key_times, dtype=np.float64), np.asarray(new_key_times, dtype=np.float64))
+
+
+def _timing_at(timing: Callable[[Any], Any], times: np.ndarray) -> np.ndarray:
+    """Evaluate ``timing`` at every dense time, vectorized when the callable allows it."""
+    try:
+        out = np.asarray(timing(times), dtype=np.float64)
+    except Exception:
+        out = None
+    if out is None or out.shape != times.shape:
+        out = np.array([float(timing(float(t))) for t in times], dtype=np.float64)
+    return out
+
+
+def _describe_timing(timing: Callable[[Any], Any], times: np.ndarray, new: np.ndarray) -> dict[str, Any]:
+    old_knots = getattr(timing, "old", None)
+    new_knots = getattr(timing, "new", None)
+    if old_knots is not None and new_knots is not None:
+        return {"kind": type(timing).__name__, "old": np.asarray(old_knots).tolist(), "new": np.asarray(new_knots).tolist()}
+    return {
+        "kind": getattr(timing, "__qualname__", type(timing).__name__),
+        "old": [float(times[0]), float(times[-1])],
+        "new": [float(new[0]), float(new[-1])],
+    }
+
+
+@dataclass(frozen=True, eq=False)
+class Pen:
+    """The noise-free pen of a performance: where it is at motion second ``s`` (path units, view plane)."""
+
+    times: np.ndarray  # (n,) old stage times of the dense path
+    xy: np.ndarray  # (n, 2) the path in the view
+    new: np.ndarray  # (n,) the timing at each dense time
+    tcps: float
+
+    @property
+    def duration(self) -> float:
+        """Seconds the pen takes from the path's start to its end."""
+        return float((self.new[-1] - self.new[0]) / self.tcps)
+
+    def old_time(self, s: float | np.ndarray) -> np.ndarray:
+        """Old stage time the pen is tracing at motion second ``s`` (clamped to the path)."""
+        return np.interp(self.new[0] + np.asarray(s, dtype=np.float64) * self.tcps, self.new, self.times)
+
+    def __call__(self, s: float | np.ndarray) -> np.ndarray:
+        """Pen position (…, 2) at motion second(s) ``s``: the path at ``old_time(s)``."""
+        u = np.atleast_1d(self.old_time(s))
+        return np.column_stack([np.interp(u, self.times, self.xy[:, 0]), np.interp(u, self.times, self.xy[:, 1])])
+
+
+def pen(times: np.ndarray, xy: np.ndarray, timing: Callable[[Any], Any], *, tcps: float) -> Pen:
+    """The noise-free pen that traces the path ``(times, xy)`` with ``timing`` (see the module doc)."""
+    times = np.asarray(times, dtype=np.float64).reshape(-1)
+    xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    if times.shape[0] != xy.shape[0] or times.shape[0] < 2:
+        raise ValueError("the path needs at least two samples, one time per (x, y)")
+    if np.any(np.diff(times) <= 0):
+        raise ValueError("the path's times must strictly increase")
+    if not tcps > 0:
+        raise ValueError("tcps must be positive")
+    new = _timing_at(timing, times)
+    if not np.all(np.isfinite(new)) or np.any(np.diff(new) <= 0):
+        raise ValueError("the timing must be finite and strictly increasing over the path's times")
+    for a in (times, xy, new):
+        a.setflags(write=False)
+    return Pen(times, xy, new, float(tcps))
+
+
+def _smooth_noise(rng: np.random.Generator, t: np.ndarray, band: tuple[float, float], partials: int) -> np.ndarray:
+    """Smooth band-limited noise at times ``t`` with unit RMS: a sum of random sinusoids in ``band`` Hz."""
+    freq = rng.uniform(band[0], band[1], partials)
+    phase = rng.uniform(0.0, 2.0 * np.pi, partials)
+    amp = rng.uniform(0.5, 1.0, partials)
+    amp = amp / np.sqrt(0.5 * np.sum(amp**2))  # RMS of the sum is 1
+    return (amp[None, :] * np.sin(2.0 * np.pi * t[:, None] * freq[None, :] + phase[None, :])).sum(axis=1)
+
+
+def perform(
+    times: np.ndarray,
+    xy: np.ndarray,
+    timing: Callable[[Any], Any],
+    *,
+    tcps: float,
+    rate: float = 120.0,
+    scale: float = 1.0,
+    offset: Sequence[float] = (0.0, 0.0),
+    tilt_deg: float = 0.0,
+    wobble: float = 0.0,
+    jitter: float = 0.0,
+    seed: int = 0,
+    lead_in: float = 0.0,
+    lead_out: float = 0.0,
+    start: float | None = None,
+    view: Any = None,
+    info: Mapping[str, Any] | None = None,
+) -> Sketch:
+    """Act out ``timing`` along the projected path ``(times, xy)``: a seeded, time-stamped pen sketch.
+
+    ``wobble`` and ``jitter`` are RMS amplitudes as fractions of the drawn path's bounding-box
+    diagonal (path diagonal × ``scale``): wobble is smooth 2–4 Hz drift, jitter white sensor noise.
+    ``start`` is the sketch time at which the pen begins to move (default ``lead_in``, so the
+    recording starts at 0 s). ``info`` is merged into the provenance the sketch records.
+    """
+    if not rate > 0:
+        raise ValueError("rate must be positive")
+    if lead_in < 0 or lead_out < 0:
+        raise ValueError("lead_in and lead_out must not be negative")
+    p = pen(times, xy, timing, tcps=tcps)
+    rng = np.random.default_rng(seed)
+    dt = 1.0 / float(rate)
+    total = float(lead_in) + p.duration + float(lead_out)
+    phase = rng.uniform(0.05, 0.95) * dt
+    ticks = phase + dt * np.arange(int(np.floor((total - phase) / dt)) + 1)
+    ticks = ticks[(ticks > 0.0) & (ticks < total - 1e-9 * dt)]
+    r = np.concatenate([[0.0], ticks, [total]])  # recording clock: pen down at 0, lifted at total
+    s = np.clip(r - lead_in, 0.0, p.duration)
+    base = p(s)
+
+    lo, hi = p.xy.min(axis=0), p.xy.max(axis=0)
+    centre = 0.5 * (lo + hi)
+    diag = float(np.linalg.norm(hi - lo)) * abs(scale)
+    a = np.deg2rad(tilt_deg)
+    rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    out = centre + np.asarray(offset, dtype=np.float64) + scale * (base - centre) @ rot.T
+    if wobble:
+        out = out + wobble * diag * np.column_stack(
+            [_smooth_noise(rng, r, WOBBLE_BAND_HZ, WOBBLE_PARTIALS) for _ in range(2)]
+        )
+    if jitter:
+        out = out + jitter * diag * rng.standard_normal(out.shape)
+    lo_p, hi_p = PRESSURE_RANGE
+    pressure = 0.5 * (lo_p + hi_p) + 0.5 * (hi_p - lo_p) * 0.6 * _smooth_noise(rng, r, (0.3, 1.2), 3) / np.sqrt(2)
+    pressure = np.clip(pressure, lo_p, hi_p)
+
+    t0 = float(lead_in) if start is None else float(start)
+    stamps = (t0 - float(lead_in)) + r
+    provenance: dict[str, Any] = {
+        "generator": GENERATOR,
+        "parameters": {
+            "tcps": float(tcps),
+            "rate": float(rate),
+            "scale": float(scale),
+            "offset": [float(v) for v in offset],
+            "tilt_deg": float(tilt_deg),
+            "wobble": float(wobble),
+            "jitter": float(jitter),
+            "seed": int(seed),
+            "lead_in": float(lead_in),
+            "lead_out": float(lead_out),
+            "start": t0,
+            "wobble_band_hz": list(WOBBLE_BAND_HZ),
+        },
+        "timing": _describe_timing(timing, p.times, p.new),
+        "path": {"samples": int(p.times.shape[0]), "old_start": float(p.times[0]), "old_end": float(p.times[-1])},
+    }
+    provenance.update(dict(info or {}))
+    return make_sketch(
+        stamps,
+        out[:, 0],
+        out[:, 1],
+        pressure=pressure,
+        down=np.ones_like(stamps),
+        view=view,
+        info=provenance,
+        source=GENERATOR,
+    )
