@@ -1,0 +1,241 @@
+"""The core's subcommands: ``retime``, ``peaks`` and ``demo`` (a thin layer over the Python API)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from usdretime.errors import UsageError, WriteError
+
+THRESHOLD_HELP = (
+    "noise threshold for peaks, as a fraction of each curve's own bounding-box diagonal "
+    "(default %(default)s, chosen on the built-in shots; raise it when a wobble reads as a peak, "
+    "lower it when a small bounce is missed)"
+)
+
+
+def _threshold(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (0 < v < 1):
+        raise argparse.ArgumentTypeError(f"{v:g} must lie between 0 and 1")
+    return v
+
+
+def _view_arg(text: str) -> Any:
+    t = text.strip()
+    if t.startswith("{"):
+        try:
+            return json.loads(t)
+        except ValueError:
+            raise argparse.ArgumentTypeError("a view given as JSON must be {\"matrix\": [16 numbers]}") from None
+    return t
+
+
+def add_match_options(p: argparse.ArgumentParser) -> None:
+    """Options shared by every command that matches a sketch to a path."""
+    from usdretime.features import DEFAULT_THRESHOLD
+    from usdretime.retime import METHODS
+
+    p.add_argument(
+        "--view",
+        type=_view_arg,
+        metavar="V",
+        help="front, side, top, a camera prim path, or {\"matrix\": [16 numbers]} (default: the sketch's own view, else front)",
+    )
+    p.add_argument("--match", choices=METHODS, default=METHODS[0], help="how features are matched (default %(default)s)")
+    p.add_argument("--threshold", type=_threshold, default=DEFAULT_THRESHOLD, help=THRESHOLD_HELP)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``retime``, ``peaks`` and ``demo``."""
+    p = sub.add_parser(
+        "retime",
+        help="retime a shot from a sketch into a new timing-pass layer",
+        description="Match a timing sketch to the target's motion path and write the new timing of "
+        "every animated attribute in the group into a new pass layer, plus a root layer "
+        "[PASS, SHOT] that composes it. The shot itself is never written.",
+    )
+    p.add_argument("shot", metavar="SHOT", help="the USD shot (.usda/.usdc/.usd)")
+    p.add_argument("--target", required=True, metavar="PRIM", help="the prim whose motion was acted out")
+    p.add_argument("--sketch", required=True, metavar="FILE", help="the timing sketch (.json or .csv)")
+    p.add_argument("-o", "--output", required=True, metavar="PASS", help="the pass layer to write")
+    p.add_argument("--root", metavar="ROOT", help="the root layer to write (default: <shot name>.retimed.usda beside the pass)")
+    p.add_argument(
+        "--group",
+        action="append",
+        metavar="PRIM",
+        help="retime everything under this prim (repeatable; default: the subtree of the target's highest animated ancestor)",
+    )
+    add_match_options(p)
+    p.add_argument("--fit", action="store_true", help="keep the first and last key times; only redistribute between them")
+    p.add_argument("--force", action="store_true", help="overwrite existing output files")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(handler=cmd_retime)
+
+    p = sub.add_parser(
+        "peaks",
+        help="print the features of the motion path (and of a sketch) in a view",
+        description="Print the features (peaks) found on the target's motion path and, with --sketch, "
+        "on the sketch, and whether they match.",
+    )
+    p.add_argument("shot", metavar="SHOT")
+    p.add_argument("--target", required=True, metavar="PRIM")
+    p.add_argument("--sketch", metavar="FILE")
+    add_match_options(p)
+    p.add_argument("--json", action="store_true", help="print JSON for machines")
+    p.set_defaults(handler=cmd_peaks)
+
+    p = sub.add_parser(
+        "demo",
+        help="run the whole pipeline on the built-in bouncing ball",
+        description="Build the bouncing-ball shot and its performed sketch in DIR, retime it, and "
+        "print old vs new key times and where the files are.",
+    )
+    p.add_argument("directory", nargs="?", default="usdretime-demo", metavar="DIR", help="folder to write into (default %(default)s)")
+    p.add_argument("--shot", default="ball", help="which built-in shot (default %(default)s)")
+    p.add_argument("--force", action="store_true", help="reuse a folder that already holds demo files")
+    p.set_defaults(handler=cmd_demo)
+
+
+def _default_root(shot: Path, pass_path: Path) -> Path:
+    return pass_path.parent / f"{shot.stem}.retimed.usda"
+
+
+def cmd_retime(args: argparse.Namespace) -> int:
+    from usdretime.retime import retime
+    from usdretime.sketch import read_sketch
+    from usdretime.stage import open_stage
+
+    shot = Path(args.shot)
+    out = Path(args.output)
+    root = Path(args.root) if args.root else _default_root(shot, out)
+    for p in (out, root):
+        if p.suffix.lower() not in (".usda", ".usdc", ".usd"):
+            raise UsageError(f"{p}: output layers must end in .usda, .usdc or .usd")
+    if out.resolve() == root.resolve():
+        raise UsageError("the pass (-o) and the root (--root) must be different files")
+    sketch = read_sketch(args.sketch)
+    stage = open_stage(shot)
+    tp = retime(
+        stage,
+        args.target,
+        sketch,
+        group=args.group,
+        view=args.view,
+        match=args.match,
+        threshold=args.threshold,
+        fit=args.fit,
+    )
+    tp.save(out, root=root, shot=shot, force=args.force)
+    report(tp, out, root, as_json=args.json)
+    return 0
+
+
+def report(tp: Any, out: Path, root: Path | None, *, as_json: bool = False) -> None:
+    """Print what a retime did: the group, old → new key times, the files."""
+    for w in tp.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    if as_json:
+        doc = {
+            "target": tp.target,
+            "group": list(tp.group),
+            "view": tp.view.spec(),
+            "method": tp.timing.method,
+            "threshold": tp.timing.threshold,
+            "old_key_times": tp.old_key_times.tolist(),
+            "new_key_times": tp.new_key_times.tolist(),
+            "range": [tp.start, tp.end],
+            "attributes": tp.attributes,
+            "samples": tp.samples,
+            "pass": str(out),
+            "root": str(root) if root else None,
+            "warnings": list(tp.warnings),
+        }
+        print(json.dumps(doc, indent=2))
+        return
+    n_feat = len(tp.correspondence.path) - 2
+    print(f"target {tp.target}, view {tp.view.name}, matched {n_feat} feature(s) by {tp.timing.method}")
+    print(f"group: {', '.join(tp.group)} ({tp.attributes} attribute(s), {tp.samples} sample(s) retimed)")
+    print("key   old time  ->  new time")
+    for i, (a, b) in enumerate(zip(tp.old_key_times.tolist(), tp.new_key_times.tolist())):
+        print(f"{i:>3}  {a:9.3f}  ->  {b:9.3f}")
+    print(f"range: {tp.timing.warp.inverse()(tp.start):g}..{tp.timing.warp.inverse()(tp.end):g} -> {tp.start:g}..{tp.end:g}")
+    print(f"pass: {out}")
+    if root:
+        print(f"root: {root}   (open this one: it stacks the pass over the shot)")
+
+
+def cmd_peaks(args: argparse.Namespace) -> int:
+    from usdretime.features import find_features, features_agree
+    from usdretime.mapping import smooth
+    from usdretime.motion import motion_path
+    from usdretime.retime import check_moves
+    from usdretime.sketch import read_sketch
+    from usdretime.stage import open_stage
+    from usdretime.views import resolve_view
+
+    stage = open_stage(args.shot)
+    sketch = read_sketch(args.sketch) if args.sketch else None
+    view_spec = args.view if args.view is not None else (sketch.view if sketch and sketch.view else "front")
+    view = resolve_view(stage, view_spec)
+    path = motion_path(stage, args.target)
+    xy = view.project(path.positions)
+    check_moves(path, xy, view)
+    pf = find_features(xy, args.threshold)
+    rows = {"path": [dict(f.to_dict(), time=float(path.times[f.index])) for f in pf]}
+    sf = None
+    if sketch is not None:
+        sxy = smooth(sketch.t, sketch.xy)
+        sf = find_features(sxy, args.threshold)
+        rows["sketch"] = [dict(f.to_dict(), time=float(sketch.t[f.index])) for f in sf]
+    agree = features_agree(pf, sf) if sf is not None else None
+    if args.json:
+        print(json.dumps({"target": path.prim, "view": view.spec(), "threshold": args.threshold, **rows, "match": agree}, indent=2))
+        return 0
+    print(f"target {path.prim} in view {view.name}, threshold {args.threshold:g}")
+    for name, feats, times in (("motion path", pf, "stage time"), ("sketch", sf, "seconds")):
+        if feats is None:
+            continue
+        print(f"{name}: {len(feats) - 2} feature(s) between start and end")
+        print(f"  #  kind          s      {times}")
+        for i, r in enumerate(rows["path" if name == "motion path" else "sketch"]):
+            print(f"{i:>3}  {r['kind']:<12} {r['s']:6.3f}  {r['time']:10.3f}")
+    if agree is not None:
+        print("match: features agree in count and kind" if agree else "match: features DIFFER — retime --match peaks would refuse; try --threshold")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from usdretime import shots
+    from usdretime.retime import retime
+    from usdretime.sketch import read_sketch
+    from usdretime.stage import open_stage
+
+    if args.shot not in shots.names():
+        raise UsageError(f"unknown built-in shot {args.shot!r}; choose one of {', '.join(shots.names())}")
+    d = Path(args.directory)
+    if d.exists() and not d.is_dir():
+        raise UsageError(f"{d}: exists and is not a folder")
+    out = d / f"{args.shot}.pass.usda"
+    root = d / f"{args.shot}.retimed.usda"
+    files = [d / f"{args.shot}.usda", d / f"{args.shot}.sketch.json", out, root]
+    there = [str(f) for f in files if f.exists()]
+    if there and not args.force:
+        raise WriteError(f"{there[0]}: already exists; pass --force to rebuild the demo in {d}, or name another folder")
+    d.mkdir(parents=True, exist_ok=True)
+    info, sketch_path = shots.build(args.shot, d)
+    stage = open_stage(info.file)
+    sketch = read_sketch(sketch_path)
+    tp = retime(stage, info.target, sketch, view=info.view)
+    tp.save(out, root=root, shot=info.file, force=args.force)
+    print(f"built-in shot '{info.name}': {info.description}")
+    print(f"shot:   {info.file}")
+    print(f"sketch: {sketch_path}  ({len(sketch)} samples over {sketch.duration:.2f} s)")
+    report(tp, out, root)
+    return 0
