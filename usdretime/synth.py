@@ -24,6 +24,7 @@ from usdretime.warp import TimeWarp
 GENERATOR = "usdretime.synth.perform"
 WOBBLE_BAND_HZ = (2.0, 4.0)  # hand wobble: slow drift of a drawing hand, not tremor
 WOBBLE_PARTIALS = 5  # sinusoids per axis summed into the wobble
+WOBBLE_FULL_SPEED = 0.5  # the wobble runs at full rate once the pen moves at this fraction of its mean speed
 PRESSURE_RANGE = (0.3, 0.9)
 
 
@@ -106,6 +107,21 @@ def _smooth_noise(rng: np.random.Generator, t: np.ndarray, band: tuple[float, fl
     return (amp[None, :] * np.sin(2.0 * np.pi * t[:, None] * freq[None, :] + phase[None, :])).sum(axis=1)
 
 
+def _hand_clock(r: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """The clock the wobble runs on: real time while the pen moves, slowing with it, frozen at rest.
+
+    A drawing hand's drift is an error of the stroke, not a tremor: where the pen rests (a hold, the
+    lead-in) it stays put, so holds become true dwells.
+    """
+    step = np.linalg.norm(np.diff(xy, axis=0), axis=1)
+    dt = np.diff(r)
+    speed = np.divide(step, dt, out=np.zeros_like(step), where=dt > 0)
+    moving = speed > 0
+    ref = WOBBLE_FULL_SPEED * (speed[moving].mean() if moving.any() else 1.0)
+    rate = np.clip(speed / ref, 0.0, 1.0)
+    return np.concatenate([[0.0], np.cumsum(rate * dt)])
+
+
 def perform(
     times: np.ndarray,
     xy: np.ndarray,
@@ -128,7 +144,8 @@ def perform(
     """Act out ``timing`` along the projected path ``(times, xy)``: a seeded, time-stamped pen sketch.
 
     ``wobble`` and ``jitter`` are RMS amplitudes as fractions of the drawn path's bounding-box
-    diagonal (path diagonal × ``scale``): wobble is smooth 2–4 Hz drift, jitter white sensor noise.
+    diagonal (path diagonal × ``scale``): wobble is smooth 2–4 Hz drift of the stroke (it slows with
+    the pen and stops while the pen rests, so holds stay dwells), jitter white sensor noise.
     ``start`` is the sketch time at which the pen begins to move (default ``lead_in``, so the
     recording starts at 0 s). ``info`` is merged into the provenance the sketch records.
     """
@@ -154,8 +171,9 @@ def perform(
     rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
     out = centre + np.asarray(offset, dtype=np.float64) + scale * (base - centre) @ rot.T
     if wobble:
+        clock = _hand_clock(r, base)
         out = out + wobble * diag * np.column_stack(
-            [_smooth_noise(rng, r, WOBBLE_BAND_HZ, WOBBLE_PARTIALS) for _ in range(2)]
+            [_smooth_noise(rng, clock, WOBBLE_BAND_HZ, WOBBLE_PARTIALS) for _ in range(2)]
         )
     if jitter:
         out = out + jitter * diag * rng.standard_normal(out.shape)
@@ -180,6 +198,7 @@ def perform(
             "lead_out": float(lead_out),
             "start": t0,
             "wobble_band_hz": list(WOBBLE_BAND_HZ),
+            "wobble_full_speed": WOBBLE_FULL_SPEED,
         },
         "timing": _describe_timing(timing, p.times, p.new),
         "path": {"samples": int(p.times.shape[0]), "old_start": float(p.times[0]), "old_end": float(p.times[-1])},

@@ -92,7 +92,7 @@ def test_shipped_sketch_lasts_as_long_as_the_intended_timing(built: dict, name: 
 
 
 def test_registry_lists_the_four_shots_and_refuses_an_unknown_one(tmp_path: Path) -> None:
-    assert shots.names()[0] == "ball"
+    assert shots.names() == ["ball", "lyrics", "walk", "character"]
     with pytest.raises(KeyError, match="ball"):
         shots.build("nope", tmp_path)
 
@@ -121,3 +121,112 @@ def test_ball_is_timed_like_physics_slow_apexes_quick_contacts_shorter_bounces(b
     d = np.diff(new)
     for a in apexes[1:]:
         assert d[a - 1] > 2 * d[a - 3] and d[a] > 2 * d[a + 2]
+
+
+@pytest.mark.parametrize("name", shots.names())
+def test_group_is_the_subtree_of_the_targets_highest_animated_ancestor(built: dict, name: str) -> None:
+    from usdretime.motion import is_animated
+
+    info, _, stage = built[name]
+    prim, highest = stage.GetPrimAtPath(info.target), info.target
+    while prim and not prim.IsPseudoRoot():
+        if is_animated(prim):
+            highest = str(prim.GetPath())
+        prim = prim.GetParent()
+    assert info.group == (highest,)
+
+
+def test_lyrics_cursor_lands_on_each_word_on_its_beat(built: dict) -> None:
+    from usdretime.shots import lyrics
+
+    info, _, stage = built["lyrics"]
+    root = stage.GetPrimAtPath("/Lyrics")
+    assert root.GetAttribute("lyrics:line").Get() == "Dashing through the snow, in a one-horse open sleigh"
+    words = list(root.GetAttribute("lyrics:words").Get())
+    assert words == ["Dashing", "through", "the", "snow,", "in", "a", "one-horse", "open", "sleigh"]
+    markers = stage.GetPrimAtPath("/Lyrics/Words").GetChildren()
+    assert [m.GetAttribute("lyrics:word").Get() for m in markers] == words
+    path = _path(built, "lyrics")
+    landings = path.key_positions[0:-1:2]  # landing, apex, landing, ..., landing, hold
+    marker_x = [m.GetAttribute("xformOp:translate").Get()[0] for m in markers]
+    np.testing.assert_allclose(landings[:, 0], marker_x, atol=1e-12)
+    np.testing.assert_allclose(path.key_positions[-1], path.key_positions[-2])  # holds on "sleigh"
+    np.testing.assert_allclose(np.diff(info.old_times), lyrics.STEP)
+    new = np.array(info.new_times)
+    np.testing.assert_allclose(new[0:-1:2], 1.0 + 12.0 * np.array(lyrics.BEATS))  # 120 BPM at 24 fps
+    assert new[10] - new[8] == 6.0  # "in" -> "a": an eighth note
+    assert new[-1] - new[-2] == 48.0  # "sleigh": a whole note
+
+
+def test_walk_foot_holds_in_world_space_and_limps_on_the_second_step(built: dict) -> None:
+    from usdretime.shots import walk
+
+    info, _, stage = built["walk"]
+    path = _path(built, "walk")
+    np.testing.assert_allclose(np.diff(info.old_times), walk.STEP)
+    holds = [(0, 1), (5, 6), (10, 11), (15, 16)]
+    for i, j in holds:
+        a, b = path.key_index[i], path.key_index[j]
+        np.testing.assert_allclose(path.positions[a : b + 1], np.broadcast_to(path.positions[a], (b - a + 1, 3)), atol=1e-12)
+    moving = np.linalg.norm(np.diff(path.key_positions, axis=0), axis=1)
+    assert np.count_nonzero(moving < 1e-12) == len(holds)
+    from usdretime.views import resolve_view
+
+    x = resolve_view(stage, "side").project(path.positions)[:, 0]
+    assert np.all(np.diff(x) >= -1e-12) and x[-1] - x[0] == pytest.approx(3.0)  # walks to the right
+    new = np.array(info.new_times)
+    swing = [new[5] - new[1], new[10] - new[6], new[15] - new[11]]
+    plant = [new[6] - new[5], new[11] - new[10], new[16] - new[15]]
+    assert swing[1] > 1.5 * swing[0] and swing[1] > 1.5 * swing[2]
+    assert plant[1] > 1.5 * plant[0] and plant[1] > 1.5 * plant[2]
+    other = stage.GetPrimAtPath(walk.OTHER).GetAttribute("xformOp:translate").GetTimeSamples()
+    assert set(other) - set(info.old_times)  # the other foot has keys at other times
+
+
+def test_character_has_splines_visibility_points_and_keys_at_other_times(built: dict) -> None:
+    from pxr import Ts
+
+    info, _, stage = built["character"]
+    hand_times = set(info.old_times)
+    assert stage.GetPrimAtPath("/Character").GetAttribute("xformOp:translate").GetNumTimeSamples() >= 2
+    antenna = stage.GetAttributeAtPath("/Character/Head/Antenna.xformOp:rotateZ")
+    assert antenna.HasSpline() and antenna.GetNumTimeSamples() == 0
+    spline = antenna.GetSpline()
+    assert spline.GetCurveType() == Ts.CurveTypeBezier
+    knots = list(spline.GetKnots().values())
+    assert len(knots) >= 3
+    assert all(k.GetPostTanSlope() != 0 and k.GetPostTanWidth() > 0 and k.GetPreTanWidth() > 0 for k in knots)
+    assert antenna.Get(10.0) != pytest.approx(np.interp(10.0, [2.5, 18.0], [0.0, 25.0]), abs=1e-3)  # curved
+    others = (
+        "/Character/Head.xformOp:rotateY",
+        "/Character/Head.xformOp:rotateX",
+        "/Character/Head.character:blink",
+        "/Character/Tail.visibility",
+        "/Character/Body/Belly.points",
+    )
+    for p in others:
+        attr = stage.GetAttributeAtPath(p)
+        times = attr.GetTimeSamples()
+        assert len(times) >= 2, p
+        assert not set(times) & hand_times, p  # keyed at other times than the hand
+    assert [k.GetTime() for k in knots] and not {k.GetTime() for k in knots} & hand_times
+    vis = stage.GetAttributeAtPath("/Character/Tail.visibility")
+    assert {vis.Get(t) for t in vis.GetTimeSamples()} == {"invisible", "inherited"}
+    assert stage.GetAttributeAtPath("/Character/Head.character:blink").IsCustom()
+    pts = stage.GetAttributeAtPath("/Character/Body/Belly.points")
+    a, b = (np.array(pts.Get(t)) for t in pts.GetTimeSamples()[:2])
+    assert a.shape == b.shape and not np.allclose(a, b)
+    path = _path(built, "character")
+    hold = path.key_positions[2], path.key_positions[3]
+    np.testing.assert_allclose(hold[0], hold[1], atol=1e-12)  # the pause at the top is a world hold
+
+
+@pytest.mark.parametrize("name", shots.names())
+def test_shipped_sketch_has_the_paths_features_at_the_default_threshold(built: dict, name: str) -> None:
+    from usdretime.features import find_features
+    from usdretime.views import resolve_view
+
+    info, sketch, stage = built[name]
+    path_xy = resolve_view(stage, info.view).project(_path(built, name).positions)
+    kinds = [f.kinds for f in find_features(path_xy)]
+    assert [f.kinds for f in find_features(read_sketch(sketch).xy)] == kinds

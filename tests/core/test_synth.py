@@ -86,8 +86,10 @@ def test_scale_tilt_and_offset_act_about_the_paths_centre() -> None:
 
 
 def test_wobble_and_jitter_have_the_amplitude_asked_for() -> None:
-    t, xy = dense()
-    timing = timing_from_keys(KEYS, 4 * NEW)  # a longer performance for steadier statistics
+    zig_keys = np.arange(0.0, 121.0, 6.0)
+    zig_xy = np.column_stack([np.arange(len(zig_keys), dtype=float), np.tile([0.0, 1.0], 11)[: len(zig_keys)]])
+    t, xy = dense(zig_keys, zig_xy)
+    timing = timing_from_keys(zig_keys, 2.0 * zig_keys)  # 10 s of steady drawing, for steady statistics
     plain = perform(t, xy, timing, tcps=TCPS, seed=9)
     diag = float(np.linalg.norm(xy.max(axis=0) - xy.min(axis=0))) * 2.0
     wob = perform(t, xy, timing, tcps=TCPS, seed=9, scale=2.0, wobble=0.01)
@@ -98,10 +100,23 @@ def test_wobble_and_jitter_have_the_amplitude_asked_for() -> None:
     # wobble is smooth (neighbouring samples nearly equal); jitter is white (neighbours unrelated)
     assert min(np.corrcoef(dev[1:, k], dev[:-1, k])[0, 1] for k in (0, 1)) > 0.95
     jit = perform(t, xy, timing, tcps=TCPS, seed=9, jitter=0.005)
-    diag1 = diag / 2.0
     jdev = jit.xy - plain.xy
-    np.testing.assert_allclose(np.sqrt(np.mean(jdev**2, axis=0)), 0.005 * diag1, rtol=0.15)
+    np.testing.assert_allclose(np.sqrt(np.mean(jdev**2, axis=0)), 0.005 * diag / 2.0, rtol=0.15)
     assert max(abs(np.corrcoef(jdev[1:, k], jdev[:-1, k])[0, 1]) for k in (0, 1)) < 0.15
+
+
+def test_wobble_rests_with_the_pen_so_a_hold_stays_a_dwell() -> None:
+    t, xy = dense()
+    timing = timing_from_keys(KEYS, NEW)
+    sk = perform(t, xy, timing, tcps=TCPS, seed=5, wobble=0.02, lead_in=0.3, lead_out=0.3)
+    p = pen(t, xy, timing, tcps=TCPS)
+    s = sk.t - 0.3
+    held = (s > (NEW[2] - NEW[0]) / TCPS + 0.02) & (s < (NEW[3] - NEW[0]) / TCPS - 0.02)
+    assert held.sum() > 40
+    np.testing.assert_allclose(sk.xy[held], np.broadcast_to(sk.xy[held][0], (held.sum(), 2)), atol=1e-12)
+    for rest in (s < 0.0, s > p.duration):
+        np.testing.assert_allclose(sk.xy[rest], np.broadcast_to(sk.xy[rest][0], (rest.sum(), 2)), atol=1e-12)
+    assert np.abs(sk.xy - p(np.clip(s, 0, p.duration))).max() > 0.005  # but it does wobble while moving
 
 
 def test_lead_in_and_lead_out_rest_the_pen_at_the_ends() -> None:

@@ -13,12 +13,12 @@ from importlib import resources
 from pathlib import Path
 from types import ModuleType
 
-from usdretime.shots import ball
+from usdretime.shots import ball, character, lyrics, walk
 from usdretime.shots._info import ShotInfo
 
 __all__ = ["SHOTS", "ShotInfo", "build", "build_shot", "names", "sketch_path"]
 
-SHOTS: dict[str, ModuleType] = {"ball": ball}
+SHOTS: dict[str, ModuleType] = {"ball": ball, "lyrics": lyrics, "walk": walk, "character": character}
 
 
 def names() -> list[str]:

@@ -30,3 +30,17 @@ class ShotInfo:
         from usdretime.synth import timing_from_keys
 
         return timing_from_keys(self.old_times, self.new_times)
+
+    @classmethod
+    def of(cls, module: Any, file: Path, old: Any, new: Any, group: tuple[str, ...]) -> "ShotInfo":
+        """The info of a shot module (its NAME, TARGET, VIEW and docstring) once built into ``file``."""
+        return cls(
+            name=module.NAME,
+            file=Path(file),
+            target=module.TARGET,
+            view=module.VIEW,
+            group=tuple(group),
+            description=(module.__doc__ or "").strip().splitlines()[0],
+            old_times=tuple(float(t) for t in old),
+            new_times=tuple(float(t) for t in new),
+        )

@@ -6,9 +6,10 @@ from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
-from pxr import Gf, Sdf, Usd, UsdGeom, Vt
+from pxr import Gf, Sdf, Tf, Usd, UsdGeom, Vt
 
 TCPS = 24.0
+INNER_LOOP_WARNING = "inner looping is deprecated"
 
 
 def new_stage(doc: str, *, default_prim: str, start: float, end: float, up: str = "Y") -> Any:
@@ -30,7 +31,12 @@ def new_stage(doc: str, *, default_prim: str, start: float, end: float, up: str 
 def save(stage: Any, path: str | Path) -> Path:
     """Write the stage's root layer to ``path`` (usda), replacing what was there."""
     p = Path(path)
-    if not stage.GetRootLayer().Export(str(p)):
+    with Tf.DiagnosticTrap() as trap:
+        ok = stage.GetRootLayer().Export(str(p))
+        # usd-core 26.11's usda writer asks every spline for its (deprecated) inner-loop parameters and
+        # warns, although our splines have no loops: drop only that warning, re-post any other.
+        trap.EraseMatching(lambda d: INNER_LOOP_WARNING in str(d.commentary))
+    if not ok:
         raise OSError(f"{p}: could not write the shot")
     return p
 

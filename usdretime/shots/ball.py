@@ -11,6 +11,7 @@ shorter than the one before. View ``front``.
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -77,13 +78,4 @@ def build(stage_path: str | Path) -> ShotInfo:
     _usd.cube(stage, "/World/Ground", size=(span + 2.0, 0.1, 1.5), at=(0.5 * span, -0.05, 0.0), color=(0.35, 0.5, 0.35))
     path = _usd.save(stage, stage_path)
     o, n = intended()
-    return ShotInfo(
-        name=NAME,
-        file=path,
-        target=TARGET,
-        view=VIEW,
-        group=(TARGET,),
-        description=__doc__.strip().splitlines()[0],
-        old_times=tuple(o.tolist()),
-        new_times=tuple(n.tolist()),
-    )
+    return ShotInfo.of(sys.modules[__name__], path, o, n, group=(TARGET,))

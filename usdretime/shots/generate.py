@@ -5,7 +5,7 @@
 
 Each shot is built in a temporary folder, its target's motion path is projected into the shot's view,
 and ``usdretime.synth.perform`` traces it at 120 Hz with the shot's ``PERFORMANCE`` (scale, offset,
-tilt, wobble, jitter, seed). Values are rounded (time to 1 µs, position to 1e-5, pressure to 1e-3) so
+tilt, wobble, jitter, seed). Values are rounded (time to 1 µs, position to 1e-6, pressure to 1e-3) so
 the files stay small; the output is byte-for-byte reproducible.
 """
 
@@ -22,7 +22,7 @@ from usdretime.sketch import Sketch, dumps_sketch, make_sketch
 
 RATE = 120.0
 COMMAND = "python -m usdretime.shots.generate"
-DECIMALS = {"t": 6, "xy": 5, "pressure": 3}
+DECIMALS = {"t": 6, "xy": 6, "pressure": 3}
 
 
 def _rounded(sk: Sketch) -> Sketch:
