@@ -61,11 +61,17 @@ def register(sub: argparse._SubParsersAction) -> None:
         "every animated attribute in the group into a new pass layer, plus a root layer "
         "[PASS, SHOT] that composes it. The shot itself is never written.",
     )
-    p.add_argument("shot", metavar="SHOT", help="the USD shot (.usda/.usdc/.usd)")
+    p.add_argument("shot", metavar="SHOT", help="the USD shot (.usda/.usdc/.usd); with --onto, a root layer")
     p.add_argument("--target", required=True, metavar="PRIM", help="the prim whose motion was acted out")
     p.add_argument("--sketch", required=True, metavar="FILE", help="the timing sketch (.json or .csv)")
-    p.add_argument("-o", "--output", required=True, metavar="PASS", help="the pass layer to write")
+    p.add_argument("-o", "--output", metavar="PASS", help="the pass layer to write (required without --onto; with it, default <root name>.pass-NNN.usda beside the root)")
     p.add_argument("--root", metavar="ROOT", help="the root layer to write (default: <shot name>.retimed.usda beside the pass)")
+    p.add_argument(
+        "--onto",
+        action="store_true",
+        help="SHOT is a root made by usdretime: retime its composed result (earlier passes included) and stack the new pass on it as the strongest",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar (it shows only on a terminal, for passes over 100,000 samples)")
     p.add_argument(
         "--group",
         action="append",
@@ -108,10 +114,13 @@ def _default_root(shot: Path, pass_path: Path) -> Path:
 
 
 def cmd_retime(args: argparse.Namespace) -> int:
-    from usdretime.retime import retime
     from usdretime.sketch import read_sketch
     from usdretime.stage import open_stage
 
+    if args.onto:
+        return retime_onto(args)
+    if args.output is None:
+        raise UsageError("retime needs -o PASS (or --onto to stack a pass on an existing root)")
     shot = Path(args.shot)
     out = Path(args.output)
     root = Path(args.root) if args.root else _default_root(shot, out)
@@ -122,7 +131,18 @@ def cmd_retime(args: argparse.Namespace) -> int:
         raise UsageError("the pass (-o) and the root (--root) must be different files")
     sketch = read_sketch(args.sketch)
     stage = open_stage(shot)
-    tp = retime(
+    tp = _retime_from_args(stage, sketch, args)
+    tp.save(out, root=root, shot=shot, force=args.force)
+    report(tp, out, root, as_json=args.json)
+    return 0
+
+
+def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
+    """``retime`` with the options both ``retime`` forms share."""
+    from usdretime.layers import progress_bar
+    from usdretime.retime import retime
+
+    return retime(
         stage,
         args.target,
         sketch,
@@ -131,9 +151,28 @@ def cmd_retime(args: argparse.Namespace) -> int:
         match=args.match,
         threshold=args.threshold,
         fit=args.fit,
+        progress=progress_bar("retime", quiet=args.quiet),
     )
-    tp.save(out, root=root, shot=shot, force=args.force)
+
+
+def retime_onto(args: argparse.Namespace) -> int:
+    """``retime ROOT --onto``: a pass computed from the composed root, stacked as its strongest."""
+    from usdretime import stack
+    from usdretime.sketch import read_sketch
+    from usdretime.stage import open_stage
+
+    if args.root:
+        raise UsageError("--root has no meaning with --onto: the new pass is stacked on ROOT itself")
+    root = Path(args.shot)
+    st = stack.load(root)
+    out = Path(args.output) if args.output else stack.default_pass_path(st)
+    sketch = read_sketch(args.sketch)
+    stage = open_stage(root)
+    tp = _retime_from_args(stage, sketch, args)
+    entry = stack.add(root, tp, out, force=args.force)
     report(tp, out, root, as_json=args.json)
+    if not args.json:
+        print(f"stacked as pass {entry.number} (strongest) on {root}")
     return 0
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Sequence
 
-from usdretime.errors import InputError
+from usdretime.errors import InputError, UsageError
 from usdretime.motion import is_animated
 from usdretime.stage import get_prim
 
@@ -30,7 +30,10 @@ class GroupAttributes:
     sampled: tuple[Any, ...]  # Usd.Attribute with time samples
     splined: tuple[Any, ...]  # Usd.Attribute holding a Ts spline
     skipped: tuple[Skipped, ...]
+    samples: int = 0  # time samples to write (knots not counted)
 
+
+INSTANCE_CHOICES = ("skip",)
 
 def animated_ancestors(target: Any) -> list[Any]:
     """The target's ancestors (nearest first) whose own transform varies in time."""
@@ -74,34 +77,65 @@ def normalize_roots(stage: Any, roots: Sequence[str]) -> tuple[str, ...]:
     return tuple(kept)
 
 
-def collect(stage: Any, roots: Sequence[str]) -> GroupAttributes:
-    """Every attribute with time samples or a spline under ``roots``; instance proxies are reported."""
+def _blocked_samples(attr: Any) -> bool:
+    """Whether a value block in a stronger layer hides time samples authored below it."""
+    info = attr.GetResolveInfo()
+    return info.ValueIsBlocked() and any(spec.HasInfo("timeSamples") for spec in attr.GetPropertyStack())
+
+
+def collect(stage: Any, roots: Sequence[str], *, instances: str = "skip") -> GroupAttributes:
+    """Every attribute with time samples or a spline under ``roots``; what cannot take an over
+    (inside instances, connected, blocked) is reported in ``skipped``, never dropped silently.
+    """
     from pxr import Usd
 
+    if instances not in INSTANCE_CHOICES:
+        raise UsageError(f"--instances {instances!r}: choose one of {', '.join(INSTANCE_CHOICES)}")
     roots_t = normalize_roots(stage, roots)
     sampled: list[Any] = []
     splined: list[Any] = []
     skipped: list[Skipped] = []
+    total = 0
     predicate = Usd.TraverseInstanceProxies(Usd.PrimAllPrimsPredicate)
     for r in roots_t:
         for prim in Usd.PrimRange(stage.GetPrimAtPath(r), predicate):
             proxy = prim.IsInstanceProxy()
             for attr in prim.GetAttributes():
+                n = 0
                 if attr.HasSpline():
                     target = splined
-                elif attr.GetNumTimeSamples() > 0:
-                    target = sampled
                 else:
-                    continue
+                    n = attr.GetNumTimeSamples()
+                    if n == 0:
+                        if _blocked_samples(attr):
+                            skipped.append(Skipped(str(attr.GetPath()), "blocked: a stronger layer blocks its value, so its time samples do not show"))
+                        continue
+                    target = sampled
                 if proxy:
-                    skipped.append(
-                        Skipped(str(attr.GetPath()), "inside an instance (instance proxies cannot take an over)")
-                    )
+                    skipped.append(Skipped(str(attr.GetPath()), _proxy_reason(prim)))
+                    continue
+                if attr.HasAuthoredConnections():
+                    srcs = ", ".join(str(p) for p in attr.GetConnections()) or "a source"
+                    skipped.append(Skipped(str(attr.GetPath()), f"connected to {srcs}: its value comes from there; retime the source"))
                     continue
                 target.append(attr)
+                total += n
     if not sampled and not splined:
+        why = f" ({len(skipped)} animated attribute(s) cannot take an over: {skipped[0].path} — {skipped[0].reason})" if skipped else ""
         raise InputError(
-            f"group {', '.join(roots_t)}: nothing in it is animated (no time samples or splines); "
+            f"group {', '.join(roots_t)}: nothing in it can be retimed (no time samples or splines){why}; "
             "choose a --group that holds the animation"
         )
-    return GroupAttributes(roots_t, tuple(sampled), tuple(splined), tuple(skipped))
+    return GroupAttributes(roots_t, tuple(sampled), tuple(splined), tuple(skipped), total)
+
+
+def _proxy_reason(prim: Any) -> str:
+    """Why an instance proxy is skipped, naming its instance and prototype."""
+    inst = prim
+    while inst and not inst.IsInstance():
+        inst = inst.GetParent()
+    where = f" of {inst.GetPath()}" if inst else ""
+    return (
+        f"inside instance{where} (instance proxies cannot take an over); its prototype is shared by every "
+        "instance — make the instance editable (instanceable = false) to retime it on its own"
+    )

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Callable, Iterable, Mapping
 
 import numpy as np
 
@@ -21,8 +21,8 @@ from usdretime.warp import TimeWarp
 RECORD_KEY = "usdretime"
 
 
-def read_samples(attr: Any) -> tuple[list[float], list[Any]]:
-    """An attribute's composed time samples and their values (value blocks as ``Sdf.ValueBlock``)."""
+def composed_samples(attr: Any) -> tuple[list[float], list[Any]]:
+    """An attribute's composed time samples and values through ``attr.Get`` (value clips need this)."""
     from pxr import Sdf
 
     times = attr.GetTimeSamples()
@@ -31,6 +31,41 @@ def read_samples(attr: Any) -> tuple[list[float], list[Any]]:
         v = attr.Get(t)
         values.append(Sdf.ValueBlock() if v is None else v)
     return list(times), values
+
+
+def sample_source(attr: Any) -> tuple[Any, Any] | None:
+    """The one spec whose ``timeSamples`` the attribute's value resolves to, and its layer offset to
+    the stage; None when the samples do not come from one spec (value clips) or no samples win."""
+    from pxr import Usd
+
+    if attr.GetResolveInfo().GetSource() != Usd.ResolveInfoSourceTimeSamples:
+        return None
+    # Value resolution takes the strongest spec holding time samples once the source is known to be
+    # samples (a stronger default or block would have made the source Default/None).
+    for spec, offset in attr.GetPropertyStackWithLayerOffsets():
+        if spec.HasInfo("timeSamples"):
+            return spec, offset
+    return None
+
+
+def read_samples(attr: Any) -> tuple[list[float], list[Any]]:
+    """An attribute's composed time samples (stage time) and values, read fast where possible.
+
+    Where the samples come from one spec they are read with one ``GetInfo('timeSamples')`` and the
+    spec's layer offset (references, payloads, sublayer offsets and timeCodesPerSecond scaling) is
+    applied here, as composition would; value clips fall back to composed ``attr.Get`` reads.
+    """
+    src = sample_source(attr)
+    if src is None:
+        return composed_samples(attr)
+    spec, offset = src
+    samples = spec.GetInfo("timeSamples")
+    times = sorted(samples)
+    values = [samples[t] for t in times]
+    if not offset.IsIdentity():
+        scale, shift = offset.scale, offset.offset
+        times = [t * scale + shift for t in times]
+    return times, values
 
 
 def _attr_spec(layer: Any, attr: Any) -> Any:
@@ -44,25 +79,57 @@ def _attr_spec(layer: Any, attr: Any) -> Any:
     return Sdf.AttributeSpec(prim_spec, attr.GetName(), attr.GetTypeName(), attr.GetVariability())
 
 
-def write_warped(layer: Any, sampled: Iterable[Any], splined: Iterable[Any], warp: TimeWarp) -> tuple[int, int]:
-    """Write every attribute's samples (and splines) at warped times into ``layer``; (attrs, samples)."""
+Progress = Callable[[int], None]
+
+
+def write_warped(
+    layer: Any,
+    sampled: Iterable[Any],
+    splined: Iterable[Any],
+    warp: TimeWarp,
+    *,
+    progress: Progress | None = None,
+) -> tuple[int, int]:
+    """Write every attribute's samples (and splines) at warped times into ``layer``; (attrs, samples).
+
+    One ``Sdf.ChangeBlock`` around all writes, one read per attribute, then a bare
+    ``Sdf.Layer.SetTimeSample`` loop (``attrSpec.SetInfo('timeSamples', …)`` does not work from
+    Python). Attributes are streamed one at a time so only one attribute's values are held.
+    ``progress(n)`` is called with the number of samples written since the last call.
+    """
     from pxr import Sdf
 
-    reads = [(attr, *read_samples(attr)) for attr in sampled]
+    old, new = warp.old, warp.new
     splines = [(attr, warp_spline(attr.GetSpline(), warp, str(attr.GetPath()))) for attr in splined]
-    count = 0
+    count = n_attrs = 0
+    set_sample = layer.SetTimeSample
     with Sdf.ChangeBlock():
-        for attr, times, values in reads:
+        for attr in sampled:
+            times, values = read_samples(attr)
             _attr_spec(layer, attr)
             path = attr.GetPath()
-            new_times = np.asarray(warp(np.asarray(times, dtype=np.float64))).tolist()
+            new_times = _apply_warp(old, new, times)
             for t, v in zip(new_times, values):
-                layer.SetTimeSample(path, t, v)
+                set_sample(path, t, v)
             count += len(times)
+            n_attrs += 1
+            if progress is not None:
+                progress(len(times))
         for attr, spline in splines:
             _attr_spec(layer, attr).SetSpline(spline)
             count += len(spline.GetKnots().keys())
-    return len(reads) + len(splines), count
+            n_attrs += 1
+    return n_attrs, count
+
+
+def _apply_warp(old: np.ndarray, new: np.ndarray, times: list[float]) -> list[float]:
+    """``TimeWarp.__call__`` inlined for the hot loop (one np.interp, no wrapper), as plain floats."""
+    tt = np.asarray(times, dtype=np.float64)
+    out = np.interp(tt, old, new)
+    if tt.size and (tt[0] < old[0] or tt[-1] > old[-1]):
+        out = np.where(tt < old[0], tt + (new[0] - old[0]), out)
+        out = np.where(tt > old[-1], tt + (new[-1] - old[-1]), out)
+    return out.tolist()
 
 
 def to_vt(value: Any) -> Any:
@@ -153,3 +220,35 @@ def new_root_layer(meta: Mapping[str, Any], sublayers: list[str], start: float, 
     root.startTimeCode = float(start)
     root.endTimeCode = float(end)
     return root
+
+
+PROGRESS_MIN = 100_000  # samples: smaller passes finish before a bar is worth drawing
+
+
+def progress_bar(label: str = "writing", *, quiet: bool = False, stream: Any = None, minimum: int = PROGRESS_MIN) -> Callable[[int], Progress | None]:
+    """A factory ``(total) -> tick or None`` drawing a bar on stderr for passes over ``minimum``
+    samples; None when ``quiet``, the pass is small, or the stream is not a terminal."""
+    import sys
+
+    out = stream if stream is not None else sys.stderr
+
+    def start(total: int) -> Progress | None:
+        if quiet or total <= minimum or not (hasattr(out, "isatty") and out.isatty()):
+            return None
+        state = {"done": 0, "shown": -1}
+
+        def tick(n: int) -> None:
+            state["done"] += n
+            pct = min(100, int(100 * state["done"] / total))
+            if pct == state["shown"]:
+                return
+            state["shown"] = pct
+            bar = "#" * (pct // 4) + "." * (25 - pct // 4)
+            out.write(f"\r{label} [{bar}] {pct:3d}%  {state['done']:,}/{total:,} samples")
+            if state["done"] >= total:
+                out.write("\n")
+            out.flush()
+
+        return tick
+
+    return start

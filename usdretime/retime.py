@@ -156,7 +156,7 @@ class TimingPass:
         force: bool = False,
     ) -> tuple[Path, Path | None]:
         """Write the pass to ``path`` and, if ``root`` is given, a root layer ``[pass, shot]`` beside it."""
-        from usdretime.layers import check_writable, export_layer, new_root_layer, relative_asset_path
+        from usdretime.layers import check_writable, export_layer
 
         pass_path = Path(path)
         shot_path = Path(shot or self.shot) if (shot or self.shot) else None
@@ -167,11 +167,12 @@ class TimingPass:
             if shot_path is None:
                 raise UsageError("a root layer needs the shot's file: pass shot=...")
             check_writable(root_path, force, protected + [pass_path])
-        export_layer(self.layer, pass_path)
-        if root_path is not None:
-            anchor = root_path.parent
-            subs = [relative_asset_path(pass_path, anchor), relative_asset_path(shot_path, anchor)]
-            export_layer(new_root_layer(self.meta, subs, self.start, self.end), root_path)
+        if root_path is not None:  # the root is a stack (usdretime.stack) whose pass 1 is this one
+            from usdretime import stack
+
+            stack.start(root_path, shot_path, self, pass_path, force=force)
+        else:
+            export_layer(self.layer, pass_path)
         return pass_path, root_path
 
 
@@ -195,8 +196,14 @@ def retime(
     threshold: float = DEFAULT_THRESHOLD,
     fit: bool = False,
     correspondence: Correspondence | None = None,
+    instances: str = "skip",
+    progress: Any = None,
 ) -> TimingPass:
     """Retime ``target``'s group on ``stage`` from ``sketch``; returns the pass, not yet saved.
+
+    ``instances`` says what to do with prims inside instances (``skip``: they are listed in
+    ``skipped``); ``progress(total)`` is called with the number of samples to write and returns
+    a ``(n) -> None`` to call as they are written (or None).
 
     ``view`` defaults to the sketch's own view, then ``front``. ``group`` defaults to the subtree
     of the target's highest animated ancestor.
@@ -219,7 +226,7 @@ def retime(
     warnings.extend(timing.warnings)
     roots = list(group) if group else default_group(stage, path.prim)
     warnings.extend(group_warnings(stage, path.prim, roots))
-    attrs = collect(stage, roots)
+    attrs = collect(stage, roots, instances=instances)
     meta = shot_metadata(stage)
     start = float(timing.warp(stage.GetStartTimeCode()))
     end = float(timing.warp(stage.GetEndTimeCode()))
@@ -241,7 +248,8 @@ def retime(
         "sketch": _sketch_record(sketch),
     }
     layer = new_pass_layer(meta, record)
-    n_attrs, n_samples = write_warped(layer, attrs.sampled, attrs.splined, timing.warp)
+    tick = progress(attrs.samples) if progress is not None else None
+    n_attrs, n_samples = write_warped(layer, attrs.sampled, attrs.splined, timing.warp, progress=tick)
     for s in attrs.skipped:
         warnings.append(f"{s.path}: not retimed — {s.reason}")
     return TimingPass(

@@ -27,7 +27,7 @@ def warp_spline(spline: Any, warp: TimeWarp, where: str = "spline") -> Any:
     """A new spline whose value at ``warp(t)`` equals ``spline``'s value at ``t`` for every t."""
     from pxr import Ts
 
-    if spline.IsEmpty():
+    if spline.IsEmpty() or warp.is_identity(0.0):
         return Ts.Spline(spline)
     if spline.HasExtrapolatingLoops():
         raise InputError(

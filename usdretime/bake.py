@@ -1,0 +1,73 @@
+"""Baking a root's live stack into one layer for hand-off, or flattening the whole stage.
+
+``bake`` writes, for every attribute any live pass covers, its composed samples (or spline) as
+they are in the root now: that one layer over the user's shot gives the same values at the same
+times as the root. ``flatten`` writes ``Usd.Stage.Flatten()`` of the root instead: everything.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from usdretime.errors import InputError, UsageError
+
+
+@dataclass(frozen=True)
+class BakeResult:
+    """What a bake wrote: the file, the passes it carries, how much."""
+
+    path: Path
+    passes: tuple[int, ...]
+    attributes: int
+    samples: int
+    flattened: bool
+
+
+def bake(root: str | os.PathLike[str], out: str | os.PathLike[str], *, flatten: bool = False, force: bool = False, progress=None) -> BakeResult:
+    """Write the root's resulting timing to ``out`` (one layer over the shot, or a flattened stage)."""
+    from usdretime import stack
+    from usdretime.layers import RECORD_KEY, check_writable, new_pass_layer, to_vt, write_warped
+    from usdretime.stage import open_stage, shot_metadata
+    from usdretime.warp import TimeWarp
+
+    r, o = Path(root), Path(out)
+    if o.suffix.lower() not in stack.USD_SUFFIXES:
+        raise UsageError(f"{o}: the bake must end in .usda, .usdc or .usd")
+    st = stack.load(r)
+    protected = [st.root] + [stack._resolve(st.root, u) for u in st.user_layers] + [p.path for p in st.passes]
+    check_writable(o, force, protected)
+    live = st.live()
+    stage = open_stage(r)
+    numbers = tuple(p.number for p in live)
+    if flatten:
+        layer = stage.Flatten()
+        data = dict(layer.customLayerData)
+        data[RECORD_KEY] = to_vt({"kind": "flatten", "version": 1, "root": str(r), "passes": list(numbers)})
+        layer.customLayerData = data
+        stack.write_layer(layer, o)
+        return BakeResult(o, numbers, 0, 0, True)
+    if not live:
+        raise InputError(f"{r}: no live passes to bake (all are muted or removed); the shot alone is its own timing")
+    paths = sorted(set().union(*(stack._pass_attributes(p.path) for p in live)))
+    attrs = [stage.GetAttributeAtPath(p) for p in paths]
+    attrs = [a for a in attrs if a and a.IsValid()]
+    splined = [a for a in attrs if a.HasSpline()]
+    sampled = [a for a in attrs if not a.HasSpline() and a.GetNumTimeSamples() > 0]
+    record = {
+        "kind": "bake",
+        "version": 1,
+        "root": str(r),
+        "passes": list(numbers),
+        "shot": list(st.user_layers),
+        "range": {"new": [stage.GetStartTimeCode(), stage.GetEndTimeCode()]},
+    }
+    layer = new_pass_layer(shot_metadata(stage), record)
+    layer.startTimeCode = stage.GetStartTimeCode()
+    layer.endTimeCode = stage.GetEndTimeCode()
+    total = sum(a.GetNumTimeSamples() for a in sampled)
+    tick = progress(total) if progress is not None else None
+    n_attrs, n_samples = write_warped(layer, sampled, splined, TimeWarp.identity(), progress=tick)
+    stack.write_layer(layer, o)
+    return BakeResult(o, numbers, n_attrs, n_samples, False)

@@ -1,0 +1,500 @@
+"""The root layer that stacks timing passes over the user's shot: a small plain-data model.
+
+A *root* is a layer of the tool's own whose ``subLayers`` are ``[newest live pass, …, first live
+pass, the user's layers…]``. Passes are numbered 1, 2, 3… in the order they were made (1 = oldest)
+and keep their number for life. The root's ``customLayerData["usdretime"]`` records every pass::
+
+    {"kind": "stack", "version": 1, "next": 4, "range": [shot start, shot end],
+     "passes": [{"number": 1, "file": "./shot.pass-001.usda", "muted": False}, ...]}
+
+A mute takes the pass out of ``subLayers`` (so any USD tool that opens the root honours it; a
+``Usd.Stage.MuteLayer`` would last one open stage only) and keeps it in the record; unmute puts it
+back in its place (passes stay ordered by number). The root's start/end is the hull of the live
+passes' retimed ranges, or the shot's own range when none is live.
+
+USD time samples do not merge across layers: the strongest layer with samples for an attribute
+wins whole. So each pass holds the full resulting timing of what it covers, and a later pass
+*shadows* an earlier live one on the attributes both cover (reported per group).
+
+API for tools (the CLI, the viewer) — every call takes the root's path and reads it fresh:
+
+    st = stack.load(root)                 # Stack: .passes (PassEntry, oldest first), .live()
+    for p in stack.describe(st): ...      # PassInfo: number, muted, target, group, shadows, ...
+    stack.add(root, timing_pass)          # save a pass (default <root>.pass-NNN.usda) as strongest
+    stack.mute(root, 3); stack.unmute(root, 3)
+    stack.remove(root, 3, delete=False)   # out of the root; the file stays unless delete
+    stack.undo(root)                      # remove the newest pass (its file stays unless delete)
+    stack.create(root, shot, meta, (s, e))  # a new, empty root over the user's shot
+
+Writes go through :func:`write_layer` only, pass first and root second, so the root never names
+a missing pass; nothing but the tool's own root and new pass files is ever written.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+from usdretime.errors import InputError, ShotError, UsageError, WriteError
+
+KIND = "stack"
+VERSION = 1
+USD_SUFFIXES = (".usda", ".usdc", ".usd")
+
+
+@dataclass(frozen=True)
+class PassEntry:
+    """One pass as the root records it: its number, its asset path in the root, whether muted."""
+
+    number: int
+    file: str  # asset path as written in the root (relative to it)
+    path: Path  # the file on disk
+    muted: bool = False
+
+
+@dataclass(frozen=True)
+class Stack:
+    """A root layer's state: its passes (oldest first) and the user's own layers beneath them."""
+
+    root: Path
+    passes: tuple[PassEntry, ...]
+    user_layers: tuple[str, ...]  # the root's sublayers that are not passes, in their order
+    user_offsets: tuple[Any, ...]  # their Sdf.LayerOffsets
+    next_number: int
+    shot_range: tuple[float, float]
+
+    def live(self) -> tuple[PassEntry, ...]:
+        """The passes that compose (not muted), oldest first."""
+        return tuple(p for p in self.passes if not p.muted)
+
+    def get(self, number: int) -> PassEntry:
+        """The pass numbered ``number``, or a clear error naming the ones there are."""
+        for p in self.passes:
+            if p.number == number:
+                return p
+        have = ", ".join(str(p.number) for p in self.passes) or "none"
+        raise InputError(f"{self.root}: no pass {number} in this root (passes: {have}); see 'usdretime passes {self.root}'")
+
+    def sublayers(self) -> list[str]:
+        """``subLayers`` as the root must hold them: live passes newest first, then the user's layers."""
+        return [p.file for p in sorted(self.live(), key=lambda p: -p.number)] + list(self.user_layers)
+
+
+@dataclass(frozen=True)
+class Shadow:
+    """Pass ``number`` is shadowed on ``groups`` (``attributes`` of them) by a later live pass."""
+
+    number: int
+    groups: tuple[str, ...]
+    attributes: int
+
+
+@dataclass(frozen=True)
+class PassInfo:
+    """What made a pass (read from its own ``customLayerData``) and how it sits in the stack."""
+
+    number: int
+    file: str
+    path: Path
+    muted: bool
+    exists: bool
+    target: str = ""
+    group: tuple[str, ...] = ()
+    view: Any = None
+    method: str = ""
+    created: str = ""
+    keys: int = 0
+    moved: int = 0
+    old_range: tuple[float, float] | None = None
+    new_range: tuple[float, float] | None = None
+    attributes: frozenset[str] = field(default_factory=frozenset)
+    shadows: tuple[Shadow, ...] = ()  # earlier live passes this one hides, per group
+    shadowed_by: tuple[int, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "number": self.number,
+            "file": self.file,
+            "muted": self.muted,
+            "exists": self.exists,
+            "target": self.target,
+            "group": list(self.group),
+            "view": self.view,
+            "method": self.method,
+            "created": self.created,
+            "keys": self.keys,
+            "moved": self.moved,
+            "old_range": list(self.old_range) if self.old_range else None,
+            "new_range": list(self.new_range) if self.new_range else None,
+            "attributes": len(self.attributes),
+            "shadows": [{"pass": s.number, "groups": list(s.groups), "attributes": s.attributes} for s in self.shadows],
+            "shadowed_by": list(self.shadowed_by),
+        }
+
+
+# ---------------------------------------------------------------------------------------- reading
+
+
+def _record(layer: Any) -> dict[str, Any] | None:
+    from usdretime.layers import RECORD_KEY, from_vt
+
+    data = layer.customLayerData.get(RECORD_KEY)
+    return from_vt(data) if data is not None else None
+
+
+def pass_record(path: Path) -> dict[str, Any] | None:
+    """The record a pass file carries (what made it), or None when it is not a usdretime pass."""
+    from pxr import Sdf, Tf
+
+    try:
+        layer = Sdf.Layer.FindOrOpen(str(path))
+    except Tf.ErrorException:
+        return None
+    if layer is None:
+        return None
+    rec = _record(layer)
+    return rec if rec and "warp" in rec else None
+
+
+def _resolve(root: Path, asset: str) -> Path:
+    return (root.parent / asset).resolve() if not os.path.isabs(asset) else Path(asset)
+
+
+def _open_root(root: Path) -> Any:
+    from pxr import Sdf, Tf
+
+    if not root.exists():
+        raise ShotError(f"{root}: no such root layer")
+    try:
+        layer = Sdf.Layer.OpenAsAnonymous(str(root))
+    except Tf.ErrorException:
+        layer = None
+    if layer is None:
+        raise ShotError(f"{root}: not a readable USD layer")
+    return layer
+
+
+def _shot_range_of(root: Path, user_layers: Sequence[str]) -> tuple[float, float]:
+    from pxr import Sdf
+
+    for asset in user_layers:
+        layer = Sdf.Layer.FindOrOpen(str(_resolve(root, asset)))
+        if layer is not None and layer.HasStartTimeCode():
+            return float(layer.startTimeCode), float(layer.endTimeCode)
+    return 0.0, 0.0
+
+
+def _from_layer(root: Path, layer: Any) -> Stack:
+    subs = list(layer.subLayerPaths)
+    offsets = list(layer.subLayerOffsets)
+    rec = _record(layer)
+    if rec and rec.get("kind") == KIND:
+        passes = tuple(
+            PassEntry(int(p["number"]), str(p["file"]), _resolve(root, str(p["file"])), bool(p.get("muted", False)))
+            for p in rec.get("passes", [])
+        )
+        files = {p.file for p in passes}
+        users = [(s, o) for s, o in zip(subs, offsets) if s not in files]
+        nxt = int(rec.get("next", max([p.number for p in passes], default=0) + 1))
+        rng = rec.get("range")
+        shot_range = (float(rng[0]), float(rng[1])) if rng else _shot_range_of(root, [s for s, _ in users])
+    else:
+        # A root written before roots kept a record: its pass sublayers, weakest first, are 1, 2, ...
+        found = [(s, o) for s, o in zip(subs, offsets) if pass_record(_resolve(root, s)) is not None]
+        if not found:
+            raise ShotError(
+                f"{root}: not a usdretime root (it stacks no timing passes); make one with "
+                f"'usdretime retime SHOT -o PASS --root {root.name}'"
+            )
+        names = {s for s, _ in found}
+        users = [(s, o) for s, o in zip(subs, offsets) if s not in names]
+        passes = tuple(PassEntry(i + 1, s, _resolve(root, s)) for i, (s, _) in enumerate(reversed(found)))
+        nxt = len(passes) + 1
+        shot_range = _shot_range_of(root, [s for s, _ in users])
+    if not users:
+        raise ShotError(f"{root}: the root stacks passes over nothing (no shot layer among its sublayers)")
+    return Stack(
+        root=root,
+        passes=tuple(sorted(passes, key=lambda p: p.number)),
+        user_layers=tuple(s for s, _ in users),
+        user_offsets=tuple(o for _, o in users),
+        next_number=nxt,
+        shot_range=shot_range,
+    )
+
+
+def load(root: str | os.PathLike[str]) -> Stack:
+    """Read the root at ``root`` (fresh from disk) into a :class:`Stack`."""
+    r = Path(root)
+    return _from_layer(r, _open_root(r))
+
+
+def is_root(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` is a usdretime root layer."""
+    try:
+        load(path)
+    except ShotError:
+        return False
+    return True
+
+
+def _pass_attributes(path: Path) -> frozenset[str]:
+    """Every attribute path in a pass layer that holds time samples or a spline."""
+    from pxr import Sdf
+
+    layer = Sdf.Layer.FindOrOpen(str(path))
+    out: set[str] = set()
+
+    def visit(p: Any) -> None:
+        if p.IsPropertyPath():
+            spec = layer.GetAttributeAtPath(p)
+            if spec and (spec.HasInfo("timeSamples") or spec.HasInfo("spline")):
+                out.add(str(p))
+
+    layer.Traverse(Sdf.Path.absoluteRootPath, visit)
+    return frozenset(out)
+
+
+def _under(path: str, roots: Iterable[str]) -> list[str]:
+    prim = path.split(".", 1)[0]
+    return [r for r in roots if prim == r or prim.startswith(r.rstrip("/") + "/")]
+
+
+def describe(st: Stack) -> tuple[PassInfo, ...]:
+    """Every pass with what made it and which earlier live passes it shadows, oldest first."""
+    infos: list[PassInfo] = []
+    for p in st.passes:
+        exists = p.path.exists()
+        rec = pass_record(p.path) if exists else None
+        if rec is None:
+            infos.append(PassInfo(p.number, p.file, p.path, p.muted, exists))
+            continue
+        keys = rec.get("keys", {})
+        rng = rec.get("range", {})
+        infos.append(
+            PassInfo(
+                number=p.number,
+                file=p.file,
+                path=p.path,
+                muted=p.muted,
+                exists=True,
+                target=str(rec.get("target", "")),
+                group=tuple(rec.get("group", [])),
+                view=rec.get("view"),
+                method=str(rec.get("method", "")),
+                created=str(rec.get("created", "")),
+                keys=len(keys.get("old", [])),
+                moved=int(keys.get("moved", 0)),
+                old_range=tuple(rng["old"]) if "old" in rng else None,
+                new_range=tuple(rng["new"]) if "new" in rng else None,
+                attributes=_pass_attributes(p.path),
+            )
+        )
+    live = [i for i in infos if not i.muted and i.exists]
+    shadows: dict[int, list[Shadow]] = {}
+    by: dict[int, list[int]] = {}
+    for later in live:
+        for earlier in live:
+            if earlier.number >= later.number:
+                continue
+            both = later.attributes & earlier.attributes
+            if not both:
+                continue
+            groups = sorted({g for a in both for g in _under(a, earlier.group)}) or sorted(earlier.group)
+            shadows.setdefault(later.number, []).append(Shadow(earlier.number, tuple(groups), len(both)))
+            by.setdefault(earlier.number, []).append(later.number)
+    return tuple(replace(i, shadows=tuple(shadows.get(i.number, ())), shadowed_by=tuple(by.get(i.number, ()))) for i in infos)
+
+
+# ---------------------------------------------------------------------------------------- writing
+
+
+def write_layer(layer: Any, path: Path) -> None:
+    """The one way this module writes a file: export ``layer`` to ``path``, then refresh any copy of
+    that file a stage in this process holds (the viewer sees the change). A later locking pass
+    wraps this function."""
+    from pxr import Sdf
+
+    from usdretime.layers import export_layer
+
+    export_layer(layer, path)
+    cached = Sdf.Layer.Find(str(path))
+    if cached is not None and cached is not layer:
+        cached.Reload(force=True)
+
+
+def _live_range(st: Stack) -> tuple[float, float]:
+    ranges = []
+    for p in st.live():
+        rec = pass_record(p.path)
+        if rec and "new" in rec.get("range", {}):
+            ranges.append(tuple(rec["range"]["new"]))
+    if not ranges:
+        return st.shot_range
+    return min(r[0] for r in ranges), max(r[1] for r in ranges)
+
+
+def _root_layer(st: Stack, base: Any) -> Any:
+    """``base`` (the root as read, or a new layer) with the stack's sublayers, record and range."""
+    from pxr import Sdf
+
+    from usdretime.layers import RECORD_KEY, to_vt
+
+    missing = [p for p in st.live() if not p.path.exists()]
+    if missing:  # the root must never name a missing pass
+        m = missing[0]
+        raise InputError(f"{st.root}: pass {m.number}'s file {m.path} is missing; restore it, or 'remove {m.number}'")
+    offsets = {s: o for s, o in zip(st.user_layers, st.user_offsets)}
+    subs = st.sublayers()
+    base.subLayerPaths = subs
+    for i, s in enumerate(subs):
+        base.subLayerOffsets[i] = offsets.get(s, Sdf.LayerOffset())
+    start, end = _live_range(st)
+    base.startTimeCode = float(start)
+    base.endTimeCode = float(end)
+    data = dict(base.customLayerData)
+    data[RECORD_KEY] = to_vt(
+        {
+            "kind": KIND,
+            "version": VERSION,
+            "next": st.next_number,
+            "range": list(st.shot_range),
+            "passes": [{"number": p.number, "file": p.file, "muted": p.muted} for p in st.passes],
+        }
+    )
+    base.customLayerData = data
+    return base
+
+
+def _save(st: Stack, base: Any | None = None) -> Stack:
+    layer = base if base is not None else _open_root(st.root)
+    write_layer(_root_layer(st, layer), st.root)
+    return st
+
+
+def _new_stack(root: Path, shot: Path, shot_range: tuple[float, float]) -> Stack:
+    from pxr import Sdf
+
+    from usdretime.layers import relative_asset_path
+
+    rng = (float(shot_range[0]), float(shot_range[1]))
+    return Stack(root, (), (relative_asset_path(shot, root.parent),), (Sdf.LayerOffset(),), 1, rng)
+
+
+def create(
+    root: str | os.PathLike[str],
+    shot: str | os.PathLike[str],
+    meta: Mapping[str, Any],
+    shot_range: tuple[float, float],
+    *,
+    force: bool = False,
+) -> Stack:
+    """Write a new root with no passes over the user's ``shot`` (never written itself)."""
+    from usdretime.layers import check_writable, new_root_layer
+
+    r, s = Path(root), Path(shot)
+    check_writable(r, force, [s])
+    return _save(_new_stack(r, s, shot_range), new_root_layer(meta, [], *shot_range))
+
+
+def default_pass_path(st: Stack, number: int | None = None) -> Path:
+    """``<root name>.pass-NNN.usda`` beside the root, NNN being the pass's number."""
+    n = st.next_number if number is None else number
+    return st.root.parent / f"{st.root.stem}.pass-{n:03d}.usda"
+
+
+def _push(st: Stack, tp: Any, p: Path, force: bool, base: Any | None = None) -> PassEntry:
+    """Write ``tp``'s layer to ``p`` and then the root ``st`` with it as the strongest pass."""
+    from usdretime.layers import RECORD_KEY, check_writable, relative_asset_path, to_vt
+
+    if p.suffix.lower() not in USD_SUFFIXES:
+        raise UsageError(f"{p}: a pass must end in .usda, .usdc or .usd")
+    if p.resolve() == st.root.resolve():
+        raise UsageError(f"{p}: the pass and the root must be different files")
+    protected = [_resolve(st.root, u) for u in st.user_layers] + [e.path for e in st.passes]
+    check_writable(p, force, protected)
+    number = st.next_number
+    data = dict(tp.layer.customLayerData)
+    rec = dict(tp.record)
+    rec["stack"] = {"number": number, "onto": [e.number for e in st.live()]}
+    data[RECORD_KEY] = to_vt(rec)
+    tp.layer.customLayerData = data
+    write_layer(tp.layer, p)  # the pass first: the root never names a missing file
+    entry = PassEntry(number, relative_asset_path(p, st.root.parent), p.resolve())
+    _save(replace(st, passes=st.passes + (entry,), next_number=number + 1), base)
+    return entry
+
+
+def start(
+    root: str | os.PathLike[str],
+    shot: str | os.PathLike[str],
+    tp: Any,
+    path: str | os.PathLike[str],
+    *,
+    force: bool = False,
+) -> PassEntry:
+    """A new root over ``shot`` whose first pass is ``tp`` saved at ``path``."""
+    from usdretime.layers import check_writable, new_root_layer
+
+    r, s = Path(root), Path(shot)
+    check_writable(r, force, [s, Path(path)])
+    st = _new_stack(r, s, (tp.record["range"]["old"][0], tp.record["range"]["old"][1]))
+    return _push(st, tp, Path(path), force, new_root_layer(tp.meta, [], tp.start, tp.end))
+
+
+def add(
+    root: str | os.PathLike[str],
+    tp: Any,
+    path: str | os.PathLike[str] | None = None,
+    *,
+    force: bool = False,
+) -> PassEntry:
+    """Save timing pass ``tp`` (a ``TimingPass``) and stack it as the root's strongest sublayer."""
+    st = load(root)
+    p = Path(path) if path is not None else default_pass_path(st)
+    return _push(st, tp, p, force)
+
+
+def _set_muted(root: str | os.PathLike[str], number: int, muted: bool) -> tuple[PassEntry, bool]:
+    st = load(root)
+    e = st.get(number)
+    if e.muted == muted:
+        return e, False
+    if not muted and not e.path.exists():
+        raise InputError(f"{st.root}: pass {number}'s file {e.path} is missing; restore it, or 'remove {number}'")
+    new = replace(e, muted=muted)
+    _save(replace(st, passes=tuple(new if p.number == number else p for p in st.passes)))
+    return new, True
+
+
+def mute(root: str | os.PathLike[str], number: int) -> tuple[PassEntry, bool]:
+    """Take pass ``number`` out of the root's sublayers, keeping it recorded; (entry, changed)."""
+    return _set_muted(root, number, True)
+
+
+def unmute(root: str | os.PathLike[str], number: int) -> tuple[PassEntry, bool]:
+    """Put muted pass ``number`` back in its place among the sublayers; (entry, changed)."""
+    return _set_muted(root, number, False)
+
+
+def remove(root: str | os.PathLike[str], number: int, *, delete: bool = False) -> PassEntry:
+    """Take pass ``number`` out of the root (and its record); delete its file only if ``delete``."""
+    st = load(root)
+    e = st.get(number)
+    _save(replace(st, passes=tuple(p for p in st.passes if p.number != number)))
+    if delete and e.path.exists():
+        try:
+            e.path.unlink()
+        except OSError as err:
+            raise WriteError(f"{e.path}: pass {number} is out of the root but its file could not be deleted ({err.strerror})") from None
+    return e
+
+
+def undo(root: str | os.PathLike[str], *, delete: bool = False) -> PassEntry:
+    """Remove the newest pass (the viewer's undo); its file stays unless ``delete``."""
+    st = load(root)
+    if not st.passes:
+        raise InputError(f"{st.root}: no passes to undo")
+    return remove(root, st.passes[-1].number, delete=delete)
