@@ -1,0 +1,134 @@
+"""The viewer's data models, headless on in-memory stages: selection, capture, match and edits, playback, passes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pxr import Usd
+
+from usdretime.devices.samples import PenSample
+from usdretime.sketch import make_sketch
+from usdretime.viewer.models import Capture, Playback, Selection, Session, ShotModel, target_for
+
+
+def one_peak_sketch(n: int = 61, peaks: int = 1) -> object:
+    """A stroke shaped like the test path: up to an apex and down (``peaks`` bumps)."""
+    t = np.linspace(0, 1.5, n)
+    x = np.linspace(0, 2, n)
+    y = np.abs(np.sin(np.pi * peaks * x / 2)) * 2
+    return make_sketch(t, x, y)
+
+
+def test_a_click_on_child_geometry_picks_its_keyed_ancestor(make_peak_stage):
+    stage = make_peak_stage()
+    from pxr import UsdGeom
+
+    UsdGeom.Sphere.Define(stage, "/World/Dot/Geom")
+    assert target_for(stage, "/World/Dot/Geom") == "/World/Dot"
+    assert target_for(stage, "/World/Box") is None  # nothing keyed above the box
+    sel = Selection()
+    assert sel.pick(stage, "/World/Dot/Geom")
+    assert sel.target == "/World/Dot" and sel.group == ("/World/Dot",)
+
+
+def test_a_stroke_becomes_a_sketch_at_pen_up_and_disarms():
+    cap = Capture()
+    assert cap.feed([PenSample(0.0, 1, 1, 1.0, True)]) is None  # not armed: ignored
+    cap.arm()
+    samples = [PenSample(0.01 * i, 10 + i, 20, 0.5, True) for i in range(10)] + [PenSample(0.2, 30, 20, 0.0, False)]
+    assert cap.feed(samples[:5]) is None and cap.in_stroke
+    stroke = cap.feed(samples[5:])
+    assert stroke is not None and len(stroke) == 10 and not cap.armed
+    px, pressure = cap.points()
+    assert px[0].tolist() == [10, 20] and pressure.tolist() == [0.5] * 10
+
+
+def test_a_take_matches_and_previews_without_writing(make_peak_stage):
+    stage = make_peak_stage()
+    before = stage.GetRootLayer().ExportToString()
+    s = Session(ShotModel(stage), target="/World/Dot")
+    rep = s.take(one_peak_sketch())
+    assert rep.result.ok and s.unsaved
+    new = s.timing.new_key_times
+    assert new[0] == 1.0 and np.all(np.diff(new) > 0)
+    # the preview clock runs on the new timeline and reads the stage at the warp's inverse
+    s.playback.scrub(float(new[1]))
+    assert s.playback.stage_time() == pytest.approx(11.0)
+    assert stage.GetRootLayer().ExportToString() == before
+
+
+def test_a_mismatch_says_what_differs_and_editing_fixes_it(make_peak_stage):
+    s = Session(ShotModel(make_peak_stage()), target="/World/Dot", method="peaks")
+    rep = s.take(one_peak_sketch(121, peaks=2))  # two bumps on the sketch, one on the path
+    assert not rep.result.ok
+    assert "feature" in rep.result.error and "remove" in rep.result.advice
+    assert len(rep.result.sketch_features) == len(rep.result.path_features) + 2  # two peaks and the valley between
+    # remove the valley and the second peak from the sketch: now 3 and 3
+    s.match.remove("sketch", 3)
+    s.match.remove("sketch", 2)
+    rep2 = s.rematch()
+    assert rep2.result.ok and rep2.result.edited
+    assert s.timing.method == "edited"
+
+
+def test_adding_a_feature_keeps_order_and_start_end_cannot_be_removed(make_peak_stage):
+    s = Session(ShotModel(make_peak_stage()), target="/World/Dot", method="peaks")
+    s.take(one_peak_sketch())
+    with pytest.raises(Exception, match="cannot be removed"):
+        s.match.remove("path", 0)
+    path_xy, _ = s.match.curves(s.path, s.view(), s.sketch)
+    s.match.add("path", 3, path_xy)
+    idx = [f.index for f in s.match.path_edit]
+    assert idx == sorted(idx) and 3 in idx
+    assert not s.rematch().result.ok  # 4 features on the path, 3 on the sketch
+
+
+def test_playback_loops_on_the_new_range():
+    pb = Playback(tcps=24.0)
+    pb.start, pb.end, pb.time, pb.playing = 1.0, 25.0, 1.0, True
+    pb.advance(1.5)  # 36 frames: once round the 24-frame loop, 12 in
+    assert pb.time == pytest.approx(13.0)
+    pb.loop = False
+    pb.advance(1.0)
+    assert pb.time == 25.0 and not pb.playing
+
+
+def test_saving_writes_a_pass_under_a_root_and_undo_removes_it(tmp_path, make_peak_stage):
+    shot = tmp_path / "shot.usda"
+    stage = make_peak_stage()  # keep the stage alive: its root layer dies with it
+    stage.GetRootLayer().Export(str(shot))
+    s = Session(ShotModel.open(shot), target="/World/Dot")
+    s.take(one_peak_sketch())
+    new = s.timing.new_key_times.copy()
+    p = s.save()
+    assert not s.unsaved and p.exists() and s.passes.root.exists()
+    root = Usd.Stage.Open(str(s.passes.root))
+    attr = root.GetPrimAtPath("/World/Dot").GetAttribute("xformOp:translate")
+    assert np.allclose(attr.GetTimeSamples(), new)
+    assert s.path.key_times.tolist() == pytest.approx(new.tolist())  # the session now shows the root
+    # a second take stacks a second pass on top
+    s.take(one_peak_sketch(61, peaks=1))
+    p2 = s.save()
+    assert [e.number for e in s.passes.entries()] == [1, 2]
+    from pxr import Sdf
+
+    assert Sdf.Layer.FindOrOpen(str(s.passes.root)).subLayerPaths[0].endswith(p2.name)
+    s.undo_last_pass()
+    assert not p2.exists() and [e.number for e in s.passes.entries()] == [1]
+    assert s.path.key_times.tolist() == pytest.approx(new.tolist())
+    assert shot.read_text().count("timeSamples") == 1  # the user's shot is untouched
+
+
+def test_muting_a_pass_in_the_session_shows_the_shot_timing_again(tmp_path, make_peak_stage):
+    shot = tmp_path / "shot.usda"
+    stage = make_peak_stage()
+    stage.GetRootLayer().Export(str(shot))
+    s = Session(ShotModel.open(shot), target="/World/Dot")
+    s.take(one_peak_sketch())
+    new = s.timing.new_key_times.copy()
+    s.save()
+    s.set_muted(1, True)
+    assert s.path.key_times.tolist() == [1.0, 11.0, 21.0]
+    assert s.passes.entries()[0].muted
+    s.set_muted(1, False)
+    assert s.path.key_times.tolist() == pytest.approx(new.tolist())

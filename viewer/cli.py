@@ -1,0 +1,111 @@
+"""The viewer's subcommands: ``view`` (the window) and ``render`` (the same picture offscreen through EGL).
+
+GL, GLFW and imgui are imported only inside the handlers, so ``usdretime --help`` stays light.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from usdretime.errors import UsageError
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not WIDTHxHEIGHT (like 1280x720)") from None
+    if not (16 <= w <= 8192 and 16 <= h <= 8192):
+        raise argparse.ArgumentTypeError(f"{text!r}: width and height must lie between 16 and 8192")
+    return w, h
+
+
+def _pos(text: str) -> tuple[int, int]:
+    try:
+        x, y = (int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not X,Y (like 0,0)") from None
+    return x, y
+
+
+def resolve_shot(shot: str | None, workdir: Path | None = None) -> tuple[Path, Any]:
+    """A shot file, or a built-in shot's name (built into ``workdir`` or a temporary folder); and its ShotInfo."""
+    from usdretime import shots
+
+    name = shot or "ball"
+    p = Path(name)
+    if p.suffix or p.exists() or name not in shots.names():
+        return p, None
+    d = workdir or Path(tempfile.mkdtemp(prefix=f"usdretime-{name}-"))
+    info, _ = shots.build(name, d)
+    return Path(info.file), info
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``view`` and ``render``."""
+    from usdretime.commands import _threshold, _view_arg
+
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--target", metavar="PRIM", help="the prim whose motion is acted out (default: a built-in shot's own target)")
+    common.add_argument("--group", action="append", metavar="PRIM", help="retime everything under this prim (repeatable; default as in retime)")
+    common.add_argument("--view", type=_view_arg, metavar="V", help="front, side, top, a camera prim path or {\"matrix\": [...]} (default: the shot's view, else front)")
+    common.add_argument("--sketch", metavar="FILE", help="a recorded sketch to match (.json or .csv)")
+    common.add_argument("--match", metavar="METHOD", help="matching method (default: the core's default)")
+    common.add_argument("--threshold", type=_threshold, help="peak noise threshold (fraction of each curve's size)")
+    common.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH", help="window or image size (default 1280x720)")
+
+    v = sub.add_parser("view", parents=[common], help="open the viewer: act out the timing, inspect the match, save passes",
+                       description="Open a shot (default: the built-in bouncing ball) in the viewer window. Press ? for the keys.")
+    v.add_argument("shot", nargs="?", metavar="SHOT", help="a USD shot file or a built-in shot name (default: ball)")
+    v.add_argument("--device", default="mouse", metavar="DEV", help="mouse | tablet[:/dev/input/eventN] | serial:PORT[,protocol=P][,baud=N]")
+    v.add_argument("--out", metavar="DIR", help="where passes and the root are written (default: beside the shot)")
+    v.add_argument("--pos", type=_pos, metavar="X,Y", help="window position on the screen (for tests and recordings)")
+    v.add_argument("--arm", action="store_true", help="start with capture armed (the first stroke is a take)")
+    v.add_argument("--save-on-pen-up", metavar="PASS", help="after the first successful take, save it as PASS and quit (for scripted use)")
+    v.add_argument("--frames", type=int, metavar="N", help="quit after N frames (for tests and benchmarks)")
+    v.add_argument("--log", metavar="FILE", help="write one JSON line per event (pen, match, save, frame times) to FILE")
+    v.set_defaults(handler=cmd_view)
+
+    r = sub.add_parser("render", parents=[common], help="draw the viewer's picture offscreen (EGL) into a PNG",
+                       description="Draw the shot, the target's motion path and key dots, and with --sketch the matched "
+                       "features and the new timing, into a PNG without a window.")
+    r.add_argument("shot", metavar="SHOT", help="a USD shot file or a built-in shot name")
+    r.add_argument("--time", type=float, metavar="T", help="show new time T (the stage is read at the warp's inverse; the original is ghosted)")
+    r.add_argument("--chart", action="store_true", help="add the timing chart below the picture")
+    r.add_argument("--timeline", action="store_true", help="add the timeline strip below the picture")
+    r.add_argument("-o", "--output", required=True, metavar="PNG", help="the image to write")
+    r.set_defaults(handler=cmd_render)
+
+
+def open_session(args: argparse.Namespace, out_dir: Path | None = None) -> tuple[Any, Any]:
+    """The Session for a command line: shot (file or built-in), target, group, view, sketch."""
+    from usdretime.sketch import read_sketch
+    from usdretime.viewer.models import Session, ShotModel
+
+    path, info = resolve_shot(args.shot, None)
+    shot = ShotModel.open(path)
+    target = args.target or (info.target if info else None)
+    if target is None:
+        anim = shot.animated_prims()
+        if not anim:
+            raise UsageError(f"{path}: nothing in the shot is keyed; give --target PRIM")
+        target = anim[0]
+    view = args.view or (info.view if info else "front")
+    session = Session(shot, target=target, group=args.group, view=view, method=args.match, threshold=args.threshold, out_dir=out_dir)
+    sketch = read_sketch(args.sketch) if args.sketch else None
+    return session, sketch
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    from usdretime.viewer.offscreen import render_command
+
+    return render_command(args)
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from usdretime.viewer.app import run
+
+    return run(args)

@@ -1,0 +1,183 @@
+"""One frame of the viewer's picture, shared by the window and ``usdretime render``.
+
+``Picture`` holds the GL objects for one stage (scene meshes, overlay buffers); ``overlays`` builds
+the pixel-space overlay rows from a Session and a Camera (numpy only); ``render_offscreen`` draws
+the whole picture into an EGL framebuffer and returns the pixels.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from usdretime.viewer import geometry as g
+from usdretime.viewer import picture as pic
+from usdretime.viewer.camera import Camera, to_pixels
+
+CHART_HEIGHT = 190
+TIMELINE_HEIGHT = 34
+
+
+@dataclass(frozen=True, eq=False)
+class Layout:
+    """Where things go in a window or image of ``size`` pixels: the 3D viewport and the strips below it."""
+
+    size: tuple[int, int]
+    chart: bool = False
+    timeline: bool = False
+
+    @property
+    def strip(self) -> int:
+        return (CHART_HEIGHT if self.chart else 0) + (TIMELINE_HEIGHT if self.timeline else 0)
+
+    @property
+    def viewport(self) -> tuple[int, int, int, int]:
+        """(x, y, w, h) of the scene, above the strips."""
+        return (0, self.strip, self.size[0], max(1, self.size[1] - self.strip))
+
+    @property
+    def aspect(self) -> float:
+        v = self.viewport
+        return v[2] / v[3]
+
+    def chart_rect(self) -> pic.Rect:
+        return pic.Rect(0, TIMELINE_HEIGHT if self.timeline else 0, self.size[0], CHART_HEIGHT)
+
+    def timeline_rect(self) -> pic.Rect:
+        return pic.Rect(0, 0, self.size[0], TIMELINE_HEIGHT)
+
+
+def project(camera: Camera, layout: Layout, points: np.ndarray) -> np.ndarray:
+    """World points → window pixels (y up) inside the layout's scene viewport."""
+    x, y, w, h = layout.viewport
+    px, _ = to_pixels(camera.world_to_clip(layout.aspect), points, (w, h))
+    return px + np.array([x, y], dtype=np.float64)
+
+
+def static_overlays(session: Any, camera: Camera, layout: Layout, sketch_px: np.ndarray | None,
+                    path_ghost: bool = False) -> np.ndarray:
+    """Path, key dots, matched features and (when shown) the timeline and chart — everything but the live stroke."""
+    parts = []
+    path = session.path
+    if path is not None:
+        path_px = project(camera, layout, path.positions)
+        key_px = path_px[path.key_index]
+        parts.append(pic.path_rows(path_px, key_px, ghost=path_ghost))
+        r = session.match.result
+        if r is not None and sketch_px is not None:
+            if not session.capture.in_stroke:
+                parts.append(pic.stroke_rows(sketch_px, session_pressure(session, len(sketch_px))))
+            parts.append(pic.match_rows(path_px, r.path_features, sketch_px, r.sketch_features, r.ok))
+        elif sketch_px is not None and not session.capture.in_stroke:
+            parts.append(pic.stroke_rows(sketch_px, session_pressure(session, len(sketch_px))))
+    if layout.chart and path is not None:
+        parts.append(pic.chart_rows(layout.chart_rect(), path, session.timing))
+    if layout.timeline and path is not None:
+        pb = session.playback
+        t = session.timing
+        t0 = min(pb.start, float(path.key_times[0]))
+        t1 = max(pb.end, float(path.key_times[-1]))
+        parts.append(pic.timeline_rows(layout.timeline_rect(), path.key_times, t.new_key_times if t is not None else None, pb.time, t0, t1))
+    return g.concat(parts)
+
+
+def session_pressure(session: Any, n: int) -> np.ndarray | None:
+    sk = session.sketch
+    if sk is not None and sk.pressure is not None and len(sk.pressure) == n:
+        return np.asarray(sk.pressure)
+    return None
+
+
+class Picture:
+    """GL side of the picture for one stage: scene meshes uploaded once, overlay buffers refilled on change."""
+
+    def __init__(self, ctx: Any, stage: Any) -> None:
+        from pxr import UsdGeom
+
+        from usdretime.viewer.render import OverlayBuffer, SceneRenderer
+
+        self.ctx = ctx
+        self.stage = stage
+        self.meshes = g.scene_meshes(stage)
+        self.scene = SceneRenderer(ctx, self.meshes)
+        self.static = OverlayBuffer(ctx)
+        self.live = OverlayBuffer(ctx, 1024)
+        self._cache = UsdGeom.XformCache()
+
+    def matrices(self, time: float) -> np.ndarray:
+        return g.world_matrices(self.stage, [m.path for m in self.meshes], time, self._cache)
+
+    def bounds(self, time: float) -> tuple[np.ndarray, np.ndarray]:
+        return g.scene_bounds(self.meshes, self.matrices(time))
+
+    def draw_scene(self, camera: Camera, layout: Layout, time: float, ghost_time: float | None = None,
+                   highlight: str | None = None, only: set[str] | None = None) -> None:
+        """The gprims at stage ``time``; with ``ghost_time``, the group's original timing as a translucent ghost."""
+        x, y, w, h = layout.viewport
+        self.ctx.viewport = (x, y, w, h)
+        mvp = camera.world_to_clip(layout.aspect)
+        eye = camera.basis()[2]
+        self.scene.draw(mvp, self.matrices(time), eye=eye, highlight=highlight)
+        if ghost_time is not None and only:
+            self.scene.draw(mvp, self.matrices(ghost_time), alpha=0.3, eye=eye, only=only)
+        self.ctx.viewport = (0, 0, layout.size[0], layout.size[1])
+
+    def release(self) -> None:
+        self.scene.release()
+        self.static.release()
+        self.live.release()
+
+
+def group_meshes(picture: Picture, roots: tuple[str, ...]) -> set[str]:
+    """The mesh paths under the group roots (the ghost shows only what the timing moves)."""
+    out = set()
+    for m in picture.meshes:
+        if any(m.path == r or m.path.startswith(r.rstrip("/") + "/") for r in roots):
+            out.add(m.path)
+    return out
+
+
+def framed_camera(session: Any, camera: Camera, layout: Layout, picture: Picture, time: float,
+                  extra: np.ndarray | None = None) -> Camera:
+    """Frame the target's path (and ``extra`` world points); the whole scene when there is no target."""
+    if session.path is not None:
+        pts = session.path.positions
+        if extra is not None:
+            pts = np.concatenate([pts, extra])
+        return camera.frame(pts.min(axis=0), pts.max(axis=0), layout.aspect, margin=1.18)
+    lo, hi = picture.bounds(time)
+    return camera.frame(lo, hi, layout.aspect)
+
+
+def render_offscreen(ctx: Any, session: Any, camera: Camera, size: tuple[int, int], *, time: float | None = None,
+                     chart: bool = False, timeline: bool = False, sketch_px: np.ndarray | None = None,
+                     samples: int = 4) -> np.ndarray:
+    """Draw the picture into an offscreen framebuffer (multisampled) and return (h, w, 3) uint8 pixels."""
+    from usdretime.viewer.render import BACKGROUND, Target, resolve
+
+    layout = Layout(size, chart=chart, timeline=timeline)
+    picture = Picture(ctx, session.shot.stage)
+    ms = Target(ctx, size, samples=samples) if samples else None
+    out = Target(ctx, size)
+    try:
+        dst = ms or out
+        dst.use()
+        dst.clear(BACKGROUND)
+        t = session.playback.stage_time() if time is None else float(session.playback.stage_time(time))
+        ghost = None
+        only = None
+        if session.timing is not None and time is not None:
+            ghost, only = float(time), group_meshes(picture, session.selection.group)
+        picture.draw_scene(camera, layout, t, ghost, only=only)
+        picture.static.update(static_overlays(session, camera, layout, sketch_px))
+        picture.static.draw(size)
+        if ms is not None:
+            resolve(ctx, ms, out.fbo)
+        return out.read()
+    finally:
+        picture.release()
+        out.release()
+        if ms is not None:
+            ms.release()

@@ -1,0 +1,81 @@
+"""``usdretime render``: the viewer's picture drawn offscreen through EGL, for scripts, docs and tests."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+import numpy as np
+
+from usdretime.errors import UsdRetimeError, WriteError
+
+
+def egl_context() -> Any:
+    """A standalone EGL OpenGL 3.3 context (no window, no display needed)."""
+    import moderngl
+
+    try:
+        return moderngl.create_standalone_context(backend="egl")
+    except Exception as e:  # every way EGL can be missing ends here: say it in one line
+        raise UsdRetimeError(f"cannot create an offscreen OpenGL context through EGL ({str(e).splitlines()[0]})") from None
+
+
+def camera_for(session: Any, spec: Any) -> Any:
+    """The Camera showing the session's view: a named view or a camera prim (a matrix view is shown as front)."""
+    from usdretime.viewer.camera import named_camera, prim_camera
+
+    base = named_camera(spec if spec in ("front", "side", "top") else "front", session.shot.up_axis)
+    if isinstance(spec, str) and spec.startswith("/"):
+        return prim_camera(session.shot.stage, spec, base)
+    return base
+
+
+def sketch_placement(session: Any, camera: Any, aspect: float) -> tuple[Any, np.ndarray]:
+    """Frame the path with room above it, and the world points of that room (where the sketch is drawn)."""
+    path = session.path
+    _, up, _ = camera.basis()
+    h = float(np.ptp(path.positions @ up)) or 1.0
+    above = path.positions + up * (h * 1.3)
+    return camera, above
+
+
+def render_command(args: argparse.Namespace) -> int:
+    from usdretime.viewer.cli import open_session
+    from usdretime.viewer.frame import Layout, framed_camera, project, render_offscreen, Picture
+    from usdretime.viewer.picture import place_sketch
+    from usdretime.viewer.png import write_png
+
+    session, sketch = open_session(args)
+    ctx = egl_context()
+    try:
+        layout = Layout(args.size, chart=args.chart, timeline=args.timeline)
+        camera = camera_for(session, session.view_spec)
+        sketch_px = None
+        if sketch is not None:
+            report = session.take(sketch)
+            if not report.result.ok:
+                print(f"usdretime render: the sketch does not match: {report.result.error}", file=sys.stderr)
+        if camera.prim_matrix is None:
+            extra = None
+            if sketch is not None:
+                _, extra = sketch_placement(session, camera, layout.aspect)
+            pic = Picture(ctx, session.shot.stage)
+            camera = framed_camera(session, camera, layout, pic, session.shot.start, extra)
+            pic.release()
+            if extra is not None:
+                box = project(camera, layout, extra)
+                sketch_px = place_sketch(sketch.xy, box.min(axis=0), box.max(axis=0))
+        elif sketch is not None:
+            path_px = project(camera, layout, session.path.positions)
+            sketch_px = place_sketch(sketch.xy, path_px.min(axis=0), path_px.max(axis=0))
+        img = render_offscreen(ctx, session, camera, args.size, time=args.time, chart=args.chart,
+                               timeline=args.timeline, sketch_px=sketch_px)
+        try:
+            write_png(args.output, img)
+        except OSError as e:
+            raise WriteError(f"{args.output}: cannot write the image ({e.strerror or e})") from None
+        print(f"wrote {args.output} ({args.size[0]}x{args.size[1]}, {ctx.info['GL_RENDERER']})")
+    finally:
+        ctx.release()
+    return 0

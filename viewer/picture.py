@@ -1,0 +1,157 @@
+"""What the viewer shows, as overlay geometry in pixels: path, key dots, stroke, feature markers, timeline, chart.
+
+Pure numpy (through ``geometry``); the window and ``usdretime render`` both build their overlays here,
+so the offscreen picture is the window's picture.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from usdretime.viewer import geometry as g
+
+PATH = (0.42, 0.78, 1.0, 0.95)
+KEY = (1.0, 0.86, 0.32, 1.0)
+STROKE = (1.0, 0.42, 0.62, 0.95)
+PATH_FEATURE = (0.35, 1.0, 0.55, 1.0)
+SKETCH_FEATURE = (0.35, 1.0, 0.55, 1.0)
+MISMATCH = (1.0, 0.3, 0.25, 1.0)
+PAIR = (1.0, 1.0, 1.0, 0.35)
+OLD = (0.62, 0.64, 0.7, 1.0)
+NEW = (1.0, 0.62, 0.2, 1.0)
+PANEL = (0.06, 0.065, 0.08, 0.86)
+NOW = (1.0, 1.0, 1.0, 0.9)
+
+KEY_RADIUS = 4.0
+PATH_WIDTH = 2.0
+MARKER_RADIUS = 9.0
+
+
+def path_rows(path_px: np.ndarray, key_px: np.ndarray, *, ghost: bool = False) -> np.ndarray:
+    """The motion path as a polyline and a dot at every key (far-apart dots read as fast)."""
+    a = 0.35 if ghost else 1.0
+    col = (*PATH[:3], PATH[3] * a)
+    return g.concat([g.polyline(path_px, PATH_WIDTH, col), g.discs(key_px, KEY_RADIUS, (*KEY[:3], a))])
+
+
+def stroke_rows(px: np.ndarray, pressure: np.ndarray | None = None, *, base: float = 1.5, gain: float = 5.0) -> np.ndarray:
+    """The performance stroke, its width following pen pressure (a mouse draws at full pressure)."""
+    if len(px) < 2:
+        return g.EMPTY
+    p = np.ones(len(px)) if pressure is None or len(pressure) != len(px) else np.clip(pressure, 0.0, 1.0)
+    return g.varying_polyline(px, base + gain * p, STROKE)
+
+
+def match_rows(path_px: np.ndarray, path_features: Sequence[Any], sketch_px: np.ndarray | None,
+               sketch_features: Sequence[Any], ok: bool) -> np.ndarray:
+    """Numbered markers on both curves and a line joining each matched pair; red when they do not match."""
+    pcol = PATH_FEATURE if ok else MISMATCH
+    scol = SKETCH_FEATURE if ok else MISMATCH
+    pf = np.array([path_px[f.index] for f in path_features]).reshape(-1, 2)
+    parts = [g.numbered_markers(pf, pcol, MARKER_RADIUS, (0.0, -20.0))]
+    if sketch_px is not None and len(sketch_px):
+        idx = [min(f.index, len(sketch_px) - 1) for f in sketch_features]
+        sf = np.array([sketch_px[i] for i in idx]).reshape(-1, 2)
+        if ok and len(sf) == len(pf):
+            parts.insert(0, g.segments(pf, sf, 1.0, PAIR))
+        parts.append(g.numbered_markers(sf, scol, MARKER_RADIUS, (0.0, 20.0)))
+    return g.concat(parts)
+
+
+def place_sketch(sketch_xy: np.ndarray, box_lo: np.ndarray, box_hi: np.ndarray) -> np.ndarray:
+    """Fit a sketch (any offset and scale) into the pixel box lo..hi keeping its aspect (the render command's stroke)."""
+    xy = np.asarray(sketch_xy, dtype=np.float64)
+    lo, hi = xy.min(axis=0), xy.max(axis=0)
+    span = np.maximum(hi - lo, 1e-12)
+    box = np.asarray(box_hi, dtype=np.float64) - np.asarray(box_lo, dtype=np.float64)
+    s = float(np.min(box / span))
+    centre = (np.asarray(box_lo) + np.asarray(box_hi)) / 2
+    return (xy - (lo + hi) / 2) * s + centre
+
+
+@dataclass(frozen=True)
+class Rect:
+    """A pixel rectangle, origin bottom-left."""
+
+    x: float
+    y: float
+    w: float
+    h: float
+
+    def tx(self, t: np.ndarray, t0: float, t1: float, pad: float = 28.0) -> np.ndarray:
+        span = (t1 - t0) or 1.0
+        return self.x + pad + (np.asarray(t, dtype=np.float64) - t0) / span * (self.w - 2 * pad)
+
+
+def _ticks(xs: np.ndarray, y: float, half: float, width: float, rgba: g.Color) -> np.ndarray:
+    xs = np.asarray(xs, dtype=np.float64)
+    return g.rects(np.column_stack([xs - width / 2, np.full(len(xs), y - half)]), np.column_stack([xs + width / 2, np.full(len(xs), y + half)]), rgba)
+
+
+def timeline_rows(rect: Rect, old_keys: np.ndarray, new_keys: np.ndarray | None, now: float, t0: float, t1: float) -> np.ndarray:
+    """The scrub bar: old key ticks above, new ones below, and the playhead."""
+    parts = [g.rects(np.array([[rect.x, rect.y]]), np.array([[rect.x + rect.w, rect.y + rect.h]]), PANEL)]
+    mid = rect.y + rect.h / 2
+    parts.append(g.rects(np.array([[rect.tx(t0, t0, t1), mid - 0.5]]), np.array([[rect.tx(t1, t0, t1), mid + 0.5]]), (*OLD[:3], 0.5)))
+    parts.append(_ticks(rect.tx(old_keys, t0, t1), mid + rect.h * 0.22, rect.h * 0.16, 2.0, OLD))
+    if new_keys is not None:
+        parts.append(_ticks(rect.tx(new_keys, t0, t1), mid - rect.h * 0.22, rect.h * 0.16, 2.0, NEW))
+    x = float(rect.tx(now, t0, t1))
+    parts.append(g.rects(np.array([[x - 1.0, rect.y + 2]]), np.array([[x + 1.0, rect.y + rect.h - 2]]), NOW))
+    parts.append(g.text(f"{now:.0f}", (rect.x + 4, mid), 10.0, NOW, anchor="left"))
+    return g.concat(parts)
+
+
+def speeds(path: Any, warp: Any | None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """Speed along the path (world units per frame) before and after: (t_old, v_old, t_new, v_new)."""
+    t, p = path.times, path.positions
+    dt = np.diff(t)
+    v = np.linalg.norm(np.diff(p, axis=0), axis=1) / np.where(dt <= 0, 1.0, dt)
+    tm = (t[:-1] + t[1:]) / 2
+    if warp is None:
+        return tm, v, None, None
+    nt = np.asarray(warp(t), dtype=np.float64)
+    ndt = np.diff(nt)
+    vn = np.linalg.norm(np.diff(p, axis=0), axis=1) / np.where(ndt <= 0, 1.0, ndt)
+    return tm, v, (nt[:-1] + nt[1:]) / 2, vn
+
+
+def _steps(t: np.ndarray, v: np.ndarray, t_edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A speed per dense interval as a staircase polyline (constant speed between samples)."""
+    xs = np.repeat(t_edges, 2)[1:-1]
+    ys = np.repeat(v, 2)
+    return xs, ys
+
+
+def chart_rows(rect: Rect, path: Any, timing: Any | None) -> np.ndarray:
+    """The timing chart: old and new key ticks on one time axis joined by lines, and speed before/after."""
+    old = path.key_times
+    new = timing.new_key_times if timing is not None else None
+    t0 = float(min(old[0], new[0] if new is not None else old[0]))
+    t1 = float(max(old[-1], new[-1] if new is not None else old[-1]))
+    parts = [g.rects(np.array([[rect.x, rect.y]]), np.array([[rect.x + rect.w, rect.y + rect.h]]), PANEL)]
+    y_old = rect.y + rect.h - 16
+    y_new = rect.y + rect.h * 0.62
+    xo = rect.tx(old, t0, t1)
+    if new is not None:
+        xn = rect.tx(new, t0, t1)
+        parts.append(g.segments(np.column_stack([xo, np.full(len(xo), y_old - 6)]), np.column_stack([xn, np.full(len(xn), y_new + 6)]), 1.0, (1, 1, 1, 0.28)))
+        parts.append(_ticks(xn, y_new, 6, 2.0, NEW))
+    parts.append(_ticks(xo, y_old, 6, 2.0, OLD))
+    # speed along the path, as staircases sharing one scale
+    tm, v, tn, vn = speeds(path, timing.warp if timing is not None else None)
+    vmax = max(float(v.max()), float(vn.max()) if vn is not None else 0.0, 1e-12)
+    base, top = rect.y + 14, rect.y + rect.h * 0.48
+    edges_old = path.times
+    xs, ys = _steps(tm, v, edges_old)
+    parts.append(g.rects(np.array([[rect.x + 28, base - 0.5]]), np.array([[rect.x + rect.w - 28, base + 0.5]]), (*OLD[:3], 0.5)))
+    parts.append(g.polyline(np.column_stack([rect.tx(xs, t0, t1), base + ys / vmax * (top - base)]), 1.5, OLD))
+    if vn is not None:
+        xs2, ys2 = _steps(tn, vn, np.asarray(timing.warp(path.times)))
+        parts.append(g.polyline(np.column_stack([rect.tx(xs2, t0, t1), base + ys2 / vmax * (top - base)]), 2.0, NEW))
+    parts.append(g.text(f"{t0:.0f}", (rect.x + 4, y_new - 14), 10.0, OLD, anchor="left"))
+    parts.append(g.text(f"{t1:.0f}", (rect.x + rect.w - 4, y_new - 14), 10.0, OLD, anchor="right"))
+    return g.concat(parts)
