@@ -23,6 +23,17 @@ def _is_held(extrapolation: Any) -> bool:
     return extrapolation.mode in (Ts.ExtrapHeld, Ts.ExtrapValueBlock)
 
 
+def _pinned(extrapolation: Any, original: Any, edge: float, side: float) -> Any:
+    """``extrapolation`` with a Linear mode replaced by Sloped at the slope it had (warp slope 1 outside)."""
+    from pxr import Ts
+
+    if extrapolation.mode != Ts.ExtrapLinear:
+        return extrapolation
+    pinned = Ts.Extrapolation(Ts.ExtrapSloped)
+    pinned.slope = float(original.EvalDerivative(edge + side))
+    return pinned
+
+
 def warp_spline(spline: Any, warp: TimeWarp, where: str = "spline") -> Any:
     """A new spline whose value at ``warp(t)`` equals ``spline``'s value at ``t`` for every t."""
     from pxr import Ts
@@ -36,8 +47,10 @@ def warp_spline(spline: Any, warp: TimeWarp, where: str = "spline") -> Any:
             "leave this prim out of the group"
         )
     s = Ts.Spline(spline)
-    if s.HasInnerLoops():
-        s.BakeInnerLoops()  # inner loops are echoes of knots: baking keeps the shape exactly
+    # HasLoops without extrapolating loops means inner loops (asking HasInnerLoops prints a
+    # deprecation warning); they are echoes of knots, so baking them keeps the shape exactly
+    if s.HasLoops():
+        s.BakeInnerLoops()
     times = list(s.GetKnots().keys())
     lo, hi = times[0], times[-1]
     pre_held = _is_held(s.GetPreExtrapolation())
@@ -54,8 +67,10 @@ def warp_spline(spline: Any, warp: TimeWarp, where: str = "spline") -> Any:
             s.Breakdown(wk)
     out = Ts.Spline(s.GetValueTypeName())
     out.SetCurveType(s.GetCurveType())
-    out.SetPreExtrapolation(s.GetPreExtrapolation())
-    out.SetPostExtrapolation(s.GetPostExtrapolation())
+    # Linear extrapolation takes its slope from the outer segment, whose slope the warp changes;
+    # the warp itself has slope 1 out there, so pin the original slope explicitly (Sloped).
+    out.SetPreExtrapolation(_pinned(s.GetPreExtrapolation(), spline, lo, -1.0))
+    out.SetPostExtrapolation(_pinned(s.GetPostExtrapolation(), spline, hi, 1.0))
     knots = s.GetKnots()
     slopes = warp.slopes()
     old = warp.old
