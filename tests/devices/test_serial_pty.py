@@ -1,0 +1,188 @@
+"""The serial path end to end: the simulator on a real pty (or TCP port), real pyserial, ``usdretime record``."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+import pytest
+from support import assert_one_line_error, run_cli
+
+from usdretime.devices.simulate import device_area
+from usdretime.sketch import make_sketch, read_sketch, write_sketch
+
+
+class Sim:
+    """A running ``usdretime devices simulate``; ``port`` is its first line of output."""
+
+    def __init__(self, tmp: Path, *args: str) -> None:
+        self.log = tmp / f"send-{time.monotonic_ns()}.jsonl"
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "usdretime.cli", "devices", "simulate", "--log", str(self.log), *args],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        assert self.proc.stdout is not None
+        self.port = self.proc.stdout.readline().strip()
+        assert self.port, self.proc.stderr.read() if self.proc.stderr else ""
+
+    def sent(self) -> list[dict]:
+        return [json.loads(l) for l in self.log.read_text().splitlines()] if self.log.exists() else []
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait(10)
+        for f in (self.proc.stdout, self.proc.stderr):
+            if f is not None:
+                f.close()
+
+
+@pytest.fixture
+def sim(tmp_path: Path) -> Iterator:
+    started: list[Sim] = []
+
+    def start(*args: str) -> Sim:
+        s = Sim(tmp_path, *args)
+        started.append(s)
+        return s
+
+    yield start
+    for s in started:
+        s.close()
+
+
+@pytest.fixture
+def stroke(tmp_path: Path) -> Path:
+    """A known stroke in sketch units (0..1 of the longer side), 120 samples at 100 Hz with a dwell."""
+    t = np.arange(120) / 100.0
+    x = 0.1 + 0.5 * t
+    y = 0.1 + 0.3 * np.sin(2.5 * t) ** 2
+    y[60:70] = y[60]  # the pen dwells: equal positions at distinct times
+    p = np.linspace(0.2, 0.9, 120)
+    path = tmp_path / "stroke.json"
+    write_sketch(path, make_sketch(t, x, y, pressure=p))
+    return path
+
+
+def _expected(protocol: str, path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    s = read_sketch(path)
+    max_x, max_y, max_p = device_area(protocol)
+    scale = max(max_x, max_y)
+    return np.rint(s.x * scale) / scale, np.rint(s.y * scale) / scale, np.rint(s.pressure * max_p) / max_p
+
+
+def _check_times(rec, sent: list[dict]) -> np.ndarray:
+    """Recorded times against logged send times: every one within 2 ms.
+
+    The reader's clock models a device that keeps its own rate; a packet the simulator itself wrote
+    late (more than 0.5 ms after it was due: the simulator lost the CPU) breaks that premise and
+    is left out, but at most 2% of them may be, or the run does not count.
+    """
+    down = [p for p in sent if p["down"]]
+    assert len(down) == len(rec)
+    err = rec.t + rec.info["t0_monotonic"] - np.array([p["t"] for p in down])
+    punctual = np.array([p["t"] - p["due"] <= 0.0005 for p in down])
+    assert punctual.mean() >= 0.98, f"the simulator missed its schedule {np.sum(~punctual)} times"
+    assert np.abs(err[punctual]).max() <= 0.002, (np.median(err), np.abs(err).max())
+    assert abs(np.median(err)) <= 0.0005
+    return err
+
+
+@pytest.mark.parametrize("protocol", ["isdv4", "wacom4"])
+def test_record_captures_the_simulated_stroke_exactly(protocol: str, sim, stroke: Path, tmp_path: Path) -> None:
+    s = sim("--protocol", protocol, "--sketch", str(stroke))
+    out = tmp_path / "rec.json"
+    run = run_cli("record", "--device", f"serial:{s.port},protocol={protocol}", "-o", out)
+    assert run.code == 0, run.err
+    assert "recorded 120 samples" in run.out and f"protocol {protocol}" in run.out
+    rec = read_sketch(out)
+    x, y, p = _expected(protocol, stroke)
+    assert np.array_equal(rec.x, x) and np.array_equal(rec.y, y)
+    assert np.allclose(rec.pressure, p, atol=1e-12)
+    assert np.all(rec.down == 1)
+    _check_times(rec, s.sent())
+
+
+def test_isdv4_falls_back_to_19200_baud(sim, tmp_path: Path) -> None:
+    s = sim("--protocol", "isdv4", "--baud", "19200")
+    out = tmp_path / "rec.json"
+    run = run_cli("record", "--device", f"serial:{s.port}", "-o", out)
+    assert run.code == 0, run.err
+    assert "baud 19200" in run.out
+    assert read_sketch(out).info["baud"] == 19200
+
+
+def test_given_baud_turns_the_fallback_off(sim, tmp_path: Path) -> None:
+    s = sim("--protocol", "isdv4", "--baud", "19200")
+    run = run_cli("record", "--device", f"serial:{s.port},baud=38400", "-o", tmp_path / "rec.json")
+    assert_one_line_error(run, 1, "no answer", "'*' query", "38400 baud")
+    assert "19200" not in run.err
+    assert not (tmp_path / "rec.json").exists()
+
+
+def test_killing_the_simulator_mid_stroke_keeps_every_sample(sim, stroke: Path, tmp_path: Path) -> None:
+    s = sim("--sketch", str(stroke), "--hang-after", "50")
+    out = tmp_path / "rec.json"
+    rec_proc = subprocess.Popen(
+        [sys.executable, "-m", "usdretime.cli", "record", "--device", f"serial:{s.port}", "-o", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 20
+    while sum(1 for p in s.sent() if p["down"]) < 50 and time.monotonic() < deadline:
+        time.sleep(0.02)
+    time.sleep(0.3)  # what was sent has been read
+    s.proc.send_signal(signal.SIGKILL)
+    out_text, err = rec_proc.communicate(timeout=20)
+    from support import Run
+
+    run = Run(rec_proc.returncode, out_text, err)
+    assert_one_line_error(run, 1, "connection lost", "50 samples were written")
+    rec = read_sketch(out)
+    x, y, _ = _expected("isdv4", stroke)
+    assert len(rec) == 50
+    assert np.array_equal(rec.x, x[:50]) and np.array_equal(rec.y, y[:50])
+    _check_times(rec, s.sent())
+
+
+def test_garbage_is_skipped_counted_and_reported(sim, stroke: Path, tmp_path: Path) -> None:
+    s = sim("--sketch", str(stroke), "--garbage", "40")
+    out = tmp_path / "rec.json"
+    run = run_cli("record", "--device", f"serial:{s.port}", "-o", out)
+    assert run.code == 0, run.err
+    assert "skipped 40 bytes of garbage" in run.err
+    rec = read_sketch(out)
+    assert len(rec) == 120 and rec.info["skipped_bytes"] == 40
+
+
+def test_socket_url_reaches_a_tcp_simulator(sim, tmp_path: Path) -> None:
+    s = sim("--protocol", "wacom4", "--tcp")
+    assert s.port.startswith("socket://127.0.0.1:")
+    out = tmp_path / "rec.json"
+    run = run_cli("record", "--device", f"serial:{s.port},protocol=wacom4", "-o", out)
+    assert run.code == 0, run.err
+    assert len(read_sketch(out)) == 300  # the synthetic stroke: 1.5 s at 200 Hz
+
+
+def test_no_such_port_is_one_clear_line(tmp_path: Path) -> None:
+    run = run_cli("record", "--device", "serial:/dev/ttyNOPE9", "-o", tmp_path / "r.json")
+    assert_one_line_error(run, 1, "/dev/ttyNOPE9", "no such port")
+
+
+def test_loop_url_echo_is_not_an_answer(tmp_path: Path) -> None:
+    run = run_cli("record", "--device", "serial:loop://,baud=38400", "-o", tmp_path / "r.json")
+    assert_one_line_error(run, 1, "no answer", "38400")
+
+
+def test_unknown_protocol_and_summa_are_usage_errors(tmp_path: Path) -> None:
+    assert_one_line_error(run_cli("record", "--device", "serial:/dev/x,protocol=foo", "-o", tmp_path / "r"), 2, "foo")
+    assert_one_line_error(run_cli("record", "--device", "serial:/dev/x,protocol=summa", "-o", tmp_path / "r"), 2, "summa")
