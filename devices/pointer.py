@@ -1,0 +1,120 @@
+"""Mouse and tablet-as-mouse through the window system: GLFW cursor and button callbacks on a window.
+
+GLFW stamps nothing and runs callbacks inside ``poll_events`` / ``wait_events_timeout``, so a
+sample's time is when it was dispatched; ``pump`` therefore waits on events in slices of at most
+2 ms (>= 500 Hz), and ``wait_events_timeout`` returns as soon as an event arrives, so a stamp is
+within a fraction of a millisecond of the event. A viewer that owns the loop must do the same while
+``in_stroke``: keep each frame's work small and poll at >= 500 Hz (``pump(remaining_frame_time)``).
+Positions are kept as floats (GLFW on X11 reports whole pixels) with y flipped so up is up. GLFW
+exposes no pen pressure (its tablet request has been open since 2014): pressure is 1 while down.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from usdretime.devices.samples import BUTTON_SIDE, BUTTON_SIDE2, PenSample
+from usdretime.devices.source import QueueSource
+from usdretime.errors import DeviceError
+
+POLL_SLICE = 0.002  # seconds: the longest wait between event dispatches (500 Hz)
+
+
+class PointerSource(QueueSource):
+    """Cursor samples from a GLFW window: an existing one (the viewer's) or a small one of its own."""
+
+    def __init__(self, window: Any = None, *, size: tuple[int, int] = (800, 600), title: str = "usdretime record: press, draw, release") -> None:
+        super().__init__("mouse")
+        self.window = window
+        self._own = window is None
+        self._size = size
+        self._title = title
+        self._down = False
+        self._buttons = 0
+        self._prev: dict[str, Any] = {}
+
+    @property
+    def in_stroke(self) -> bool:
+        """True while the left button is held: poll at >= 500 Hz and keep frames light."""
+        return self._down
+
+    def start(self) -> None:
+        """Open the window when there is none, and install the callbacks (chaining any already set)."""
+        import glfw
+
+        if self._own:
+            if not glfw.init():
+                raise DeviceError("mouse: cannot open a window (GLFW found no display; is DISPLAY set?)")
+            glfw.window_hint(glfw.CLIENT_API, glfw.NO_API)  # nothing is drawn: no GL context needed
+            glfw.window_hint(glfw.FOCUSED, glfw.TRUE)
+            self.window = glfw.create_window(self._size[0], self._size[1], self._title, None, None)
+            if not self.window:
+                glfw.terminate()
+                raise DeviceError("mouse: GLFW could not create a window")
+        win = self.window
+        self._prev["pos"] = glfw.set_cursor_pos_callback(win, self._on_pos)
+        self._prev["button"] = glfw.set_mouse_button_callback(win, self._on_button)
+        w, h = glfw.get_window_size(win)
+        self.extent = (float(w), float(h))
+        self.info = {"window": [w, h]}
+        self.status = "running"
+
+    def stop(self) -> None:
+        """Give the window its old callbacks back (or close our own window)."""
+        import glfw
+
+        if self.window is None or self.status == "idle":
+            return
+        if self._own:
+            glfw.destroy_window(self.window)
+            glfw.terminate()
+            self.window = None
+        else:
+            glfw.set_cursor_pos_callback(self.window, self._prev.get("pos"))
+            glfw.set_mouse_button_callback(self.window, self._prev.get("button"))
+        self.status = "stopped"
+
+    def pump(self, seconds: float) -> None:
+        """Dispatch window events for ``seconds``, never waiting more than 2 ms between dispatches."""
+        import glfw
+
+        end = time.monotonic() + seconds
+        while True:
+            left = end - time.monotonic()
+            if left <= 0:
+                return
+            glfw.wait_events_timeout(min(POLL_SLICE, left))
+            if self._own and glfw.window_should_close(self.window):
+                self._lost("mouse: the window was closed")
+                return
+
+    def _sample(self, t: float, x: float, y: float) -> None:
+        import glfw
+
+        h = glfw.get_window_size(self.window)[1]
+        self.extent = (self.extent[0], float(h))
+        self._queue.put(
+            PenSample(t, float(x), float(h) - float(y), 1.0 if self._down else 0.0, self._down, True, self._buttons, 0.0, 0.0, "mouse")
+        )
+
+    def _on_pos(self, win: Any, x: float, y: float) -> None:
+        self._sample(time.monotonic(), x, y)
+        prev = self._prev.get("pos")
+        if prev is not None:
+            prev(win, x, y)
+
+    def _on_button(self, win: Any, button: int, action: int, mods: int) -> None:
+        import glfw
+
+        t = time.monotonic()
+        pressed = action == glfw.PRESS
+        if button == glfw.MOUSE_BUTTON_LEFT:
+            self._down = pressed
+        else:
+            bit = BUTTON_SIDE if button == glfw.MOUSE_BUTTON_RIGHT else BUTTON_SIDE2
+            self._buttons = self._buttons | bit if pressed else self._buttons & ~bit
+        self._sample(t, *glfw.get_cursor_pos(win))
+        prev = self._prev.get("button")
+        if prev is not None:
+            prev(win, button, action, mods)

@@ -1,0 +1,91 @@
+"""The GLFW pointer source under a real X server: XTest drives the pointer with logged send times."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from usdretime.devices.pointer import PointerSource
+from usdretime.devices.samples import StrokeRecorder, realtime_priority
+
+pytestmark = pytest.mark.display
+DRIVER = Path(__file__).with_name("xtest_driver.py")
+
+
+def _capture(n: int, interval: float, tmp_path: Path) -> tuple[list, list[tuple[str, float, int, int]], PointerSource]:
+    import glfw
+
+    src = PointerSource(size=(700, 300))
+    src.start()
+    try:
+        for _ in range(20):  # let the window be mapped before the driver moves the pointer
+            src.pump(0.01)
+        wx, wy = glfw.get_window_pos(src.window)
+        log = tmp_path / "sent.txt"
+        driver = subprocess.Popen([sys.executable, str(DRIVER), str(wx + 50), str(wy + 150), str(n), str(interval), str(log)])
+        was_rt = realtime_priority()  # best effort, as the driver: both ends punctual on a loaded machine
+        samples = []
+        try:
+            deadline = time.monotonic() + 60
+            while driver.poll() is None and time.monotonic() < deadline:
+                src.pump(0.05)
+                samples += src.drain()
+            src.pump(0.1)
+            samples += src.drain()
+        finally:
+            if was_rt:
+                os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        assert driver.wait(10) == 0
+        sent = []
+        for line in log.read_text().split("\n"):
+            if line:
+                kind, t, x, y = line.split()
+                sent.append((kind, float(t), int(x) - wx, int(y) - wy))
+        return samples, sent, src
+    finally:
+        src.stop()
+
+
+def test_pointer_stamps_follow_xtest_send_times(display: str, tmp_path: Path) -> None:
+    samples, sent, src = _capture(400, 0.004, tmp_path)
+    h = src.extent[1]
+    assert all(isinstance(s.x, float) and isinstance(s.y, float) for s in samples)
+    # every motion sent while the button was down arrives once, at its position (y flipped)
+    moves = [s for s in sent if s[0] == "motion"][1:]
+    by_pos = {(s.x, s.y): s for s in samples if s.down}
+    missing = [(x, y) for _, _, x, y in moves if (float(x), h - y) not in by_pos]
+    assert not missing, f"{len(missing)} of {len(moves)} samples lost"
+    err = np.array([by_pos[(float(x), h - y)].t - t for _, t, x, y in moves])
+    med, p99 = float(np.median(np.abs(err))), float(np.percentile(np.abs(err), 99))
+    print(f"pointer timing: {len(err)} samples, median |error| {med * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms")
+    assert med <= 0.001 and p99 <= 0.004
+    # one stroke, press to release
+    rec = StrokeRecorder()
+    rec.add(samples)
+    assert len(rec.strokes) == 1 and len(rec.strokes[0]) >= len(moves)
+
+
+def test_pointer_chains_an_existing_windows_callbacks(display: str) -> None:
+    import glfw
+
+    assert glfw.init()
+    glfw.window_hint(glfw.CLIENT_API, glfw.NO_API)
+    win = glfw.create_window(200, 100, "viewer", None, None)
+    seen = []
+    glfw.set_cursor_pos_callback(win, lambda w, x, y: seen.append((x, y)))
+    src = PointerSource(window=win)
+    src.start()
+    assert src.extent == (200.0, 100.0)
+    src._on_pos(win, 10.0, 30.0)  # what GLFW calls during poll_events
+    [s] = src.drain()
+    assert (s.x, s.y, s.down, s.source) == (10.0, 70.0, False, "mouse") and seen == [(10.0, 30.0)]
+    src.stop()
+    assert glfw.set_cursor_pos_callback(win, None) is not None  # the viewer's own callback is back
+    glfw.destroy_window(win)
+    glfw.terminate()
