@@ -59,9 +59,9 @@ def read_samples(attr: Any) -> tuple[list[float], list[Any]]:
     if src is None:
         return composed_samples(attr)
     spec, offset = src
-    samples = spec.GetInfo("timeSamples")
-    times = sorted(samples)
-    values = [samples[t] for t in times]
+    samples = spec.GetInfo("timeSamples")  # an SdfTimeSampleMap (std::map): keys come sorted
+    times = list(samples)
+    values = list(samples.values())
     if not offset.IsIdentity():
         scale, shift = offset.scale, offset.offset
         times = [t * scale + shift for t in times]
