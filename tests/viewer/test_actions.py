@@ -1,0 +1,49 @@
+"""Viewer actions without a window: every shortcut names an action, and quitting with unsaved timing asks first."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from usdretime.sketch import make_sketch
+from usdretime.viewer.actions import SHORTCUTS, Controller, ViewState
+from usdretime.viewer.camera import named_camera
+from usdretime.viewer.models import Session, ShotModel
+
+
+def controller(stage) -> Controller:
+    s = Session(ShotModel(stage), target="/World/Dot")
+    return Controller(s, ViewState(named_camera("front"), (800, 600)), project=lambda p: p[:, :2] * 100)
+
+
+def test_every_shortcut_runs_an_action_that_exists(make_peak_stage):
+    c = controller(make_peak_stage())
+    for _, _, action, text in SHORTCUTS:
+        assert hasattr(c, f"a_{action}") and text
+
+
+def test_quitting_with_unsaved_timing_asks_and_discard_quits(make_peak_stage):
+    c = controller(make_peak_stage())
+    c.do("quit")
+    assert c.v.quit  # nothing to lose: quits at once
+    c = controller(make_peak_stage())
+    x = np.linspace(0, 2, 61)
+    c.s.take(make_sketch(np.linspace(0, 1, 61), x, 2 - np.abs(x - 1) * 2))
+    c.do("quit")
+    assert c.v.asking_quit and not c.v.quit
+    c.do("disarm")  # Esc: stay
+    assert not c.v.asking_quit and not c.v.quit
+    c.do("quit")
+    c.do("discard_quit")
+    assert c.v.quit
+
+
+def test_threshold_and_method_keys_rematch_live(make_peak_stage):
+    c = controller(make_peak_stage())
+    x = np.linspace(0, 2, 61)
+    c.s.take(make_sketch(np.linspace(0, 1, 61), x, 2 - np.abs(x - 1) * 2))
+    th = c.s.match.threshold
+    c.do("threshold_up")
+    assert c.s.match.threshold > th and c.s.timing is not None
+    m = c.s.match.method
+    c.do("method")
+    assert c.s.match.method != m

@@ -1,0 +1,437 @@
+"""The window loop: GLFW window, moderngl context, imgui panels — it only wires the models, renderers and actions.
+
+One GLFW in the process: ``imgui_bundle`` is imported first, which points the ``glfw`` package at
+imgui-bundle's own libglfw (the one its native module links), so both use one library and one
+GLFW state. PyOpenGL (imgui's backend) checks ``glGetError`` after its calls, so the loop reads
+``ctx.error`` (clearing it) after moderngl's work and before imgui draws.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+STROKE_FRAME = 1 / 60  # frame period while a stroke is drawn; between frames the loop only polls
+POLL_SLEEP = 0.0008  # seconds slept between polls during a stroke (≈ 1 kHz)
+
+
+def load_glfw() -> Any:
+    """Import imgui-bundle, then glfw (bound to imgui-bundle's libglfw): exactly one GLFW in the process."""
+    from imgui_bundle import imgui  # noqa: F401  (sets PYGLFW_LIBRARY to its own library)
+    import glfw
+
+    return glfw
+
+
+def loaded_glfw_libraries() -> list[str]:
+    """Paths of the libglfw shared objects mapped into this process (Linux)."""
+    try:
+        with open("/proc/self/maps") as f:
+            return sorted({line.split()[-1] for line in f if "libglfw" in line and ".so" in line})
+    except OSError:
+        return []
+
+
+class EventLog:
+    """``--log``: one JSON object a line, flushed, so a test can read it while the viewer runs."""
+
+    def __init__(self, path: str | None) -> None:
+        self.f = open(path, "w") if path else None
+
+    def __call__(self, event: dict) -> None:
+        if self.f is not None:
+            event.setdefault("t", time.monotonic())
+            self.f.write(json.dumps(event) + "\n")
+            self.f.flush()
+
+    def screenshot(self, path: str) -> None:
+        """Write the window's back buffer (this frame, panels included) as a PNG."""
+        from usdretime.viewer.png import write_png
+
+        raw = self.ctx.screen.read(viewport=(0, 0, *self.size), components=3, alignment=1)
+        img = np.frombuffer(raw, dtype=np.uint8).reshape(self.size[1], self.size[0], 3)[::-1]
+        write_png(path, img)
+        _ = self.ctx.error  # the screen read can leave an error flag; PyOpenGL would raise on it next
+
+    def close(self) -> None:
+        if self.f is not None:
+            self.f.close()
+
+
+class App:
+    """The window and everything drawn in it for one Session."""
+
+    def __init__(self, session: Any, args: argparse.Namespace) -> None:
+        import moderngl
+        from imgui_bundle import imgui
+        from imgui_bundle.python_backends.glfw_backend import GlfwRenderer
+
+        from usdretime.errors import UsdRetimeError
+        from usdretime.viewer.actions import Controller, ViewState
+        from usdretime.viewer.camera import named_camera, prim_camera
+        from usdretime.viewer.frame import Picture
+        from usdretime.viewer.input import open_input
+
+        glfw = self.glfw = load_glfw()
+        self.imgui = imgui
+        if not glfw.init():
+            raise UsdRetimeError("cannot open a window: GLFW could not start (is there a display? set DISPLAY or use 'usdretime render')")
+        glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
+        glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
+        glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
+        glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
+        glfw.window_hint(glfw.RESIZABLE, True)
+        if args.pos is not None:
+            glfw.window_hint(glfw.POSITION_X, args.pos[0]) if hasattr(glfw, "POSITION_X") else None
+            glfw.window_hint(glfw.POSITION_Y, args.pos[1]) if hasattr(glfw, "POSITION_Y") else None
+        w, h = args.size
+        shot = session.shot.file.name if session.shot.file else "shot"
+        self.win = glfw.create_window(w, h, f"usdretime — {shot}", None, None)
+        if not self.win:
+            glfw.terminate()
+            raise UsdRetimeError("cannot open a window: no OpenGL 3.3 context on this display")
+        if args.pos is not None:
+            glfw.set_window_pos(self.win, *args.pos)
+        glfw.make_context_current(self.win)
+        glfw.swap_interval(0)
+        self.ctx = moderngl.create_context()
+        imgui.create_context()
+        imgui.get_io().set_ini_filename(None)  # no imgui.ini written beside the user's files
+        self.gui = GlfwRenderer(self.win, attach_callbacks=False)
+        self.session = session
+        self.args = args
+        self.log = EventLog(args.log)
+        fb = glfw.get_framebuffer_size(self.win)
+        self.size = (int(fb[0]), int(fb[1]))
+        self.pointer, self.pen = open_input(args.device, self.size[1], self.size)
+        spec = session.view_spec
+        cam = named_camera(spec if spec in ("front", "side", "top") else "front", session.shot.up_axis)
+        if isinstance(spec, str) and spec.startswith("/"):
+            cam = prim_camera(session.shot.stage, spec, cam)
+        self.state = ViewState(cam, self.size)
+        self.picture = Picture(self.ctx, session.shot.stage)
+        self.ctrl = Controller(session, self.state, project=self.project, pick_mesh=self.pick_mesh, frame=self.frame_target)
+        self.ctrl.log = self.log
+        self.backdrop = None
+        self._backdrop_key: Any = None
+        self._live_rev = -1
+        self._stage_id = id(session.shot.stage)
+        self._drag: tuple[str, float, float] | None = None
+        self.frame_target()
+        if args.arm:
+            self.ctrl.do("arm")
+        self._install_callbacks()
+        self.log({"event": "ready", "size": list(self.size), "renderer": self.ctx.info["GL_RENDERER"],
+                  "glfw": loaded_glfw_libraries(), "window_pos": list(glfw.get_window_pos(self.win))})
+
+    # -- geometry helpers for the controller
+    def layout(self) -> Any:
+        from usdretime.viewer.frame import Layout
+
+        return Layout(self.size, chart=self.state.chart, timeline=True)
+
+    def project(self, points: np.ndarray) -> np.ndarray:
+        from usdretime.viewer.frame import project
+
+        return project(self.state.camera, self.layout(), points)
+
+    def pick_mesh(self, p: tuple[float, float]) -> str | None:
+        from usdretime.viewer.geometry import pick_mesh
+
+        lay = self.layout()
+        x, y, w, h = lay.viewport
+        t = self.session.playback.stage_time()
+        return pick_mesh(self.picture.meshes, self.picture.matrices(t), self.state.camera.world_to_clip(lay.aspect), (p[0] - x, p[1] - y), (w, h))
+
+    def frame_target(self) -> None:
+        from usdretime.viewer.frame import framed_camera
+
+        self.state.camera = framed_camera(self.session, self.state.camera, self.layout(), self.picture, self.session.playback.stage_time())
+        self.ctrl.sync_free_view() if hasattr(self, "ctrl") else None
+
+    # -- callbacks: imgui first, then the viewer unless imgui wants the input
+    def _install_callbacks(self) -> None:
+        glfw = self.glfw
+        glfw.set_key_callback(self.win, self._on_key)
+        glfw.set_char_callback(self.win, self.gui.char_callback)
+        glfw.set_cursor_pos_callback(self.win, self._on_cursor)
+        glfw.set_mouse_button_callback(self.win, self._on_button)
+        glfw.set_scroll_callback(self.win, self._on_scroll)
+        glfw.set_framebuffer_size_callback(self.win, self._on_resize)
+        glfw.set_window_close_callback(self.win, self._on_close)
+
+    def _on_close(self, win: Any) -> None:
+        self.glfw.set_window_should_close(win, False)
+        self.ctrl.do("quit")
+
+    def _on_resize(self, win: Any, w: int, h: int) -> None:
+        self.size = (max(1, w), max(1, h))
+        self.state.size = self.size
+        self.pointer.height = self.size[1]
+        self.ctrl.dirty()
+
+    def _on_key(self, win: Any, key: int, scancode: int, action: int, mods: int) -> None:
+        from usdretime.viewer.actions import SHORTCUTS
+
+        glfw = self.glfw
+        self.gui.keyboard_callback(win, key, scancode, action, mods)
+        if action == glfw.RELEASE or self.imgui.get_io().want_text_input:
+            return
+        self.state.shift = bool(mods & glfw.MOD_SHIFT)
+        if self.state.asking_quit:
+            m = {glfw.KEY_S: "save_quit", glfw.KEY_D: "discard_quit", glfw.KEY_ESCAPE: "disarm", glfw.KEY_Q: "discard_quit"}
+            if key in m:
+                self.ctrl.do(m[key])
+            return
+        if mods & glfw.MOD_CONTROL and glfw.KEY_1 <= key <= glfw.KEY_9:
+            self.ctrl.toggle_mute(key - glfw.KEY_0)
+            return
+        for name, mod, act, _ in SHORTCUTS:
+            if key != getattr(glfw, f"KEY_{name}"):
+                continue
+            want = {"": 0, "SHIFT": glfw.MOD_SHIFT, "CTRL": glfw.MOD_CONTROL}[mod]
+            if mod and not (mods & want):
+                continue
+            if not mod and mods & glfw.MOD_CONTROL:
+                continue
+            if name == "SLASH" and not (mods & glfw.MOD_SHIFT):
+                continue
+            self.ctrl.do(act)
+            return
+
+    def _on_cursor(self, win: Any, x: float, y: float) -> None:
+        self.gui.mouse_callback(win, x, y)
+        px, py = self.pointer.x, self.pointer.y
+        self.pointer.cursor(x, y)
+        self.state.pointer = (self.pointer.x, self.pointer.y)
+        if self._drag is not None:
+            kind = self._drag[0]
+            dx, dy = self.pointer.x - px, self.pointer.y - py
+            cam = self.state.camera
+            self.state.camera = cam.orbit(-dx * 0.4, dy * 0.4) if kind == "orbit" else cam.pan(dx, dy, self.layout().viewport[2:])
+            self.ctrl.sync_free_view()
+            self.ctrl.dirty()
+
+    def _on_button(self, win: Any, button: int, action: int, mods: int) -> None:
+        glfw = self.glfw
+        self.gui.mouse_button_callback(win, button, action, mods)
+        pressed = action == glfw.PRESS
+        if pressed and self.imgui.get_io().want_capture_mouse:
+            return
+        if button == glfw.MOUSE_BUTTON_LEFT and not (mods & glfw.MOD_ALT):
+            if self.session.capture.armed or self.pointer.down:
+                self.pointer.button(pressed)  # the take: pen-down .. pen-up
+                return
+            if pressed:
+                p = (self.pointer.x, self.pointer.y)
+                if p[1] < self.layout().timeline_rect().h:
+                    self._scrub(p[0])
+                else:
+                    self.ctrl.click(p, shift=bool(mods & glfw.MOD_SHIFT))
+            return
+        if not pressed:
+            self._drag = None
+            return
+        if button == glfw.MOUSE_BUTTON_MIDDLE or (button == glfw.MOUSE_BUTTON_RIGHT and mods & glfw.MOD_SHIFT):
+            self._drag = ("pan", 0, 0)
+        elif button in (glfw.MOUSE_BUTTON_RIGHT, glfw.MOUSE_BUTTON_LEFT):
+            self._drag = ("orbit", 0, 0)
+
+    def _on_scroll(self, win: Any, dx: float, dy: float) -> None:
+        self.gui.scroll_callback(win, dx, dy)
+        if not self.imgui.get_io().want_capture_mouse:
+            self.state.camera = self.state.camera.zoom(0.9 ** dy)
+            self.ctrl.sync_free_view()
+            self.ctrl.dirty()
+
+    def _scrub(self, x: float) -> None:
+        from usdretime.viewer.frame import static_overlays  # noqa: F401
+
+        pb = self.session.playback
+        path = self.session.path
+        if path is None:
+            return
+        t0, t1 = min(pb.start, float(path.key_times[0])), max(pb.end, float(path.key_times[-1]))
+        r = self.layout().timeline_rect()
+        pad = 28.0
+        pb.playing = False
+        pb.scrub(t0 + (x - r.x - pad) / max(1.0, r.w - 2 * pad) * (t1 - t0))
+        self.ctrl.dirty()
+
+    # -- one frame
+    def _pen(self) -> None:
+        """Drain the pen and feed the take; a finished stroke is matched at once (pen-up → preview)."""
+        from usdretime.viewer.models import stroke_to_sketch
+
+        samples = self.pen.drain()
+        if self.pen is not self.pointer:
+            self.pointer.drain()  # the window pointer only picks and drags then
+        if not samples:
+            return
+        s = self.session
+        stroke = s.capture.feed(samples)
+        if stroke is None:
+            return
+        t_up = samples[-1].t
+        view = s.view_spec if isinstance(s.view_spec, str) else {"matrix": [float(x) for x in s.view().matrix.reshape(-1)]}
+        try:
+            sketch = stroke_to_sketch(stroke, self.size, view)
+        except Exception as e:  # too short a stroke: say so, stay armed
+            s.message = str(e)
+            s.capture.arm()
+            return
+        rep = s.take(sketch)
+        self.ctrl.dirty()
+        self.log({"event": "take", "ok": rep.result.ok, "error": rep.result.error, "samples": len(stroke),
+                  "pen_up": t_up, "match_seconds": rep.seconds,
+                  "stroke": [[q.t, q.x, q.y] for q in stroke],
+                  "new_key_times": rep.result.timing.new_key_times.tolist() if rep.result.ok else None})
+        self._pending_preview = t_up
+
+    def _draw(self) -> None:
+        from usdretime.viewer import picture as pic
+        from usdretime.viewer.frame import group_meshes, static_overlays
+        from usdretime.viewer.render import BACKGROUND, Target
+
+        s, ctx = self.session, self.ctx
+        if id(s.shot.stage) != self._stage_id:  # a save or undo showed another stage
+            self.picture.release()
+            from usdretime.viewer.frame import Picture
+
+            self.picture = Picture(ctx, s.shot.stage)
+            self._stage_id = id(s.shot.stage)
+        lay = self.layout()
+        key = (self.state.revision, s.playback.time, self.size, self.state.chart, s.playback.ghost)
+        if self.backdrop is None or self.backdrop.size != self.size:
+            if self.backdrop is not None:
+                self.backdrop.release()
+            self.backdrop = Target(ctx, self.size)
+            self._backdrop_key = None
+        if key != self._backdrop_key:
+            # the heavy part — scene and static overlays — only when something changed
+            self.backdrop.use()
+            self.backdrop.clear(BACKGROUND)
+            pb = s.playback
+            ghost = pb.time if (s.timing is not None and pb.ghost) else None
+            only = group_meshes(self.picture, s.selection.group) if ghost is not None else None
+            self.picture.draw_scene(self.state.camera, lay, pb.stage_time(), ghost, only=only)
+            from usdretime.viewer.actions import sketch_pixels
+
+            self.picture.static.update(static_overlays(s, self.state.camera, lay, sketch_pixels(s, self.ctrl.sketch_box())))
+            self.picture.static.draw(self.size)
+            self._backdrop_key = key
+        ctx.copy_framebuffer(ctx.screen, self.backdrop.fbo)
+        ctx.screen.use()
+        if s.capture.in_stroke:
+            if s.capture.revision != self._live_rev:
+                px, pr = s.capture.points()
+                self.picture.live.update(pic.stroke_rows(px, pr))
+                self._live_rev = s.capture.revision
+            self.picture.live.draw(self.size)
+        _ = ctx.error  # clear what moderngl left (its reads and blits) before PyOpenGL's checked calls
+
+    def _gui(self) -> None:
+        from usdretime.viewer import ui
+
+        imgui = self.imgui
+        self.gui.process_inputs()
+        imgui.new_frame()
+        ui.draw(imgui, self.ctrl)
+        imgui.render()
+        self.gui.render(imgui.get_draw_data())
+
+    def run(self) -> int:
+        glfw, s = self.glfw, self.session
+        frames = 0
+        last = time.perf_counter()
+        frame_log: list[float] = []
+        self._pending_preview = None
+        status = 0
+        while not self.state.quit:
+            t_frame = time.perf_counter()
+            if s.capture.in_stroke:
+                # keep polling the pointer at ~1 kHz until the next frame is due: stamps stay exact
+                deadline = t_frame + STROKE_FRAME
+                while True:
+                    glfw.poll_events()
+                    if time.perf_counter() >= deadline or not s.capture.in_stroke:
+                        break
+                    self._pen()
+                    time.sleep(POLL_SLEEP)
+            elif s.playback.playing or self._pending_preview is not None or self.args.frames:
+                glfw.poll_events()
+            else:
+                glfw.wait_events_timeout(1 / 30)
+            if self.pen.status == "lost":
+                s.message = f"input device lost: {self.pen.error}"
+                s.capture.disarm()
+            self._pen()
+            now = time.perf_counter()
+            s.playback.advance(now - last)
+            last = now
+            t0 = time.perf_counter()
+            self._draw()
+            self._gui()
+            last_frame = bool(self.args.frames and frames + 1 >= self.args.frames)
+            if self.args.screenshot and (last_frame or self.state.quit):
+                self.screenshot(self.args.screenshot)
+            glfw.swap_buffers(self.win)
+            dt = time.perf_counter() - t0
+            frames += 1
+            if s.capture.in_stroke:
+                frame_log.append(dt)
+            if self._pending_preview is not None:
+                self.log({"event": "preview", "latency": time.monotonic() - self._pending_preview, "ok": s.timing is not None})
+                self._pending_preview = None
+                if self.args.save_on_pen_up:
+                    if s.timing is None:
+                        print(f"usdretime view: the take does not match: {s.match.result.error}", file=sys.stderr)
+                        status = 1
+                    else:
+                        p = s.save(Path(self.args.save_on_pen_up))
+                        print(f"saved {p} on {s.passes.root}")
+                    self.state.quit = True
+            if self.args.frames and frames >= self.args.frames:
+                break
+        if frame_log:
+            self.log({"event": "stroke_frames", "seconds": frame_log})
+        return status
+
+    def screenshot(self, path: str) -> None:
+        """Write the window's back buffer (this frame, panels included) as a PNG."""
+        from usdretime.viewer.png import write_png
+
+        raw = self.ctx.screen.read(viewport=(0, 0, *self.size), components=3, alignment=1)
+        img = np.frombuffer(raw, dtype=np.uint8).reshape(self.size[1], self.size[0], 3)[::-1]
+        write_png(path, img)
+        _ = self.ctx.error  # the screen read can leave an error flag; PyOpenGL would raise on it next
+
+    def close(self) -> None:
+        self.pen.stop()
+        self.log.close()
+        self.picture.release()
+        if self.backdrop is not None:
+            self.backdrop.release()
+        self.gui.shutdown()
+        self.glfw.destroy_window(self.win)
+        self.glfw.terminate()
+
+
+def run(args: argparse.Namespace) -> int:
+    """``usdretime view``: open the window and run until quit."""
+    from usdretime.viewer.cli import open_session
+
+    session, sketch = open_session(args, Path(args.out) if args.out else None)
+    app = App(session, args)
+    try:
+        if sketch is not None:
+            session.take(sketch)
+        return app.run()
+    finally:
+        app.close()

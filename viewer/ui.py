@@ -1,0 +1,151 @@
+"""The Dear ImGui panels: shot and target, capture, match, preview, passes; the help overlay; the quit question.
+
+Panels only read the Session and call ``Controller`` actions (the ones the keys call).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from usdretime.viewer.actions import MOUSE_HELP, SHORTCUTS, Controller
+
+PANEL_WIDTH = 330
+
+
+def _key_label(key: str, mods: str) -> str:
+    names = {"SLASH": "?", "EQUAL": "=", "MINUS": "-", "LEFT_BRACKET": "[", "RIGHT_BRACKET": "]", "PAGE_UP": "PgUp",
+             "PAGE_DOWN": "PgDn", "ESCAPE": "Esc", "SPACE": "Space", "LEFT": "Left", "RIGHT": "Right", "HOME": "Home", "TAB": "Tab"}
+    if key == "SLASH" and mods == "SHIFT":
+        return "?"
+    k = names.get(key, key)
+    return f"{mods.title()}+{k}" if mods else k
+
+
+def draw(imgui: Any, c: Controller) -> None:
+    """All panels for one frame."""
+    s, v = c.s, c.v
+    imgui.set_next_window_pos((v.size[0] - PANEL_WIDTH - 8, 8), imgui.Cond_.always)
+    imgui.set_next_window_size((PANEL_WIDTH, 0), imgui.Cond_.always)
+    imgui.set_next_window_bg_alpha(0.82)
+    imgui.begin("usdretime", None, imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_collapse)
+    shot = s.shot.file.name if s.shot.file else "in-memory stage"
+    imgui.text(f"{shot}   view: {s.view_spec if isinstance(s.view_spec, str) else 'free camera'}")
+    imgui.text(f"target: {s.selection.target or '(click the geometry)'}")
+    imgui.text_wrapped(f"group: {', '.join(s.selection.group)}{'' if s.selection.group_is_default else ' (chosen)'}")
+    if imgui.small_button("next target [Tab]"):
+        c.do("next_target")
+    imgui.same_line()
+    if imgui.small_button("widen group [PgUp]"):
+        c.do("group_up")
+    imgui.separator()
+
+    armed = s.capture.armed
+    if imgui.button("armed - draw now  [Esc]" if armed else "arm capture  [R]"):
+        c.do("disarm" if armed else "arm")
+    imgui.separator()
+
+    from usdretime.viewer.models import available_methods
+
+    methods = list(available_methods())
+    cur = methods.index(s.match.method) if s.match.method in methods else 0
+    changed, idx = imgui.combo("method [M]", cur, methods)
+    if changed and methods[idx] != s.match.method:
+        s.match.method = methods[idx]
+        c._rematch()
+        c.dirty()
+    changed, th = imgui.slider_float("threshold [ ]", s.match.threshold, 0.005, 0.3, "%.3f")
+    if changed:
+        s.match.threshold = th
+        s.match.reset_edits()
+        c._rematch()
+        c.dirty()
+    r = s.match.result
+    if r is not None:
+        if r.ok:
+            imgui.text_colored((0.4, 1.0, 0.55, 1.0), f"matched {len(r.path_features)} features ({r.timing.method}), {r.seconds * 1000:.0f} ms")
+            k = r.timing
+            imgui.text(f"keys {k.old_key_times[0]:.0f}-{k.old_key_times[-1]:.0f} -> {k.new_key_times[0]:.1f}-{k.new_key_times[-1]:.1f}")
+        else:
+            imgui.text_colored((1.0, 0.4, 0.3, 1.0), "no match")
+            imgui.text_wrapped(r.error or "")
+            if r.advice:
+                imgui.text_wrapped(f"what to do: {r.advice}")
+        if r.edited and imgui.small_button("reset feature edits [U]"):
+            c.do("reset_features")
+    imgui.separator()
+
+    pb = s.playback
+    if imgui.button("pause [Space]" if pb.playing else "play [Space]"):
+        c.do("play")
+    imgui.same_line()
+    ch, pb.loop = imgui.checkbox("loop [L]", pb.loop)
+    imgui.same_line()
+    ch2, pb.ghost = imgui.checkbox("ghost [G]", pb.ghost)
+    changed, t = imgui.slider_float("time", pb.time, pb.start, max(pb.end, pb.start + 1e-3), "%.1f")
+    if changed:
+        pb.playing = False
+        pb.scrub(t)
+    if ch or ch2:
+        c.dirty()
+    imgui.separator()
+
+    imgui.text(f"passes on {s.passes.root.name}:" if s.passes.exists else "no passes yet")
+    for info in s.passes.entries():
+        ch, on = imgui.checkbox(f"{info.number}: {info.target} ({info.method}, {info.moved} keys moved)##p{info.number}", not info.muted)
+        if ch:
+            c.toggle_mute(info.number)
+    if imgui.button("save pass [S]"):
+        c.do("save")
+    imgui.same_line()
+    if imgui.button("undo last [Ctrl+Z]"):
+        c.do("undo_pass")
+    imgui.same_line()
+    if imgui.button("chart [C]"):
+        c.do("chart")
+    if s.message:
+        imgui.separator()
+        imgui.text_wrapped(s.message)
+    imgui.text_disabled("? for the keys")
+    imgui.end()
+
+    if v.help:
+        _help(imgui, c)
+    if v.asking_quit:
+        _quit(imgui, c)
+
+
+def _help(imgui: Any, c: Controller) -> None:
+    imgui.set_next_window_pos((12, 12), imgui.Cond_.always)
+    imgui.set_next_window_bg_alpha(0.92)
+    imgui.begin("keys (Esc closes)", None, imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_move)
+    if imgui.begin_table("keys", 2):
+        for key, mods, _, text in SHORTCUTS:
+            imgui.table_next_row()
+            imgui.table_next_column()
+            imgui.text(_key_label(key, mods))
+            imgui.table_next_column()
+            imgui.text(text)
+        for what, text in MOUSE_HELP:
+            imgui.table_next_row()
+            imgui.table_next_column()
+            imgui.text_disabled(what)
+            imgui.table_next_column()
+            imgui.text(text)
+        imgui.end_table()
+    imgui.end()
+
+
+def _quit(imgui: Any, c: Controller) -> None:
+    v = c.v
+    imgui.set_next_window_pos((v.size[0] / 2 - 170, v.size[1] / 2 - 50), imgui.Cond_.always)
+    imgui.begin("quit?", None, imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_move)
+    imgui.text("The new timing is not saved.")
+    if imgui.button("save and quit [S]"):
+        c.do("save_quit")
+    imgui.same_line()
+    if imgui.button("discard [D]"):
+        c.do("discard_quit")
+    imgui.same_line()
+    if imgui.button("stay [Esc]"):
+        c.do("disarm")
+    imgui.end()
