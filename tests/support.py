@@ -56,3 +56,41 @@ def assert_one_line_error(run: Run, code: int, *needles: str) -> None:
     assert "Traceback" not in run.err
     for n in needles:
         assert n.lower() in lines[0].lower(), (n, lines[0])
+
+
+def keyed_prim(stage, path: str, times, positions, *, kind: str = "Sphere", op: str = "translate"):
+    """Define a prim at ``path`` with a translate op keyed at ``times`` to ``positions`` (real USD API)."""
+    from pxr import Gf, UsdGeom
+
+    schema = {"Sphere": UsdGeom.Sphere, "Xform": UsdGeom.Xform, "Cube": UsdGeom.Cube}[kind]
+    prim = schema.Define(stage, path)
+    xop = prim.AddTranslateOp()
+    for t, p in zip(times, positions):
+        xop.Set(Gf.Vec3d(*map(float, p)), float(t))
+    return prim
+
+
+def new_stage(tcps: float = 24.0, up: str = "Y", start: float = 0.0, end: float = 48.0):
+    """An in-memory stage with the given time codes per second, up axis and range."""
+    from pxr import Usd, UsdGeom
+
+    stage = Usd.Stage.CreateInMemory()
+    stage.SetTimeCodesPerSecond(tcps)
+    stage.SetFramesPerSecond(tcps)
+    stage.SetStartTimeCode(start)
+    stage.SetEndTimeCode(end)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z if up == "Z" else UsdGeom.Tokens.y)
+    return stage
+
+
+def perform_on(stage, target: str, view: str, new_key_times, **kw):
+    """A synthetic performance of ``target`` in ``view`` with the known timing ``new_key_times``."""
+    from usdretime.motion import motion_path
+    from usdretime.synth import perform, timing_from_keys
+    from usdretime.views import resolve_view
+
+    path = motion_path(stage, target)
+    v = resolve_view(stage, view)
+    timing = timing_from_keys(path.key_times, new_key_times)
+    kw.setdefault("tcps", stage.GetTimeCodesPerSecond())
+    return perform(path.times, v.project(path.positions), timing, **kw)

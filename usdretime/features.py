@@ -63,9 +63,24 @@ def extrema(xy: np.ndarray, threshold: float) -> list[tuple[int, str]]:
         v = xy[:, axis]
         for sign, suffix in ((1.0, "max"), (-1.0, "min")):
             peaks, _ = find_peaks(sign * v, prominence=prominence)
-            found.extend((int(i), f"{name}-{suffix}") for i in peaks)
+            found.extend((int(i), f"{name}-{suffix}") for i in _merge_ties(sign * v, peaks, prominence))
     found.sort()
     return found
+
+
+def _merge_ties(v: np.ndarray, peaks: np.ndarray, prominence: float) -> list[int]:
+    """One peak for each run of peaks with no real dip between them.
+
+    ``find_peaks`` gives two equally high maxima full prominence each, even when the curve barely
+    dips between them (a dwell sampled at whole tablet units); they are one feature, at their middle.
+    """
+    out: list[list[int]] = []
+    for i in peaks.tolist():
+        if out and min(v[out[-1][-1]], v[i]) - v[out[-1][-1] : i + 1].min() < prominence:
+            out[-1].append(i)
+        else:
+            out.append([i])
+    return [int(round((g[0] + g[-1]) / 2)) for g in out]
 
 
 def find_features(xy: np.ndarray, threshold: float = DEFAULT_THRESHOLD) -> list[Feature]:

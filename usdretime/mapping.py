@@ -11,18 +11,21 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
+from scipy.signal import savgol_filter
 
 from usdretime.features import arclength, diagonal
 
-DWELL_SPEED = 0.15
-"""The pen dwells where it moves slower than this fraction of the sketch's extent per second."""
+DWELL_FLOOR = 0.02
+"""The pen always counts as moving above this fraction of the sketch's extent per second."""
+
+DWELL_NOISE = 4.0
+"""A resting pen moves at most this many jitters (see jitter) per speed window; chosen on the built-in shots."""
 
 SPEED_WINDOW = 0.05
-"""Half-width (seconds) of the window over which pen speed is measured (keeps jitter from reading as motion)."""
+"""Seconds over which pen speed is measured on each side of a sample (keeps jitter from reading as motion)."""
 
-SMOOTH_SECONDS = 0.012
-"""Gaussian smoothing of the sketch (seconds) before arclength, so sensor jitter does not add length."""
+SMOOTH_SECONDS = 0.035
+"""Span (seconds) of the sketch smoothing before arclength, so sensor jitter does not add length."""
 
 
 @dataclass(frozen=True)
@@ -46,15 +49,53 @@ class KeyTiming:
     warnings: tuple[str, ...]
 
 
-def smooth(t: np.ndarray, xy: np.ndarray, seconds: float = SMOOTH_SECONDS) -> np.ndarray:
-    """Gaussian-smooth a sketch in time (sigma ``seconds``, in samples at the median rate)."""
-    if len(t) < 5 or seconds <= 0:
-        return xy.copy()
+QUIET_JITTER = 0.02
+"""Below this jitter (a fraction of the median step between samples) the sketch is not smoothed:
+jitter that small adds (0.02)² = 0.04 % to the arclength, far less than smoothing costs at corners."""
+
+
+def jitter(xy: np.ndarray) -> float:
+    """Estimated sensor jitter (position noise) of a densely sampled stroke.
+
+    The second difference of white noise of size e has size sqrt(6)·e, while a smooth stroke's
+    second differences are tiny except at a few corners, which the median ignores.
+    """
+    if len(xy) < 4:
+        return 0.0
+    d2 = np.linalg.norm(xy[2:] - 2 * xy[1:-1] + xy[:-2], axis=1)
+    return float(np.median(d2) / np.sqrt(6.0))
+
+
+def is_quiet(xy: np.ndarray) -> bool:
+    """Whether a stroke's jitter is too small to be worth smoothing away (see QUIET_JITTER)."""
+    if len(xy) < 4:
+        return True
+    step = float(np.median(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
+    return jitter(xy) < QUIET_JITTER * step
+
+
+def smoothing_shift(t: np.ndarray, xy: np.ndarray) -> int:
+    """How many samples smoothing may move an extremum (0 when the stroke is not smoothed, see smooth)."""
+    if len(t) < 7 or is_quiet(xy):
+        return 1
     dt = float(np.median(np.diff(t)))
-    sigma = seconds / dt if dt > 0 else 0.0
-    if sigma < 0.3:
+    return max(1, int(round(SMOOTH_SECONDS / dt / 2))) if dt > 0 else 1
+
+
+def smooth(t: np.ndarray, xy: np.ndarray, seconds: float = SMOOTH_SECONDS) -> np.ndarray:
+    """Smooth a sketch with a Savitzky–Golay filter spanning about ``seconds`` (at least 5 samples).
+
+    A local quadratic fit drops sensor jitter but keeps the corners at keys nearly sharp; a
+    Gaussian of the same strength cut them by enough to mistime the keys just after a corner.
+    """
+    n = len(t)
+    if n < 7 or seconds <= 0 or is_quiet(xy):
+        return xy.copy()  # nothing to remove: the raw samples are the best track there is
+    dt = float(np.median(np.diff(t)))
+    window = max(5, int(round(seconds / dt)) | 1) if dt > 0 else 5
+    if window >= n:
         return xy.copy()
-    return gaussian_filter1d(xy, sigma=sigma, axis=0, mode="nearest")
+    return savgol_filter(xy, window, 2, axis=0, mode="interp")
 
 
 def pen_speed(t: np.ndarray, xy: np.ndarray, window: float = SPEED_WINDOW) -> np.ndarray:
@@ -73,12 +114,24 @@ def pen_speed(t: np.ndarray, xy: np.ndarray, window: float = SPEED_WINDOW) -> np
     return np.minimum(one_side(-window), one_side(window))
 
 
-def dwells(t: np.ndarray, xy: np.ndarray, s: np.ndarray, fraction: float = DWELL_SPEED) -> list[Dwell]:
-    """Runs of samples where the pen moves slower than ``fraction`` × extent per second."""
+def dwell_speed(xy: np.ndarray, raw_xy: np.ndarray | None = None, floor: float = DWELL_FLOOR) -> float:
+    """The speed below which the pen counts as resting: what its own jitter explains, at least a floor.
+
+    A pen at rest still shows its sensor noise; a fixed fraction of the extent either mistakes that
+    noise for motion (on a quiet rest) or a slow stroke for rest (on a long path).
+    """
+    noise = jitter(raw_xy if raw_xy is not None else xy)
+    return max(floor * diagonal(xy), DWELL_NOISE * noise / SPEED_WINDOW)
+
+
+def dwells(
+    t: np.ndarray, xy: np.ndarray, s: np.ndarray, floor: float = DWELL_FLOOR, raw_xy: np.ndarray | None = None
+) -> list[Dwell]:
+    """Runs of samples where the pen moves slower than its resting speed (see :func:`dwell_speed`)."""
     extent = diagonal(xy)
     if extent <= 0:
         return [Dwell(0, len(t) - 1, float(t[0]), float(t[-1]), 0.0)]
-    slow = pen_speed(t, xy) < fraction * extent
+    slow = pen_speed(t, xy) < dwell_speed(xy, raw_xy, floor)
     if not slow.any():
         return []
     edges = np.diff(np.concatenate([[0], slow.astype(np.int8), [0]]))
@@ -86,8 +139,78 @@ def dwells(t: np.ndarray, xy: np.ndarray, s: np.ndarray, fraction: float = DWELL
     ends = np.flatnonzero(edges == -1) - 1
     out = []
     for a, b in zip(starts.tolist(), ends.tolist()):
-        out.append(Dwell(a, b, float(t[a]), float(t[b]), float(s[(a + b) // 2])))
+        rest = np.median(xy[a : b + 1], axis=0)
+        t0 = _edge_time(t, xy, rest, a, -1) if a > 0 else float(t[a])
+        t1 = _edge_time(t, xy, rest, b, +1) if b < len(t) - 1 else float(t[b])
+        if t1 <= t0:
+            t0, t1 = float(t[a]), float(t[b])
+        out.append(Dwell(a, b, t0, t1, float(s[(a + b) // 2])))
     return out
+
+
+EDGE_WINDOW = 0.06
+"""Seconds of motion next to a dwell that are fitted to find where the pen leaves or reaches it."""
+
+
+def _edge_time(t: np.ndarray, xy: np.ndarray, rest: np.ndarray, edge: int, direction: int) -> float:
+    """When the pen leaves (``direction`` +1) or reaches (-1) ``rest``, to a fraction of a sample.
+
+    Speed windows flag a few milliseconds of motion as rest; fitting the distance from the rest
+    position over the motion just outside the dwell with a line, and extrapolating it to zero,
+    puts the edge where the moving pen really was at the rest position.
+    """
+    if direction > 0:
+        sel = np.flatnonzero((t > t[edge]) & (t <= t[edge] + EDGE_WINDOW))
+    else:
+        sel = np.flatnonzero((t < t[edge]) & (t >= t[edge] - EDGE_WINDOW))
+    if len(sel) < 3:
+        return float(t[edge])
+    d = np.linalg.norm(xy[sel] - rest, axis=1)
+    tt = t[sel]
+    slope, icpt = np.polyfit(tt, d, 1)
+    if direction * slope <= 0:
+        return float(t[edge])
+    te = -icpt / slope
+    # the pen cannot have left before the dwell's last slow sample's neighbour, nor after the window
+    lo, hi = (t[max(edge - 1, 0)], tt[-1]) if direction > 0 else (tt[0], t[min(edge + 1, len(t) - 1)])
+    return float(np.clip(te, lo, hi))
+
+
+def still_arclength(xy: np.ndarray, runs: list[Dwell]) -> np.ndarray:
+    """Arclength along the sketch with nothing added while the pen dwells.
+
+    A resting hand still drifts; over a long hold that drift adds length, and the keys after the
+    hold would then be reached while the pen is still resting.
+    """
+    inc = np.linalg.norm(np.diff(xy, axis=0), axis=1)
+    for d in runs:
+        inc[d.start : d.end] = 0.0
+    return np.concatenate([[0.0], np.cumsum(inc)])
+
+
+def track_parameter(raw: np.ndarray, track: np.ndarray, s: np.ndarray, reach: int) -> np.ndarray:
+    """Arclength of each raw sample projected onto the nearby part of a smoothed track.
+
+    Smoothing in time slides points along a straight stroke wherever the pen changes speed, so a
+    key on that stroke would be reached early or late; projecting the raw samples onto the smoothed
+    track keeps their place along it while still dropping the jitter across it. Each sample only
+    looks at the ``reach`` track segments on either side of its own index (the track follows it).
+    """
+    n = len(track)
+    if n < 2:
+        return s.copy()
+    idx = np.arange(n)[:, None] + np.arange(-reach, reach)[None, :]
+    j = np.clip(idx, 0, n - 2)
+    a = track[j]
+    d = track[j + 1] - a
+    dd = np.einsum("ijk,ijk->ij", d, d)
+    u = np.einsum("ijk,ijk->ij", raw[:, None, :] - a, d) / np.where(dd > 0, dd, 1.0)
+    u = np.clip(np.where(dd > 0, u, 0.0), 0.0, 1.0)
+    dist = np.linalg.norm(raw[:, None, :] - (a + u[..., None] * d), axis=2)
+    best = np.argmin(dist, axis=1)
+    rows = np.arange(n)
+    jb = j[rows, best]
+    return s[jb] + u[rows, best] * (s[jb + 1] - s[jb])
 
 
 def hold_runs(key_xy: np.ndarray, tol: float) -> list[tuple[int, int]]:
@@ -108,6 +231,79 @@ def hold_runs(key_xy: np.ndarray, tol: float) -> list[tuple[int, int]]:
     return runs
 
 
+@dataclass(frozen=True, eq=False)
+class Corners:
+    """Sub-sample time of each feature and, for extrema, the corner point where the pen turned."""
+
+    seconds: np.ndarray  # (m,)
+    points: np.ndarray  # (m, 2); NaN for start and end
+    skip: int  # samples either side of each feature that smoothing may have moved
+
+
+def feature_times(t: np.ndarray, raw_xy: np.ndarray, features: "list", skip: int = 1) -> Corners:
+    """Sub-sample time and place of each extremum feature (start and end keep their sample time).
+
+    Each side of an extremum is fitted with a line through the raw samples (least squares, so
+    jitter averages out) and the extremum is where the two lines meet: exact for the corner that
+    linear interpolation leaves at a key, and the apex of a symmetric round turn. ``skip`` samples
+    on either side of the feature's index are left out, as the extremum lies somewhere among them.
+    """
+    secs = np.array([t[f.index] for f in features], dtype=np.float64)
+    pts = np.full((len(features), 2), np.nan)
+    n = len(t)
+    dt = float(np.median(np.diff(t))) if n > 1 else 0.0
+    width = max(3, int(round(EXTREMUM_FIT / dt))) if dt > 0 else 3
+    for k, f in enumerate(features):
+        kind = next((x for x in f.kinds if x[0] in "xy" and x[1] == "-"), None)
+        if kind is None:
+            continue
+        axis = 0 if kind[0] == "x" else 1
+        sign = 1.0 if kind.endswith("max") else -1.0
+        i = f.index
+        left = np.arange(max(i - skip - width, 0), max(i - skip, 0))
+        right = np.arange(min(i + skip + 1, n), min(i + skip + 1 + width, n))
+        if len(left) < 2 or len(right) < 2:
+            continue
+        fl = np.polyfit(t[left], raw_xy[left], 1)  # (2, 2): slope and intercept per coordinate
+        fr = np.polyfit(t[right], raw_xy[right], 1)
+        m1, b1 = sign * fl[0, axis], sign * fl[1, axis]
+        m2, b2 = sign * fr[0, axis], sign * fr[1, axis]
+        if not (m1 > 0 > m2):
+            continue  # not a turn on this scale: keep the sample time
+        te = float(np.clip((b2 - b1) / (m1 - m2), t[max(i - skip - 1, 0)], t[min(i + skip + 1, n - 1)]))
+        secs[k] = te
+        pts[k] = 0.5 * ((fl[0] * te + fl[1]) + (fr[0] * te + fr[1]))
+    return Corners(secs, pts, skip)
+
+
+def with_corners(t: np.ndarray, track: np.ndarray, s: np.ndarray, corners: Corners) -> tuple[np.ndarray, np.ndarray]:
+    """Arclength along the track with each fitted corner put back where samples or smoothing cut it,
+    and the arclength at each corner (NaN where a feature has none)."""
+    out = s.copy()
+    at = np.full(len(corners.seconds), np.nan)
+    for k, (te, p) in enumerate(zip(corners.seconds.tolist(), corners.points)):
+        if not np.all(np.isfinite(p)):
+            continue
+        lo = int(np.searchsorted(t, te, side="left")) - corners.skip
+        hi = int(np.searchsorted(t, te, side="right")) + corners.skip - 1
+        lo, hi = max(lo, 0), min(hi, len(t) - 1)
+        if hi <= lo:
+            continue
+        a = float(np.linalg.norm(p - track[lo]))
+        b = float(np.linalg.norm(track[hi] - p))
+        at_corner = out[lo] + a
+        new_hi = at_corner + b
+        inner = np.arange(lo + 1, hi)
+        out[inner] = np.interp(t[inner], [t[lo], te, t[hi]], [out[lo], at_corner, new_hi])
+        out[hi:] += new_hi - out[hi]
+        at[k] = at_corner
+    return out, at
+
+
+EXTREMUM_FIT = 0.025
+"""Seconds of samples fitted on each side of an extremum to time it (see feature_times)."""
+
+
 def _arrival_time(sigma: np.ndarray, s: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Time at which the sketch first reaches arclength ``sigma`` (np.interp over strictly rising arclength)."""
     keep = np.concatenate([[True], np.diff(s) > 0])
@@ -123,14 +319,18 @@ def map_keys(
     sketch_features: np.ndarray,
     *,
     key_times: np.ndarray | None = None,
-    dwell_fraction: float = DWELL_SPEED,
+    feature_seconds: "np.ndarray | Corners | None" = None,
+    raw_xy: np.ndarray | None = None,
+    dwell_floor: float = DWELL_FLOOR,
     smoothed: bool = False,
 ) -> KeyTiming:
     """Sketch seconds for every key, from matched feature indices on both curves.
 
     ``path_xy`` is the dense projected path and ``key_index`` the keys' indices in it;
     ``path_features[i]`` (dense-path index) corresponds to ``sketch_features[i]`` (sketch index);
-    ``key_times`` (old stage times) spread the inner keys of a hold in proportion.
+    ``key_times`` (old stage times) spread the inner keys of a hold in proportion;
+    ``feature_seconds`` gives sub-sample times for the inner features (see :func:`feature_times`);
+    with ``smoothed`` sketch positions, ``raw_xy`` (the unsmoothed ones) places samples along the track.
     """
     path_xy = np.asarray(path_xy, dtype=np.float64)
     key_index = np.asarray(key_index, dtype=np.int64)
@@ -141,33 +341,54 @@ def map_keys(
     if not smoothed:
         xy = smooth(t, xy)
     sp = arclength(path_xy)
-    ss = arclength(xy)
-    runs = dwells(t, xy, ss, dwell_fraction)
+    runs = dwells(t, xy, arclength(xy), dwell_floor, raw_xy)
+    ss = still_arclength(xy, runs)
+    if raw_xy is not None:
+        reach = max(3, int(np.ceil(SMOOTH_SECONDS / max(float(np.median(np.diff(t))), 1e-9))))
+        ss = np.maximum.accumulate(track_parameter(np.asarray(raw_xy, dtype=np.float64), xy, ss, reach))
+    corners = feature_seconds if isinstance(feature_seconds, Corners) else None
+    corner_s = None
+    if corners is not None:
+        ss, corner_s = with_corners(t, xy, ss, corners)
+        ss = np.maximum.accumulate(ss)
+        feature_seconds = corners.seconds
+    runs = [Dwell(d.start, d.end, d.t0, d.t1, float(ss[d.start])) for d in runs]
     warnings: list[str] = []
 
     # The performer's rest before moving and after stopping is not part of the motion.
+    t_first, t_last = float(t[sf[0]]), float(t[sf[-1]])  # a matcher may start the path mid-sketch
     if runs and runs[0].start == 0 and sf[0] == 0:
         sf[0] = runs[0].end
+        t_first = runs[0].t1
     if runs and runs[-1].end == len(t) - 1 and sf[-1] == len(t) - 1:
         sf[-1] = max(runs[-1].start, sf[-2] if len(sf) > 1 else 0)
+        t_last = runs[-1].t0
     sf = np.maximum.accumulate(sf)
 
     key_s = sp[key_index]
     seconds = np.empty(len(key_index), dtype=np.float64)
     feat_s = sp[pf]
     seg = np.clip(np.searchsorted(feat_s, key_s, side="right") - 1, 0, len(pf) - 2)
+    # each feature's time on the sketch (sub-sample where known) and the arclength there
+    ft = t[sf].astype(np.float64)
+    ft[0], ft[-1] = t_first, t_last
+    if feature_seconds is not None and len(ft) > 2:
+        ft[1:-1] = np.asarray(feature_seconds, dtype=np.float64)[1:-1]
+    ft = np.maximum.accumulate(ft)
+    fs = np.interp(ft, t, ss)
+    if corner_s is not None:
+        fs = np.where(np.isfinite(corner_s), corner_s, fs)
     for j in np.unique(seg):
         sel = np.flatnonzero(seg == j)
         p0, p1 = feat_s[j], feat_s[j + 1]
-        a, b = sf[j], sf[j + 1]
         u = np.clip((key_s[sel] - p0) / (p1 - p0), 0.0, 1.0) if p1 > p0 else np.zeros(len(sel))
-        sigma = ss[a] + u * (ss[b] - ss[a])
-        seconds[sel] = _arrival_time(sigma, ss[a : b + 1], t[a : b + 1]) if b > a else t[a]
+        sigma = fs[j] + u * (fs[j + 1] - fs[j])
+        seconds[sel] = np.clip(_arrival_time(sigma, ss, t), ft[j], ft[j + 1])
     # keys sitting exactly on a feature take the feature's time stamp
     on_feature = np.searchsorted(key_index, pf)
     for fi, ki in enumerate(on_feature):
         if ki < len(key_index) and key_index[ki] == pf[fi]:
-            seconds[ki] = t[sf[fi]]
+            seconds[ki] = ft[fi]
 
     extent = diagonal(path_xy)
     holds = hold_runs(path_xy[key_index], 1e-7 * max(extent, 1e-300))

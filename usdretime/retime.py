@@ -21,7 +21,7 @@ import numpy as np
 
 from usdretime.errors import MatchError, PrimError, UsageError
 from usdretime.features import DEFAULT_THRESHOLD, Correspondence, diagonal, find_features, match_peaks
-from usdretime.mapping import map_keys, smooth, to_stage_times
+from usdretime.mapping import feature_times, map_keys, smooth, smoothing_shift, to_stage_times
 from usdretime.motion import MotionPath, motion_path
 from usdretime.sketch import Sketch
 from usdretime.views import View, resolve_view
@@ -93,6 +93,8 @@ def time_keys(
         sk_xy,
         np.array([f.index for f in corr.sketch]),
         key_times=path.key_times,
+        feature_seconds=feature_times(sketch.t, sketch.xy, list(corr.sketch), smoothing_shift(sketch.t, sketch.xy)),
+        raw_xy=sketch.xy,
         smoothed=True,
     )
     if fit and timing.seconds[-1] - timing.seconds[0] <= 0:

@@ -1,0 +1,137 @@
+"""Mapping sketch time stamps to keys: round trips, invariances, and holds timed by the pen's dwell."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from usdretime.motion import MotionPath, dense_times
+from usdretime.retime import time_keys
+from usdretime.synth import perform, timing_from_keys
+from usdretime.views import named_view
+
+FRONT = named_view("front")
+TCPS = 24.0
+
+
+def path_from_keys(key_times: np.ndarray, key_xy: np.ndarray, sub: int = 8) -> MotionPath:
+    """A MotionPath for keys linearly interpolated in time (what USD does between time samples)."""
+    times, key_index = dense_times(key_times, sub)
+    xyz = np.column_stack([key_xy, np.zeros(len(key_xy))])
+    pos = np.column_stack([np.interp(times, key_times, xyz[:, i]) for i in range(3)])
+    return MotionPath("/P", key_times, xyz, times, pos, key_index)
+
+
+@st.composite
+def zigzags(draw: st.DrawFn) -> tuple[np.ndarray, np.ndarray]:
+    """A path that hops up and down across the view, with 0–2 extra keys on the line of each hop.
+
+    Hops are at least a fifth of the path's width high, so every hop is a feature well above the
+    default threshold, and extra keys are a quarter of a hop apart, so the pen between them moves
+    faster than a resting pen: the tests below check timing, not where the thresholds fall.
+    """
+    hops = draw(st.integers(2, 6))
+    xs = np.cumsum([0.0] + [draw(st.floats(0.8, 1.6)) for _ in range(hops)])
+    ys = [(draw(st.floats(0.3, 0.6)) * xs[-1] if h % 2 else 0.0) for h in range(hops + 1)]
+    corners = np.column_stack([xs, ys])
+    out = [corners[0]]
+    for a, b in zip(corners[:-1], corners[1:]):
+        for f in sorted(draw(st.lists(st.sampled_from([0.25, 0.5, 0.75]), max_size=2, unique=True))):
+            out.append(a + f * (b - a))
+        out.append(b)
+    key_xy = np.array(out)
+    gaps = np.array(draw(st.lists(st.integers(2, 9), min_size=len(key_xy) - 1, max_size=len(key_xy) - 1)), float)
+    key_times = np.concatenate([[1.0], 1.0 + np.cumsum(gaps)])
+    return key_times, key_xy
+
+
+def new_timing(key_times: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    gaps = np.diff(key_times) * rng.uniform(0.4, 2.5, len(key_times) - 1)
+    return np.concatenate([[key_times[0]], key_times[0] + np.cumsum(gaps)])
+
+
+@settings(max_examples=40, derandomize=True, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(zigzags())
+def test_tracing_the_path_with_its_own_timing_gives_back_the_original_key_times(case) -> None:
+    key_times, key_xy = case
+    path = path_from_keys(key_times, key_xy)
+    sk = perform(path.times, FRONT.project(path.positions), timing_from_keys(key_times, key_times), tcps=TCPS, seed=1)
+    t = time_keys(path, FRONT, sk, tcps=TCPS, method="peaks")
+    err = np.abs(t.new_key_times - key_times)  # frames
+    assert err.mean() < 0.1
+    # Where the pen slows sharply right after a key, a tiny distance is a long time, so the strict
+    # check is of place: at its new time each key is within one sample's travel of the pen there.
+    sec = sk.t[0] + (t.new_key_times - key_times[0]) / TCPS
+    pen = np.column_stack([np.interp(sec, sk.t, sk.x), np.interp(sec, sk.t, sk.y)])
+    step = np.linalg.norm(np.diff(sk.xy, axis=0), axis=1)
+    near = np.clip(np.searchsorted(sk.t, sec), 1, len(step))
+    allowed = np.maximum(step[near - 1], step[np.minimum(near, len(step) - 1)])
+    assert np.all(np.linalg.norm(pen - key_xy, axis=1) <= allowed + 1e-9)
+
+
+@settings(max_examples=30, derandomize=True, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(zigzags(), st.floats(0.01, 100.0), st.floats(-1e3, 1e3), st.floats(-1e3, 1e3))
+def test_scaling_or_moving_the_sketch_changes_nothing(case, scale: float, dx: float, dy: float) -> None:
+    key_times, key_xy = case
+    path = path_from_keys(key_times, key_xy)
+    rng = np.random.default_rng(7)
+    timing = timing_from_keys(key_times, new_timing(key_times, rng))
+    xy = FRONT.project(path.positions)
+    a = perform(path.times, xy, timing, tcps=TCPS, seed=2, wobble=0.003, jitter=0.001)
+    b = perform(path.times, xy, timing, tcps=TCPS, seed=2, wobble=0.003, jitter=0.001, scale=scale, offset=(dx, dy))
+    ta = time_keys(path, FRONT, a, tcps=TCPS, method="peaks")
+    tb = time_keys(path, FRONT, b, tcps=TCPS, method="peaks")
+    assert np.allclose(ta.new_key_times, tb.new_key_times, atol=1e-6)
+
+
+@pytest.mark.parametrize("hold_frames", [6.0, 15.0, 30.0])
+def test_a_hold_takes_the_start_and_end_of_the_pens_dwell(hold_frames: float) -> None:
+    # keys: ground, apex, apex (a hold at the top), ground
+    key_times = np.array([0.0, 6.0, 12.0, 18.0])
+    key_xy = np.array([[0.0, 0.0], [2.0, 3.0], [2.0, 3.0], [4.0, 0.0]])
+    path = path_from_keys(key_times, key_xy)
+    new = np.array([0.0, 10.0, 10.0 + hold_frames, 16.0 + hold_frames])
+    sk = perform(path.times, FRONT.project(path.positions), timing_from_keys(key_times, new), tcps=TCPS, seed=4, jitter=0.0005)
+    t = time_keys(path, FRONT, sk, tcps=TCPS, method="peaks")
+    assert t.holds == ((1, 2),)
+    assert t.new_key_times[1] == pytest.approx(new[1], abs=0.5)
+    assert t.new_key_times[2] == pytest.approx(new[2], abs=0.5)
+    assert t.new_key_times[2] - t.new_key_times[1] == pytest.approx(hold_frames, abs=0.6)
+
+
+def test_the_performers_rest_before_and_after_the_stroke_is_not_timing() -> None:
+    key_times = np.array([0.0, 6.0, 12.0, 18.0, 24.0])
+    key_xy = np.array([[0, 0], [1, 2], [2, 0], [3, 2], [4, 0.0]])
+    path = path_from_keys(key_times, key_xy)
+    new = np.array([0.0, 4.0, 14.0, 18.0, 30.0])
+    sk = perform(path.times, FRONT.project(path.positions), timing_from_keys(key_times, new), tcps=TCPS,
+                 lead_in=0.6, lead_out=0.8, wobble=0.003, seed=5)
+    t = time_keys(path, FRONT, sk, tcps=TCPS, method="peaks")
+    assert np.max(np.abs(t.new_key_times - new)) < 0.4
+
+
+def test_new_key_times_strictly_increase_even_when_the_pen_jumps() -> None:
+    key_times = np.array([0.0, 1.0, 2.0, 3.0, 4.0])
+    key_xy = np.array([[0, 0], [1, 1], [1.001, 1.001], [2, 0], [3, 1.0]])
+    path = path_from_keys(key_times, key_xy)
+    # a sketch with only a handful of samples: several keys land between two samples
+    sk_t = np.array([0.0, 0.1, 0.2, 0.3, 0.4])
+    from usdretime.sketch import make_sketch
+
+    sk = make_sketch(sk_t, key_xy[:, 0] * 1.0, key_xy[:, 1] * 1.0)
+    t = time_keys(path, FRONT, sk, tcps=TCPS, method="peaks")
+    assert np.all(np.diff(t.new_key_times) > 0)
+
+
+def test_fit_keeps_the_first_and_last_key_times() -> None:
+    key_times = np.array([3.0, 9.0, 15.0, 21.0])
+    key_xy = np.array([[0, 0], [1, 2], [2, 0], [3, 2.0]])
+    path = path_from_keys(key_times, key_xy)
+    new = np.array([3.0, 5.0, 20.0, 40.0])
+    sk = perform(path.times, FRONT.project(path.positions), timing_from_keys(key_times, new), tcps=TCPS)
+    t = time_keys(path, FRONT, sk, tcps=TCPS, fit=True, method="peaks")
+    assert t.new_key_times[0] == 3.0 and t.new_key_times[-1] == pytest.approx(21.0)
+    expected = 3.0 + (new - 3.0) / (40.0 - 3.0) * 18.0
+    assert np.allclose(t.new_key_times, expected, atol=0.2)
