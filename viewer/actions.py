@@ -254,10 +254,13 @@ class Controller:
         path_px = self.project(self.s.path.positions) if self.s.path is not None else None
         return path_px, sketch_pixels(self.s, self.sketch_box())
 
-    def sketch_box(self) -> tuple[np.ndarray, np.ndarray]:
-        """Where a sketch loaded from a file is drawn: the upper part of the window, left of the panel."""
-        w, h = self.v.size
-        return np.array([0.06 * w, 0.62 * h]), np.array([0.68 * w, 0.95 * h])
+    def sketch_box(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Where a sketch loaded from a file is drawn: the path's own box lifted above it (the paper's Figure 2)."""
+        above = room_above(self.s, self.v.camera)
+        if above is None:
+            return None
+        px = self.project(above)
+        return px.min(axis=0), px.max(axis=0)
 
     def marker_at(self, p: tuple[float, float]) -> tuple[str, int] | None:
         r = self.s.match.result
@@ -363,6 +366,16 @@ class Controller:
             self.s.message = f"target: {self.s.selection.target} (group {', '.join(self.s.selection.group)})"
             self.frame_cb()
         self.dirty()
+
+
+def room_above(session: Any, camera: Camera) -> np.ndarray | None:
+    """World points of the target's path lifted above itself by 1.3 × its height on screen."""
+    if session.path is None:
+        return None
+    up = camera.basis()[1]
+    pos = session.path.positions
+    h = float(np.ptp(pos @ up)) or 1.0
+    return pos + up * (h * 1.3)
 
 
 def sketch_pixels(session: Any, box: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray | None:

@@ -114,11 +114,10 @@ class App:
         cam = named_camera(spec if spec in ("front", "side", "top") else "front", session.shot.up_axis)
         if isinstance(spec, str) and spec.startswith("/"):
             cam = prim_camera(session.shot.stage, spec, cam)
-        self.state = ViewState(cam, self.size)
+        self.state = ViewState(cam, self.size, chart=bool(getattr(args, "chart", False)))
         self.picture = Picture(self.ctx, session.shot.stage)
         self.ctrl = Controller(session, self.state, project=self.project, pick_mesh=self.pick_mesh, frame=self.frame_target)
         self.ctrl.log = self.log
-        self.backdrop = None
         self._backdrop_key: Any = None
         self._live_rev = -1
         self._stage_id = id(session.shot.stage)
@@ -152,7 +151,12 @@ class App:
     def frame_target(self) -> None:
         from usdretime.viewer.frame import framed_camera
 
-        self.state.camera = framed_camera(self.session, self.state.camera, self.layout(), self.picture, self.session.playback.stage_time())
+        from usdretime.viewer.actions import room_above
+
+        sk = self.session.sketch
+        extra = room_above(self.session, self.state.camera) if sk is not None and (sk.info or {}).get("device") != "viewer" else None
+        self.state.camera = framed_camera(self.session, self.state.camera, self.layout(), self.picture,
+                                          self.session.playback.stage_time(), extra)
         self.ctrl.sync_free_view() if hasattr(self, "ctrl") else None
 
     # -- callbacks: imgui first, then the viewer unless imgui wants the input
@@ -297,7 +301,7 @@ class App:
     def _draw(self) -> None:
         from usdretime.viewer import picture as pic
         from usdretime.viewer.frame import group_meshes, static_overlays
-        from usdretime.viewer.render import BACKGROUND, Target
+        from usdretime.viewer.render import BACKGROUND
 
         s, ctx = self.session, self.ctx
         if id(s.shot.stage) != self._stage_id:  # a save or undo showed another stage
@@ -308,26 +312,21 @@ class App:
             self._stage_id = id(s.shot.stage)
         lay = self.layout()
         key = (self.state.revision, s.playback.time, self.size, self.state.chart, s.playback.ghost)
-        if self.backdrop is None or self.backdrop.size != self.size:
-            if self.backdrop is not None:
-                self.backdrop.release()
-            self.backdrop = Target(ctx, self.size)
-            self._backdrop_key = None
         if key != self._backdrop_key:
-            # the heavy part — scene and static overlays — only when something changed
-            self.backdrop.use()
-            self.backdrop.clear(BACKGROUND)
-            pb = s.playback
-            ghost = pb.time if (s.timing is not None and pb.ghost) else None
-            only = group_meshes(self.picture, s.selection.group) if ghost is not None else None
-            self.picture.draw_scene(self.state.camera, lay, pb.stage_time(), ghost, only=only)
+            # the overlay rows are rebuilt only when something changed; meshes stay uploaded
             from usdretime.viewer.actions import sketch_pixels
 
             self.picture.static.update(static_overlays(s, self.state.camera, lay, sketch_pixels(s, self.ctrl.sketch_box())))
-            self.picture.static.draw(self.size)
             self._backdrop_key = key
-        ctx.copy_framebuffer(ctx.screen, self.backdrop.fbo)
+        # drawing the few gprims again measured cheaper on llvmpipe than blitting a cached 1280×720 frame
+        # (2 ms against 5–16 ms), so each frame draws scene + overlays straight into the window
         ctx.screen.use()
+        ctx.screen.clear(*BACKGROUND, depth=1.0)
+        pb = s.playback
+        ghost = pb.time if (s.timing is not None and pb.ghost) else None
+        only = group_meshes(self.picture, s.selection.group) if ghost is not None else None
+        self.picture.draw_scene(self.state.camera, lay, pb.stage_time(), ghost, only=only)
+        self.picture.static.draw(self.size)
         if s.capture.in_stroke:
             if s.capture.revision != self._live_rev:
                 px, pr = s.capture.points()
@@ -416,8 +415,6 @@ class App:
         self.pen.stop()
         self.log.close()
         self.picture.release()
-        if self.backdrop is not None:
-            self.backdrop.release()
         self.gui.shutdown()
         self.glfw.destroy_window(self.win)
         self.glfw.terminate()
@@ -428,10 +425,10 @@ def run(args: argparse.Namespace) -> int:
     from usdretime.viewer.cli import open_session
 
     session, sketch = open_session(args, Path(args.out) if args.out else None)
+    if sketch is not None:
+        session.take(sketch)
     app = App(session, args)
     try:
-        if sketch is not None:
-            session.take(sketch)
         return app.run()
     finally:
         app.close()

@@ -66,6 +66,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     v.add_argument("--arm", action="store_true", help="start with capture armed (the first stroke is a take)")
     v.add_argument("--save-on-pen-up", metavar="PASS", help="after the first successful take, save it as PASS and quit (for scripted use)")
     v.add_argument("--frames", type=int, metavar="N", help="quit after N frames (for tests and benchmarks)")
+    v.add_argument("--chart", action="store_true", help="start with the timing chart shown (C toggles it)")
     v.add_argument("--screenshot", metavar="PNG", help="write the window's last frame as a PNG when quitting")
     v.add_argument("--log", metavar="FILE", help="write one JSON line per event (pen, match, save, frame times) to FILE")
     v.set_defaults(handler=cmd_view)

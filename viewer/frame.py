@@ -105,9 +105,13 @@ class Picture:
         self.static = OverlayBuffer(ctx)
         self.live = OverlayBuffer(ctx, 1024)
         self._cache = UsdGeom.XformCache()
+        self._mats: tuple[float, np.ndarray] | None = None
 
     def matrices(self, time: float) -> np.ndarray:
-        return g.world_matrices(self.stage, [m.path for m in self.meshes], time, self._cache)
+        """World matrices at ``time``, kept for the last time asked (a stroke redraws one time many frames)."""
+        if self._mats is None or self._mats[0] != time:
+            self._mats = (time, g.world_matrices(self.stage, [m.path for m in self.meshes], time, self._cache))
+        return self._mats[1]
 
     def bounds(self, time: float) -> tuple[np.ndarray, np.ndarray]:
         return g.scene_bounds(self.meshes, self.matrices(time))

@@ -31,16 +31,8 @@ def camera_for(session: Any, spec: Any) -> Any:
     return base
 
 
-def sketch_placement(session: Any, camera: Any, aspect: float) -> tuple[Any, np.ndarray]:
-    """Frame the path with room above it, and the world points of that room (where the sketch is drawn)."""
-    path = session.path
-    _, up, _ = camera.basis()
-    h = float(np.ptp(path.positions @ up)) or 1.0
-    above = path.positions + up * (h * 1.3)
-    return camera, above
-
-
 def render_command(args: argparse.Namespace) -> int:
+    from usdretime.viewer.actions import room_above
     from usdretime.viewer.cli import open_session
     from usdretime.viewer.frame import Layout, framed_camera, project, render_offscreen, Picture
     from usdretime.viewer.picture import place_sketch
@@ -59,7 +51,7 @@ def render_command(args: argparse.Namespace) -> int:
         if camera.prim_matrix is None:
             extra = None
             if sketch is not None:
-                _, extra = sketch_placement(session, camera, layout.aspect)
+                extra = room_above(session, camera)
             pic = Picture(ctx, session.shot.stage)
             camera = framed_camera(session, camera, layout, pic, session.shot.start, extra)
             pic.release()

@@ -1,8 +1,9 @@
 """Renderers: take a moderngl context, upload what ``geometry`` built, and draw. No state beyond GL objects.
 
 ``SceneRenderer`` draws the tessellated gprims with per-frame world matrices; ``OverlayBuffer`` draws
-pixel-space overlay triangles; ``Backdrop`` keeps a rendered frame in a framebuffer so a frame during
-a stroke is one blit plus the stroke, not the whole scene again (pen polling stays fast).
+pixel-space overlay triangles; ``Target`` is an offscreen colour + depth framebuffer (``render``'s
+output). Meshes are uploaded once and overlay rows only when they change, so a frame during a stroke
+is a few draw calls (pen polling stays fast).
 """
 
 from __future__ import annotations

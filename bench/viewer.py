@@ -1,0 +1,131 @@
+"""Benchmark: the viewer's frame time while a stroke is drawn, and pen-up-to-preview latency, per built-in shot.
+
+Runs the real window (GLFW under Xvfb, Mesa llvmpipe) at 1280×720. Each shot's packaged sketch is
+replayed in real time as pointer samples (the same ``WindowPointer`` queue the GLFW callbacks fill),
+and every frame runs the window loop's own steps: drain and feed the pen, draw (cached backdrop +
+live stroke), imgui panels, swap. Pen-up-to-preview is from the pen-up sample to the end of the first
+frame that shows the retimed preview (match, timing, backdrop redraw with markers and ghost).
+
+    python bench/viewer.py            # starts Xvfb itself when DISPLAY is unset
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+SIZE = (1280, 720)
+
+
+def _xvfb() -> subprocess.Popen | None:
+    if os.environ.get("DISPLAY") or not shutil.which("Xvfb"):
+        return None
+    for n in range(150, 200):
+        if os.path.exists(f"/tmp/.X11-unix/X{n}"):
+            continue
+        p = subprocess.Popen(["Xvfb", f":{n}", "-screen", "0", "1600x1000x24", "-nolisten", "tcp"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        for _ in range(100):
+            if os.path.exists(f"/tmp/.X11-unix/X{n}"):
+                os.environ["DISPLAY"] = f":{n}"
+                return p
+            time.sleep(0.05)
+        p.kill()
+    return None
+
+
+def _args(**kw) -> argparse.Namespace:
+    base = dict(shot=None, target=None, group=None, view=None, sketch=None, match=None, threshold=None, size=SIZE,
+                device="mouse", out=None, pos=(0, 0), arm=False, save_on_pen_up=None, frames=None, log=None, screenshot=None, chart=False)
+    base.update(kw)
+    return argparse.Namespace(**base)
+
+
+def bench_shot(name: str, workdir: str) -> dict:
+    from usdretime import shots
+    from usdretime.devices.samples import PenSample
+    from usdretime.sketch import read_sketch
+    from usdretime.viewer.app import App
+    from usdretime.viewer.cli import open_session
+
+    info, sketch_file = shots.build(name, os.path.join(workdir, name))
+    args = _args(shot=str(info.file), target=info.target, view=info.view)
+    session, _ = open_session(args)
+    app = App(session, args)
+    try:
+        sk = read_sketch(sketch_file)
+        xy = sk.xy
+        lo, hi = xy.min(axis=0), xy.max(axis=0)
+        s = min(0.7 * SIZE[0] / max(hi[0] - lo[0], 1e-9), 0.7 * SIZE[1] / max(hi[1] - lo[1], 1e-9))
+        px = (xy - lo) * s + np.array([0.1 * SIZE[0], 0.15 * SIZE[1]])
+        t_rel = sk.t - sk.t[0]
+        app.ctrl.do("arm")
+        for _ in range(5):  # warm up: first frames compile shaders and fill buffers
+            app._draw(); app._gui(); app.glfw.swap_buffers(app.win)
+        frames: list[float] = []
+        start = time.monotonic()
+        i = 0
+        n = len(t_rel)
+        while i < n:
+            now = time.monotonic() - start
+            q = app.pointer._queue
+            while i < n and t_rel[i] <= now:
+                q.append(PenSample(start + t_rel[i], float(px[i, 0]), float(px[i, 1]), 1.0, True, source="mouse"))
+                i += 1
+            t0 = time.perf_counter()
+            app.glfw.poll_events()
+            app._pen()
+            app._draw()
+            app._gui()
+            app.glfw.swap_buffers(app.win)
+            frames.append(time.perf_counter() - t0)
+            # the loop polls until the next frame is due; here we only wait (the pen is synthetic)
+            time.sleep(max(0.0, 1 / 60 - (time.perf_counter() - t0)))
+        # pen-up: the stroke ends; the next frame matches, retimes and shows the preview
+        t_up = time.perf_counter()
+        app.pointer._queue.append(PenSample(time.monotonic(), float(px[-1, 0]), float(px[-1, 1]), 0.0, False, source="mouse"))
+        app.glfw.poll_events()
+        app._pen()
+        app._draw()
+        app._gui()
+        app.glfw.swap_buffers(app.win)
+        latency = time.perf_counter() - t_up
+        ok = session.timing is not None
+        f = np.array(frames) * 1000
+        return {"shot": name, "frames": len(f), "median_ms": float(np.median(f)), "p95_ms": float(np.percentile(f, 95)),
+                "pen_up_to_preview_ms": latency * 1000, "matched": ok, "group": ",".join(session.selection.group),
+                "samples": n, "meshes": len(app.picture.meshes), "renderer": app.ctx.info["GL_RENDERER"]}
+    finally:
+        app.close()
+
+
+def main() -> int:
+    xv = _xvfb()
+    try:
+        from usdretime import shots
+
+        rows = []
+        with tempfile.TemporaryDirectory() as d:
+            for name in shots.names():
+                # one shot per process would be cleaner for GLFW; one process keeps the bench short
+                rows.append(bench_shot(name, d))
+        print(f"renderer: {rows[0]['renderer']}   window {SIZE[0]}x{SIZE[1]}   display {os.environ.get('DISPLAY')}")
+        print(f"{'shot':<10} {'samples':>7} {'meshes':>6} {'frames':>6} {'median ms':>10} {'p95 ms':>8} {'pen-up→preview ms':>18}  group")
+        for r in rows:
+            print(f"{r['shot']:<10} {r['samples']:>7} {r['meshes']:>6} {r['frames']:>6} {r['median_ms']:>10.2f} {r['p95_ms']:>8.2f} "
+                  f"{r['pen_up_to_preview_ms']:>18.1f}  {r['group']}{'' if r['matched'] else '  (no match)'}")
+        print("aims: p95 frame time <= 16.7 ms while drawing; pen-up to preview <= 100 ms")
+        return 0
+    finally:
+        if xv is not None:
+            xv.terminate()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
