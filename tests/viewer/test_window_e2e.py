@@ -119,9 +119,11 @@ def test_acting_out_the_ball_in_the_window_saves_a_pass_with_that_timing(display
     sk = make_sketch(sends[:, 0] - sends[0, 0], sends[:, 1], -sends[:, 2])
     expected = time_keys(motion_path(stage, info.target), named_view("front"), sk, tcps=24.0).new_key_times
     assert len(pass_keys) == len(expected)
-    assert np.max(np.abs(pass_keys - expected)) <= 1.0, (pass_keys - expected)
+    assert np.max(np.abs(pass_keys - expected)) <= 1.0, ("acted", pass_keys - expected)
+    # the acting itself (a process per xdotool move, whole-pixel positions) strays a little from the
+    # intention, so against the intended timing the check is looser
     intended = np.array(info.new_times)
-    assert np.max(np.abs(pass_keys - intended)) <= 1.0, (pass_keys - intended)
+    assert np.max(np.abs(pass_keys - intended)) <= 1.5, ("intended", pass_keys - intended)
     # the take's events: the viewer polled fast enough that consecutive moves were stamped apart
     take = next(json.loads(l) for l in log.read_text().splitlines() if json.loads(l)["event"] == "take")
     assert take["ok"] and take["samples"] >= 0.8 * len(sends)
