@@ -48,8 +48,23 @@ def add_match_options(p: argparse.ArgumentParser) -> None:
         metavar="V",
         help="front, side, top, a camera prim path, or {\"matrix\": [16 numbers]} (default: the sketch's own view, else front)",
     )
-    p.add_argument("--match", choices=METHODS, default=METHODS[0], help="how features are matched (default %(default)s)")
+    p.add_argument(
+        "--match",
+        choices=METHODS,
+        default=METHODS[0],
+        help="how the sketch is matched to the path: peaks (same features in the same order), dp (by shape: "
+        "survives tilt, an early start, an overshoot), auto (peaks when the features agree and sit where the "
+        "shapes match, else dp; the output says which and why) (default %(default)s)",
+    )
     p.add_argument("--threshold", type=_threshold, default=DEFAULT_THRESHOLD, help=THRESHOLD_HELP)
+    for curve in ("path", "sketch"):
+        p.add_argument(
+            f"--{curve}-peaks",
+            metavar="EDITS",
+            help=f"edit the {curve}'s features (numbered as `usdretime peaks` prints them), then match them in order: "
+            "'-N' removes feature N, '+iN' adds one at sample N, '+tT' at time T, '+X,Y' nearest a point; "
+            f"several separated by spaces; write --{curve}-peaks=-3 for a removal",
+        )
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -142,10 +157,17 @@ def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
     from usdretime.layers import progress_bar
     from usdretime.retime import retime
 
+    from usdretime.editing import edit_on_stage
+
+    edited = edit_on_stage(
+        stage, args.target, sketch, view=args.view, threshold=args.threshold,
+        path_edits=args.path_peaks, sketch_edits=args.sketch_peaks,
+    )
     return retime(
         stage,
         args.target,
         sketch,
+        correspondence=edited,
         group=args.group,
         view=args.view,
         match=args.match,
@@ -186,6 +208,7 @@ def report(tp: Any, out: Path, root: Path | None, *, as_json: bool = False) -> N
             "group": list(tp.group),
             "view": tp.view.spec(),
             "method": tp.timing.method,
+            "match_reason": tp.timing.reason,
             "threshold": tp.timing.threshold,
             "old_key_times": tp.old_key_times.tolist(),
             "new_key_times": tp.new_key_times.tolist(),
@@ -200,6 +223,8 @@ def report(tp: Any, out: Path, root: Path | None, *, as_json: bool = False) -> N
         return
     n_feat = len(tp.correspondence.path) - 2
     print(f"target {tp.target}, view {tp.view.name}, matched {n_feat} feature(s) by {tp.timing.method}")
+    if tp.timing.reason:
+        print(f"match: {tp.timing.reason}")
     print(f"group: {', '.join(tp.group)} ({tp.attributes} attribute(s), {tp.samples} sample(s) retimed)")
     print("key   old time  ->  new time")
     for i, (a, b) in enumerate(zip(tp.old_key_times.tolist(), tp.new_key_times.tolist())):

@@ -20,14 +20,21 @@ from typing import Any, Sequence
 import numpy as np
 
 from usdretime.errors import MatchError, PrimError, UsageError
-from usdretime.features import DEFAULT_THRESHOLD, Correspondence, diagonal, find_features, match_peaks
+from usdretime.features import (
+    DEFAULT_THRESHOLD,
+    Correspondence,
+    diagonal,
+    find_features,
+    match_peaks,
+)
 from usdretime.mapping import feature_times, map_keys, smooth, smoothing_shift, to_stage_times
 from usdretime.motion import MotionPath, motion_path
 from usdretime.sketch import Sketch
 from usdretime.views import View, resolve_view
 from usdretime.warp import TimeWarp
 
-METHODS = ("peaks",)
+METHODS = ("auto", "peaks", "dp")
+"""Matchers: ``auto`` (peaks when the features agree and fit at least as well, else dp), ``peaks``, ``dp``."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,15 +50,39 @@ class Timing:
     threshold: float
     warnings: tuple[str, ...] = ()
     holds: tuple[tuple[int, int], ...] = ()
+    reason: str = ""  # which matcher made the correspondence and why (auto's choice)
 
 
 def correspond(
-    path_xy: np.ndarray, sketch_xy: np.ndarray, *, method: str = "peaks", threshold: float = DEFAULT_THRESHOLD
+    path_xy: np.ndarray,
+    sketch_xy: np.ndarray,
+    *,
+    method: str = "peaks",
+    threshold: float = DEFAULT_THRESHOLD,
+    anchors: Sequence[int] = (),
 ) -> Correspondence:
-    """Features of both curves put in correspondence by ``method``."""
+    """Features of both curves put in correspondence by ``method`` (``anchors``: extra dense-path indices for dp)."""
+    return choose_match(path_xy, sketch_xy, method=method, threshold=threshold, anchors=anchors).correspondence
+
+
+def choose_match(
+    path_xy: np.ndarray,
+    sketch_xy: np.ndarray,
+    *,
+    method: str = "auto",
+    threshold: float = DEFAULT_THRESHOLD,
+    anchors: Sequence[int] = (),
+    sketch_t: np.ndarray | None = None,
+    sketch_raw: np.ndarray | None = None,
+) -> Any:
+    """:func:`correspond` with the matcher's reason, notes and sub-sample feature times (a ``usdretime.matching.Choice``)."""
+    from usdretime.matching import choose
+
     if method not in METHODS:
         raise UsageError(f"unknown --match {method!r}; use one of {', '.join(METHODS)}")
-    return match_peaks(find_features(path_xy, threshold), find_features(sketch_xy, threshold), threshold=threshold)
+    return choose(
+        path_xy, sketch_xy, method=method, threshold=threshold, anchors=anchors, sketch_t=sketch_t, sketch_raw=sketch_raw
+    )
 
 
 def check_moves(path: MotionPath, path_xy: np.ndarray, view: View) -> None:
@@ -71,7 +102,7 @@ def time_keys(
     sketch: Sketch,
     *,
     tcps: float,
-    method: str = "peaks",
+    method: str = "auto",
     threshold: float = DEFAULT_THRESHOLD,
     fit: bool = False,
     correspondence: Correspondence | None = None,
@@ -84,7 +115,15 @@ def time_keys(
     sk_xy = smooth(sketch.t, sketch.xy)
     if diagonal(sk_xy) <= 0:
         raise MatchError("the sketch does not move; trace the motion, not a single point")
-    corr = correspondence or correspond(path_xy, sk_xy, method=method, threshold=threshold)
+    notes: tuple[str, ...] = ()
+    seconds = None
+    if correspondence is not None:
+        corr, reason = correspondence, f"the given ({correspondence.method}) correspondence"
+    else:
+        choice = choose_match(
+            path_xy, sk_xy, method=method, threshold=threshold, anchors=path.key_index, sketch_t=sketch.t, sketch_raw=sketch.xy
+        )
+        corr, reason, notes, seconds = choice.correspondence, choice.reason, choice.notes, choice.seconds
     timing = map_keys(
         path_xy,
         path.key_index,
@@ -93,7 +132,11 @@ def time_keys(
         sk_xy,
         np.array([f.index for f in corr.sketch]),
         key_times=path.key_times,
-        feature_seconds=feature_times(sketch.t, sketch.xy, list(corr.sketch), smoothing_shift(sketch.t, sketch.xy)),
+        feature_seconds=(
+            feature_times(sketch.t, sketch.xy, list(corr.sketch), smoothing_shift(sketch.t, sketch.xy))
+            if seconds is None
+            else seconds
+        ),
         raw_xy=sketch.xy,
         smoothed=True,
     )
@@ -109,8 +152,9 @@ def time_keys(
         warp=warp,
         method=corr.method,
         threshold=threshold,
-        warnings=timing.warnings,
+        warnings=tuple(notes) + tuple(timing.warnings),
         holds=timing.holds,
+        reason=reason,
     )
 
 
@@ -194,7 +238,7 @@ def retime(
     *,
     group: Sequence[str] | None = None,
     view: Any = None,
-    match: str = "peaks",
+    match: str = "auto",
     threshold: float = DEFAULT_THRESHOLD,
     fit: bool = False,
     correspondence: Correspondence | None = None,
@@ -241,6 +285,7 @@ def retime(
         "group": list(attrs.roots),
         "view": v.spec() if not isinstance(v.spec(), dict) else {"matrix": v.spec()["matrix"]},
         "method": timing.method,
+        "match_reason": timing.reason,
         "threshold": float(threshold),
         "fit": bool(fit),
         "features": timing.correspondence.to_dict(),

@@ -1,0 +1,204 @@
+"""The dp matcher and --match auto (issue 3): tilted, early, overshooting performances land within a frame."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from dtaidistance import dtw_ndim
+
+from match_cases import FRONT, PATHS, TCPS, case, error
+from support import run_cli
+from usdretime.dp import fit_similarity, match_dp, resample
+from usdretime.retime import time_keys
+from usdretime.synth import perform, timing_from_keys
+
+TILTS = (-30.0, -15.0, 15.0, 30.0)
+
+
+@pytest.mark.parametrize("path", list(PATHS))
+@pytest.mark.parametrize("tilt", TILTS)
+def test_dp_lands_within_a_frame_of_the_known_timing_on_a_tilted_sketch(path: str, tilt: float) -> None:
+    errs = [error(case(path, seed=s, tilt=tilt), "dp") for s in (1, 2)]
+    assert np.mean(errs) < 1.0, errs
+
+
+@pytest.mark.parametrize("path", list(PATHS))
+@pytest.mark.parametrize("ends", [dict(early=0.1), dict(overshoot=0.1), dict(early=0.1, overshoot=0.1, tilt=20.0)])
+def test_dp_matches_an_early_start_or_an_overshoot_on_the_part_that_corresponds(path: str, ends: dict) -> None:
+    c = case(path, seed=1, **ends)
+    t = time_keys(c.path, FRONT, c.sketch, tcps=TCPS, method="dp")
+    err = float(np.mean(np.abs(t.new_key_times - c.truth)))
+    assert err < 1.0
+    assert any("left unmatched" in w for w in t.warnings), t.warnings  # the extra is reported, not forced onto keys
+
+
+def test_peaks_is_thrown_off_by_an_early_start_that_dp_survives() -> None:
+    c = case("bouncing", seed=2, early=0.1)
+    assert error(c, "peaks") > 5.0
+    assert error(c, "dp") < 1.0
+
+
+def _suite() -> list:
+    out = []
+    for path in PATHS:
+        for kw in (dict(), dict(tilt=10.0), dict(tilt=30.0), dict(early=0.1), dict(overshoot=0.1)):
+            out.append(case(path, seed=3, **kw))
+    return out
+
+
+def test_auto_is_never_worse_than_the_better_of_peaks_and_dp_on_the_synthetic_suite() -> None:
+    rows = [(error(c, "peaks"), error(c, "dp"), error(c, "auto")) for c in _suite()]
+    for peaks, dp, auto in rows:
+        assert auto <= min(peaks, dp) + 0.2, (peaks, dp, auto)
+        assert auto < 1.0
+    assert np.mean([r[2] for r in rows]) <= np.mean([min(r[0], r[1]) for r in rows]) + 0.1
+
+
+@pytest.fixture(scope="module")
+def shots_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    from usdretime import shots
+
+    d = tmp_path_factory.mktemp("shots")
+    for name in shots.names():
+        shots.build(name, d)
+    return d
+
+
+def test_auto_is_never_worse_than_the_better_of_peaks_and_dp_on_the_built_in_shots(shots_dir: Path) -> None:
+    from usdretime import shots
+    from usdretime.retime import retime
+    from usdretime.sketch import read_sketch
+    from usdretime.stage import open_stage
+
+    for name in shots.names():
+        mod = shots.SHOTS[name]
+        stage = open_stage(shots_dir / f"{name}.usda")
+        sk = read_sketch(shots_dir / f"{name}.sketch.json")
+        _, truth = mod.intended()
+        err = {m: float(np.mean(np.abs(retime(stage, mod.TARGET, sk, view=mod.VIEW, match=m).new_key_times - truth))) for m in ("peaks", "dp", "auto")}
+        assert err["auto"] <= min(err["peaks"], err["dp"]) + 0.15, (name, err)
+        assert err["dp"] < 1.0, (name, err)
+
+
+def test_auto_says_it_chose_peaks_when_the_features_agree_and_sit_where_the_shapes_match() -> None:
+    c = case("bouncing", seed=4, wobble=0.0, jitter=0.0)
+    t = time_keys(c.path, FRONT, c.sketch, tcps=TCPS, method="auto")
+    assert t.method == "peaks"
+    assert t.reason.startswith("auto chose peaks: both curves have")
+
+
+def test_auto_says_it_chose_dp_and_names_both_counts_when_the_features_differ() -> None:
+    c = case("looping", seed=1)  # a loop seen tilted... its sketch has one feature more or less than the path
+    t = time_keys(c.path, FRONT, c.sketch, tcps=TCPS, method="auto")
+    assert t.method == "dp"
+    assert "auto chose dp" in t.reason and "feature" in t.reason
+
+
+def test_similarity_fit_recovers_a_known_turn_scale_and_shift() -> None:
+    rng = np.random.default_rng(0)
+    src = rng.standard_normal((50, 2))
+    a = np.radians(25.0)
+    rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    dst = 2.5 * src @ rot.T + [3.0, -1.0]
+    sim = fit_similarity(src, dst)
+    assert sim.angle_deg == pytest.approx(25.0, abs=1e-9)
+    assert sim.scale == pytest.approx(2.5, abs=1e-9)
+    np.testing.assert_allclose(sim(src), dst, atol=1e-9)
+
+
+def test_a_mirrored_sketch_is_not_fitted_by_a_reflection() -> None:
+    src = np.random.default_rng(1).standard_normal((40, 2))
+    sim = fit_similarity(src, src * [-1.0, 1.0])
+    assert np.linalg.det(sim.rotation) == pytest.approx(1.0)
+
+
+def test_resampling_spaces_points_evenly_along_the_curve_and_ignores_rests() -> None:
+    xy = np.array([[0, 0], [0, 0], [0, 0], [3, 0], [3, 4.0]])
+    r = resample(xy, 8)
+    np.testing.assert_allclose(np.linalg.norm(np.diff(r, axis=0), axis=1), 1.0, atol=1e-12)
+
+
+def test_the_banded_warping_finds_the_same_correspondence_as_the_full_one() -> None:
+    c = case("looping", seed=5, tilt=20.0, early=0.1)
+    from usdretime.mapping import smooth
+
+    pxy = FRONT.project(c.path.positions)
+    sxy = smooth(c.sketch.t, c.sketch.xy)
+    m = match_dp(pxy, sxy, samples=300)
+    # the full, unbanded warping of the same aligned curves (dtaidistance, psi over the whole relaxation)
+    from usdretime.dp import _normalize
+
+    p, _, _ = _normalize(resample(pxy, 300))
+    q, _, _ = _normalize(resample(sxy, 300))
+    full = np.asarray(dtw_ndim.warping_path(p, m.align(q), use_c=True, psi=(0, 0, 90, 90)))
+    counts = np.bincount(full[:, 0], minlength=300)
+    mean_j = np.bincount(full[:, 0], weights=full[:, 1].astype(float), minlength=300) / counts
+    gap = np.abs(m.sketch_s * 299 - mean_j)
+    assert np.median(gap) < 0.5 and gap.max() < 4.0  # refinement moves a match by under a sample; ends by a few
+
+
+def test_dp_matches_three_dimensional_curves() -> None:
+    s = np.linspace(0, 4 * np.pi, 200)
+    path = np.column_stack([np.cos(s), np.sin(s), 0.2 * s])
+    rot = np.array([[1, 0, 0], [0, np.cos(0.4), -np.sin(0.4)], [0, np.sin(0.4), np.cos(0.4)]])
+    sketch = 3.0 * path[::-1][::-1] @ rot.T + 5.0
+    m = match_dp(path, sketch)
+    np.testing.assert_allclose(m.sketch_at(np.linspace(0, 1, 11)), np.linspace(0, 1, 11), atol=0.01)
+
+
+def _zup_group_shot(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """A Z-up shot: /World/Rig moves up and down (z), its child /World/Rig/Hand moves along x; keys every 6."""
+    from pxr import Gf, Usd, UsdGeom
+
+    stage = Usd.Stage.CreateNew(str(path))
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
+    stage.SetTimeCodesPerSecond(TCPS)
+    keys = 1.0 + 6.0 * np.arange(9)
+    stage.SetStartTimeCode(keys[0])
+    stage.SetEndTimeCode(keys[-1])
+    rig = UsdGeom.Xform.Define(stage, "/World/Rig")
+    hand = UsdGeom.Xform.Define(stage, "/World/Rig/Hand")
+    op_r, op_h = rig.AddTranslateOp(), hand.AddTranslateOp()
+    z = np.array([0, 1.5, 0, 1.0, 0, 0.6, 0, 0.3, 0])
+    for i, t in enumerate(keys):
+        op_r.Set(Gf.Vec3d(0, 0, float(z[i])), float(t))
+        op_h.Set(Gf.Vec3d(0.5 * i, 0, 0), float(t))
+    stage.GetRootLayer().Save()
+    return keys, np.column_stack([0.5 * np.arange(9), z])
+
+
+def test_dp_retimes_a_tilted_performance_of_a_child_in_an_animated_group_on_a_z_up_stage(tmp_path: Path) -> None:
+    from usdretime.motion import motion_path
+    from usdretime.retime import retime
+    from usdretime.stage import open_stage
+    from usdretime.views import resolve_view
+
+    keys, _ = _zup_group_shot(tmp_path / "zup.usda")
+    stage = open_stage(tmp_path / "zup.usda")
+    mp = motion_path(stage, "/World/Rig/Hand")
+    view = resolve_view(stage, "front")
+    xy = view.project(mp.positions)
+    new = keys[0] + np.concatenate([[0], np.cumsum(np.random.default_rng(2).uniform(3, 11, len(keys) - 1))])
+    sk = perform(mp.times, xy, timing_from_keys(keys, new), tcps=TCPS, tilt_deg=20.0, wobble=0.003, jitter=0.001, seed=2, lead_in=0.2)
+    tp = retime(stage, "/World/Rig/Hand", sk, view="front", match="dp")
+    assert tp.group == ("/World/Rig",)
+    assert np.mean(np.abs(tp.new_key_times - new)) < 1.0
+
+
+def test_cli_retime_says_which_matcher_was_used_and_why(tmp_path: Path, shots_dir: Path) -> None:
+    shot = shots_dir / "ball.usda"
+    sk = shots_dir / "ball.sketch.json"
+    run = run_cli("retime", shot, "--target", "/World/Ball", "--sketch", sk, "-o", tmp_path / "a.usda", "--root", tmp_path / "ra.usda", "--json")
+    assert run.code == 0, run.err
+    doc = json.loads(run.out)
+    assert doc["method"] in ("peaks", "dp") and doc["match_reason"].startswith("auto chose " + doc["method"])
+    run = run_cli("retime", shot, "--target", "/World/Ball", "--sketch", sk, "-o", tmp_path / "b.usda", "--root", tmp_path / "rb.usda", "--match", "dp")
+    assert run.code == 0, run.err
+    assert "match: asked for --match dp (rotation" in run.out
+    from pxr import Sdf
+
+    rec = Sdf.Layer.FindOrOpen(str(tmp_path / "b.usda")).customLayerData
+    assert "dp" in json.dumps(dict(rec), default=str)

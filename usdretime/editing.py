@@ -1,0 +1,152 @@
+"""Peak editing (the paper's section 5): add and remove features on either curve, then match them in order.
+
+A small pure API the viewer calls and the CLI's ``--path-peaks`` / ``--sketch-peaks`` parse into:
+features are numbered as ``usdretime peaks`` prints them (0 is the start, the last is the end; only
+the ones between can be removed); a feature is added at a sample index, at a time (stage time on
+the path, sketch seconds on the sketch) or at the sample nearest a view-plane position.
+
+    -3          remove feature 3
+    +i120       add a feature at sample 120
+    +t12.5      add a feature at time 12.5
+    +1.2,0.5    add a feature at the sample nearest (1.2, 0.5)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from usdretime.errors import MatchError, UsageError
+from usdretime.features import Correspondence, Feature, arclength
+
+EDITED = "edited"
+
+
+@dataclass(frozen=True)
+class Edit:
+    """One edit: ``op`` remove (``feature``) or add (at ``index``, ``time`` or ``position``)."""
+
+    op: str
+    feature: int | None = None
+    index: int | None = None
+    time: float | None = None
+    position: tuple[float, float] | None = None
+
+
+def parse_edits(text: str, option: str) -> list[Edit]:
+    """Edits from a CLI value: whitespace-separated tokens ``-N``, ``+iN``, ``+tT``, ``+X,Y``."""
+    out = []
+    for tok in text.split():
+        try:
+            if tok.startswith("-") and tok[1:].isdigit():
+                out.append(Edit("remove", feature=int(tok[1:])))
+            elif tok.startswith("+i"):
+                out.append(Edit("add", index=int(tok[2:])))
+            elif tok.startswith("+t"):
+                out.append(Edit("add", time=float(tok[2:])))
+            elif tok.startswith("+") and "," in tok:
+                x, y = tok[1:].split(",")
+                out.append(Edit("add", position=(float(x), float(y))))
+            else:
+                raise ValueError
+        except ValueError:
+            raise UsageError(
+                f"{option} {tok!r}: use -N (remove feature N), +iN (add at sample N), +tT (add at time T) or +X,Y (add nearest a point)"
+            ) from None
+    return out
+
+
+def _norm_s(xy: np.ndarray) -> np.ndarray:
+    s = arclength(xy)
+    return s / s[-1] if s[-1] > 0 else np.linspace(0.0, 1.0, len(xy))
+
+
+def remove_feature(features: Sequence[Feature], number: int, curve: str = "curve") -> list[Feature]:
+    """The features without feature ``number``; start and end cannot be removed, a missing one is an error."""
+    last = len(features) - 1
+    if not 0 < number < last:
+        what = "is the start" if number == 0 else "is the end" if number == last else "does not exist"
+        raise MatchError(f"{curve}: feature {number} {what}; it has features 0..{last}, and only 1..{last - 1} can be removed")
+    return [f for i, f in enumerate(features) if i != number]
+
+
+def add_feature(xy: np.ndarray, features: Sequence[Feature], index: int, curve: str = "curve") -> list[Feature]:
+    """The features with one more at sample ``index`` (kept in order along the curve)."""
+    n = len(xy)
+    if not 0 < index < n - 1:
+        raise MatchError(f"{curve}: sample {index} is not inside the curve (samples 1..{n - 2} can carry a new feature)")
+    if any(f.index == index for f in features):
+        raise MatchError(f"{curve}: sample {index} is already a feature")
+    s = float(_norm_s(np.asarray(xy, dtype=np.float64))[index])
+    return sorted([*features, Feature(int(index), (EDITED,), s)], key=lambda f: f.index)
+
+
+def index_at_time(times: np.ndarray, t: float, curve: str = "curve") -> int:
+    """The sample nearest to time ``t``; a time outside the curve is an error."""
+    times = np.asarray(times, dtype=np.float64)
+    if not times[0] <= t <= times[-1]:
+        raise MatchError(f"{curve}: time {t:g} is outside it ({times[0]:g}..{times[-1]:g})")
+    return int(np.argmin(np.abs(times - t)))
+
+
+def index_at_position(xy: np.ndarray, point: Sequence[float]) -> int:
+    """The sample nearest to a view-plane position."""
+    return int(np.argmin(np.linalg.norm(np.asarray(xy, dtype=np.float64) - np.asarray(point, dtype=np.float64), axis=1)))
+
+
+def apply_edits(
+    xy: np.ndarray, times: np.ndarray, features: Sequence[Feature], edits: Sequence[Edit], curve: str = "curve"
+) -> list[Feature]:
+    """Apply edits in order; removals number the features as they are at that moment."""
+    out = list(features)
+    for e in edits:
+        if e.op == "remove":
+            out = remove_feature(out, int(e.feature), curve)
+            continue
+        if e.index is not None:
+            i = e.index
+        elif e.time is not None:
+            i = index_at_time(times, e.time, curve)
+        else:
+            i = index_at_position(xy, e.position)
+        out = add_feature(xy, out, i, curve)
+    return out
+
+
+def edited_correspondence(path: Sequence[Feature], sketch: Sequence[Feature]) -> Correspondence:
+    """Edited features matched in order; the counts must agree (kinds are the user's call)."""
+    if len(path) != len(sketch):
+        raise MatchError(
+            f"edited features: the motion path has {len(path) - 2} between start and end but the sketch has "
+            f"{len(sketch) - 2}; add or remove features until they pair up"
+        )
+    return Correspondence(tuple(path), tuple(sketch), EDITED)
+
+
+def edit_on_stage(
+    stage: object,
+    target: str,
+    sketch: object,
+    *,
+    view: object = None,
+    threshold: float,
+    path_edits: str | None = None,
+    sketch_edits: str | None = None,
+) -> Correspondence | None:
+    """The CLI's edited correspondence: each curve's peaks with its edits applied (None when there are none)."""
+    if not path_edits and not sketch_edits:
+        return None
+    from usdretime.features import find_features
+    from usdretime.mapping import smooth
+    from usdretime.motion import motion_path
+    from usdretime.views import resolve_view
+
+    v = resolve_view(stage, view if view is not None else (getattr(sketch, "view", None) or "front"))
+    path = motion_path(stage, target)
+    pxy = v.project(path.positions)
+    sxy = smooth(sketch.t, sketch.xy)  # type: ignore[attr-defined]
+    pf = apply_edits(pxy, path.times, find_features(pxy, threshold), parse_edits(path_edits or "", "--path-peaks"), "--path-peaks on the motion path")
+    sf = apply_edits(sxy, sketch.t, find_features(sxy, threshold), parse_edits(sketch_edits or "", "--sketch-peaks"), "--sketch-peaks on the sketch")  # type: ignore[attr-defined]
+    return edited_correspondence(pf, sf)

@@ -1,0 +1,197 @@
+"""Correspondences beyond peaks: the dp matcher's anchors, and ``--match auto``'s choice with its reason.
+
+A dp correspondence keeps the paper's model — matched points on both curves, arclength mapped per
+segment between them — but finds the sketch's points by shape (:mod:`usdretime.dp`) instead of
+asking the sketch to have the same peaks. Its anchors are the path's own features plus, when
+given, the keys (so every key is placed by the dense match, not only by proportion).
+
+``auto`` decides from what can be computed without the answer: whether the features agree in
+count and kind, whether the sketch overruns the path's ends, and whether every matched peak sits
+where the shape match (dp) puts it — a wobble or a tilt moves a peak away from there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from usdretime.dp import DPMatch, match_dp
+from usdretime.errors import MatchError
+from usdretime.mapping import dwells
+from usdretime.features import Correspondence, Feature, arclength, features_agree, find_features, match_peaks
+
+END_SNAP = 0.01
+"""A path end matched within this fraction of the sketch's length from the sketch's end is that end."""
+
+AUTO_DRIFT = 0.01
+"""auto takes dp when a matched peak lies further than this fraction of the sketch from where dp puts it.
+
+Peaks place features exactly where the pen turns; but a wobble that moves a flat extremum, or a
+tilt that moves every one, puts a peak where the shape does not agree — dp is then the safer bet."""
+
+
+@dataclass(frozen=True)
+class Choice:
+    """What matched the curves and why: the correspondence, and one sentence the output prints."""
+
+    correspondence: Correspondence
+    method: str
+    reason: str
+    notes: tuple[str, ...] = ()
+    seconds: np.ndarray | None = None  # sub-sample sketch time of each sketch feature, when the matcher knows it
+
+
+def normalized_arclength(xy: np.ndarray) -> np.ndarray:
+    """Arclength 0..1 at every sample (uniform when the curve has no length)."""
+    s = arclength(xy)
+    return s / s[-1] if s[-1] > 0 else np.linspace(0.0, 1.0, len(xy))
+
+
+def sketch_index_at(sketch_s: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """The sketch sample index nearest to each normalized arclength ``s`` (never going back)."""
+    i = np.clip(np.searchsorted(sketch_s, s, side="left"), 1, len(sketch_s) - 1)
+    nearer_left = (s - sketch_s[i - 1]) <= (sketch_s[i] - s)
+    return np.maximum.accumulate(np.where(nearer_left, i - 1, i))
+
+
+@dataclass(frozen=True, eq=False)
+class DPResult:
+    """A dp correspondence, the dense match behind it, sub-sample sketch times, and the sketch span it matched."""
+
+    correspondence: Correspondence
+    match: DPMatch
+    seconds: np.ndarray | None
+    span: tuple[int, int]
+
+    def sketch_s(self, sketch_xy: np.ndarray, index: np.ndarray) -> np.ndarray:
+        """Normalized arclength of sketch samples ``index`` within the matched span (dp's own measure)."""
+        a, b = self.span
+        sp = normalized_arclength(sketch_xy[a : b + 1])
+        return sp[np.clip(np.asarray(index) - a, 0, b - a)]
+
+
+def moving_span(t: np.ndarray | None, xy: np.ndarray, raw_xy: np.ndarray | None = None) -> tuple[int, int]:
+    """First and last sample of the sketch between the performer's rest before moving and after stopping.
+
+    ``raw_xy`` (the unsmoothed samples) lets the rest be judged by the pen's own jitter, as map_keys does.
+    """
+    if t is None or len(t) < 5:
+        return 0, len(xy) - 1
+    runs = dwells(np.asarray(t, dtype=np.float64), xy, arclength(xy), raw_xy=raw_xy)
+    a = runs[0].end if runs and runs[0].start == 0 else 0
+    b = runs[-1].start if runs and runs[-1].end == len(xy) - 1 else len(xy) - 1
+    return (a, b) if b - a >= 4 else (0, len(xy) - 1)
+
+
+def dp_correspondence(
+    path_xy: np.ndarray,
+    sketch_xy: np.ndarray,
+    *,
+    threshold: float,
+    anchors: Sequence[int] = (),
+    sketch_t: np.ndarray | None = None,
+    sketch_raw: np.ndarray | None = None,
+) -> DPResult:
+    """The path's features (and ``anchors``, dense-path indices) with their dp-matched sketch samples.
+
+    With ``sketch_t``, the rests at the sketch's ends are left out of the shape match (a resting
+    hand drifts, and that drift is not drawing), and each sketch feature gets a sub-sample time:
+    when the pen reaches the matched arclength.
+    """
+    a, b = moving_span(sketch_t, sketch_xy, sketch_raw)
+    part = sketch_xy[a : b + 1]
+    m = match_dp(path_xy, part)
+    pf = find_features(path_xy, threshold)
+    ps = normalized_arclength(path_xy)
+    by_index: dict[int, Feature] = {f.index: f for f in pf}
+    for i in anchors:
+        i = int(i)
+        if i not in by_index:
+            by_index[i] = Feature(i, ("key",), float(ps[i]))
+    path_feats = [by_index[i] for i in sorted(by_index)]
+    target = m.sketch_at(np.array([f.s for f in path_feats]))
+    sp = normalized_arclength(part)
+    idx = a + sketch_index_at(sp, target)
+    # ends the sketch does not overrun are its own ends, so map_keys trims the performer's rests there
+    if target[0] <= END_SNAP:
+        idx[0] = 0
+    if target[-1] >= 1.0 - END_SNAP:
+        idx[-1] = len(sketch_xy) - 1
+    idx = np.maximum.accumulate(idx)
+    ss = normalized_arclength(sketch_xy)
+    sketch_feats = tuple(Feature(int(j), ("dp",), float(ss[j])) for j in idx)  # found by shape, not a peak of its own
+    corr = Correspondence(tuple(path_feats), sketch_feats, "dp")
+    if sketch_t is None:
+        return DPResult(corr, m, None, (a, b))
+    t = np.asarray(sketch_t, dtype=np.float64)[a : b + 1]
+    keep = np.concatenate([[True], np.diff(sp) > 0])
+    seconds = np.interp(target, sp[keep], t[keep])
+    seconds[[0, -1]] = np.asarray(sketch_t, dtype=np.float64)[idx[[0, -1]]]  # ends: map_keys' rest trimming
+    return DPResult(corr, m, np.maximum.accumulate(seconds), (a, b))
+
+
+def choose(
+    path_xy: np.ndarray,
+    sketch_xy: np.ndarray,
+    *,
+    method: str,
+    threshold: float,
+    anchors: Sequence[int] = (),
+    sketch_t: np.ndarray | None = None,
+    sketch_raw: np.ndarray | None = None,
+) -> Choice:
+    """Put the curves in correspondence by ``method`` (auto, peaks or dp) and say which matcher did it and why."""
+    if method == "peaks":
+        corr = match_peaks(find_features(path_xy, threshold), find_features(sketch_xy, threshold), threshold=threshold)
+        return Choice(corr, "peaks", "asked for --match peaks")
+    if method not in ("dp", "auto"):
+        raise MatchError(f"unknown matcher {method!r}")
+    res = dp_correspondence(path_xy, sketch_xy, threshold=threshold, anchors=anchors, sketch_t=sketch_t, sketch_raw=sketch_raw)
+    dp, m, secs = res.correspondence, res.match, res.seconds
+    notes = (m.extra(),) if m.extra() else ()
+    rotation = f"rotation {m.align.angle_deg:+.1f}°"
+    if method == "dp":
+        return Choice(dp, "dp", f"asked for --match dp ({rotation})", notes, secs)
+    pf, sf = find_features(path_xy, threshold), find_features(sketch_xy, threshold)
+    if not features_agree(pf, sf):
+        why = _disagreement(pf, sf)
+        return Choice(dp, "dp", f"auto chose dp: {why} (threshold {threshold:g}; {rotation})", notes, secs)
+    if m.extra():
+        return Choice(dp, "dp", f"auto chose dp: {m.extra()} ({rotation})", notes, secs)
+    peaks = match_peaks(pf, sf, threshold=threshold)
+    worst, at = peak_drift(sketch_xy, peaks, res)
+    if worst > AUTO_DRIFT:
+        return Choice(
+            dp,
+            "dp",
+            f"auto chose dp: the {len(pf) - 2} feature(s) agree in kind, but the sketch's feature {at} lies "
+            f"{100 * worst:.1f}% of its length from where its shape puts that point of the path ({rotation})",
+            notes,
+            secs,
+        )
+    return Choice(
+        peaks,
+        "peaks",
+        f"auto chose peaks: both curves have {len(pf) - 2} feature(s) agreeing in kind, each within "
+        f"{100 * worst:.1f}% of where the shapes match ({rotation})",
+    )
+
+
+def peak_drift(sketch_xy: np.ndarray, peaks: Correspondence, dp: DPResult) -> tuple[float, int]:
+    """Largest distance (fraction of the sketch's arclength) between a peak's sketch feature and where dp puts it; and which."""
+    where = dp.match.sketch_at(np.array([f.s for f in peaks.path]))
+    got = dp.sketch_s(sketch_xy, np.array([f.index for f in peaks.sketch]))
+    gap = np.abs(got - where)[1:-1]
+    if not len(gap):
+        return 0.0, 0
+    k = int(np.argmax(gap))
+    return float(gap[k]), k + 1
+
+
+def _disagreement(pf: Sequence[Feature], sf: Sequence[Feature]) -> str:
+    if len(pf) != len(sf):
+        return f"the motion path has {len(pf) - 2} feature(s) but the sketch has {len(sf) - 2}"
+    i = next(i for i, (a, b) in enumerate(zip(pf, sf)) if not set(a.kinds) & set(b.kinds))
+    return f"feature {i} is a {pf[i].kind} on the path but a {sf[i].kind} on the sketch"
