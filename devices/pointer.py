@@ -11,8 +11,10 @@ exposes no pen pressure (its tablet request has been open since 2014): pressure 
 
 from __future__ import annotations
 
+import importlib.util
+import sys
 import time
-from typing import Any
+from typing import Any, Callable
 
 from usdretime.devices.samples import BUTTON_SIDE, BUTTON_SIDE2, PenSample
 from usdretime.devices.source import QueueSource
@@ -21,15 +23,36 @@ from usdretime.errors import DeviceError
 POLL_SLICE = 0.002  # seconds: the longest wait between event dispatches (500 Hz)
 
 
+def import_glfw() -> Any:
+    """``glfw`` bound to the one libglfw the process uses: imgui-bundle's, when it is installed.
+
+    imgui-bundle ships its own GLFW and, when imported, points pyGLFW at it (``PYGLFW_LIBRARY``);
+    pyGLFW loads its library once, at its first import. So imgui-bundle goes first, or a viewer
+    opened later in the same process would load a second libglfw with separate state.
+    """
+    if "glfw" not in sys.modules and importlib.util.find_spec("imgui_bundle") is not None:
+        import imgui_bundle  # noqa: F401  (sets PYGLFW_LIBRARY to its own library)
+    import glfw
+
+    return glfw
+
+
+TITLE = "usdretime record: press, draw, release"
+
+
 class PointerSource(QueueSource):
     """Cursor samples from a GLFW window: an existing one (the viewer's) or a small one of its own."""
 
-    def __init__(self, window: Any = None, *, size: tuple[int, int] = (800, 600), title: str = "usdretime record: press, draw, release") -> None:
+    def __init__(self, window: Any = None, *, size: tuple[int, int] = (800, 600), title: str = TITLE,
+                 pos: tuple[int, int] | None = None, gate: Callable[[int], bool] | None = None) -> None:
+        """``pos``: where our own window goes; ``gate(mods)``: asked at each left press whether it starts a stroke."""
         super().__init__("mouse")
         self.window = window
         self._own = window is None
         self._size = size
         self._title = title
+        self._pos = pos
+        self.gate = gate  # the viewer's: only an armed press outside the panels is a pen-down
         self._down = False
         self._buttons = 0
         self._prev: dict[str, Any] = {}
@@ -41,7 +64,7 @@ class PointerSource(QueueSource):
 
     def start(self) -> None:
         """Open the window when there is none, and install the callbacks (chaining any already set)."""
-        import glfw
+        glfw = import_glfw()
 
         if self._own:
             if not glfw.init():
@@ -52,17 +75,20 @@ class PointerSource(QueueSource):
             if not self.window:
                 glfw.terminate()
                 raise DeviceError("mouse: GLFW could not create a window")
+            if self._pos is not None:
+                glfw.set_window_pos(self.window, *self._pos)
         win = self.window
+        self._glfw = glfw  # the callbacks run at >= 500 Hz: no import statement in them
         self._prev["pos"] = glfw.set_cursor_pos_callback(win, self._on_pos)
         self._prev["button"] = glfw.set_mouse_button_callback(win, self._on_button)
         w, h = glfw.get_window_size(win)
         self.extent = (float(w), float(h))
-        self.info = {"window": [w, h]}
+        self.info = {"window": [w, h], "window_pos": list(glfw.get_window_pos(win))}
         self.status = "running"
 
     def stop(self) -> None:
         """Give the window its old callbacks back (or close our own window)."""
-        import glfw
+        glfw = import_glfw()
 
         if self.window is None or self.status == "idle":
             return
@@ -77,7 +103,7 @@ class PointerSource(QueueSource):
 
     def pump(self, seconds: float) -> None:
         """Dispatch window events for ``seconds``, never waiting more than 2 ms between dispatches."""
-        import glfw
+        glfw = import_glfw()
 
         end = time.monotonic() + seconds
         while True:
@@ -90,10 +116,8 @@ class PointerSource(QueueSource):
                 return
 
     def _sample(self, t: float, x: float, y: float) -> None:
-        import glfw
-
-        h = glfw.get_window_size(self.window)[1]
-        self.extent = (self.extent[0], float(h))
+        w, h = self._glfw.get_window_size(self.window)
+        self.extent = (float(w), float(h))
         self._queue.put(
             PenSample(t, float(x), float(h) - float(y), 1.0 if self._down else 0.0, self._down, True, self._buttons, 0.0, 0.0, "mouse")
         )
@@ -105,12 +129,13 @@ class PointerSource(QueueSource):
             prev(win, x, y)
 
     def _on_button(self, win: Any, button: int, action: int, mods: int) -> None:
-        import glfw
-
         t = time.monotonic()
+        glfw = self._glfw
         pressed = action == glfw.PRESS
         if button == glfw.MOUSE_BUTTON_LEFT:
-            self._down = pressed
+            # a press the gate refuses is no pen-down (the viewer: capture not armed, or a click on a panel)
+            if not pressed or self.gate is None or self.gate(mods):
+                self._down = pressed
         else:
             bit = BUTTON_SIDE if button == glfw.MOUSE_BUTTON_RIGHT else BUTTON_SIDE2
             self._buttons = self._buttons | bit if pressed else self._buttons & ~bit

@@ -23,10 +23,9 @@ POLL_SLEEP = 0.0008  # seconds slept between polls during a stroke (≈ 1 kHz)
 
 def load_glfw() -> Any:
     """Import imgui-bundle, then glfw (bound to imgui-bundle's libglfw): exactly one GLFW in the process."""
-    from imgui_bundle import imgui  # noqa: F401  (sets PYGLFW_LIBRARY to its own library)
-    import glfw
+    from usdretime.devices.pointer import import_glfw
 
-    return glfw
+    return import_glfw()
 
 
 def loaded_glfw_libraries() -> list[str]:
@@ -49,15 +48,6 @@ class EventLog:
             event.setdefault("t", time.monotonic())
             self.f.write(json.dumps(event) + "\n")
             self.f.flush()
-
-    def screenshot(self, path: str) -> None:
-        """Write the window's back buffer (this frame, panels included) as a PNG."""
-        from usdretime.viewer.png import write_png
-
-        raw = self.ctx.screen.read(viewport=(0, 0, *self.size), components=3, alignment=1)
-        img = np.frombuffer(raw, dtype=np.uint8).reshape(self.size[1], self.size[0], 3)[::-1]
-        write_png(path, img)
-        _ = self.ctx.error  # the screen read can leave an error flag; PyOpenGL would raise on it next
 
     def close(self) -> None:
         if self.f is not None:
@@ -109,7 +99,6 @@ class App:
         self.log = EventLog(args.log)
         fb = glfw.get_framebuffer_size(self.win)
         self.size = (int(fb[0]), int(fb[1]))
-        self.pointer, self.pen = open_input(args.device, self.size[1], self.size)
         spec = session.view_spec
         cam = named_camera(spec if spec in ("front", "side", "top") else "front", session.shot.up_axis)
         if isinstance(spec, str) and spec.startswith("/"):
@@ -122,10 +111,13 @@ class App:
         self._live_rev = -1
         self._stage_id = id(session.shot.stage)
         self._drag: tuple[str, float, float] | None = None
+        self._xy = (0.0, 0.0)  # the pointer in window pixels, y up (picking, drags)
+        self._taking = False  # the left button went down as a pen-down: its release ends the take
         self.frame_target()
         if args.arm:
             self.ctrl.do("arm")
         self._install_callbacks()
+        self.pen = open_input(args.device, self.win, self.size, self._pen_gate)  # after: it chains our callbacks
         self.log({"event": "ready", "size": list(self.size), "renderer": self.ctx.info["GL_RENDERER"],
                   "glfw": loaded_glfw_libraries(), "window_pos": list(glfw.get_window_pos(self.win))})
 
@@ -170,6 +162,10 @@ class App:
         glfw.set_framebuffer_size_callback(self.win, self._on_resize)
         glfw.set_window_close_callback(self.win, self._on_close)
 
+    def _pen_gate(self, mods: int) -> bool:
+        """Whether a left press is a pen-down: capture is armed and the press is not on a panel (or an Alt-orbit)."""
+        return self.session.capture.armed and not (mods & self.glfw.MOD_ALT) and not self.imgui.get_io().want_capture_mouse
+
     def _on_close(self, win: Any) -> None:
         self.glfw.set_window_should_close(win, False)
         self.ctrl.do("quit")
@@ -177,7 +173,8 @@ class App:
     def _on_resize(self, win: Any, w: int, h: int) -> None:
         self.size = (max(1, w), max(1, h))
         self.state.size = self.size
-        self.pointer.height = self.size[1]
+        if hasattr(self.pen, "size"):  # a tablet or digitizer mapped onto the window
+            self.pen.size = self.size
         self.ctrl.dirty()
 
     def _on_key(self, win: Any, key: int, scancode: int, action: int, mods: int) -> None:
@@ -211,12 +208,11 @@ class App:
 
     def _on_cursor(self, win: Any, x: float, y: float) -> None:
         self.gui.mouse_callback(win, x, y)
-        px, py = self.pointer.x, self.pointer.y
-        self.pointer.cursor(x, y)
-        self.state.pointer = (self.pointer.x, self.pointer.y)
+        (px, py), self._xy = self._xy, (float(x), float(self.size[1] - y))
+        self.state.pointer = self._xy
         if self._drag is not None:
             kind = self._drag[0]
-            dx, dy = self.pointer.x - px, self.pointer.y - py
+            dx, dy = self._xy[0] - px, self._xy[1] - py
             cam = self.state.camera
             self.state.camera = cam.orbit(-dx * 0.4, dy * 0.4) if kind == "orbit" else cam.pan(dx, dy, self.layout().viewport[2:])
             self.ctrl.sync_free_view()
@@ -229,11 +225,14 @@ class App:
         if pressed and self.imgui.get_io().want_capture_mouse:
             return
         if button == glfw.MOUSE_BUTTON_LEFT and not (mods & glfw.MOD_ALT):
-            if self.session.capture.armed or self.pointer.down:
-                self.pointer.button(pressed)  # the take: pen-down .. pen-up
+            if pressed and getattr(self.pen, "in_stroke", False):
+                self._taking = True  # the pointer source took it as pen-down: the take, not a click
+                return
+            if self._taking or self.session.capture.armed:
+                self._taking = self._taking and pressed
                 return
             if pressed:
-                p = (self.pointer.x, self.pointer.y)
+                p = self._xy
                 if p[1] < self.layout().timeline_rect().h:
                     self._scrub(p[0])
                 else:
@@ -274,8 +273,6 @@ class App:
         from usdretime.viewer.models import stroke_to_sketch
 
         samples = self.pen.drain()
-        if self.pen is not self.pointer:
-            self.pointer.drain()  # the window pointer only picks and drags then
         if not samples:
             return
         s = self.session

@@ -1,47 +1,16 @@
-"""Pen input for the window: the window's own pointer, or any ``usdretime.devices`` source mapped onto it.
+"""Pen input for the window: the devices' pointer source on the window itself, or any other source mapped onto it.
 
-The window owns its GLFW callbacks (imgui's backend is created with ``attach_callbacks=False``, so
-nothing fights over them) and hands cursor and button events to ``WindowPointer``, which stamps
-them on ``time.monotonic()`` (the devices' clock) the moment GLFW delivers them — during the
-``poll_events`` the window loop runs at ≥ 500 Hz while a stroke is in progress.
+``--device mouse`` is ``usdretime.devices.open_device("mouse", window=win)``: the devices' one
+pointer implementation, which chains the window's own callbacks (imgui and picking need them) and
+stamps samples on ``time.monotonic()`` during the ``poll_events`` the loop runs at >= 500 Hz while
+a stroke is in progress. A tablet or serial digitizer is mapped onto the window, aspect kept.
 """
 
 from __future__ import annotations
 
-import time
-from typing import Any
+from typing import Any, Callable
 
 from usdretime.devices.samples import PenSample
-
-
-class WindowPointer:
-    """Mouse samples in window pixels, y up, from the window's callbacks; drained once a frame."""
-
-    def __init__(self, height: int) -> None:
-        self.height = height
-        self.down = False
-        self.x = self.y = 0.0
-        self.status = "running"
-        self.error = None
-        self._queue: list[PenSample] = []
-        self.events = 0  # callbacks seen (the poll-rate check counts them)
-
-    def cursor(self, x: float, y: float) -> None:
-        self.x, self.y = float(x), float(self.height - y)
-        self.events += 1
-        if self.down:
-            self._queue.append(PenSample(time.monotonic(), self.x, self.y, 1.0, True, source="mouse"))
-
-    def button(self, pressed: bool) -> None:
-        self.down = pressed
-        self._queue.append(PenSample(time.monotonic(), self.x, self.y, 1.0 if pressed else 0.0, pressed, source="mouse"))
-
-    def drain(self) -> list[PenSample]:
-        out, self._queue = self._queue, []
-        return out
-
-    def stop(self) -> None:
-        self.status = "stopped"
 
 
 class MappedDevice:
@@ -72,13 +41,17 @@ class MappedDevice:
         self.source.stop()
 
 
-def open_input(spec: str, height: int, size: tuple[int, int]) -> tuple[WindowPointer, Any]:
-    """The window pointer (always: it also drives picking) and the pen source for ``--device``."""
-    pointer = WindowPointer(height)
-    if spec == "mouse":
-        return pointer, pointer
+def open_input(spec: str, window: Any, size: tuple[int, int], gate: Callable[[int], bool]) -> Any:
+    """The started pen source for ``--device``; ``gate(mods)`` says whether a left press on the window is a pen-down.
+
+    Call it after the window's own callbacks are installed: the pointer source chains them.
+    """
     from usdretime.devices import open_device
 
+    if spec == "mouse":
+        src = open_device("mouse", window=window, gate=gate)
+        src.start()
+        return src
     src = open_device(spec)
     src.start()
-    return pointer, MappedDevice(src, size)
+    return MappedDevice(src, size)

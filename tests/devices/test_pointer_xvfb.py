@@ -89,3 +89,41 @@ def test_pointer_chains_an_existing_windows_callbacks(display: str) -> None:
     assert glfw.set_cursor_pos_callback(win, None) is not None  # the viewer's own callback is back
     glfw.destroy_window(win)
     glfw.terminate()
+
+
+def test_a_left_press_the_gate_refuses_is_no_pen_down(display: str) -> None:
+    import glfw
+
+    assert glfw.init()
+    glfw.window_hint(glfw.CLIENT_API, glfw.NO_API)
+    win = glfw.create_window(200, 100, "viewer", None, None)
+    armed = [False]
+    src = PointerSource(window=win, gate=lambda mods: armed[0] and not mods & glfw.MOD_ALT)
+    src.start()
+    try:
+        src._on_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)  # not armed: a click, not a stroke
+        assert not src.in_stroke
+        src._on_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)
+        armed[0] = True
+        src._on_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, glfw.MOD_ALT)  # Alt-drag orbits
+        assert not src.in_stroke
+        src._on_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, glfw.MOD_ALT)
+        src._on_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)
+        assert src.in_stroke
+        src._on_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)
+        assert [s.down for s in src.drain()] == [False, False, False, False, True, False]
+    finally:
+        src.stop()
+        glfw.destroy_window(win)
+        glfw.terminate()
+
+
+def test_the_pointer_binds_glfw_to_imgui_bundles_library_when_imported_first() -> None:
+    code = (
+        "from usdretime.devices.pointer import import_glfw; g = import_glfw(); "
+        "from imgui_bundle import imgui; import glfw; "
+        "libs = {l.split()[-1] for l in open('/proc/self/maps') if 'libglfw' in l}; "
+        "print(g._glfw._name, len(libs))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True).stdout.split()
+    assert "imgui_bundle" in out[0] and out[1] == "1"
