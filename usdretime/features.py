@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
-from scipy.signal import find_peaks
+from scipy.signal import find_peaks, peak_prominences
 
 from usdretime.errors import MatchError
 
@@ -22,7 +22,8 @@ DEFAULT_THRESHOLD = 0.04
 MERGE_FRACTION = 0.015
 """Extrema closer than this fraction of the curve's arclength are one feature."""
 
-AXES = (("x", 0), ("y", 1))
+AXES = (("x", 0), ("y", 1), ("z", 2))
+"""Coordinates whose extrema are peaks; a 2D curve uses x and y, a 3D one (the 3d view) all three."""
 
 
 @dataclass(frozen=True)
@@ -49,23 +50,65 @@ def arclength(xy: np.ndarray) -> np.ndarray:
 
 def diagonal(xy: np.ndarray) -> float:
     """The bounding-box diagonal of a curve."""
-    return float(np.linalg.norm(xy.max(axis=0) - xy.min(axis=0))) if len(xy) else 0.0
+    if not len(xy):
+        return 0.0
+    # column by column: numpy's axis-0 reductions over an (n, 2) array are ~12x slower
+    return float(np.sqrt(sum((float(c.max()) - float(c.min())) ** 2 for c in np.asarray(xy).T)))
 
 
 def extrema(xy: np.ndarray, threshold: float) -> list[tuple[int, str]]:
-    """(index, kind) of every x/y maximum and minimum with prominence ≥ threshold × diagonal."""
+    """(index, kind) of every x/y (and z, in 3D) maximum and minimum with prominence ≥ threshold × diagonal."""
     diag = diagonal(xy)
     if diag <= 0:
         return []
     prominence = threshold * diag
     found: list[tuple[int, str]] = []
-    for name, axis in AXES:
+    for name, axis in AXES[: xy.shape[1]]:
         v = xy[:, axis]
+        k = coarse_step(v, prominence)
         for sign, suffix in ((1.0, "max"), (-1.0, "min")):
-            peaks, _ = find_peaks(sign * v, prominence=prominence)
+            peaks = prominent_peaks(sign * v, prominence, k)
             found.extend((int(i), f"{name}-{suffix}") for i in _merge_ties(sign * v, peaks, prominence))
     found.sort()
     return found
+
+
+COARSE_SAMPLES = 2000
+"""Above this many samples, peak candidates are looked for on every k-th sample first (see prominent_peaks)."""
+
+
+def coarse_step(v: np.ndarray, prominence: float) -> int:
+    """The largest k ≤ n / COARSE_SAMPLES for which ``v`` changes by at most prominence/4 over k samples."""
+    k = max(1, len(v) // COARSE_SAMPLES)
+    while k > 1 and float(np.max(np.abs(v[k:] - v[:-k]))) > 0.25 * prominence:
+        k //= 2
+    return k
+
+
+def prominent_peaks(v: np.ndarray, prominence: float, k: int | None = None) -> np.ndarray:
+    """Indices of the maxima of ``v`` whose prominence is at least ``prominence``, at full resolution.
+
+    ``find_peaks`` computes a prominence for every local maximum, and a long jittery stroke has
+    thousands of them. Candidates are therefore found on every k-th sample at half the prominence
+    (k small enough that ``v`` changes by at most a quarter of it between kept samples, so no real
+    peak can fall below the halved bar), moved to the full-resolution maximum near them, and kept
+    only if their full-resolution prominence (``peak_prominences``) reaches the bar.
+    """
+    n = len(v)
+    k = coarse_step(v, prominence) if k is None else k
+    if k == 1:
+        return find_peaks(v, prominence=prominence)[0]
+    coarse = find_peaks(v[::k], prominence=0.5 * prominence)[0] * k
+    if not len(coarse):
+        return coarse
+    lo = np.maximum(coarse - k, 0)
+    win = np.lib.stride_tricks.sliding_window_view(np.pad(v, (0, 2 * k + 1), constant_values=-np.inf), 2 * k + 1)
+    cand = np.unique(lo + np.argmax(win[lo], axis=1))
+    cand = cand[(cand > 0) & (cand < n - 1)]
+    if not len(cand):
+        return cand
+    prom = peak_prominences(v, cand)[0]
+    return cand[prom >= prominence]
 
 
 def _merge_ties(v: np.ndarray, peaks: np.ndarray, prominence: float) -> list[int]:
@@ -74,9 +117,13 @@ def _merge_ties(v: np.ndarray, peaks: np.ndarray, prominence: float) -> list[int
     ``find_peaks`` gives two equally high maxima full prominence each, even when the curve barely
     dips between them (a dwell sampled at whole tablet units); they are one feature, at their middle.
     """
-    out: list[list[int]] = []
-    for i in peaks.tolist():
-        if out and min(v[out[-1][-1]], v[i]) - v[out[-1][-1] : i + 1].min() < prominence:
+    if len(peaks) < 2:
+        return [int(i) for i in peaks]
+    dips = np.minimum.reduceat(v, peaks)[:-1]  # lowest point between each peak and the next
+    tie = np.minimum(v[peaks[:-1]], v[peaks[1:]]) - dips < prominence
+    out: list[list[int]] = [[int(peaks[0])]]
+    for i, joined in zip(peaks[1:].tolist(), tie.tolist()):
+        if joined:
             out[-1].append(i)
         else:
             out.append([i])

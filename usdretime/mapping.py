@@ -15,8 +15,8 @@ from scipy.signal import savgol_filter
 
 from usdretime.features import arclength, diagonal
 
-DWELL_FLOOR = 0.02
-"""The pen always counts as moving above this fraction of the sketch's extent per second."""
+DWELL_FLOOR = 0.05
+"""The pen always counts as moving above this fraction of its own typical (75th-percentile) speed."""
 
 DWELL_NOISE = 4.0
 """A resting pen moves at most this many jitters (see jitter) per speed window; chosen on the built-in shots."""
@@ -74,64 +74,96 @@ def is_quiet(xy: np.ndarray) -> bool:
     return jitter(xy) < QUIET_JITTER * step
 
 
-def smoothing_shift(t: np.ndarray, xy: np.ndarray) -> int:
-    """How many samples smoothing may move an extremum (0 when the stroke is not smoothed, see smooth)."""
-    if len(t) < 7 or is_quiet(xy):
-        return 1
+def smoothing_window(t: np.ndarray, xy: np.ndarray, seconds: float = SMOOTH_SECONDS) -> int:
+    """Samples in the smoothing window :func:`smooth` uses on this stroke (1: it is left as it is)."""
+    n = len(t)
+    if n < 7 or seconds <= 0 or is_quiet(xy):
+        return 1  # nothing to remove: the raw samples are the best track there is
     dt = float(np.median(np.diff(t)))
-    return max(1, int(round(SMOOTH_SECONDS / dt / 2))) if dt > 0 else 1
+    window = max(5, int(round(seconds / dt)) | 1) if dt > 0 else 5
+    return 1 if window >= n else window
 
 
-def smooth(t: np.ndarray, xy: np.ndarray, seconds: float = SMOOTH_SECONDS) -> np.ndarray:
+def smoothing_shift(t: np.ndarray, xy: np.ndarray, window: int | None = None) -> int:
+    """How many samples smoothing may move an extremum (1 when the stroke is not smoothed, see smooth)."""
+    return max(1, (smoothing_window(t, xy) if window is None else window) // 2)
+
+
+def smooth(t: np.ndarray, xy: np.ndarray, seconds: float = SMOOTH_SECONDS, window: int | None = None) -> np.ndarray:
     """Smooth a sketch with a Savitzky–Golay filter spanning about ``seconds`` (at least 5 samples).
 
     A local quadratic fit drops sensor jitter but keeps the corners at keys nearly sharp; a
     Gaussian of the same strength cut them by enough to mistime the keys just after a corner.
     """
-    n = len(t)
-    if n < 7 or seconds <= 0 or is_quiet(xy):
-        return xy.copy()  # nothing to remove: the raw samples are the best track there is
-    dt = float(np.median(np.diff(t)))
-    window = max(5, int(round(seconds / dt)) | 1) if dt > 0 else 5
-    if window >= n:
+    window = smoothing_window(t, xy, seconds) if window is None else window
+    if window == 1:
         return xy.copy()
     return savgol_filter(xy, window, 2, axis=0, mode="interp")
 
 
 def pen_speed(t: np.ndarray, xy: np.ndarray, window: float = SPEED_WINDOW) -> np.ndarray:
-    """Pen speed at each sample: the smaller of its speed over the last and over the next ``window`` seconds.
+    """How fast the pen leaves each sample: the farthest it gets within ``window`` seconds, per second.
 
-    One-sided windows put a dwell's edges where the pen really stops and starts (a centred window
-    would end a rest half a window early); taking the smaller keeps moving samples fast on both sides.
+    Taken on each side of the sample and the smaller kept, so a dwell's edges fall where the pen
+    really stops and starts. The farthest point, not the end point, so a pen that turns back within
+    the window (up to an apex and down again) does not read as resting.
     """
-    def one_side(offset: float) -> np.ndarray:
-        other = np.clip(t + offset, t[0], t[-1])
-        q = np.column_stack([np.interp(other, t, xy[:, 0]), np.interp(other, t, xy[:, 1])])
-        span = np.abs(other - t)
-        speed = np.linalg.norm(q - xy, axis=1) / np.maximum(span, 1e-9)
-        return np.where(span > 0.25 * window, speed, np.inf)  # too little time on this side to tell
+    n = len(t)
+    dt = float(np.median(np.diff(t))) if n > 1 else 0.0
+    reach = max(1, int(np.ceil(window / dt))) if dt > 0 else 1
+    far_fwd = np.zeros(n)
+    far_bwd = np.zeros(n)
+    cols = [np.ascontiguousarray(c) for c in np.asarray(xy).T]  # 2 or 3 coordinates
+    for k in range(1, min(reach, n - 1) + 1):  # a loop over offsets, each step vectorized over samples
+        d = sum((c[k:] - c[:-k]) ** 2 for c in cols)  # squared: one square root at the end
+        np.maximum(far_fwd[:-k], d, out=far_fwd[:-k])
+        np.maximum(far_bwd[k:], d, out=far_bwd[k:])
+    far_fwd = np.sqrt(far_fwd)
+    far_bwd = np.sqrt(far_bwd)
+    idx = np.arange(n)
+    fwd_span = t[np.minimum(idx + reach, n - 1)] - t
+    bwd_span = t - t[np.maximum(idx - reach, 0)]
+    fwd = np.where(fwd_span > 0.25 * window, far_fwd / np.maximum(fwd_span, 1e-9), np.inf)
+    bwd = np.where(bwd_span > 0.25 * window, far_bwd / np.maximum(bwd_span, 1e-9), np.inf)
+    return np.minimum(fwd, bwd)
 
-    return np.minimum(one_side(-window), one_side(window))
 
+def dwell_speed(
+    t: np.ndarray,
+    xy: np.ndarray,
+    speed: np.ndarray,
+    raw_xy: np.ndarray | None = None,
+    floor: float = DWELL_FLOOR,
+    window: int | None = None,
+) -> float:
+    """The speed below which the pen counts as resting: what its jitter explains, at least a floor.
 
-def dwell_speed(xy: np.ndarray, raw_xy: np.ndarray | None = None, floor: float = DWELL_FLOOR) -> float:
-    """The speed below which the pen counts as resting: what its own jitter explains, at least a floor.
-
-    A pen at rest still shows its sensor noise; a fixed fraction of the extent either mistakes that
-    noise for motion (on a quiet rest) or a slow stroke for rest (on a long path).
+    A pen at rest still shows its sensor noise, less of it the more samples smoothing averaged
+    (calibrated at 120 Hz, a 5-sample window); and the floor is a fraction of the pen's own typical
+    speed, so neither the sketch's size nor its length decides what counts as slow.
     """
-    noise = jitter(raw_xy if raw_xy is not None else xy)
-    return max(floor * diagonal(xy), DWELL_NOISE * noise / SPEED_WINDOW)
+    raw = raw_xy if raw_xy is not None else xy
+    window = smoothing_window(t, raw) if window is None else window
+    noise = DWELL_NOISE * jitter(raw) * np.sqrt(5.0 / max(window, 5)) / SPEED_WINDOW
+    moving = speed[np.isfinite(speed)]
+    typical = float(np.percentile(moving, 75)) if len(moving) else 0.0
+    return max(floor * typical, noise)
 
 
 def dwells(
-    t: np.ndarray, xy: np.ndarray, s: np.ndarray, floor: float = DWELL_FLOOR, raw_xy: np.ndarray | None = None
+    t: np.ndarray,
+    xy: np.ndarray,
+    s: np.ndarray,
+    floor: float = DWELL_FLOOR,
+    raw_xy: np.ndarray | None = None,
+    window: int | None = None,
 ) -> list[Dwell]:
     """Runs of samples where the pen moves slower than its resting speed (see :func:`dwell_speed`)."""
     extent = diagonal(xy)
     if extent <= 0:
         return [Dwell(0, len(t) - 1, float(t[0]), float(t[-1]), 0.0)]
-    slow = pen_speed(t, xy) < dwell_speed(xy, raw_xy, floor)
+    speed = pen_speed(t, xy)
+    slow = speed < dwell_speed(t, xy, speed, raw_xy, floor, window)
     if not slow.any():
         return []
     edges = np.diff(np.concatenate([[0], slow.astype(np.int8), [0]]))
@@ -167,7 +199,7 @@ def _edge_time(t: np.ndarray, xy: np.ndarray, rest: np.ndarray, edge: int, direc
         return float(t[edge])
     d = np.linalg.norm(xy[sel] - rest, axis=1)
     tt = t[sel]
-    slope, icpt = np.polyfit(tt, d, 1)
+    slope, icpt = line_fit(tt, d[:, None])[:, 0]
     if direction * slope <= 0:
         return float(t[edge])
     te = -icpt / slope
@@ -188,29 +220,24 @@ def still_arclength(xy: np.ndarray, runs: list[Dwell]) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(inc)])
 
 
-def track_parameter(raw: np.ndarray, track: np.ndarray, s: np.ndarray, reach: int) -> np.ndarray:
-    """Arclength of each raw sample projected onto the nearby part of a smoothed track.
+def track_parameter(raw: np.ndarray, track: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Arclength of each raw sample projected onto the smoothed track's tangent at the same index.
 
     Smoothing in time slides points along a straight stroke wherever the pen changes speed, so a
-    key on that stroke would be reached early or late; projecting the raw samples onto the smoothed
-    track keeps their place along it while still dropping the jitter across it. Each sample only
-    looks at the ``reach`` track segments on either side of its own index (the track follows it).
+    key on that stroke would be reached early or late; projecting the raw samples onto the track
+    keeps their place along it (exactly, on straight strokes) while dropping the jitter across it.
+    Corners, where the tangent turns, are restored by :func:`with_corners`.
     """
     n = len(track)
-    if n < 2:
+    if n < 3:
         return s.copy()
-    idx = np.arange(n)[:, None] + np.arange(-reach, reach)[None, :]
-    j = np.clip(idx, 0, n - 2)
-    a = track[j]
-    d = track[j + 1] - a
-    dd = np.einsum("ijk,ijk->ij", d, d)
-    u = np.einsum("ijk,ijk->ij", raw[:, None, :] - a, d) / np.where(dd > 0, dd, 1.0)
-    u = np.clip(np.where(dd > 0, u, 0.0), 0.0, 1.0)
-    dist = np.linalg.norm(raw[:, None, :] - (a + u[..., None] * d), axis=2)
-    best = np.argmin(dist, axis=1)
-    rows = np.arange(n)
-    jb = j[rows, best]
-    return s[jb] + u[rows, best] * (s[jb + 1] - s[jb])
+    tangent = np.empty_like(track)
+    tangent[1:-1] = track[2:] - track[:-2]
+    tangent[0] = track[1] - track[0]
+    tangent[-1] = track[-1] - track[-2]
+    norm = np.linalg.norm(tangent, axis=1)
+    tangent = tangent / np.where(norm > 0, norm, 1.0)[:, None]
+    return s + np.einsum("ij,ij->i", raw - track, tangent)
 
 
 def hold_runs(key_xy: np.ndarray, tol: float) -> list[tuple[int, int]]:
@@ -231,6 +258,20 @@ def hold_runs(key_xy: np.ndarray, tol: float) -> list[tuple[int, int]]:
     return runs
 
 
+def line_fit(t: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Least-squares line through (t, values) for each column: rows (slope, intercept).
+
+    The closed form, because ``np.polyfit`` costs ~60 µs a call in set-up and this runs twice per
+    feature on every pen-up.
+    """
+    tm = t.mean()
+    dt = t - tm
+    vm = values.mean(axis=0)
+    denom = float(dt @ dt)
+    slope = (dt @ (values - vm)) / denom if denom > 0 else np.zeros_like(vm)
+    return np.vstack([slope, vm - slope * tm])
+
+
 @dataclass(frozen=True, eq=False)
 class Corners:
     """Sub-sample time of each feature and, for extrema, the corner point where the pen turned."""
@@ -249,23 +290,23 @@ def feature_times(t: np.ndarray, raw_xy: np.ndarray, features: "list", skip: int
     on either side of the feature's index are left out, as the extremum lies somewhere among them.
     """
     secs = np.array([t[f.index] for f in features], dtype=np.float64)
-    pts = np.full((len(features), 2), np.nan)
+    pts = np.full((len(features), raw_xy.shape[1]), np.nan)  # 2D, or 3D in the 3d view
     n = len(t)
     dt = float(np.median(np.diff(t))) if n > 1 else 0.0
     width = max(3, int(round(EXTREMUM_FIT / dt))) if dt > 0 else 3
     for k, f in enumerate(features):
-        kind = next((x for x in f.kinds if x[0] in "xy" and x[1] == "-"), None)
+        kind = next((x for x in f.kinds if x[0] in "xyz" and x[1] == "-"), None)
         if kind is None:
             continue
-        axis = 0 if kind[0] == "x" else 1
+        axis = "xyz".index(kind[0])
         sign = 1.0 if kind.endswith("max") else -1.0
         i = f.index
         left = np.arange(max(i - skip - width, 0), max(i - skip, 0))
         right = np.arange(min(i + skip + 1, n), min(i + skip + 1 + width, n))
         if len(left) < 2 or len(right) < 2:
             continue
-        fl = np.polyfit(t[left], raw_xy[left], 1)  # (2, 2): slope and intercept per coordinate
-        fr = np.polyfit(t[right], raw_xy[right], 1)
+        fl = line_fit(t[left], raw_xy[left])  # (2, 2): slope and intercept per coordinate
+        fr = line_fit(t[right], raw_xy[right])
         m1, b1 = sign * fl[0, axis], sign * fl[1, axis]
         m2, b2 = sign * fr[0, axis], sign * fr[1, axis]
         if not (m1 > 0 > m2):
@@ -321,6 +362,7 @@ def map_keys(
     key_times: np.ndarray | None = None,
     feature_seconds: "np.ndarray | Corners | None" = None,
     raw_xy: np.ndarray | None = None,
+    window: int | None = None,
     dwell_floor: float = DWELL_FLOOR,
     smoothed: bool = False,
 ) -> KeyTiming:
@@ -341,11 +383,13 @@ def map_keys(
     if not smoothed:
         xy = smooth(t, xy)
     sp = arclength(path_xy)
-    runs = dwells(t, xy, arclength(xy), dwell_floor, raw_xy)
+    if raw_xy is not None and window is None:
+        window = smoothing_window(t, np.asarray(raw_xy, dtype=np.float64))
+    runs = dwells(t, xy, arclength(xy), dwell_floor, raw_xy, window)
     ss = still_arclength(xy, runs)
     if raw_xy is not None:
-        reach = max(3, int(np.ceil(SMOOTH_SECONDS / max(float(np.median(np.diff(t))), 1e-9))))
-        ss = np.maximum.accumulate(track_parameter(np.asarray(raw_xy, dtype=np.float64), xy, ss, reach))
+        if window is not None and window > 1:
+            ss = np.maximum.accumulate(track_parameter(np.asarray(raw_xy, dtype=np.float64), xy, ss))
     corners = feature_seconds if isinstance(feature_seconds, Corners) else None
     corner_s = None
     if corners is not None:
@@ -378,12 +422,12 @@ def map_keys(
     fs = np.interp(ft, t, ss)
     if corner_s is not None:
         fs = np.where(np.isfinite(corner_s), corner_s, fs)
-    for j in np.unique(seg):
-        sel = np.flatnonzero(seg == j)
-        p0, p1 = feat_s[j], feat_s[j + 1]
-        u = np.clip((key_s[sel] - p0) / (p1 - p0), 0.0, 1.0) if p1 > p0 else np.zeros(len(sel))
-        sigma = fs[j] + u * (fs[j + 1] - fs[j])
-        seconds[sel] = np.clip(_arrival_time(sigma, ss, t), ft[j], ft[j + 1])
+    # every key at once: its normalized arclength in its path segment -> the same in the sketch's
+    p0, p1 = feat_s[seg], feat_s[seg + 1]
+    span = p1 - p0
+    u = np.clip(np.divide(key_s - p0, span, out=np.zeros_like(key_s), where=span > 0), 0.0, 1.0)
+    sigma = fs[seg] + u * (fs[seg + 1] - fs[seg])
+    seconds[:] = np.clip(_arrival_time(sigma, ss, t), ft[seg], ft[seg + 1])
     # keys sitting exactly on a feature take the feature's time stamp
     on_feature = np.searchsorted(key_index, pf)
     for fi, ki in enumerate(on_feature):

@@ -27,7 +27,7 @@ from usdretime.features import (
     find_features,
     match_peaks,
 )
-from usdretime.mapping import feature_times, map_keys, smooth, smoothing_shift, to_stage_times
+from usdretime.mapping import feature_times, map_keys, smooth, smoothing_shift, smoothing_window, to_stage_times
 from usdretime.motion import MotionPath, motion_path
 from usdretime.sketch import Sketch
 from usdretime.views import View, resolve_view
@@ -112,7 +112,8 @@ def time_keys(
         raise UsageError(f"--threshold {threshold:g} must lie between 0 and 1 (a fraction of each curve's size)")
     path_xy = view.project(path.positions)
     check_moves(path, path_xy, view)
-    sk_xy = smooth(sketch.t, sketch.xy)
+    window = smoothing_window(sketch.t, sketch.xy)  # decided once: it costs a median over the sketch
+    sk_xy = smooth(sketch.t, sketch.xy, window=window)
     if diagonal(sk_xy) <= 0:
         raise MatchError("the sketch does not move; trace the motion, not a single point")
     notes: tuple[str, ...] = ()
@@ -133,11 +134,12 @@ def time_keys(
         np.array([f.index for f in corr.sketch]),
         key_times=path.key_times,
         feature_seconds=(
-            feature_times(sketch.t, sketch.xy, list(corr.sketch), smoothing_shift(sketch.t, sketch.xy))
+            feature_times(sketch.t, sketch.xy, list(corr.sketch), smoothing_shift(sketch.t, sketch.xy, window))
             if seconds is None
             else seconds
         ),
         raw_xy=sketch.xy,
+        window=window,
         smoothed=True,
     )
     if fit and timing.seconds[-1] - timing.seconds[0] <= 0:
