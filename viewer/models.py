@@ -222,7 +222,8 @@ class MatchModel:
         """Match ``sketch`` to ``path`` in ``view``; a mismatch is a result that says what differs, not an exception."""
         import time as _time
 
-        from usdretime.features import Correspondence, find_features
+        from usdretime.editing import edited_correspondence
+        from usdretime.features import find_features
         from usdretime.retime import time_keys
 
         t0 = _time.perf_counter()
@@ -230,15 +231,8 @@ class MatchModel:
         pf = self.path_edit if self.path_edit is not None else find_features(path_xy, self.threshold)
         sf = self.sketch_edit if self.sketch_edit is not None else find_features(sk_xy, self.threshold)
         edited = self.path_edit is not None or self.sketch_edit is not None
-        corr = None
         try:
-            if edited:
-                if len(pf) != len(sf):
-                    raise MatchError(
-                        f"after editing, the motion path has {len(pf)} features and the sketch {len(sf)}; "
-                        "add or remove markers until both have the same number"
-                    )
-                corr = Correspondence(tuple(pf), tuple(sf), "edited")
+            corr = edited_correspondence(pf, sf) if edited else None  # the CLI's --path-peaks/--sketch-peaks way
             timing = time_keys(path, view, sketch, tcps=tcps, method=self.method, threshold=self.threshold, correspondence=corr)
         except UsdRetimeError as e:
             self.result = MatchResult(None, tuple(pf), tuple(sf), str(e), _advice(pf, sf), edited, _time.perf_counter() - t0)
@@ -247,35 +241,31 @@ class MatchModel:
         self.result = MatchResult(timing, tuple(c.path), tuple(c.sketch), None, None, edited, _time.perf_counter() - t0)
         return self.result
 
-    # -- peak editing (the paper's section 5) ---------------------------------------------------
+    # -- peak editing (the paper's section 5), through the core's usdretime.editing ----------------
     def _lists(self) -> tuple[list[Any], list[Any]]:
         r = self.result
         pf = list(self.path_edit if self.path_edit is not None else (r.path_features if r else ()))
         sf = list(self.sketch_edit if self.sketch_edit is not None else (r.sketch_features if r else ()))
         return pf, sf
 
-    def remove(self, curve: str, i: int) -> None:
-        """Remove feature ``i`` (0-based) from ``curve`` ("path" or "sketch"); start and end stay."""
-        pf, sf = self._lists()
-        lst = pf if curve == "path" else sf
-        if not (0 < i < len(lst) - 1):
-            raise MatchError(f"feature {i + 1} on the {curve} cannot be removed (start and end always stay)")
-        del lst[i]
-        self.path_edit, self.sketch_edit = pf, sf
+    def remove(self, curve: str, number: int) -> None:
+        """Remove feature ``number`` (numbered as ``usdretime peaks`` prints them) from "path" or "sketch"."""
+        from usdretime.editing import remove_feature
+
+        self._set(curve, remove_feature(self._lists()[curve == "sketch"], number, CURVE_NAMES[curve]))
 
     def add(self, curve: str, index: int, xy: np.ndarray) -> None:
         """Add a feature at sample ``index`` of ``curve`` (its points ``xy``), kept in order along the curve."""
-        from usdretime.features import Feature, arclength
+        from usdretime.editing import add_feature
 
+        self._set(curve, add_feature(xy, self._lists()[curve == "sketch"], index, CURVE_NAMES[curve]))
+
+    def _set(self, curve: str, features: list[Any]) -> None:
         pf, sf = self._lists()
-        lst = pf if curve == "path" else sf
-        s = arclength(np.asarray(xy, dtype=np.float64))
-        norm = float(s[index] / s[-1]) if s[-1] > 0 else 0.0
-        if any(f.index == index for f in lst) or not (0 < index < len(xy) - 1):
-            return
-        lst.append(Feature(int(index), ("edited",), norm))
-        lst.sort(key=lambda f: f.index)
-        self.path_edit, self.sketch_edit = pf, sf
+        self.path_edit, self.sketch_edit = (features, sf) if curve == "path" else (pf, features)
+
+
+CURVE_NAMES = {"path": "the motion path", "sketch": "the sketch"}
 
 
 def _advice(pf: Sequence[Any], sf: Sequence[Any]) -> str:
@@ -288,7 +278,7 @@ def _advice(pf: Sequence[Any], sf: Sequence[Any]) -> str:
         )
     for i, (a, b) in enumerate(zip(pf, sf)):
         if not set(a.kinds) & set(b.kinds):
-            return f"marker {i + 1} is a {a.kind} on the path but a {b.kind} on the sketch: sketch the same shape, or edit the markers"
+            return f"marker {i} is a {a.kind} on the path but a {b.kind} on the sketch: sketch the same shape, or edit the markers"
     return "edit the markers or change the threshold"
 
 

@@ -47,17 +47,20 @@ def stroke_rows(px: np.ndarray, pressure: np.ndarray | None = None, *, base: flo
 
 def match_rows(path_px: np.ndarray, path_features: Sequence[Any], sketch_px: np.ndarray | None,
                sketch_features: Sequence[Any], ok: bool) -> np.ndarray:
-    """Numbered markers on both curves and a line joining each matched pair; red when they do not match."""
+    """Numbered markers on both curves and a line joining each matched pair; red when they do not match.
+
+    Numbers are those of ``usdretime peaks`` and ``--path-peaks/--sketch-peaks`` (0 is the start).
+    """
     pcol = PATH_FEATURE if ok else MISMATCH
     scol = SKETCH_FEATURE if ok else MISMATCH
     pf = np.array([path_px[f.index] for f in path_features]).reshape(-1, 2)
-    parts = [g.numbered_markers(pf, pcol, MARKER_RADIUS, (0.0, -20.0))]
+    parts = [g.numbered_markers(pf, pcol, MARKER_RADIUS, (0.0, -20.0), range(len(pf)))]
     if sketch_px is not None and len(sketch_px):
         idx = [min(f.index, len(sketch_px) - 1) for f in sketch_features]
         sf = np.array([sketch_px[i] for i in idx]).reshape(-1, 2)
         if ok and len(sf) == len(pf):
             parts.insert(0, g.segments(pf, sf, 1.0, PAIR))
-        parts.append(g.numbered_markers(sf, scol, MARKER_RADIUS, (0.0, 20.0)))
+        parts.append(g.numbered_markers(sf, scol, MARKER_RADIUS, (0.0, 20.0), range(len(sf))))
     return g.concat(parts)
 
 

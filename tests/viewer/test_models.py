@@ -7,6 +7,7 @@ import pytest
 from pxr import Usd
 
 from usdretime.devices.samples import PenSample
+from usdretime.errors import MatchError
 from usdretime.sketch import make_sketch
 from usdretime.viewer.models import Capture, Playback, Selection, Session, ShotModel, target_for
 
@@ -71,15 +72,37 @@ def test_a_mismatch_says_what_differs_and_editing_fixes_it(make_peak_stage):
     assert s.timing.method == "edited"
 
 
+def test_viewer_edits_give_the_correspondence_the_cli_peaks_options_give(make_peak_stage):
+    from usdretime.editing import edit_on_stage
+
+    stage = make_peak_stage()
+    sketch = one_peak_sketch(121, peaks=2)
+    s = Session(ShotModel(stage), target="/World/Dot", method="peaks")
+    s.take(sketch)
+    s.match.remove("sketch", 3)  # as the markers are numbered on screen, which is as `usdretime peaks` prints
+    s.match.remove("sketch", 2)
+    path_xy, _ = s.match.curves(s.path, s.view(), s.sketch)
+    s.match.add("path", 4, path_xy)
+    s.match.remove("path", 1)  # the new feature at sample 4 is now number 1
+    cli = edit_on_stage(stage, "/World/Dot", sketch, view="front", threshold=s.match.threshold,
+                        path_edits="+i4 -1", sketch_edits="-3 -2")
+    assert [f.index for f in s.match.path_edit] == [f.index for f in cli.path]
+    assert [f.index for f in s.match.sketch_edit] == [f.index for f in cli.sketch]
+    assert s.rematch().result.ok
+    assert [f.index for f in s.timing.correspondence.sketch] == [f.index for f in cli.sketch]
+
+
 def test_adding_a_feature_keeps_order_and_start_end_cannot_be_removed(make_peak_stage):
     s = Session(ShotModel(make_peak_stage()), target="/World/Dot", method="peaks")
     s.take(one_peak_sketch())
-    with pytest.raises(Exception, match="cannot be removed"):
+    with pytest.raises(MatchError, match="feature 0 is the start"):
         s.match.remove("path", 0)
     path_xy, _ = s.match.curves(s.path, s.view(), s.sketch)
     s.match.add("path", 3, path_xy)
     idx = [f.index for f in s.match.path_edit]
     assert idx == sorted(idx) and 3 in idx
+    with pytest.raises(MatchError, match="sample 3 is already a feature"):
+        s.match.add("path", 3, path_xy)
     assert not s.rematch().result.ok  # 4 features on the path, 3 on the sketch
 
 
