@@ -32,6 +32,8 @@ def register(sub: Any) -> None:
     rec.add_argument("--wait", type=float, default=30.0, metavar="S", help="seconds to wait for pen-down (30)")
     rec.add_argument("--longest", type=float, default=120.0, metavar="S", help="longest stroke in seconds (120)")
     rec.add_argument("--view", metavar="VIEW", help="the view the stroke was drawn for (stored in the sketch)")
+    rec.add_argument("--pos", type=_pair(","), metavar="X,Y", help="mouse: where the recording window opens on the screen")
+    rec.add_argument("--size", type=_pair("x"), default=(800, 600), metavar="WxH", help="mouse: the recording window's size (800x600)")
     rec.set_defaults(handler=_record)
 
     dev = sub.add_parser("devices", help="input-device tools (a digitizer simulator)")
@@ -58,6 +60,18 @@ def register(sub: Any) -> None:
     sim.set_defaults(handler=_simulate)
 
 
+def _pair(sep: str) -> Any:
+    """An argparse type for two whole numbers joined by ``sep`` (``X,Y`` or ``WxH``)."""
+
+    def parse(text: str) -> tuple[int, int]:
+        a, _, b = text.lower().partition(sep)
+        if not (a.lstrip("-").isdigit() and b.lstrip("-").isdigit()):
+            raise argparse.ArgumentTypeError(f"{text!r} is not two whole numbers joined by {sep!r}")
+        return int(a), int(b)
+
+    return parse
+
+
 def _record(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -69,10 +83,17 @@ def _record(args: argparse.Namespace) -> int:
     out = Path(args.output)
     if out.exists() and not args.force:
         raise UsageError(f"{out}: already exists; pass --force to overwrite it")
-    source = open_device(args.device)
-    if args.device == "mouse":
-        print("press the left button in the window, draw, release", file=sys.stderr)
+    mouse = args.device == "mouse"
+    source = open_device(args.device, **({"pos": args.pos, "size": args.size} if mouse else {}))
     source.start()
+    if mouse:
+        from usdretime.devices.samples import realtime_priority
+
+        source.pump(0.1)  # let the window be mapped, so its place is known
+        (x, y), (w, h) = source.position(), source.extent
+        print(f"window {source.TITLE!r} at {x},{y} size {w:.0f}x{h:.0f}: press the left button in it, draw, release",
+              file=sys.stderr, flush=True)
+        realtime_priority()  # best effort: the loop blocks in wait_events_timeout almost always
     try:
         rec = record_stroke(source, wait=args.wait, longest=args.longest)
     finally:

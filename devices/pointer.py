@@ -43,6 +43,8 @@ TITLE = "usdretime record: press, draw, release"
 class PointerSource(QueueSource):
     """Cursor samples from a GLFW window: an existing one (the viewer's) or a small one of its own."""
 
+    TITLE = TITLE
+
     def __init__(self, window: Any = None, *, size: tuple[int, int] = (800, 600), title: str = TITLE,
                  pos: tuple[int, int] | None = None, gate: Callable[[int], bool] | None = None) -> None:
         """``pos``: where our own window goes; ``gate(mods)``: asked at each left press whether it starts a stroke."""
@@ -83,8 +85,12 @@ class PointerSource(QueueSource):
         self._prev["button"] = glfw.set_mouse_button_callback(win, self._on_button)
         w, h = glfw.get_window_size(win)
         self.extent = (float(w), float(h))
-        self.info = {"window": [w, h], "window_pos": list(glfw.get_window_pos(win))}
+        self.info = {"window": [w, h]}
         self.status = "running"
+
+    def position(self) -> tuple[int, int]:
+        """The window's top-left on the screen (where a driver aims its pointer)."""
+        return tuple(self._glfw.get_window_pos(self.window))  # type: ignore[return-value]
 
     def stop(self) -> None:
         """Give the window its old callbacks back (or close our own window)."""

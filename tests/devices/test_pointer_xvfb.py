@@ -45,7 +45,7 @@ def _capture(n: int, interval: float, tmp_path: Path) -> tuple[list, list[tuple[
         sent = []
         for line in log.read_text().split("\n"):
             if line:
-                kind, t, x, y = line.split()
+                kind, t, x, y = line.split()[:4]
                 sent.append((kind, float(t), int(x) - wx, int(y) - wy))
         return samples, sent, src
     finally:

@@ -1,7 +1,9 @@
 """Drive the real X pointer along a stroke with XTest, logging each event's send time (run as a script).
 
 usage: python xtest_driver.py X0 Y0 N INTERVAL LOG — press at (X0, Y0), move N times one pixel right
-(and a sine up and down), release; each line of LOG is "kind t x y" with t on time.monotonic().
+(and a sine up and down), release; each line of LOG is "kind t x y t_sync" with t on time.monotonic()
+when the event was flushed to the server and t_sync when a round trip after it returned (the server
+had handled the event by then: t_sync - t says how late the X server itself was).
 """
 
 from __future__ import annotations
@@ -31,7 +33,9 @@ def main() -> None:
         else:
             xtest.fake_input(d, X.ButtonPress if kind == "press" else X.ButtonRelease, detail)
         d.flush()
-        rows.append(f"{kind} {time.monotonic():.9f} {x} {y}")
+        t = time.monotonic()
+        d.sync()
+        rows.append(f"{kind} {t:.9f} {x} {y} {time.monotonic():.9f}")
 
     xtest.fake_input(d, X.MotionNotify, x=x0 - 5, y=y0)
     d.sync()

@@ -1,0 +1,83 @@
+"""``usdretime record --device mouse`` end to end under Xvfb: its own window, a stroke driven by XTest with logged sends."""
+
+from __future__ import annotations
+
+import os
+import re
+import selectors
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from usdretime.sketch import read_sketch
+
+pytestmark = pytest.mark.display
+DRIVER = Path(__file__).with_name("xtest_driver.py")
+POS, SIZE = (120, 90), (640, 360)
+
+
+def _line(proc: subprocess.Popen, timeout: float) -> str:
+    """The record command's first stderr line (it says where its window is), or fail without hanging."""
+    sel = selectors.DefaultSelector()
+    sel.register(proc.stderr, selectors.EVENT_READ)
+    if not sel.select(timeout):
+        raise AssertionError(f"usdretime record said nothing within {timeout} s")
+    return proc.stderr.readline().decode()
+
+
+def test_record_mouse_writes_the_driven_stroke_with_its_send_times(display: str, tmp_path: Path) -> None:
+    out = tmp_path / "s.json"
+    env = dict(os.environ, DISPLAY=display)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "usdretime.cli", "record", "--device", "mouse", "-o", str(out), "--wait", "20",
+         "--pos", f"{POS[0]},{POS[1]}", "--size", f"{SIZE[0]}x{SIZE[1]}"],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    )
+    try:
+        said = _line(proc, 30)
+        m = re.search(r"at (-?\d+),(-?\d+) size (\d+)x(\d+)", said)
+        assert m, said
+        wx, wy, w, h = map(int, m.groups())
+        assert (wx, wy, w, h) == (*POS, *SIZE)
+        log = tmp_path / "sent.txt"
+        n = 300
+        driver = subprocess.run([sys.executable, str(DRIVER), str(wx + 40), str(wy + 200), str(n), "0.004", str(log)],
+                                env=env, timeout=60)
+        assert driver.returncode == 0
+        stdout, stderr = proc.communicate(timeout=30)
+        assert proc.returncode == 0, stderr.decode()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(5)
+    assert f"recorded {n + 1} samples" in stdout.decode()
+    sent = [line.split() for line in log.read_text().splitlines() if line]
+    # the stroke: the press and every motion while the button is held (the release ends it)
+    held = [(float(t), int(x) - wx, int(y) - wy, float(ts) - float(t)) for kind, t, x, y, ts in sent if kind in ("press", "motion")][1:]
+    assert len(held) == n + 1
+    sk = read_sketch(out)
+    assert len(sk.t) == n + 1
+    scale = max(SIZE)  # positions / max(extent), y up
+    want = np.array([(x / scale, (h - y) / scale) for _, x, y, _ in held])
+    assert np.allclose(sk.xy, want, atol=1e-12), np.abs(sk.xy - want).max()
+    t0 = sk.info["t0_monotonic"]
+    stamps = np.asarray(sk.t) + t0
+    sends = np.array([t for t, *_ in held])
+    trip = np.array([rt for *_, rt in held])  # how long the X server took to answer a round trip after the send
+    err = np.abs(stamps - sends)
+    # an event the X server handled late (its round trip took > 1 ms: Xvfb lost the CPU on this shared
+    # machine) cannot be stamped on time by any client: its stamp is held within 2 ms of the round
+    # trip's return instead; every other one within 2 ms of its send
+    server_late = trip > 0.001
+    print(f"record --device mouse: {len(err)} samples, median |error| {np.median(err) * 1e3:.3f} ms, "
+          f"max {err[~server_late].max() * 1e3:.3f} ms where the server was on time, "
+          f"server late for {int(server_late.sum())} (max |error| there {err.max() * 1e3:.3f} ms)")
+    assert np.median(err) <= 0.001
+    assert server_late.mean() <= 0.1
+    late = {int(i): round(float(stamps[i] - sends[i]) * 1e3, 3) for i in np.flatnonzero((err > 0.002) & ~server_late)}
+    assert not late, late
+    assert np.all(stamps >= sends - 0.0005) and np.all(stamps <= sends + trip + 0.002)
