@@ -1,0 +1,102 @@
+"""Accuracy: synthetic performances with a known timing land within half a frame on average.
+
+Each performance traces the target's projected path with a known new timing, then is scaled,
+moved, tilted a few degrees, given hand wobble and sensor jitter, and sampled at 120 Hz
+(``usdretime.synth.perform``, seeded). The retimed key times are compared with the known ones.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from support import keyed_prim, new_stage, perform_on
+
+from usdretime.retime import retime
+from usdretime.shots import build, names
+from usdretime.sketch import read_sketch
+from usdretime.stage import open_stage
+
+HAND = dict(scale=0.6, offset=(3.0, -1.5), tilt_deg=3.0, wobble=0.004, jitter=0.0015, rate=120.0)
+SEEDS = (1, 2, 3)
+
+
+def bouncing(up: str = "Y"):
+    stage = new_stage(24.0, up, 0, 48)
+    h = [0, 4, 0, 2.5, 0, 1.5, 0, 0.8, 0]
+    pos = [(i * 1.0, v, 0) if up == "Y" else (i * 1.0, 0, v) for i, v in enumerate(h)]
+    keyed_prim(stage, "/World/Ball", np.arange(9) * 6.0, pos)
+    return stage, "/World/Ball", np.arange(9) * 6.0
+
+
+def looping(step_deg: float = 45.0):
+    """A loop-the-loop keyed every ``step_deg`` degrees (45: a key at each top, bottom and side)."""
+    stage = new_stage(24.0, "Y", 0, 48)
+    a = np.radians(np.arange(0.0, 576.0 + 1e-9, step_deg))
+    pos = [(3 * np.cos(x) + 0.5 * x, 3 * np.sin(x), 0) for x in a]
+    keyed_prim(stage, "/World/Loop", np.arange(len(a)) * 3.0, pos)
+    return stage, "/World/Loop", np.arange(len(a)) * 3.0
+
+
+def stepping():
+    """Up, right, up… with a hold: keys 4 and 5 at one place."""
+    stage = new_stage(24.0, "Y", 0, 48)
+    pos = [(0, 0, 0), (1, 2, 0), (2, 0, 0), (3, 2, 0), (4, 0, 0), (4, 0, 0), (5, 2, 0), (6, 0, 0)]
+    keyed_prim(stage, "/World/Step", np.arange(8) * 6.0, pos)
+    return stage, "/World/Step", np.arange(8) * 6.0
+
+
+def grouped():
+    """A hand under an animated arm: the group is the arm's subtree, the path is world space."""
+    stage = new_stage(24.0, "Y", 0, 48)
+    keys = np.arange(7) * 6.0
+    keyed_prim(stage, "/Arm", keys, [(0.3 * i, 0.2 * (i % 2), 0) for i in range(7)], kind="Xform")
+    keyed_prim(stage, "/Arm/Hand", keys, [(i * 1.0, 3.0 * (i % 2), 0) for i in range(7)])
+    return stage, "/Arm/Hand", keys
+
+
+CASES = {
+    "bouncing": bouncing,
+    "looping": looping,
+    # keyed every 36°, each extremum is a flat stretch between two keys at one height: where on it
+    # the "peak" is, only noise decides, so only matching by shape (auto picks dp) can time it
+    "looping with flat extrema": lambda: looping(36.0),
+    "stepping with a hold": stepping,
+    "z-up stage": lambda: bouncing("Z"),
+    "group under an animated parent": grouped,
+}
+
+
+def known_timing(old: np.ndarray, seed: int) -> np.ndarray:
+    """A plausible new timing: each key interval stretched or squeezed by up to 2.5x, seeded."""
+    rng = np.random.default_rng(100 + seed)
+    gaps = np.diff(old) * rng.uniform(0.4, 2.5, len(old) - 1)
+    return np.concatenate([[old[0]], old[0] + np.cumsum(gaps)])
+
+
+# peaks cannot place a feature on a flat extremum (see CASES): that case is auto's alone
+PAIRS = [(n, m) for n in CASES for m in ("auto", "peaks") if not (m == "peaks" and "flat" in n)]
+
+
+@pytest.mark.parametrize("name, match", PAIRS)
+def test_retimed_keys_land_within_half_a_frame_of_the_known_timing_on_average(name: str, match: str) -> None:
+    errors = []
+    for seed in SEEDS:
+        stage, target, old = CASES[name]()
+        new = known_timing(old, seed)
+        if name == "stepping with a hold":
+            new[5] = new[4] + 10.0  # the hold lasts 10 frames in the performance
+            new[6:] = new[5] + np.cumsum(np.diff(old)[5:] * 1.2)
+        sk = perform_on(stage, target, "front", new, seed=seed, **HAND)
+        tp = retime(stage, target, sk, view="front", match=match)
+        errors.append(float(np.mean(np.abs(tp.new_key_times - new))))
+    assert np.mean(errors) < 0.5, errors
+
+
+@pytest.mark.parametrize("shot", names())
+def test_each_built_in_shot_lands_within_half_a_frame_of_its_intended_timing(shot: str, tmp_path) -> None:
+    info, sketch_path = build(shot, tmp_path)
+    stage = open_stage(info.file)
+    tp = retime(stage, info.target, read_sketch(sketch_path), view=info.view)
+    err = np.abs(tp.new_key_times - np.array(info.new_times))
+    assert err.mean() < 0.5 and err.max() < 1.0, err.round(2)
+    assert tp.group == tuple(info.group)
