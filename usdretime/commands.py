@@ -180,18 +180,21 @@ def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
 def retime_onto(args: argparse.Namespace) -> int:
     """``retime ROOT --onto``: a pass computed from the composed root, stacked as its strongest."""
     from usdretime import stack
+    from usdretime.lock import root_lock
     from usdretime.sketch import read_sketch
     from usdretime.stage import open_stage
 
     if args.root:
         raise UsageError("--root has no meaning with --onto: the new pass is stacked on ROOT itself")
     root = Path(args.shot)
-    st = stack.load(root)
-    out = Path(args.output) if args.output else stack.default_pass_path(st)
-    sketch = read_sketch(args.sketch)
-    stage = open_stage(root)
-    tp = _retime_from_args(stage, sketch, args)
-    entry = stack.add(root, tp, out, force=args.force)
+    stack.load(root)  # a clear word for a missing or foreign root before any lock file is made
+    with root_lock(root):  # held across read, compute and write: a second writer is refused
+        st = stack.load(root)
+        out = Path(args.output) if args.output else stack.default_pass_path(st)
+        sketch = read_sketch(args.sketch)
+        stage = open_stage(root)
+        tp = _retime_from_args(stage, sketch, args)
+        entry = stack.add(root, tp, out, force=args.force)
     report(tp, out, root, as_json=args.json)
     if not args.json:
         print(f"stacked as pass {entry.number} (strongest) on {root}")

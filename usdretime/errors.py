@@ -12,6 +12,7 @@ line and exits with ``error.exit_code`` (1: the input cannot be retimed, 2: usag
     │   └── DeviceError         an input device is missing, silent, or was unplugged
     ├── MatchError              the sketch's features cannot be matched to the path's
     └── WriteError              an output cannot be written (exists, read-only, disk full, locked)
+        └── LockError           another usdretime is writing the same root right now
 
 This module imports nothing but the standard library, so every package may use it.
 """
@@ -57,3 +58,7 @@ class MatchError(UsdRetimeError):
 
 class WriteError(UsdRetimeError):
     """An output file cannot be written; nothing of the user's was changed."""
+
+
+class LockError(WriteError):
+    """Another usdretime process holds the root's write lock; try again when it finishes."""

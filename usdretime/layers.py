@@ -199,15 +199,11 @@ def check_writable(path: Path, force: bool, protected: Iterable[Path] = ()) -> N
 
 
 def export_layer(layer: Any, path: Path) -> None:
-    """Save an in-memory layer to ``path`` (USD writes a temporary file and renames it)."""
-    from pxr import Tf
+    """Save an in-memory layer to ``path`` whole or not at all (:func:`usdretime.atomic.export_layer`:
+    our own temporary, fsync, rename — USD's Export alone leaves a truncated file on a full disk)."""
+    from usdretime.atomic import export_layer as _export
 
-    try:
-        ok = layer.Export(str(path))
-    except Tf.ErrorException as e:
-        raise WriteError(f"{path}: cannot write the layer ({str(e).strip().splitlines()[-1][:200]})") from None
-    if not ok:
-        raise WriteError(f"{path}: cannot write the layer")
+    _export(layer, Path(path))
 
 
 def new_root_layer(meta: Mapping[str, Any], sublayers: list[str], start: float, end: float) -> Any:

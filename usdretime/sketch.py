@@ -321,22 +321,11 @@ def write_sketch(path: str | os.PathLike[str], sketch: Sketch, *, force: bool = 
 
 
 def atomic_write_text(path: Path, text: str, *, force: bool = False) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename, so it appears whole or not at all."""
-    if path.exists() and not force:
-        raise WriteError(f"{path}: already exists; pass --force to overwrite it")
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        with open(tmp, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except OSError as e:
-        try:
-            tmp.unlink()
-        except OSError:
-            pass
-        raise WriteError(f"{path}: cannot write ({e.strerror or e}); nothing was written") from None
+    """Write ``text`` to ``path`` through a temporary file and a rename, so it appears whole or not at all
+    (:func:`usdretime.atomic.write_text`, which also cleans temporaries of dead writers)."""
+    from usdretime.atomic import write_text
+
+    write_text(Path(path), text, force=force)
 
 
 def resample_uniform(sketch: Sketch, rate: float) -> Iterable[tuple[float, float, float]]:

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
+from usdretime import lock
 from usdretime.errors import InputError, ShotError, UsageError, WriteError
 
 KIND = "stack"
@@ -312,9 +313,10 @@ def describe(st: Stack) -> tuple[PassInfo, ...]:
 
 
 def write_layer(layer: Any, path: Path) -> None:
-    """The one way this module writes a file: export ``layer`` to ``path``, then refresh any copy of
-    that file a stage in this process holds (the viewer sees the change). A later locking pass
-    wraps this function."""
+    """The one way this module writes a file: export ``layer`` to ``path`` whole or not at all
+    (:func:`usdretime.atomic.export_layer`: temporary, fsync, rename), then refresh any copy of
+    that file a stage in this process holds (the viewer sees the change). Callers that change a
+    root hold its lock (:func:`usdretime.lock.root_lock`)."""
     from pxr import Sdf
 
     from usdretime.layers import export_layer
@@ -395,8 +397,9 @@ def create(
     from usdretime.layers import check_writable, new_root_layer
 
     r, s = Path(root), Path(shot)
-    check_writable(r, force, [s])
-    return _save(_new_stack(r, s, shot_range), new_root_layer(meta, [], *shot_range))
+    with lock.root_lock(r):
+        check_writable(r, force, [s])
+        return _save(_new_stack(r, s, shot_range), new_root_layer(meta, [], *shot_range))
 
 
 def default_pass_path(st: Stack, number: int | None = None) -> Path:
@@ -421,9 +424,10 @@ def _push(st: Stack, tp: Any, p: Path, force: bool, base: Any | None = None) -> 
     rec["stack"] = {"number": number, "onto": [e.number for e in st.live()]}
     data[RECORD_KEY] = to_vt(rec)
     tp.layer.customLayerData = data
-    write_layer(tp.layer, p)  # the pass first: the root never names a missing file
     entry = PassEntry(number, relative_asset_path(p, st.root.parent), p.resolve())
-    _save(replace(st, passes=st.passes + (entry,), next_number=number + 1), base)
+    with lock.adding(st.root, p, number):  # journalled: a kill between the two writes is rolled back
+        write_layer(tp.layer, p)  # the pass first: the root never names a missing file
+        _save(replace(st, passes=st.passes + (entry,), next_number=number + 1), base)
     return entry
 
 
@@ -439,9 +443,10 @@ def start(
     from usdretime.layers import check_writable, new_root_layer
 
     r, s = Path(root), Path(shot)
-    check_writable(r, force, [s, Path(path)])
-    st = _new_stack(r, s, (tp.record["range"]["old"][0], tp.record["range"]["old"][1]))
-    return _push(st, tp, Path(path), force, new_root_layer(tp.meta, [], tp.start, tp.end))
+    with lock.root_lock(r):
+        check_writable(r, force, [s, Path(path)])
+        st = _new_stack(r, s, (tp.record["range"]["old"][0], tp.record["range"]["old"][1]))
+        return _push(st, tp, Path(path), force, new_root_layer(tp.meta, [], tp.start, tp.end))
 
 
 def add(
@@ -452,12 +457,18 @@ def add(
     force: bool = False,
 ) -> PassEntry:
     """Save timing pass ``tp`` (a ``TimingPass``) and stack it as the root's strongest sublayer."""
-    st = load(root)
-    p = Path(path) if path is not None else default_pass_path(st)
-    return _push(st, tp, p, force)
+    with lock.root_lock(root):
+        st = load(root)
+        p = Path(path) if path is not None else default_pass_path(st)
+        return _push(st, tp, p, force)
 
 
 def _set_muted(root: str | os.PathLike[str], number: int, muted: bool) -> tuple[PassEntry, bool]:
+    with lock.root_lock(root):
+        return _set_muted_locked(root, number, muted)
+
+
+def _set_muted_locked(root: str | os.PathLike[str], number: int, muted: bool) -> tuple[PassEntry, bool]:
     st = load(root)
     e = st.get(number)
     if e.muted == muted:
@@ -481,6 +492,11 @@ def unmute(root: str | os.PathLike[str], number: int) -> tuple[PassEntry, bool]:
 
 def remove(root: str | os.PathLike[str], number: int, *, delete: bool = False) -> PassEntry:
     """Take pass ``number`` out of the root (and its record); delete its file only if ``delete``."""
+    with lock.root_lock(root):
+        return _remove_locked(root, number, delete)
+
+
+def _remove_locked(root: str | os.PathLike[str], number: int, delete: bool) -> PassEntry:
     st = load(root)
     e = st.get(number)
     _save(replace(st, passes=tuple(p for p in st.passes if p.number != number)))
@@ -494,7 +510,8 @@ def remove(root: str | os.PathLike[str], number: int, *, delete: bool = False) -
 
 def undo(root: str | os.PathLike[str], *, delete: bool = False) -> PassEntry:
     """Remove the newest pass (the viewer's undo); its file stays unless ``delete``."""
-    st = load(root)
-    if not st.passes:
-        raise InputError(f"{st.root}: no passes to undo")
-    return remove(root, st.passes[-1].number, delete=delete)
+    with lock.root_lock(root):
+        st = load(root)
+        if not st.passes:
+            raise InputError(f"{st.root}: no passes to undo")
+        return remove(root, st.passes[-1].number, delete=delete)

@@ -1,0 +1,53 @@
+"""Shared by the reliability suites: budgets (CI defaults, raised by ``scripts/reliability.py``), mounts."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+
+def budget(name: str, default: int) -> int:
+    return int(os.environ.get(name, default))
+
+
+KILLS = budget("USDRETIME_KILLS", 200)
+RACES = budget("USDRETIME_RACES", 50)
+FUZZ = budget("USDRETIME_FUZZ_EXAMPLES", 60)
+
+
+def harness(*args: str, timeout: float = 900) -> subprocess.CompletedProcess:
+    """Run ``harness.py`` (the forking fault harness) in its own interpreter."""
+    return subprocess.run([sys.executable, str(HERE / "harness.py"), *args], capture_output=True, text=True, timeout=timeout)
+
+
+def files_state(folder: Path) -> dict[str, bytes]:
+    """Every file under ``folder`` (hidden ones too) and its bytes: 'nothing changed' is equality."""
+    out = {}
+    for p in sorted(folder.rglob("*")):
+        if p.is_file():
+            out[str(p.relative_to(folder))] = p.read_bytes()
+    return out
+
+
+def can_mount() -> str | None:
+    """None when this process can make mounts; else why not."""
+    if os.geteuid() != 0:
+        return "mount tests need root (they make a tmpfs and a read-only bind mount)"
+    probe = Path("/tmp") / f"usdretime-mount-probe-{os.getpid()}"
+    probe.mkdir(exist_ok=True)
+    try:
+        r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(probe)], capture_output=True, text=True)
+        if r.returncode != 0:
+            return f"cannot mount a tmpfs here ({r.stderr.strip() or r.returncode})"
+        subprocess.run(["umount", str(probe)], check=True)
+        return None
+    except FileNotFoundError:
+        return "no mount command (install util-linux)"
+    finally:
+        with contextlib.suppress(OSError):
+            probe.rmdir()

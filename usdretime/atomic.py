@@ -1,0 +1,180 @@
+"""Files that appear whole or not at all: temporary name, fsync, rename, and orphan clean-up.
+
+Every file the tool writes goes to a recognisable temporary beside its destination,
+``.<name>.tmp-<pid><suffix>`` (the suffix keeps USD's format choice; USD's own temporary
+during an export is then ``.<name>.tmp-<pid>.XXXXXX``), is flushed to disk, and is renamed over
+the destination; then the folder is flushed so the rename itself survives a crash. A process
+killed part-way leaves only such temporaries, and :func:`clean_orphans` (run by the next writer)
+deletes those whose process is dead.
+
+USD's ``Export`` alone is not enough: on a full disk it renames a truncated file into place (seen
+with usd-core 26.11 on a small tmpfs), so the export goes to the temporary and only a complete one
+is renamed.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import re
+from pathlib import Path
+from typing import Any
+
+from usdretime.errors import WriteError
+
+TEMP_RE = re.compile(r"^\.(?P<name>.+)\.tmp-(?P<pid>\d+)(?:\..*)?$")
+
+
+def temp_path(path: Path, pid: int | None = None) -> Path:
+    """The temporary a write of ``path`` goes through: ``.<name>.tmp-<pid><suffix>`` beside it."""
+    return path.with_name(f".{path.name}.tmp-{os.getpid() if pid is None else pid}{path.suffix}")
+
+
+def pid_alive(pid: int) -> bool:
+    """Whether a process with this id exists (a zombie counts until it is reaped)."""
+    if pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    except OverflowError:
+        return False
+    return True
+
+
+def orphans(folder: Path) -> list[Path]:
+    """The temporaries in ``folder`` left by processes that are no longer running."""
+    try:
+        names = os.listdir(folder)
+    except OSError:
+        return []
+    out = []
+    for n in names:
+        m = TEMP_RE.match(n)
+        if m and not pid_alive(int(m.group("pid"))):
+            out.append(folder / n)
+    return out
+
+
+def clean_orphans(folder: Path) -> list[Path]:
+    """Delete the temporaries of dead writers in ``folder`` (never a live writer's); the ones removed."""
+    removed = []
+    for p in orphans(folder):
+        try:
+            if p.is_file() and not p.is_symlink():
+                p.unlink()
+                removed.append(p)
+        except OSError:
+            pass
+    return removed
+
+
+def _ours(folder: Path, path: Path) -> list[Path]:
+    """This process's temporaries for ``path`` (ours and the ones USD made from our temporary's name)."""
+    prefix = f".{path.name}.tmp-{os.getpid()}"
+    try:
+        return [folder / n for n in os.listdir(folder) if n == prefix + path.suffix or n.startswith(prefix + ".")]
+    except OSError:
+        return []
+
+
+def fsync_file(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_CLOEXEC", 0))
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def fsync_dir(folder: Path) -> None:
+    """Flush a folder's entries (a rename is durable only once its folder is)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass  # some filesystems do not sync folders; the rename is still atomic
+    finally:
+        os.close(fd)
+
+
+def reason(err: BaseException) -> str:
+    """A short reason for an OS or USD error: 'No space left on device', 'Read-only file system'..."""
+    if isinstance(err, OSError):
+        if err.errno == errno.ENOSPC:
+            return "the disk is full"
+        if err.errno == errno.EROFS:
+            return "read-only file system"
+        return err.strerror or str(err)
+    text = str(err)
+    low = text.lower()
+    if "no space left" in low:
+        return "the disk is full"
+    if "read-only file system" in low:
+        return "read-only file system"
+    for line in text.strip().splitlines():
+        line = line.strip()
+        if " : " in line:
+            line = line.rsplit(" : ", 1)[1]
+        line = line.strip("'\" ")
+        if line:
+            return line[:200]
+    return "unknown error"
+
+
+def _unlink_quiet(paths: list[Path]) -> None:
+    for p in paths:
+        try:
+            p.unlink()
+        except OSError:
+            pass
+
+
+def export_layer(layer: Any, path: Path) -> None:
+    """Save an in-memory ``Sdf.Layer`` to ``path`` whole or not at all (temporary, fsync, rename)."""
+    from pxr import Tf
+
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    clean_orphans(folder)
+    tmp = temp_path(path)
+    try:
+        try:
+            ok = layer.Export(str(tmp))
+        except Tf.ErrorException as e:
+            raise WriteError(f"{path}: cannot write the layer ({reason(e)}); nothing was written") from None
+        if not ok:
+            raise WriteError(f"{path}: cannot write the layer; nothing was written")
+        try:
+            fsync_file(tmp)
+            os.replace(tmp, path)
+        except OSError as e:
+            raise WriteError(f"{path}: cannot write the layer ({reason(e)}); nothing was written") from None
+    finally:
+        _unlink_quiet(_ours(folder, path))
+    fsync_dir(folder)
+
+
+def write_text(path: Path, text: str, *, force: bool = False) -> None:
+    """Write ``text`` to ``path`` whole or not at all; refuse an existing file unless ``force``."""
+    path = Path(path)
+    if path.exists() and not force:
+        raise WriteError(f"{path}: already exists; pass --force to overwrite it")
+    folder = path.parent if str(path.parent) else Path(".")
+    clean_orphans(folder)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except OSError as e:
+        _unlink_quiet([tmp])
+        raise WriteError(f"{path}: cannot write ({reason(e)}); nothing was written") from None
+    fsync_dir(folder)

@@ -1,0 +1,202 @@
+"""One writer per root: an ``flock`` beside the root, and a journal that makes a pass + root one change.
+
+``root_lock(root)`` takes ``fcntl.flock`` (exclusive, non-blocking) on ``.<root name>.lock`` beside
+the root and holds it across everything that reads the root, computes and writes (``retime --onto``,
+``passes mute/unmute/remove``, a new root). A second writer is refused at once with one line; the
+kernel drops the lock when its holder dies, however it dies, so a killed run never blocks the next.
+It is re-entrant within a process (the CLI takes it, then the stack API takes it again).
+
+Adding a pass writes two files: the pass, then the root that names it. Between the two renames a
+kill would leave a complete pass that no root names. So the writer first records its intent in
+``.<root name>.pending`` (the pass's path and number); the root's rename is the commit; and the next
+run, on taking the lock, rolls an uncommitted pass back (deletes it — only a file that carries the
+pass record with that number) and deletes the temporaries of dead writers. The set appears whole
+or not at all.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import json
+import os
+from pathlib import Path
+from typing import Any, Iterator
+
+from usdretime.errors import LockError, WriteError
+
+_held: dict[str, list[Any]] = {}  # lock file (real path) -> [fd, depth]
+
+
+def lock_path(root: Path) -> Path:
+    return root.parent / f".{root.name}.lock"
+
+
+def pending_path(root: Path) -> Path:
+    return root.parent / f".{root.name}.pending"
+
+
+def _holder(fd: int) -> str:
+    try:
+        text = os.pread(fd, 32, 0).decode("ascii", "replace").strip()
+    except OSError:
+        return ""
+    return f" (pid {int(text)})" if text.isdigit() else ""
+
+
+@contextlib.contextmanager
+def root_lock(root: str | os.PathLike[str]) -> Iterator[None]:
+    """Hold the root's write lock (refusing at once if another process holds it), then recover."""
+    import fcntl
+
+    r = Path(root)
+    lp = lock_path(r)
+    key = os.path.realpath(lp)
+    if key in _held:
+        _held[key][1] += 1
+        try:
+            yield
+        finally:
+            _held[key][1] -= 1
+        return
+    if not lp.parent.is_dir():
+        raise WriteError(f"{lp.parent}: no such folder for the root")
+    flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_NOFOLLOW", 0)
+    try:
+        fd = os.open(lp, flags, 0o644)
+    except OSError as e:
+        if e.errno in (errno.EROFS, errno.EACCES, errno.EPERM):
+            raise WriteError(f"{r}: cannot take the write lock in {lp.parent} ({_why(e)}); nothing was written") from None
+        if e.errno == errno.ENOSPC:
+            raise WriteError(f"{r}: cannot create the lock file (the disk is full); nothing was written") from None
+        raise WriteError(f"{r}: cannot take the write lock {lp} ({e.strerror}); nothing was written") from None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise LockError(f"another usdretime{_holder(fd)} is writing {r}; try again when it finishes") from None
+        try:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, str(os.getpid()).encode(), 0)
+        except OSError:
+            pass  # the pid is only shown to a refused writer; a full disk must not stop recovery
+        _held[key] = [fd, 1]
+        try:
+            recover(r)
+            yield
+        finally:
+            del _held[key]
+            with contextlib.suppress(OSError):
+                os.ftruncate(fd, 0)
+    finally:
+        os.close(fd)  # closing the last descriptor drops the flock
+
+
+def _why(e: OSError) -> str:
+    return "read-only file system" if e.errno == errno.EROFS else (e.strerror or str(e))
+
+
+def holds(root: str | os.PathLike[str]) -> bool:
+    """Whether this process holds the root's lock."""
+    return os.path.realpath(lock_path(Path(root))) in _held
+
+
+# ----------------------------------------------------------------------------------- the journal
+
+
+def _named_by_root(root: Path) -> set[str] | None:
+    """Real paths of every pass the root on disk records (live or muted); None if there is no root."""
+    from pxr import Sdf, Tf
+
+    if not root.exists():
+        return None
+    try:
+        layer = Sdf.Layer.OpenAsAnonymous(str(root))
+    except Tf.ErrorException:
+        layer = None
+    if layer is None:
+        return set()
+    names = set(layer.subLayerPaths)
+    from usdretime.layers import RECORD_KEY, from_vt
+
+    rec = layer.customLayerData.get(RECORD_KEY)
+    rec = from_vt(rec) if rec is not None else None
+    if isinstance(rec, dict) and isinstance(rec.get("passes"), list):
+        for p in rec["passes"]:
+            if isinstance(p, dict) and isinstance(p.get("file"), str):
+                names.add(p["file"])
+    return {os.path.realpath(root.parent / n) for n in names if n}
+
+
+def _pass_number(path: Path) -> int | None:
+    """The stack number a pass file records (None when it is not a usdretime pass)."""
+    from pxr import Sdf, Tf
+
+    try:
+        layer = Sdf.Layer.OpenAsAnonymous(str(path))
+    except Tf.ErrorException:
+        return None
+    if layer is None:
+        return None
+    from usdretime.layers import RECORD_KEY, from_vt
+
+    rec = layer.customLayerData.get(RECORD_KEY)
+    rec = from_vt(rec) if rec is not None else None
+    try:
+        return int(rec["stack"]["number"])
+    except (TypeError, KeyError, ValueError):
+        return None
+
+
+def begin(root: Path, pass_path: Path, number: int) -> None:
+    """Record that ``pass_path`` (pass ``number``) is about to be written for ``root``."""
+    from usdretime.atomic import write_text
+
+    doc = {"pid": os.getpid(), "pass": os.path.realpath(pass_path), "number": int(number)}
+    write_text(pending_path(root), json.dumps(doc) + "\n", force=True)
+
+
+def commit(root: Path) -> None:
+    """The root is written: the pending pass is part of it; forget the intent."""
+    with contextlib.suppress(FileNotFoundError):
+        pending_path(root).unlink()
+
+
+def recover(root: Path) -> list[str]:
+    """Under the lock: roll back a pass a killed run wrote but never committed, and delete dead
+    writers' temporaries beside the root. Returns what was done (for tests and reports)."""
+    from usdretime.atomic import clean_orphans
+
+    done = [f"removed temporary {p.name}" for p in clean_orphans(root.parent)]
+    jp = pending_path(root)
+    if not jp.exists():
+        return done
+    try:
+        doc = json.loads(jp.read_text(encoding="utf-8"))
+        target = Path(str(doc["pass"]))
+        number = int(doc["number"])
+    except (OSError, ValueError, KeyError, TypeError):
+        doc, target, number = None, None, None
+    if target is not None:
+        named = _named_by_root(root) or set()
+        if os.path.realpath(target) not in named and target.is_file() and _pass_number(target) == number:
+            # a complete pass the root never named: the run that wrote it died before committing
+            with contextlib.suppress(OSError):
+                target.unlink()
+                done.append(f"rolled back uncommitted pass {target.name}")
+        clean_orphans(target.parent)
+    with contextlib.suppress(OSError):
+        jp.unlink()
+    return done
+
+
+@contextlib.contextmanager
+def adding(root: Path, pass_path: Path, number: int) -> Iterator[None]:
+    """Around writing a pass and then the root: journal first; on failure roll the pass back."""
+    begin(root, pass_path, number)
+    try:
+        yield
+    except BaseException:
+        recover(root)  # the root write failed (or was interrupted): take the pass back out
+        raise
+    commit(root)
