@@ -37,6 +37,19 @@ def _view_arg(text: str) -> Any:
     return t
 
 
+def _vertex_index(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a vertex index (a whole number)") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"{v} is negative; vertices are numbered from 0")
+    return v
+
+
+TARGET_HELP = "the prim whose motion was acted out, or PRIM.ATTR / PRIM.ATTR[i] for a scalar attribute (or one channel) acted out as a value graph"
+
+
 def add_match_options(p: argparse.ArgumentParser) -> None:
     """Options shared by every command that matches a sketch to a path."""
     from usdretime.features import DEFAULT_THRESHOLD
@@ -46,7 +59,21 @@ def add_match_options(p: argparse.ArgumentParser) -> None:
         "--view",
         type=_view_arg,
         metavar="V",
-        help="front, side, top, a camera prim path, or {\"matrix\": [16 numbers]} (default: the sketch's own view, else front)",
+        help="front, side, top, a camera prim path, {\"matrix\": [16 numbers]}, or 3d (a sketch with a z column matched "
+        "against the world path, no projection) (default: the sketch's own view, else front)",
+    )
+    p.add_argument(
+        "--point",
+        type=_vertex_index,
+        metavar="N",
+        help="act out vertex N of the target (a Mesh or other PointBased prim): its world path, so a spinning or "
+        "scaling object with no translation can be timed",
+    )
+    p.add_argument(
+        "--taps",
+        action="store_true",
+        help="read the sketch as taps: one pen-down at the start, at each feature (as `usdretime peaks` lists them) and "
+        "at the end; keys between are spaced by arclength (default: taps when the pen is mostly up with short pen-downs)",
     )
     p.add_argument(
         "--match",
@@ -77,7 +104,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "[PASS, SHOT] that composes it. The shot itself is never written.",
     )
     p.add_argument("shot", metavar="SHOT", help="the USD shot (.usda/.usdc/.usd); with --onto, a root layer")
-    p.add_argument("--target", required=True, metavar="PRIM", help="the prim whose motion was acted out")
+    p.add_argument("--target", required=True, metavar="PRIM", help=TARGET_HELP)
     p.add_argument("--sketch", required=True, metavar="FILE", help="the timing sketch (.json or .csv)")
     p.add_argument("-o", "--output", metavar="PASS", help="the pass layer to write (required without --onto; with it, default <root name>.pass-NNN.usda beside the root)")
     p.add_argument("--root", metavar="ROOT", help="the root layer to write (default: <shot name>.retimed.usda beside the pass)")
@@ -106,7 +133,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "on the sketch, and whether they match.",
     )
     p.add_argument("shot", metavar="SHOT")
-    p.add_argument("--target", required=True, metavar="PRIM")
+    p.add_argument("--target", required=True, metavar="PRIM", help=TARGET_HELP)
     p.add_argument("--sketch", metavar="FILE")
     add_match_options(p)
     p.add_argument("--json", action="store_true", help="print JSON for machines")
@@ -159,9 +186,11 @@ def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
 
     from usdretime.editing import edit_on_stage
 
+    if args.taps and (args.path_peaks or args.sketch_peaks):
+        raise UsageError("--taps times the path's own features; leave out --path-peaks/--sketch-peaks (or change --threshold)")
     edited = edit_on_stage(
         stage, args.target, sketch, view=args.view, threshold=args.threshold,
-        path_edits=args.path_peaks, sketch_edits=args.sketch_peaks,
+        path_edits=args.path_peaks, sketch_edits=args.sketch_peaks, point=args.point,
     )
     return retime(
         stage,
@@ -174,6 +203,8 @@ def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
         threshold=args.threshold,
         fit=args.fit,
         progress=progress_bar("retime", quiet=args.quiet),
+        point=args.point,
+        taps=True if args.taps else None,
     )
 
 
@@ -241,31 +272,29 @@ def report(tp: Any, out: Path, root: Path | None, *, as_json: bool = False) -> N
 def cmd_peaks(args: argparse.Namespace) -> int:
     from usdretime.features import find_features, features_agree
     from usdretime.mapping import smooth
-    from usdretime.motion import motion_path
     from usdretime.retime import check_moves
     from usdretime.sketch import read_sketch
     from usdretime.stage import open_stage
-    from usdretime.views import resolve_view
+    from usdretime.targets import sketch_points, target_motion
 
     stage = open_stage(args.shot)
     sketch = read_sketch(args.sketch) if args.sketch else None
-    view_spec = args.view if args.view is not None else (sketch.view if sketch and sketch.view else "front")
-    view = resolve_view(stage, view_spec)
-    path = motion_path(stage, args.target)
+    tm = target_motion(stage, args.target, view=args.view, sketch_view=sketch.view if sketch else None, point=args.point)
+    view, path = tm.view, tm.path
     xy = view.project(path.positions)
     check_moves(path, xy, view)
     pf = find_features(xy, args.threshold)
     rows = {"path": [dict(f.to_dict(), time=float(path.times[f.index])) for f in pf]}
     sf = None
     if sketch is not None:
-        sxy = smooth(sketch.t, sketch.xy)
+        sxy = smooth(sketch.t, sketch_points(sketch, view))
         sf = find_features(sxy, args.threshold)
         rows["sketch"] = [dict(f.to_dict(), time=float(sketch.t[f.index])) for f in sf]
     agree = features_agree(pf, sf) if sf is not None else None
     if args.json:
         print(json.dumps({"target": path.prim, "view": view.spec(), "threshold": args.threshold, **rows, "match": agree}, indent=2))
         return 0
-    print(f"target {path.prim} in view {view.name}, threshold {args.threshold:g}")
+    print(f"target {path.prim} in view {view.name}, threshold {args.threshold:g} (to tap it: {len(pf)} taps, start and end included)")
     for name, feats, times in (("motion path", pf, "stage time"), ("sketch", sf, "seconds")):
         if feats is None:
             continue

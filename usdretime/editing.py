@@ -134,19 +134,19 @@ def edit_on_stage(
     threshold: float,
     path_edits: str | None = None,
     sketch_edits: str | None = None,
+    point: int | None = None,
 ) -> Correspondence | None:
     """The CLI's edited correspondence: each curve's peaks with its edits applied (None when there are none)."""
     if not path_edits and not sketch_edits:
         return None
     from usdretime.features import find_features
     from usdretime.mapping import smooth
-    from usdretime.motion import motion_path
-    from usdretime.views import resolve_view
+    from usdretime.targets import sketch_points, target_motion
 
-    v = resolve_view(stage, view if view is not None else (getattr(sketch, "view", None) or "front"))
-    path = motion_path(stage, target)
+    tm = target_motion(stage, target, view=view, sketch_view=getattr(sketch, "view", None), point=point)
+    v, path = tm.view, tm.path
     pxy = v.project(path.positions)
-    sxy = smooth(sketch.t, sketch.xy)  # type: ignore[attr-defined]
+    sxy = smooth(sketch.t, sketch_points(sketch, v))  # type: ignore[attr-defined]
     pf = apply_edits(pxy, path.times, find_features(pxy, threshold), parse_edits(path_edits or "", "--path-peaks"), "--path-peaks on the motion path")
     sf = apply_edits(sxy, sketch.t, find_features(sxy, threshold), parse_edits(sketch_edits or "", "--sketch-peaks"), "--sketch-peaks on the sketch")  # type: ignore[attr-defined]
     return edited_correspondence(pf, sf)

@@ -106,42 +106,55 @@ def time_keys(
     threshold: float = DEFAULT_THRESHOLD,
     fit: bool = False,
     correspondence: Correspondence | None = None,
+    taps: bool | None = None,
 ) -> Timing:
-    """Match the sketch to the path in ``view`` and give every key its new stage time (no USD writes)."""
+    """Match the sketch to the path in ``view`` and give every key its new stage time (no USD writes).
+
+    ``taps``: True reads the sketch as taps (usdretime.taps), False never, None when it looks like taps."""
     if not (0 < threshold < 1):
         raise UsageError(f"--threshold {threshold:g} must lie between 0 and 1 (a fraction of each curve's size)")
+    from usdretime.taps import tap_timing
+    from usdretime.targets import sketch_points
+
     path_xy = view.project(path.positions)
     check_moves(path, path_xy, view)
-    window = smoothing_window(sketch.t, sketch.xy)  # decided once: it costs a median over the sketch
-    sk_xy = smooth(sketch.t, sketch.xy, window=window)
-    if diagonal(sk_xy) <= 0:
-        raise MatchError("the sketch does not move; trace the motion, not a single point")
     notes: tuple[str, ...] = ()
-    seconds = None
-    if correspondence is not None:
-        corr, reason = correspondence, f"the given ({correspondence.method}) correspondence"
+    tapped = None
+    if correspondence is None:
+        tapped = tap_timing(path_xy, path.times, path.key_index, sketch, threshold=threshold, taps=taps, view_name=view.name)
+    if tapped is not None:
+        corr, reason, timing = tapped.correspondence, tapped.reason, tapped.timing
     else:
-        choice = choose_match(
-            path_xy, sk_xy, method=method, threshold=threshold, anchors=path.key_index, sketch_t=sketch.t, sketch_raw=sketch.xy
+        raw = sketch_points(sketch, view)  # (x, y), or (x, y, z) in the 3d view
+        window = smoothing_window(sketch.t, raw)  # decided once: it costs a median over the sketch
+        sk_xy = smooth(sketch.t, raw, window=window)
+        if diagonal(raw) <= 0:  # the raw samples: smoothing a still pen leaves rounding noise
+            raise MatchError("the sketch does not move; trace the motion, not a single point (or tap it, with a down column)")
+        seconds = None
+        if correspondence is not None:
+            corr, reason = correspondence, f"the given ({correspondence.method}) correspondence"
+        else:
+            choice = choose_match(
+                path_xy, sk_xy, method=method, threshold=threshold, anchors=path.key_index, sketch_t=sketch.t, sketch_raw=raw
+            )
+            corr, reason, notes, seconds = choice.correspondence, choice.reason, choice.notes, choice.seconds
+        timing = map_keys(
+            path_xy,
+            path.key_index,
+            np.array([f.index for f in corr.path]),
+            sketch.t,
+            sk_xy,
+            np.array([f.index for f in corr.sketch]),
+            key_times=path.key_times,
+            feature_seconds=(
+                feature_times(sketch.t, raw, list(corr.sketch), smoothing_shift(sketch.t, raw, window))
+                if seconds is None
+                else seconds
+            ),
+            raw_xy=raw,
+            window=window,
+            smoothed=True,
         )
-        corr, reason, notes, seconds = choice.correspondence, choice.reason, choice.notes, choice.seconds
-    timing = map_keys(
-        path_xy,
-        path.key_index,
-        np.array([f.index for f in corr.path]),
-        sketch.t,
-        sk_xy,
-        np.array([f.index for f in corr.sketch]),
-        key_times=path.key_times,
-        feature_seconds=(
-            feature_times(sketch.t, sketch.xy, list(corr.sketch), smoothing_shift(sketch.t, sketch.xy, window))
-            if seconds is None
-            else seconds
-        ),
-        raw_xy=sketch.xy,
-        window=window,
-        smoothed=True,
-    )
     if fit and timing.seconds[-1] - timing.seconds[0] <= 0:
         raise MatchError("--fit: the sketch's keys all fall at one instant; sketch the whole motion")
     new = to_stage_times(timing.seconds, path.key_times, tcps, fit=fit)
@@ -246,6 +259,8 @@ def retime(
     correspondence: Correspondence | None = None,
     instances: str = "skip",
     progress: Any = None,
+    point: int | None = None,
+    taps: bool | None = None,
 ) -> TimingPass:
     """Retime ``target``'s group on ``stage`` from ``sketch``; returns the pass, not yet saved.
 
@@ -254,26 +269,27 @@ def retime(
     a ``(n) -> None`` to call as they are written (or None).
 
     ``view`` defaults to the sketch's own view, then ``front``. ``group`` defaults to the subtree
-    of the target's highest animated ancestor.
+    of the target's highest animated ancestor. ``target`` may be ``PRIM.ATTR[i]`` and ``point`` a
+    vertex of it (usdretime.targets); ``taps`` as in :func:`time_keys`.
     """
     from usdretime.group import collect, default_group, group_warnings
     from usdretime.layers import new_pass_layer, write_warped
     from usdretime.stage import check_stage, shot_metadata
+    from usdretime.targets import target_motion
 
     root_id = stage.GetRootLayer().identifier
     check_stage(stage, root_id or "stage")
-    warnings: list[str] = []
-    if view is None:
-        view = sketch.view if sketch.view is not None else "front"
-    elif sketch.view is not None and sketch.view != view and not isinstance(view, View):
-        warnings.append(f"the sketch says it was drawn in view {sketch.view!r}; using {view!r} as asked")
-    v = resolve_view(stage, view)
-    path = motion_path(stage, target)
+    tm = target_motion(stage, target, view=view, sketch_view=sketch.view, point=point)
+    warnings: list[str] = list(tm.warnings)
+    v, path = tm.view, tm.path
     tcps = stage.GetTimeCodesPerSecond()
-    timing = time_keys(path, v, sketch, tcps=tcps, method=match, threshold=threshold, fit=fit, correspondence=correspondence)
+    timing = time_keys(
+        path, v, sketch, tcps=tcps, method=match, threshold=threshold, fit=fit, correspondence=correspondence, taps=taps
+    )
     warnings.extend(timing.warnings)
-    roots = list(group) if group else default_group(stage, path.prim)
-    warnings.extend(group_warnings(stage, path.prim, roots))
+    roots = list(group) if group else ([tm.target.prim] if tm.target.attribute else default_group(stage, tm.target.prim))
+    if not tm.target.attribute:  # an attribute's value does not depend on its ancestors' motion
+        warnings.extend(group_warnings(stage, tm.target.prim, roots))
     attrs = collect(stage, roots, instances=instances)
     meta = shot_metadata(stage)
     start = float(timing.warp(stage.GetStartTimeCode()))
@@ -284,6 +300,7 @@ def retime(
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "shot": root_id,
         "target": path.prim,
+        **({"point": int(point)} if point is not None else {}),
         "group": list(attrs.roots),
         "view": v.spec() if not isinstance(v.spec(), dict) else {"matrix": v.spec()["matrix"]},
         "method": timing.method,

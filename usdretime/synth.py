@@ -214,3 +214,52 @@ def perform(
         info=provenance,
         source=GENERATOR,
     )
+
+
+def tap(
+    feature_times: Sequence[float] | np.ndarray,
+    timing: Callable[[Any], Any],
+    *,
+    tcps: float,
+    rate: float = 120.0,
+    hold: float = 0.08,
+    spread: float = 0.0,
+    seed: int = 0,
+    lead_in: float = 0.5,
+    lead_out: float = 0.5,
+    at: Sequence[float] = (0.5, 0.5),
+    view: Any = None,
+    info: Mapping[str, Any] | None = None,
+) -> Sketch:
+    """Tap out ``timing``: one pen-down of ``hold`` seconds at the new time of each old ``feature_times``.
+
+    ``spread`` is the RMS error (seconds) of a human tap against the beat; the pen hovers at ``at``
+    between taps (``down`` 0) and the recording runs ``lead_in`` before the first tap and ``lead_out``
+    after the last. Sketch time of the first feature is ``lead_in``.
+    """
+    if not rate > 0 or not hold > 0:
+        raise ValueError("rate and hold must be positive")
+    ft = np.asarray(feature_times, dtype=np.float64)
+    new = _timing_at(timing, ft)
+    if np.any(np.diff(new) <= 0):
+        raise ValueError("the timing must put the features in strictly increasing order")
+    rng = np.random.default_rng(seed)
+    beats = float(lead_in) + (new - new[0]) / float(tcps)
+    beats = beats + (spread * rng.standard_normal(len(beats)) if spread else 0.0)
+    if np.any(np.diff(beats) <= hold):
+        raise ValueError("taps would overlap: make hold or spread smaller")
+    dt = 1.0 / float(rate)
+    total = float(beats[-1] + hold + lead_out)
+    stamps = rng.uniform(0.05, 0.95) * dt + dt * np.arange(int(total / dt))
+    down = np.zeros_like(stamps)
+    for b in beats.tolist():
+        down[(stamps >= b) & (stamps < b + hold)] = 1.0
+    x = np.full_like(stamps, float(at[0]))
+    y = np.full_like(stamps, float(at[1]))
+    provenance: dict[str, Any] = {
+        "generator": "usdretime.synth.tap",
+        "parameters": {"tcps": float(tcps), "rate": float(rate), "hold": float(hold), "spread": float(spread), "seed": int(seed)},
+        "beats": beats.tolist(),
+    }
+    provenance.update(dict(info or {}))
+    return make_sketch(stamps, x, y, pressure=0.6 * down, down=down, view=view, info=provenance, source="usdretime.synth.tap")

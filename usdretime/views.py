@@ -15,6 +15,10 @@ import numpy as np
 from usdretime.errors import PrimError, UsageError
 
 NAMED = ("front", "side", "top")
+THREE_D = "3d"
+"""The view of a 3D sketch (a tracked wand, a VR controller): world space as it is, no projection."""
+VALUE = "value"
+"""The view an attribute target is acted out in: its synthetic graph's own plane (usdretime.targets)."""
 
 # (right, up) world directions for each named view; Maya's conventions (DESIGN.md).
 _Y_UP = {
@@ -36,6 +40,7 @@ class View:
     name: str
     matrix: np.ndarray  # (4, 4), row-vector convention
     perspective: bool = False
+    dims: int = 2  # 3 for the 3d view: project keeps z
 
     def project(self, points: np.ndarray) -> np.ndarray:
         """Project world points (n, 3) into the view plane (n, 2): x right, y up."""
@@ -45,11 +50,11 @@ class View:
             w = h[:, 3:4]
             w = np.where(np.abs(w) < 1e-12, 1e-12, w)
             return h[:, :2] / w
-        return h[:, :2].copy()
+        return h[:, : self.dims].copy()
 
     def spec(self) -> Any:
         """The JSON form recorded in a pass: the name for named views and cameras, else the matrix."""
-        if self.name in NAMED or self.name.startswith("/"):
+        if self.name in NAMED or self.name in (THREE_D, VALUE) or self.name.startswith("/"):
             return self.name
         return {"matrix": [float(v) for v in self.matrix.reshape(-1)]}
 
@@ -73,11 +78,21 @@ def ortho_view(name: str, right: Any, up: Any) -> View:
     return View(name, m, perspective=False)
 
 
+def three_d_view() -> View:
+    """The 3d view: world positions unprojected, so a 3D sketch is matched against the 3D path."""
+    return View(THREE_D, np.eye(4), perspective=False, dims=3)
+
+
+def value_view() -> View:
+    """The plane of an attribute's synthetic path (x across, y up; see usdretime.targets)."""
+    return ortho_view(VALUE, (1, 0, 0), (0, 1, 0))
+
+
 def named_view(name: str, up_axis: str = "Y") -> View:
     """One of ``front``, ``side``, ``top`` on a stage whose up axis is ``up_axis`` ("Y" or "Z")."""
     table = _Z_UP if up_axis.upper() == "Z" else _Y_UP
     if name not in table:
-        raise UsageError(f"unknown view {name!r}; use front, side, top or a camera prim path")
+        raise UsageError(f"unknown view {name!r}; use front, side, top, 3d or a camera prim path")
     return ortho_view(name, *table[name])
 
 
@@ -130,6 +145,10 @@ def resolve_view(stage: Any, spec: Any, time: float | None = None) -> View:
         raise UsageError(f"cannot use {spec!r} as a view")
     if spec.startswith("/"):
         return camera_view(stage, spec, time)
+    if spec == THREE_D:
+        return three_d_view()
+    if spec == VALUE:
+        return value_view()
     from pxr import UsdGeom
 
     return named_view(spec, str(UsdGeom.GetStageUpAxis(stage)))
