@@ -6,6 +6,7 @@ The limit: 9-byte ISDV4 packets at 38400 baud, 10 bits a byte, are at most 38400
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -20,17 +21,19 @@ xs, ys, ps = rng.integers(0, 20000, N), rng.integers(0, 15000, N), rng.integers(
 
 
 def _bench(name: str, make, stream: bytes, n: int, line_limit: float, chunk: int) -> None:
-    best = float("inf")
-    for _ in range(3):
+    """Best of 7 runs, by CPU time (this process's own, so other load on a shared machine counts less) and wall time."""
+    cpu = wall = float("inf")
+    for _ in range(7):
         p = make()
-        t0 = time.perf_counter()
+        c0, w0 = time.process_time(), time.perf_counter()
         got = 0
         for k in range(0, len(stream), chunk):
             got += len(p.feed(stream[k : k + chunk]))
-        best = min(best, time.perf_counter() - t0)
+        cpu, wall = min(cpu, time.process_time() - c0), min(wall, time.perf_counter() - w0)
         assert got == n, (name, got)
-    rate = n / best
-    print(f"{name:>8}: {rate:12,.0f} packets/s  (line limit {line_limit:6.0f}/s)  headroom {rate / line_limit:8,.0f}x  [chunks of {chunk} B]")
+    rate = n / cpu
+    print(f"{name:>8}: {rate:12,.0f} packets/s  (line limit {line_limit:6.0f}/s)  headroom {rate / line_limit:8,.0f}x"
+          f"  (wall clock: {n / wall / line_limit:6,.0f}x)  [chunks of {chunk} B]")
 
 
 def main() -> None:
@@ -42,7 +45,7 @@ def main() -> None:
         for k, (x, y, p) in enumerate(zip(xs, ys, ps))
     )
     isdv4_limit = 38400 / (9 * 10)
-    print(f"line limit: 9-byte packets at 38400 baud = {isdv4_limit:.0f} packets/s")
+    print(f"line limit: 9-byte packets at 38400 baud = {isdv4_limit:.0f} packets/s; load average {os.getloadavg()[0]:.1f}")
     for chunk in (9 * 8, 4096):
         _bench("isdv4", Isdv4Parser, isdv4, N, isdv4_limit, chunk)
     _bench("wacom4", Wacom4Parser, wacom, N, 9600 / (7 * 10), 4096)

@@ -22,7 +22,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable, Mapping
 
-from usdretime.devices.samples import BUTTON_ERASER, BUTTON_SIDE, BUTTON_SIDE2, PenSample
+from usdretime.devices.samples import BUTTON_ERASER, BUTTON_SIDE, BUTTON_SIDE2, PenSample, new_sample
 from usdretime.devices.source import QueueSource
 from usdretime.errors import DeviceError
 
@@ -137,7 +137,7 @@ class EvdevParser:
         buttons = (BUTTON_SIDE if BTN_STYLUS in keys else 0) | (BUTTON_SIDE2 if BTN_STYLUS2 in keys else 0)
         if BTN_TOOL_RUBBER in keys:
             buttons |= BUTTON_ERASER
-        return PenSample(
+        return new_sample(
             t,
             float(ax - x.minimum),
             float(y.maximum - ay),  # tablets put the origin at the top left

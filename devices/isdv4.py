@@ -30,10 +30,11 @@ The digitizer's origin is the top-left of the screen; samples here are y up (``m
 from __future__ import annotations
 
 import re
+import struct
 from dataclasses import dataclass
 
 from usdretime.devices.parsing import ByteParser
-from usdretime.devices.samples import BUTTON_ERASER, BUTTON_SIDE, PenSample
+from usdretime.devices.samples import BUTTON_ERASER, BUTTON_SIDE, PenSample, new_sample
 
 CMD_STOP = b"0"
 CMD_QUERY = b"*"
@@ -47,9 +48,16 @@ TOUCH_BIT = 0x10
 
 # a pen packet: a header without CONTROL or TOUCH bit, then 8 bytes without HEADER; a control
 # packet: a header with CONTROL, then 10 bytes without HEADER. re scans in C, much faster than a
-# Python loop over bytes (the benchmark holds this to 1000x the line rate).
-_PACKET = re.compile(rb"[\x80-\x8f\xa0-\xaf][\x00-\x7f]{8}|[\xc0-\xff][\x00-\x7f]{10}", re.DOTALL)
+# Python loop over bytes (the benchmark holds this to 1000x the line rate), and a run of
+# back-to-back pen packets (the steady stream while the pen is in range) is matched at once.
+_CONTROL = re.compile(rb"[\xc0-\xff][\x00-\x7f]{10}", re.DOTALL)
 _HEADER = re.compile(rb"[\x80-\xff]")
+_PEN_RUN = re.compile(rb"(?:[\x80-\x8f\xa0-\xaf][\x00-\x7f]{8})+", re.DOTALL)
+_PEN_BYTES = struct.Struct("9B")
+# data[0] & 0x06 -> buttons: side switch (f1) 0x02, eraser (f2) 0x04
+_TIP = tuple(bool(b & 0x01) for b in range(256))  # data[0] -> tip down
+_PROXIMITY = tuple(bool(b & 0x20) for b in range(256))  # data[0] -> pen in range
+_BUTTONS = tuple((BUTTON_SIDE if b & 0x02 else 0) | (BUTTON_ERASER if b & 0x04 else 0) for b in range(8))
 
 
 @dataclass(frozen=True, slots=True)
@@ -82,25 +90,21 @@ class Isdv4Parser(ByteParser):
         self.tilt_y_max = 0
         self.query: Isdv4Query | None = None
         self.ignored = 0  # bytes of touch packets (finger data, not the pen)
+        self._tilt_key: tuple[int, int] | None = None  # the tilt maxima _tilts was built for
+        self._tilts: tuple[tuple[float, ...], tuple[float, ...]] = ((), ())
 
     def _scan(self, buf: bytearray, t: float, out: list[PenSample]) -> int:
         i, n = 0, len(buf)
-        match = _PACKET.match
+        pens, control = _PEN_RUN.match, _CONTROL.match
         while i < n:
-            m = match(buf, i)
+            r = pens(buf, i)
+            if r is not None:
+                i = self._pens(buf, i, r.end(), t, out)
+                continue
+            m = control(buf, i)
             if m is not None:
-                b = m.group()
-                if b[0] & CONTROL_BIT:
-                    self._control(b)
-                    i += CONTROL_LENGTH
-                    continue
-                s = self._pen(b, t)
-                if s is None:  # out of range: garbage that happened to look like a packet
-                    self.skipped += 1
-                    i += 1
-                    continue
-                out.append(s)
-                i += PEN_LENGTH
+                self._control(m.group())
+                i += CONTROL_LENGTH
                 continue
             h = _HEADER.search(buf, i + 1)
             j = h.start() if h is not None else n
@@ -114,27 +118,28 @@ class Isdv4Parser(ByteParser):
             i = j
         return i
 
-    def _pen(self, b: bytes, t: float) -> PenSample | None:
-        b0, b6 = b[0], b[6]
-        x = b[1] << 9 | b[2] << 2 | (b6 & 0x60) >> 5
-        y = b[3] << 9 | b[4] << 2 | (b6 & 0x18) >> 3
-        p = (b6 & 0x07) << 7 | b[5]
-        if x > self.max_x or y > self.max_y or p > self.max_pressure:
-            return None
-        self.packets += 1
-        buttons = (BUTTON_SIDE if b0 & 0x02 else 0) | (BUTTON_ERASER if b0 & 0x04 else 0)
-        return PenSample(
-            t,
-            float(x),
-            float(self.max_y - y),
-            p / self.max_pressure if self.max_pressure else 0.0,
-            bool(b0 & 0x01),
-            bool(b0 & 0x20),
-            buttons,
-            _tilt(b[7], self.tilt_x_max),
-            _tilt(b[8], self.tilt_y_max),
-            "isdv4",
-        )
+    def _pens(self, buf: bytearray, start: int, end: int, t: float, out: list[PenSample]) -> int:
+        """Decode the back-to-back pen packets in ``buf[start:end]``; stop at one out of range (garbage)."""
+        mx, my, mp = self.max_x, self.max_y, self.max_pressure
+        if self._tilt_key != (self.tilt_x_max, self.tilt_y_max):
+            self._tilt_key = (self.tilt_x_max, self.tilt_y_max)
+            self._tilts = _tilt_table(self.tilt_x_max), _tilt_table(self.tilt_y_max)
+        tx, ty = self._tilts
+        append, buttons, tip, near = out.append, _BUTTONS, _TIP, _PROXIMITY
+        o = start
+        for b0, b1, b2, b3, b4, b5, b6, b7, b8 in _PEN_BYTES.iter_unpack(buf[start:end]):
+            x = b1 << 9 | b2 << 2 | (b6 & 0x60) >> 5
+            y = b3 << 9 | b4 << 2 | (b6 & 0x18) >> 3
+            p = (b6 & 0x07) << 7 | b5
+            if x > mx or y > my or p > mp:  # garbage that happened to look like a packet: skip its header byte
+                self.skipped += 1
+                self.packets += (o - start) // PEN_LENGTH
+                return o + 1
+            append(new_sample(t, x + 0.0, my - y + 0.0, p / mp if mp else 0.0, tip[b0], near[b0], buttons[b0 & 0x06],
+                              tx[b7], ty[b8], "isdv4"))  # x + 0.0 is float(x), exactly, without a call
+            o += PEN_LENGTH
+        self.packets += (end - start) // PEN_LENGTH
+        return end
 
     def _control(self, b: bytes) -> None:
         if b[0] & 0x3F:  # a touch query reply (data_id 1): not about the pen
@@ -155,6 +160,11 @@ class Isdv4Parser(ByteParser):
         if q.max_pressure:
             self.max_pressure = q.max_pressure
         self.tilt_x_max, self.tilt_y_max = q.tilt_x_max, q.tilt_y_max
+
+
+def _tilt_table(tilt_max: int) -> tuple[float, ...]:
+    """``_tilt(raw, tilt_max)`` for every 7-bit raw value."""
+    return tuple(_tilt(raw, tilt_max) for raw in range(128))
 
 
 def _tilt(raw: int, tilt_max: int) -> float:

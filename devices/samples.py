@@ -34,6 +34,33 @@ class PenSample:
     source: str = ""  # which device: "isdv4", "wacom4", "evdev", "mouse"
 
 
+_new = object.__new__
+_SETS = tuple(PenSample.__dict__[name].__set__ for name in PenSample.__slots__)  # the slots' own descriptors
+_S0, _S1, _S2, _S3, _S4, _S5, _S6, _S7, _S8, _S9 = _SETS
+assert PenSample.__slots__ == ("t", "x", "y", "pressure", "down", "proximity", "buttons", "tilt_x", "tilt_y", "source")
+
+
+def new_sample(t: float, x: float, y: float, pressure: float, down: bool, proximity: bool, buttons: int,
+               tilt_x: float, tilt_y: float, source: str) -> PenSample:
+    """``PenSample(...)`` with every field given, about twice as fast: the parsers' hot path.
+
+    It fills the slots through their descriptors, skipping the frozen dataclass's ``__init__`` (which
+    looks ``object.__setattr__`` up again for each field); the result is equal to the constructor's.
+    """
+    s = _new(PenSample)
+    _S0(s, t)
+    _S1(s, x)
+    _S2(s, y)
+    _S3(s, pressure)
+    _S4(s, down)
+    _S5(s, proximity)
+    _S6(s, buttons)
+    _S7(s, tilt_x)
+    _S8(s, tilt_y)
+    _S9(s, source)
+    return s
+
+
 class StrokeRecorder:
     """Cut a sample stream into strokes: a stroke is the run of tip-down samples from pen-down to pen-up."""
 

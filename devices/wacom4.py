@@ -33,7 +33,7 @@ import re
 from dataclasses import dataclass
 
 from usdretime.devices.parsing import ByteParser
-from usdretime.devices.samples import BUTTON_ERASER, BUTTON_SIDE, BUTTON_SIDE2, PenSample
+from usdretime.devices.samples import BUTTON_ERASER, BUTTON_SIDE, BUTTON_SIDE2, PenSample, new_sample
 
 REQUEST_MODEL = b"~#"
 REQUEST_CONFIG = b"~R\r"
@@ -189,7 +189,7 @@ class Wacom4Parser(ByteParser):
         down = bool(button & 1)
         if not stylus:  # a cursor (puck): its first button is the "tip", it has no pressure
             pressure = 1.0 if down else 0.0
-        return PenSample(t, float(x), float(self.max_y - y), pressure, down, proximity, buttons, 0.0, 0.0, "wacom4")
+        return new_sample(t, float(x), float(self.max_y - y), pressure, down, proximity, buttons, 0.0, 0.0, "wacom4")
 
 
 def encode_packet(
