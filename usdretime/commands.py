@@ -94,6 +94,62 @@ def add_match_options(p: argparse.ArgumentParser) -> None:
         )
 
 
+def add_timing_options(p: argparse.ArgumentParser) -> None:
+    """Options that shape a matched timing: a partial range, blend, snapping, easing (usdretime.shaping)."""
+    p.add_argument(
+        "--range",
+        dest="key_range",
+        metavar="START:END",
+        help="retime only the target's keys inside START..END (frames) from a sketch of that part; keys after END "
+        "ripple by the change in duration",
+    )
+    p.add_argument(
+        "--no-ripple",
+        dest="ripple",
+        action="store_false",
+        help="with --range: squeeze the new timing into the range's old duration instead of rippling later keys",
+    )
+    p.add_argument(
+        "--blend",
+        type=float,
+        default=0.0,
+        metavar="FRAMES",
+        help="with --range: bend the timing over FRAMES inside each end of the range so its speed meets the "
+        "neighbouring timing's without a jump (two partial passes then meet smoothly)",
+    )
+    p.add_argument(
+        "--snap",
+        type=float,
+        nargs="?",
+        const=1.0,
+        metavar="STEP",
+        help="round the new key times to whole frames (or multiples of STEP), keeping their order; a key that "
+        "collides moves to the next free frame and is reported",
+    )
+    p.add_argument(
+        "--ease",
+        action="store_true",
+        help="add in-between samples so the motion between keys follows the sketch's speed (ease in, ease out); "
+        "every added value lies on the original path",
+    )
+
+
+def timing_options(args: argparse.Namespace) -> Any:
+    """The ``TimingOptions`` the command line asks for (range parsed and checked here)."""
+    from usdretime.partial import parse_range
+    from usdretime.shaping import TimingOptions
+
+    opts = TimingOptions(
+        key_range=parse_range(args.key_range) if args.key_range is not None else None,
+        ripple=args.ripple,
+        blend=args.blend,
+        snap=args.snap,
+        ease=args.ease,
+    )
+    opts.check()
+    return opts
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``retime``, ``peaks`` and ``demo``."""
     p = sub.add_parser(
@@ -122,6 +178,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_match_options(p)
     p.add_argument("--fit", action="store_true", help="keep the first and last key times; only redistribute between them")
+    add_timing_options(p)
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(handler=cmd_retime)
@@ -188,6 +245,9 @@ def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
 
     if args.taps and (args.path_peaks or args.sketch_peaks):
         raise UsageError("--taps times the path's own features; leave out --path-peaks/--sketch-peaks (or change --threshold)")
+    options = timing_options(args)
+    if options.key_range is not None and (args.path_peaks or args.sketch_peaks):
+        raise UsageError("--path-peaks/--sketch-peaks edit the whole path's features; they cannot be combined with --range yet")
     edited = edit_on_stage(
         stage, args.target, sketch, view=args.view, threshold=args.threshold,
         path_edits=args.path_peaks, sketch_edits=args.sketch_peaks, point=args.point,
@@ -203,6 +263,7 @@ def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
         threshold=args.threshold,
         fit=args.fit,
         progress=progress_bar("retime", quiet=args.quiet),
+        options=options,
         point=args.point,
         taps=True if args.taps else None,
     )
@@ -252,6 +313,8 @@ def report(tp: Any, out: Path, root: Path | None, *, as_json: bool = False) -> N
             "pass": str(out),
             "root": str(root) if root else None,
             "warnings": list(tp.warnings),
+            "options": dict(tp.timing.options),
+            "messages": list(tp.timing.messages),
         }
         print(json.dumps(doc, indent=2))
         return
@@ -259,6 +322,8 @@ def report(tp: Any, out: Path, root: Path | None, *, as_json: bool = False) -> N
     print(f"target {tp.target}, view {tp.view.name}, matched {n_feat} feature(s) by {tp.timing.method}")
     if tp.timing.reason:
         print(f"match: {tp.timing.reason}")
+    for m in tp.timing.messages:
+        print(m)
     print(f"group: {', '.join(tp.group)} ({tp.attributes} attribute(s), {tp.samples} sample(s) retimed)")
     print("key   old time  ->  new time")
     for i, (a, b) in enumerate(zip(tp.old_key_times.tolist(), tp.new_key_times.tolist())):

@@ -51,6 +51,9 @@ class Timing:
     warnings: tuple[str, ...] = ()
     holds: tuple[tuple[int, int], ...] = ()
     reason: str = ""  # which matcher made the correspondence and why (auto's choice)
+    options: dict[str, Any] = field(default_factory=dict)  # range/ripple/blend/snap/ease (usdretime.shaping)
+    messages: tuple[str, ...] = ()  # what the options did, for stdout (e.g. keys snap moved past a collision)
+    inbetweens: np.ndarray | None = None  # --ease: old times whose values are added at their eased new times
 
 
 def correspond(
@@ -107,10 +110,18 @@ def time_keys(
     fit: bool = False,
     correspondence: Correspondence | None = None,
     taps: bool | None = None,
+    options: Any = None,
 ) -> Timing:
     """Match the sketch to the path in ``view`` and give every key its new stage time (no USD writes).
 
     ``taps``: True reads the sketch as taps (usdretime.taps), False never, None when it looks like taps."""
+    if options is not None and options.active():  # a usdretime.shaping.TimingOptions: range, snap, ease
+        from usdretime.shaping import shaped_timing
+
+        return shaped_timing(
+            path, view, sketch, tcps=tcps, method=method, threshold=threshold, fit=fit,
+            correspondence=correspondence, options=options,
+        )
     if not (0 < threshold < 1):
         raise UsageError(f"--threshold {threshold:g} must lie between 0 and 1 (a fraction of each curve's size)")
     from usdretime.taps import tap_timing
@@ -261,6 +272,7 @@ def retime(
     progress: Any = None,
     point: int | None = None,
     taps: bool | None = None,
+    options: Any = None,
 ) -> TimingPass:
     """Retime ``target``'s group on ``stage`` from ``sketch``; returns the pass, not yet saved.
 
@@ -284,7 +296,8 @@ def retime(
     v, path = tm.view, tm.path
     tcps = stage.GetTimeCodesPerSecond()
     timing = time_keys(
-        path, v, sketch, tcps=tcps, method=match, threshold=threshold, fit=fit, correspondence=correspondence, taps=taps
+        path, v, sketch, tcps=tcps, method=match, threshold=threshold, fit=fit, correspondence=correspondence, taps=taps,
+        options=options,
     )
     warnings.extend(timing.warnings)
     roots = list(group) if group else ([tm.target.prim] if tm.target.attribute else default_group(stage, tm.target.prim))
@@ -313,9 +326,15 @@ def retime(
         "range": {"old": [stage.GetStartTimeCode(), stage.GetEndTimeCode()], "new": [start, end]},
         "sketch": _sketch_record(sketch),
     }
+    if timing.options:
+        record["options"] = dict(timing.options, messages=list(timing.messages))
     layer = new_pass_layer(meta, record)
     tick = progress(attrs.samples) if progress is not None else None
     n_attrs, n_samples = write_warped(layer, attrs.sampled, attrs.splined, timing.warp, progress=tick)
+    if timing.inbetweens is not None:
+        from usdretime.ease import add_inbetweens
+
+        n_samples += add_inbetweens(layer, attrs.sampled, timing.warp, timing.inbetweens)
     for s in attrs.skipped:
         warnings.append(f"{s.path}: not retimed — {s.reason}")
     return TimingPass(
