@@ -77,15 +77,16 @@ class Pen:
     def __call__(self, s: float | np.ndarray) -> np.ndarray:
         """Pen position (…, 2) at motion second(s) ``s``: the path at ``old_time(s)``."""
         u = np.atleast_1d(self.old_time(s))
-        return np.column_stack([np.interp(u, self.times, self.xy[:, 0]), np.interp(u, self.times, self.xy[:, 1])])
+        return np.column_stack([np.interp(u, self.times, self.xy[:, d]) for d in range(self.xy.shape[1])])
 
 
 def pen(times: np.ndarray, xy: np.ndarray, timing: Callable[[Any], Any], *, tcps: float) -> Pen:
     """The noise-free pen that traces the path ``(times, xy)`` with ``timing`` (see the module doc)."""
     times = np.asarray(times, dtype=np.float64).reshape(-1)
-    xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    xy = np.asarray(xy, dtype=np.float64)
+    xy = xy.reshape(-1, 3 if xy.ndim == 2 and xy.shape[1] == 3 else 2)  # a 3D path (the 3d view) keeps z
     if times.shape[0] != xy.shape[0] or times.shape[0] < 2:
-        raise ValueError("the path needs at least two samples, one time per (x, y)")
+        raise ValueError("the path needs at least two samples, one time per (x, y) or (x, y, z)")
     if np.any(np.diff(times) <= 0):
         raise ValueError("the path's times must strictly increase")
     if not tcps > 0:
@@ -167,13 +168,17 @@ def perform(
     lo, hi = p.xy.min(axis=0), p.xy.max(axis=0)
     centre = 0.5 * (lo + hi)
     diag = float(np.linalg.norm(hi - lo)) * abs(scale)
+    dims = p.xy.shape[1]
     a = np.deg2rad(tilt_deg)
-    rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
-    out = centre + np.asarray(offset, dtype=np.float64) + scale * (base - centre) @ rot.T
+    rot = np.eye(dims)  # in 3D the tilt turns about z, in the x-y plane
+    rot[:2, :2] = [[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]]
+    shift = np.zeros(dims)
+    shift[: len(offset)] = np.asarray(offset, dtype=np.float64)
+    out = centre + shift + scale * (base - centre) @ rot.T
     if wobble:
         clock = _hand_clock(r, base)
         out = out + wobble * diag * np.column_stack(
-            [_smooth_noise(rng, clock, WOBBLE_BAND_HZ, WOBBLE_PARTIALS) for _ in range(2)]
+            [_smooth_noise(rng, clock, WOBBLE_BAND_HZ, WOBBLE_PARTIALS) for _ in range(dims)]
         )
     if jitter:
         out = out + jitter * diag * rng.standard_normal(out.shape)
@@ -210,6 +215,7 @@ def perform(
         out[:, 1],
         pressure=pressure,
         down=np.ones_like(stamps),
+        z=out[:, 2] if dims == 3 else None,
         view=view,
         info=provenance,
         source=GENERATOR,
