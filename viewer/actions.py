@@ -216,11 +216,12 @@ class Controller:
             self.s.message = f"group: {parent}"
 
     def a_group_default(self) -> None:
-        from usdretime.group import default_group
+        self.s.selection.reset_group(self.s.shot.stage)
 
-        if self.s.selection.target:
-            self.s.selection.group = tuple(default_group(self.s.shot.stage, self.s.selection.target))
-            self.s.selection.group_is_default = True
+    def toggle_group(self, path: str) -> None:
+        """The prim tree's checkbox for ``path``."""
+        self.s.message = self.s.selection.toggle_root(self.s.shot.stage, path)
+        self.dirty()
 
     # -- match
     def a_method(self) -> None:

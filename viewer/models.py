@@ -1,7 +1,7 @@
 """The viewer's state as small plain models with no GL (usdviewq's way), tested headless on in-memory stages.
 
-    ShotModel     the stage shown (the shot, or its root once a pass is saved), times, hierarchy
-    Selection     target and group, picked from geometry or typed; the CLI's default group
+    ShotModel     the stage shown (the shot, or its root once a pass is saved), its times
+    Selection     target and group, picked from geometry, typed or checked in the prim tree; the CLI's default group
     Capture       arming, the stroke in progress (pen samples in window pixels, y up), the take
     MatchModel    method, threshold, the features on both curves (editable), the Timing or what went wrong
     Playback      the preview clock on the *new* timeline; the stage is read at the warp's inverse
@@ -49,10 +49,6 @@ class ShotModel:
         from usdretime.motion import is_animated
 
         return [str(p.GetPath()) for p in self.stage.Traverse() if is_animated(p)]
-
-    def hierarchy(self) -> list[tuple[str, int]]:
-        """(path, depth) of every prim, depth-first: the tree the group is chosen from."""
-        return [(str(p.GetPath()), p.GetPath().pathElementCount - 1) for p in self.stage.Traverse()]
 
     def reload(self, stage: Any) -> None:
         """Show another stage (the root after a save) with the same user shot behind it."""
@@ -105,10 +101,74 @@ class Selection:
         self.group = tuple(roots)
         self.group_is_default = False
 
+    def reset_group(self, stage: Any) -> None:
+        """The CLI's default group for the target again."""
+        from usdretime.group import default_group
+
+        if self.target:
+            self.group = tuple(default_group(stage, self.target))
+            self.group_is_default = True
+
+    def toggle_root(self, stage: Any, path: str) -> str:
+        """The prim tree's checkbox: make ``path`` a group root, or stop it being one; says what changed.
+
+        A root added over existing ones takes them in (they lie under it); a prim already inside a root
+        cannot be left out on its own (the group is whole subtrees); emptying the group restores the default.
+        """
+        from usdretime.group import normalize_roots
+
+        if path in self.group:
+            rest = [r for r in self.group if r != path]
+            if rest:
+                self.set_group(rest)
+            else:
+                self.reset_group(stage)
+            return f"group: {', '.join(self.group)}{' (the default)' if self.group_is_default else ''}"
+        outer = next((r for r in self.group if _under(path, r)), None)
+        if outer is not None:
+            return f"{path} is inside the group root {outer}: uncheck {outer} to retime less"
+        self.set_group(normalize_roots(stage, [*self.group, path]))
+        return f"group: {', '.join(self.group)}"
+
+    def state_of(self, path: str) -> str:
+        """"root" for a group root, "inside" for a prim under one, "" for a prim the timing leaves alone."""
+        if path in self.group:
+            return "root"
+        return "inside" if any(_under(path, r) for r in self.group) else ""
+
     def warnings(self, stage: Any) -> list[str]:
+        """What the group leaves out that the target's world path depends on (the CLI's warnings)."""
         from usdretime.group import group_warnings
 
         return group_warnings(stage, self.target, list(self.group)) if self.target else []
+
+
+def _under(path: str, root: str) -> bool:
+    return path.startswith(root.rstrip("/") + "/")
+
+
+@dataclass(frozen=True)
+class TreeRow:
+    """One prim of the group panel's tree."""
+
+    path: str
+    name: str
+    depth: int  # 0 for a child of the pseudo-root
+    state: str  # Selection.state_of
+    keyed: bool  # its own transform is keyed (a possible target)
+    target: bool
+
+
+def group_tree(stage: Any, selection: Selection) -> tuple[TreeRow, ...]:
+    """The prim hierarchy depth-first, each prim with its place in the group: what the panel lists."""
+    from usdretime.motion import is_animated
+
+    rows = []
+    for p in stage.Traverse():
+        path = str(p.GetPath())
+        rows.append(TreeRow(path, p.GetName(), p.GetPath().pathElementCount - 1, selection.state_of(path),
+                            bool(is_animated(p)), path == selection.target))
+    return tuple(rows)
 
 
 # --------------------------------------------------------------------------- capture
@@ -442,6 +502,14 @@ class Session:
         from usdretime.motion import motion_path
 
         self.path = motion_path(self.shot.stage, self.selection.target) if self.selection.target else None
+
+    def group_tree(self) -> tuple[tuple[TreeRow, ...], tuple[str, ...]]:
+        """``group_tree`` and the group's warnings for the panel, rebuilt only when the stage, target or group changed."""
+        key = (id(self.shot.stage), self.selection.target, self.selection.group)
+        if getattr(self, "_tree_key", None) != key:
+            self._tree_key = key
+            self._tree = group_tree(self.shot.stage, self.selection), tuple(self.selection.warnings(self.shot.stage))
+        return self._tree
 
     def set_target(self, path: str) -> None:
         self.selection.set_target(self.shot.stage, path)

@@ -10,6 +10,8 @@ from typing import Any
 from usdretime.viewer.actions import MOUSE_HELP, SHORTCUTS, Controller
 
 PANEL_WIDTH = 330
+TREE_HEIGHT = 150  # pixels: the prim tree scrolls beyond this
+TREE_INDENT = 12.0  # pixels per level of the prim tree
 
 
 def _key_label(key: str, mods: str) -> str:
@@ -32,11 +34,16 @@ def draw(imgui: Any, c: Controller) -> None:
     imgui.text(f"{shot}   view: {s.view_spec if isinstance(s.view_spec, str) else 'free camera'}")
     imgui.text(f"target: {s.selection.target or '(click the geometry)'}")
     imgui.text_wrapped(f"group: {', '.join(s.selection.group)}{'' if s.selection.group_is_default else ' (chosen)'}")
-    if imgui.small_button("next target [Tab]"):
+    if imgui.small_button("next [Tab]"):
         c.do("next_target")
     imgui.same_line()
-    if imgui.small_button("widen group [PgUp]"):
+    if imgui.small_button("widen [PgUp]"):
         c.do("group_up")
+    imgui.same_line()
+    if imgui.small_button("default [PgDn]"):
+        c.do("group_default")
+    if not s.capture.in_stroke:  # frames stay light while a stroke is drawn
+        _group_tree(imgui, c)
     imgui.separator()
 
     armed = s.capture.armed
@@ -112,6 +119,29 @@ def draw(imgui: Any, c: Controller) -> None:
         _help(imgui, c)
     if v.asking_quit:
         _quit(imgui, c)
+
+
+def _group_tree(imgui: Any, c: Controller) -> None:
+    """The prim tree: a checked prim is a group root (its whole subtree is retimed); * marks keyed prims."""
+    if not imgui.collapsing_header("group: prim tree", imgui.TreeNodeFlags_.default_open):
+        return
+    rows, warnings = c.s.group_tree()
+    imgui.begin_child("prim tree", (0, min(TREE_HEIGHT, 22 * len(rows) + 8)))
+    for row in rows:
+        imgui.set_cursor_pos_x(imgui.get_cursor_pos_x() + TREE_INDENT * row.depth)
+        label = f"{row.name}{' *' if row.keyed else ''}{'  (target)' if row.target else ''}##{row.path}"
+        if row.state == "inside":
+            imgui.begin_disabled()
+        changed, _ = imgui.checkbox(label, bool(row.state))
+        if row.state == "inside":
+            imgui.end_disabled()
+        if changed:
+            c.toggle_group(row.path)
+    imgui.end_child()
+    for w in warnings:
+        imgui.text_colored((1.0, 0.75, 0.3, 1.0), "!")
+        imgui.same_line()
+        imgui.text_wrapped(w)
 
 
 def _help(imgui: Any, c: Controller) -> None:

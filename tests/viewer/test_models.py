@@ -155,3 +155,30 @@ def test_muting_a_pass_in_the_session_shows_the_shot_timing_again(tmp_path, make
     assert s.passes.entries()[0].muted
     s.set_muted(1, False)
     assert s.path.key_times.tolist() == pytest.approx(new.tolist())
+
+
+def test_the_prim_tree_shows_each_prims_place_in_the_group(make_peak_stage):
+    from usdretime.viewer.models import group_tree
+
+    s = Session(ShotModel(make_peak_stage()), target="/World/Dot")
+    rows, warnings = s.group_tree()
+    assert [(r.path, r.depth, r.state, r.keyed, r.target) for r in rows] == [
+        ("/World", 0, "", False, False),
+        ("/World/Dot", 1, "root", True, True),
+        ("/World/Box", 1, "", False, False),
+    ]
+    assert warnings == ()
+    assert group_tree(s.shot.stage, s.selection) == rows
+
+
+def test_checking_prims_in_the_tree_chooses_the_group_and_emptying_it_restores_the_default(make_peak_stage):
+    s = Session(ShotModel(make_peak_stage()), target="/World/Dot")
+    sel, stage = s.selection, s.shot.stage
+    assert "/World/Box" in sel.toggle_root(stage, "/World/Box")
+    assert sel.group == ("/World/Box", "/World/Dot") and not sel.group_is_default
+    sel.toggle_root(stage, "/World")  # a root over both takes them in
+    assert sel.group == ("/World",)
+    assert [r.state for r in s.group_tree()[0]] == ["root", "inside", "inside"]  # the panel follows
+    assert "uncheck /World" in sel.toggle_root(stage, "/World/Dot") and sel.group == ("/World",)
+    assert "(the default)" in sel.toggle_root(stage, "/World")
+    assert sel.group == ("/World/Dot",) and sel.group_is_default
