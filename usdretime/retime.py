@@ -120,7 +120,7 @@ def time_keys(
 
         return shaped_timing(
             path, view, sketch, tcps=tcps, method=method, threshold=threshold, fit=fit,
-            correspondence=correspondence, options=options,
+            correspondence=correspondence, options=options, taps=taps,
         )
     if not (0 < threshold < 1):
         raise UsageError(f"--threshold {threshold:g} must lie between 0 and 1 (a fraction of each curve's size)")

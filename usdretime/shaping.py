@@ -62,6 +62,7 @@ def shaped_timing(
     fit: bool,
     correspondence: Any,
     options: TimingOptions,
+    taps: bool | None = None,
 ) -> Any:
     """:func:`usdretime.retime.time_keys` with ``options`` applied; the keys outside a range get warped times too."""
     from usdretime.ease import reparam
@@ -79,7 +80,11 @@ def shaped_timing(
             check_blend(options.blend, r, path.key_times)
         part = sub_path(path, r)
         fit = fit or not options.ripple
-    base = time_keys(part, view, sketch, tcps=tcps, method=method, threshold=threshold, fit=fit, correspondence=correspondence)
+    base = time_keys(
+        part, view, sketch, tcps=tcps, method=method, threshold=threshold, fit=fit, correspondence=correspondence, taps=taps
+    )
+    if options.ease and base.method == "taps":
+        raise UsageError("--ease follows the pen's speed between keys, and taps have none; leave out --ease or draw the motion")
     warp = base.warp
     if options.blend:
         warp = blend(warp, options.blend)

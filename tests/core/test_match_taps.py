@@ -149,3 +149,14 @@ def test_cli_bad_taps_are_one_clear_line(files, sketch, extra, code, needles) ->
     r = run_cli("retime", files / "ball.usda", "--target", "/World/Ball", "--sketch", files / sketch,
                 "-o", files / "bad.usda", "--force", *extra)
     assert_one_line_error(r, code, *needles)
+
+
+def test_taps_are_honoured_with_snap_and_ease_is_refused(files) -> None:
+    base = ("retime", files / "ball.usda", "--target", "/World/Ball", "--sketch", files / "taps.json", "--force", "--taps")
+    r = run_cli(*base, "-o", files / "snapped.usda", "--snap", "--json")
+    assert r.code == 0, r.err
+    doc = json.loads(r.out)
+    assert doc["method"] == "taps"
+    assert np.allclose(doc["new_key_times"], np.round(doc["new_key_times"]))  # the keys were snapped to frames
+    assert np.abs(np.array(doc["new_key_times"]) - _known_new()).mean() < 1.0
+    assert_one_line_error(run_cli(*base, "-o", files / "eased.usda", "--ease"), 2, "--ease", "taps")
