@@ -1,7 +1,7 @@
 """Benchmark: the viewer's frame time while a stroke is drawn, and pen-up-to-preview latency, per built-in shot.
 
 Runs the real window (GLFW under Xvfb, Mesa llvmpipe) at 1280×720. Each shot's packaged sketch is
-replayed in real time as pointer samples (the same ``WindowPointer`` queue the GLFW callbacks fill),
+replayed in real time as pointer samples (the queue of the devices' PointerSource on the window, which its GLFW callbacks fill),
 and every frame runs the window loop's own steps: drain and feed the pen, draw (cached backdrop +
 live stroke), imgui panels, swap. Pen-up-to-preview is from the pen-up sample to the end of the first
 frame that shows the retimed preview (match, timing, backdrop redraw with markers and ghost).
@@ -74,9 +74,9 @@ def bench_shot(name: str, workdir: str) -> dict:
         n = len(t_rel)
         while i < n:
             now = time.monotonic() - start
-            q = app.pointer._queue
+            q = app.pen._queue  # the devices' pointer source on the window: what its callbacks fill
             while i < n and t_rel[i] <= now:
-                q.append(PenSample(start + t_rel[i], float(px[i, 0]), float(px[i, 1]), 1.0, True, source="mouse"))
+                q.put(PenSample(start + t_rel[i], float(px[i, 0]), float(px[i, 1]), 1.0, True, source="mouse"))
                 i += 1
             t0 = time.perf_counter()
             app.glfw.poll_events()
@@ -89,7 +89,7 @@ def bench_shot(name: str, workdir: str) -> dict:
             time.sleep(max(0.0, 1 / 60 - (time.perf_counter() - t0)))
         # pen-up: the stroke ends; the next frame matches, retimes and shows the preview
         t_up = time.perf_counter()
-        app.pointer._queue.append(PenSample(time.monotonic(), float(px[-1, 0]), float(px[-1, 1]), 0.0, False, source="mouse"))
+        app.pen._queue.put(PenSample(time.monotonic(), float(px[-1, 0]), float(px[-1, 1]), 0.0, False, source="mouse"))
         app.glfw.poll_events()
         app._pen()
         app._draw()
