@@ -121,9 +121,15 @@ def test_acting_out_the_ball_in_the_window_saves_a_pass_with_that_timing(display
     assert len(pass_keys) == len(expected)
     assert np.max(np.abs(pass_keys - expected)) <= 1.0, ("acted", pass_keys - expected)
     # the acting itself (a process per xdotool move, whole-pixel positions) strays a little from the
-    # intention, so against the intended timing the check is looser
+    # intention, so against the intended timing the check is looser; and it holds only when the moves
+    # went out on schedule: on a loaded machine a move can leave 100 ms late (a process start),
+    # and then the acted timing, which the check above holds the viewer to, is not the intended one
     intended = np.array(info.new_times)
-    assert np.max(np.abs(pass_keys - intended)) <= 1.5, ("intended", pass_keys - intended)
+    behind = float(np.max(sends[:, 0] - sends[0, 0] - s[: len(sends)]))
+    if behind <= 1 / 24:  # every move within a frame of its schedule
+        assert np.max(np.abs(pass_keys - intended)) <= 1.5, ("intended", pass_keys - intended)
+    else:
+        print(f"xdotool fell {behind * 1e3:.0f} ms behind its schedule: the intended timing was not acted")
     # the take's events: the viewer polled fast enough that consecutive moves were stamped apart
     take = next(json.loads(l) for l in log.read_text().splitlines() if json.loads(l)["event"] == "take")
     assert take["ok"] and take["samples"] >= 0.8 * len(sends)
