@@ -8,9 +8,13 @@ Each module in ``PLUGINS`` has ``register(subparsers)`` that adds its subcommand
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import os
+import re
 import sys
-from typing import NoReturn, Sequence
+import tempfile
+from typing import Iterator, NoReturn, Sequence
 
 from usdretime.errors import UsdRetimeError
 
@@ -54,20 +58,94 @@ def _version() -> str:
     return f"usdretime {__version__}"
 
 
+QUIET_USD = ("retime", "peaks", "demo", "passes", "bake")
+"""Commands whose USD diagnostics (C++ warnings written straight to fd 2) are caught: on success each
+distinct one is shown as a ``warning: USD: ...`` line; on failure only the error's one line is."""
+
+
+@contextlib.contextmanager
+def _usd_diagnostics(enabled: bool) -> Iterator[list[str]]:
+    """Point fd 2 at a temporary file (Python's own ``sys.stderr`` keeps the real one) and collect
+    what C++ wrote there into the yielded list when the block ends."""
+    caught: list[str] = []
+    if not enabled:
+        yield caught
+        return
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+        tmp = tempfile.TemporaryFile()
+    except (OSError, ValueError):
+        yield caught
+        return
+    old = sys.stderr
+    try:
+        swap = old.fileno() == 2  # a test's capture object is left as it is
+    except (AttributeError, OSError, ValueError):
+        swap = False
+    if swap:
+        sys.stderr = os.fdopen(os.dup(saved), "w", buffering=1, errors="backslashreplace")
+    os.dup2(tmp.fileno(), 2)
+    try:
+        yield caught
+    finally:
+        sys.stderr.flush()
+        os.dup2(saved, 2)
+        os.close(saved)
+        if swap:
+            sys.stderr.close()
+            sys.stderr = old
+        tmp.seek(0)
+        text = tmp.read().decode("utf-8", "replace")
+        tmp.close()
+        for line in text.splitlines():
+            line = _USD_PREFIX.sub("", line.strip())
+            if line and line not in caught:
+                caught.append(line)
+
+
+_USD_PREFIX = re.compile(r"^(Warning|Coding Error|Runtime Error|Error|Status): in \S+ at line \d+ of \S+ -- ")
+
+
+def _is_usd_error(e: BaseException) -> bool:
+    return type(e).__name__ == "ErrorException" and type(e).__module__.startswith("pxr")
+
+
+def _usd_reason(e: BaseException) -> str:
+    for line in str(e).strip().splitlines():
+        line = line.strip()
+        if " : " in line:
+            line = line.rsplit(" : ", 1)[1]
+        line = line.strip("'\" ")
+        if line:
+            return line[:200]
+    return "unknown error"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status (0 ok, 1 cannot do it, 2 usage)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.handler(args) or 0)
+        with _usd_diagnostics(args.command in QUIET_USD) as usd:
+            code = int(args.handler(args) or 0)
     except UsdRetimeError as e:
         print(f"usdretime {args.command}: error: {e}", file=sys.stderr)
         return e.exit_code
     except KeyboardInterrupt:
         print(f"usdretime {args.command}: interrupted; nothing was written", file=sys.stderr)
         return 130
+    except Exception as e:
+        if not _is_usd_error(e):
+            raise
+        # a value USD could not read (a corrupt file read lazily, found by fuzzing truncated .usdc)
+        print(f"usdretime {args.command}: error: USD could not read the input ({_usd_reason(e)}); the file may be corrupt — re-export it", file=sys.stderr)
+        return 1
     except BrokenPipeError:
         return 0
+    for w in usd:
+        print(f"warning: USD: {w}", file=sys.stderr)
+    return code
 
 
 if __name__ == "__main__":  # pragma: no cover

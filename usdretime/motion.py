@@ -90,6 +90,9 @@ def world_positions(stage: Any, prim: Any, times: np.ndarray) -> np.ndarray:
     return out
 
 
+MAX_COORD = 1e100  # world units; squared distances overflow float64 beyond this
+
+
 def dense_times(key_times: np.ndarray, subdivisions: int) -> tuple[np.ndarray, np.ndarray]:
     """Key times with ``subdivisions`` evenly spaced samples per key interval; and each key's index."""
     k = len(key_times)
@@ -119,11 +122,16 @@ def motion_path(stage: Any, prim_path: str, *, subdivisions: int = 8) -> MotionP
             f"target {prim_path}: has {len(keys)} key(s) on its transform and its ancestors'; "
             "it needs at least two keys to be retimed"
         )
+    if not np.all(np.isfinite(keys)):
+        raise PrimError(f"target {prim_path}: a key time on its transform is not finite ({keys[~np.isfinite(keys)][0]:g}); fix that time sample")
     times, key_index = dense_times(keys, subdivisions)
     positions = world_positions(stage, prim, times)
     if not np.all(np.isfinite(positions)):
         bad = int(np.flatnonzero(~np.all(np.isfinite(positions), axis=1))[0])
         raise PrimError(f"target {prim_path}: its world position at time {times[bad]:g} is not finite")
+    if np.max(np.abs(positions)) > MAX_COORD:  # found by fuzzing: distances overflow beyond this
+        bad = int(np.flatnonzero(np.max(np.abs(positions), axis=1) > MAX_COORD)[0])
+        raise PrimError(f"target {prim_path}: its world position at time {times[bad]:g} is beyond ±{MAX_COORD:g}; check its values and units")
     return MotionPath(
         prim=str(prim.GetPath()),
         key_times=keys,

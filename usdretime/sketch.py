@@ -161,6 +161,7 @@ def make_sketch(
             f"{source}: sketch has only {cols['t'].shape[0]} distinct time stamp(s); at least "
             f"{min_samples} are needed — record a longer stroke"
         )
+    _check_extent(cols, source)
     return Sketch(
         t=_frozen(cols["t"]),
         x=_frozen(cols["x"]),
@@ -171,6 +172,30 @@ def make_sketch(
         view=view,
         info=dict(info or {}),
     )
+
+
+MIN_DURATION = 1e-3  # seconds: no one acts out a timing faster; shorter is a unit mistake or garbage
+MAX_DURATION = 24 * 3600.0  # seconds
+MAX_COORD = 1e100  # beyond this, squared distances overflow float64
+
+
+def _check_extent(cols: Mapping[str, np.ndarray | None], source: str) -> None:
+    """Refuse a sketch whose numbers are finite but no performance (found by fuzzing: a 1e-300 s
+    stroke overflowed the smoothing window, 1e300 positions overflowed distances)."""
+    tt = cols["t"]
+    assert tt is not None
+    if tt.shape[0] < 2:
+        return
+    d = float(tt[-1] - tt[0])
+    if not (MIN_DURATION <= d <= MAX_DURATION):
+        raise SketchError(
+            f"{source}: the stroke lasts {d:g} s; a sketch's times are seconds and a performance lasts "
+            f"between {MIN_DURATION:g} s and {MAX_DURATION / 3600:g} h — check the time column's units"
+        )
+    for name in ("x", "y", "z"):
+        c = cols[name]
+        if c is not None and c.size and float(np.max(np.abs(c))) > MAX_COORD:
+            raise SketchError(f"{source}: column {name!r} holds values beyond ±{MAX_COORD:g}; rescale the sketch")
 
 
 def _from_rows(rows: Sequence[Sequence[Any]], columns: Sequence[str] | None, source: str, **kw: Any) -> Sketch:
