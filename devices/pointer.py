@@ -58,6 +58,7 @@ class PointerSource(QueueSource):
         self._down = False
         self._buttons = 0
         self._prev: dict[str, Any] = {}
+        self._last: tuple[float, float] | None = None  # the last cursor position GLFW reported (window pixels)
 
     @property
     def in_stroke(self) -> bool:
@@ -129,7 +130,9 @@ class PointerSource(QueueSource):
         )
 
     def _on_pos(self, win: Any, x: float, y: float) -> None:
-        self._sample(time.monotonic(), x, y)
+        t = time.monotonic()
+        self._last = (x, y)
+        self._sample(t, x, y)
         prev = self._prev.get("pos")
         if prev is not None:
             prev(win, x, y)
@@ -145,7 +148,9 @@ class PointerSource(QueueSource):
         else:
             bit = BUTTON_SIDE if button == glfw.MOUSE_BUTTON_RIGHT else BUTTON_SIDE2
             self._buttons = self._buttons | bit if pressed else self._buttons & ~bit
-        self._sample(t, *glfw.get_cursor_pos(win))
+        # a press is where the last motion left the pointer; asking the server (a round trip) could
+        # wait behind another thread's use of the display and return where the pointer has moved on to
+        self._sample(t, *(self._last if self._last is not None else glfw.get_cursor_pos(win)))
         prev = self._prev.get("button")
         if prev is not None:
             prev(win, button, action, mods)

@@ -9,8 +9,11 @@ GLFW state. PyOpenGL (imgui's backend) checks ``glGetError`` after its calls, so
 from __future__ import annotations
 
 import argparse
+import collections
 import json
+import os
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -18,7 +21,23 @@ from typing import Any
 import numpy as np
 
 STROKE_FRAME = 1 / 60  # frame period while a stroke is drawn; between frames the loop only polls
-POLL_SLEEP = 0.0008  # seconds slept between polls during a stroke (≈ 1 kHz)
+POLL_SLEEP = 0.0008  # seconds slept between polls during a stroke (≈ 1 kHz; the single-thread loop)
+SWITCH_INTERVAL = 0.0002  # seconds: how long the drawing thread may keep the GIL from the polling one
+
+
+def render_thread_wanted(glfw: Any) -> bool:
+    """Whether to draw on a thread of its own: on X11 (GLFW calls XInitThreads), unless USDRETIME_VIEWER_THREAD=0.
+
+    The main thread then only waits on window events, so a pen sample is stamped when its event
+    arrives, not when the frame being drawn ends. GLFW documents event processing as main-thread
+    only and context/swap calls as any-thread; the queries imgui's backend makes from the drawing
+    thread (window size, cursor position, focus) are plain Xlib calls, safe once XInitThreads ran.
+    Other platforms (Wayland, macOS, Windows) keep the single-thread loop.
+    """
+    if os.environ.get("USDRETIME_VIEWER_THREAD", "1") == "0":
+        return False
+    get_platform = getattr(glfw, "get_platform", None)
+    return get_platform is not None and get_platform() == getattr(glfw, "PLATFORM_X11", -1)
 
 
 def load_glfw() -> Any:
@@ -113,6 +132,10 @@ class App:
         self._drag: tuple[str, float, float] | None = None
         self._xy = (0.0, 0.0)  # the pointer in window pixels, y up (picking, drags)
         self._taking = False  # the left button went down as a pen-down: its release ends the take
+        self.threaded = False  # set by run() when a drawing thread is used
+        self._events: collections.deque = collections.deque()  # (handler, args, kwargs) queued by the main thread
+        self._wake = threading.Event()
+        self._gl_released = False
         self.frame_target()
         if args.arm:
             self.ctrl.do("arm")
@@ -154,13 +177,44 @@ class App:
     # -- callbacks: imgui first, then the viewer unless imgui wants the input
     def _install_callbacks(self) -> None:
         glfw = self.glfw
-        glfw.set_key_callback(self.win, self._on_key)
-        glfw.set_char_callback(self.win, self.gui.char_callback)
-        glfw.set_cursor_pos_callback(self.win, self._on_cursor)
-        glfw.set_mouse_button_callback(self.win, self._on_button)
-        glfw.set_scroll_callback(self.win, self._on_scroll)
-        glfw.set_framebuffer_size_callback(self.win, self._on_resize)
-        glfw.set_window_close_callback(self.win, self._on_close)
+        d = self._deferred
+        glfw.set_key_callback(self.win, d(self._on_key))
+        glfw.set_char_callback(self.win, d(self.gui.char_callback))
+        glfw.set_cursor_pos_callback(self.win, d(self._on_cursor))
+        glfw.set_mouse_button_callback(self.win, self._button_deferred)
+        glfw.set_scroll_callback(self.win, d(self._on_scroll))
+        glfw.set_framebuffer_size_callback(self.win, d(self._on_resize))
+        glfw.set_window_close_callback(self.win, d(self._on_close))
+
+    # With a drawing thread, GLFW's callbacks (main thread, inside wait_events) only queue the
+    # viewer's handlers; the drawing thread runs them at the start of its next frame, so the app's
+    # state, imgui's and GL are touched by one thread only. The pointer source's own callbacks,
+    # which stamp the samples, run at once on the main thread before these.
+    def _deferred(self, fn: Any) -> Any:
+        def queue(*a: Any) -> None:
+            if self.threaded:
+                self._events.append((fn, a, {}))
+                self._wake.set()
+            else:
+                fn(*a)
+
+        return queue
+
+    def _button_deferred(self, win: Any, button: int, action: int, mods: int) -> None:
+        # whether the source took this press as a pen-down is read now, not when it is replayed
+        took = getattr(self.pen, "in_stroke", False)
+        if self.threaded:
+            self._events.append((self._on_button, (win, button, action, mods), {"took": took}))
+            self._wake.set()
+        else:
+            self._on_button(win, button, action, mods, took=took)
+
+    def _replay(self) -> None:
+        """Run the handlers the main thread queued, in order (the drawing thread, at a frame's start)."""
+        ev = self._events
+        while ev:
+            fn, a, kw = ev.popleft()
+            fn(*a, **kw)
 
     def _pen_gate(self, mods: int) -> bool:
         """Whether a left press is a pen-down: capture is armed and the press is not on a panel (or an Alt-orbit)."""
@@ -218,14 +272,14 @@ class App:
             self.ctrl.sync_free_view()
             self.ctrl.dirty()
 
-    def _on_button(self, win: Any, button: int, action: int, mods: int) -> None:
+    def _on_button(self, win: Any, button: int, action: int, mods: int, took: bool | None = None) -> None:
         glfw = self.glfw
         self.gui.mouse_button_callback(win, button, action, mods)
         pressed = action == glfw.PRESS
         if pressed and self.imgui.get_io().want_capture_mouse:
             return
         if button == glfw.MOUSE_BUTTON_LEFT and not (mods & glfw.MOD_ALT):
-            if pressed and getattr(self.pen, "in_stroke", False):
+            if pressed and (getattr(self.pen, "in_stroke", False) if took is None else took):
                 self._taking = True  # the pointer source took it as pen-down: the take, not a click
                 return
             if self._taking or self.session.capture.armed:
@@ -343,6 +397,65 @@ class App:
         self.gui.render(imgui.get_draw_data())
 
     def run(self) -> int:
+        """Run until quit: on X11 the frames are drawn on a thread of their own (see ``render_thread_wanted``)."""
+        if not render_thread_wanted(self.glfw):
+            return self._loop()
+        return self._run_threaded()
+
+    def _run_threaded(self) -> int:
+        glfw = self.glfw
+        result: dict[str, Any] = {}
+
+        def draw_thread() -> None:
+            glfw.make_context_current(self.win)
+            try:
+                result["status"] = self._loop()
+            except BaseException as e:  # re-raised on the main thread
+                result["error"] = e
+            finally:
+                self._release_gl()
+                glfw.make_context_current(None)
+                self.state.quit = True
+                glfw.post_empty_event()  # wake the main thread's wait
+
+        self.threaded = True
+        old_switch = sys.getswitchinterval()
+        sys.setswitchinterval(SWITCH_INTERVAL)  # the polling thread gets the GIL back within ~0.2 ms
+        glfw.make_context_current(None)
+        t = threading.Thread(target=draw_thread, name="usdretime-draw", daemon=True)
+        t.start()
+        try:
+            while t.is_alive():
+                # returns as soon as an event arrives: the pointer source stamps it then
+                glfw.wait_events_timeout(0.05)
+        finally:
+            self.state.quit = True
+            self._wake.set()
+            t.join(10)
+            sys.setswitchinterval(old_switch)
+            self.threaded = False
+            if not t.is_alive():
+                glfw.make_context_current(self.win)
+        if "error" in result:
+            raise result["error"]
+        return result.get("status", 0)
+
+    def _wait_frame(self, t_frame: float) -> None:
+        """The drawing thread's pause between frames: it wakes early for window events and for pen-up."""
+        s = self.session
+        if s.capture.in_stroke:
+            deadline = t_frame + STROKE_FRAME
+            while not self.state.quit:
+                left = deadline - time.perf_counter()
+                if left <= 0 or not getattr(self.pen, "in_stroke", True):
+                    return
+                self._wake.wait(min(left, 0.002))
+                self._wake.clear()
+        elif not (s.playback.playing or self._pending_preview is not None or self.args.frames or self._events):
+            self._wake.wait(1 / 30)
+            self._wake.clear()
+
+    def _loop(self) -> int:
         glfw, s = self.glfw, self.session
         frames = 0
         last = time.perf_counter()
@@ -351,7 +464,12 @@ class App:
         status = 0
         while not self.state.quit:
             t_frame = time.perf_counter()
-            if s.capture.in_stroke:
+            if self.threaded:
+                self._wait_frame(t_frame)
+                self._replay()
+                if self.state.quit:
+                    break
+            elif s.capture.in_stroke:
                 # keep polling the pointer at ~1 kHz until the next frame is due: stamps stay exact
                 deadline = t_frame + STROKE_FRAME
                 while True:
@@ -408,11 +526,17 @@ class App:
         write_png(path, img)
         _ = self.ctx.error  # the screen read can leave an error flag; PyOpenGL would raise on it next
 
+    def _release_gl(self) -> None:
+        """Free the GL objects (on the thread whose context is current), once."""
+        if not self._gl_released:
+            self._gl_released = True
+            self.picture.release()
+            self.gui.shutdown()
+
     def close(self) -> None:
         self.pen.stop()
         self.log.close()
-        self.picture.release()
-        self.gui.shutdown()
+        self._release_gl()
         self.glfw.destroy_window(self.win)
         self.glfw.terminate()
 
