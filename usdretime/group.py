@@ -31,9 +31,11 @@ class GroupAttributes:
     splined: tuple[Any, ...]  # Usd.Attribute holding a Ts spline
     skipped: tuple[Skipped, ...]
     samples: int = 0  # time samples to write (knots not counted)
+    redirected: tuple[Any, ...] = ()  # usdretime.instances.Redirect: written at the prototype's source
+    notes: tuple[str, ...] = ()  # warnings about what the redirects change (every instance named)
 
 
-INSTANCE_CHOICES = ("skip",)
+INSTANCE_CHOICES = ("skip", "prototype")
 
 def animated_ancestors(target: Any) -> list[Any]:
     """The target's ancestors (nearest first) whose own transform varies in time."""
@@ -86,6 +88,10 @@ def _blocked_samples(attr: Any) -> bool:
 def collect(stage: Any, roots: Sequence[str], *, instances: str = "skip") -> GroupAttributes:
     """Every attribute with time samples or a spline under ``roots``; what cannot take an over
     (inside instances, connected, blocked) is reported in ``skipped``, never dropped silently.
+
+    ``instances="prototype"``: attributes inside instances are retimed at their prototype's source
+    when it is in the root's own layer stack (``redirected``, with ``notes`` naming every instance
+    that changes); otherwise refused, one ``skipped`` entry per source (usdretime.instances).
     """
     from pxr import Usd
 
@@ -95,6 +101,7 @@ def collect(stage: Any, roots: Sequence[str], *, instances: str = "skip") -> Gro
     sampled: list[Any] = []
     splined: list[Any] = []
     skipped: list[Skipped] = []
+    proxies: list[tuple[Any, bool, int]] = []
     total = 0
     predicate = Usd.TraverseInstanceProxies(Usd.PrimAllPrimsPredicate)
     for r in roots_t:
@@ -111,6 +118,9 @@ def collect(stage: Any, roots: Sequence[str], *, instances: str = "skip") -> Gro
                             skipped.append(Skipped(str(attr.GetPath()), "blocked: a stronger layer blocks its value, so its time samples do not show"))
                         continue
                     target = sampled
+                if proxy and instances == "prototype":
+                    proxies.append((attr, target is splined, n))
+                    continue
                 if proxy:
                     skipped.append(Skipped(str(attr.GetPath()), _proxy_reason(prim)))
                     continue
@@ -120,13 +130,22 @@ def collect(stage: Any, roots: Sequence[str], *, instances: str = "skip") -> Gro
                     continue
                 target.append(attr)
                 total += n
-    if not sampled and not splined:
+    redirected: tuple[Any, ...] = ()
+    notes: tuple[str, ...] = ()
+    if proxies:
+        from usdretime.instances import plan
+
+        pl = plan(stage, proxies)
+        redirected, notes = pl.redirects, pl.warnings
+        skipped.extend(pl.skipped)
+        total += sum(r.samples for r in redirected)
+    if not sampled and not splined and not redirected:
         why = f" ({len(skipped)} animated attribute(s) cannot take an over: {skipped[0].path} — {skipped[0].reason})" if skipped else ""
         raise InputError(
             f"group {', '.join(roots_t)}: nothing in it can be retimed (no time samples or splines){why}; "
             "choose a --group that holds the animation"
         )
-    return GroupAttributes(roots_t, tuple(sampled), tuple(splined), tuple(skipped), total)
+    return GroupAttributes(roots_t, tuple(sampled), tuple(splined), tuple(skipped), total, redirected, notes)
 
 
 def _proxy_reason(prim: Any) -> str:

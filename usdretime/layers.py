@@ -68,10 +68,11 @@ def read_samples(attr: Any) -> tuple[list[float], list[Any]]:
     return times, values
 
 
-def _attr_spec(layer: Any, attr: Any) -> Any:
+def _attr_spec(layer: Any, attr: Any, path: Any = None) -> Any:
+    """The attribute's spec in ``layer`` (at ``path``, default the attribute's own), made if missing."""
     from pxr import Sdf
 
-    path = attr.GetPath()
+    path = attr.GetPath() if path is None else path
     spec = layer.GetAttributeAtPath(path)
     if spec:
         return spec
@@ -89,6 +90,7 @@ def write_warped(
     warp: TimeWarp,
     *,
     progress: Progress | None = None,
+    redirects: Iterable[Any] = (),
 ) -> tuple[int, int]:
     """Write every attribute's samples (and splines) at warped times into ``layer``; (attrs, samples).
 
@@ -96,6 +98,9 @@ def write_warped(
     ``Sdf.Layer.SetTimeSample`` loop (``attrSpec.SetInfo('timeSamples', …)`` does not work from
     Python). Attributes are streamed one at a time so only one attribute's values are held.
     ``progress(n)`` is called with the number of samples written since the last call.
+
+    ``redirects`` (usdretime.instances.Redirect) are instance-proxy attributes written at their
+    prototype's source path instead, at source time ``offset⁻¹(W(t))``.
     """
     from pxr import Sdf
 
@@ -119,6 +124,25 @@ def write_warped(
             _attr_spec(layer, attr).SetSpline(spline)
             count += len(spline.GetKnots().keys())
             n_attrs += 1
+        for r in redirects:
+            if r.spline:  # only under an identity offset (usdretime.instances): stage time is source time
+                spline = warp_spline(r.attr.GetSpline(), warp, str(r.attr.GetPath()))
+                _attr_spec(layer, r.attr, r.path).SetSpline(spline)
+                count += len(spline.GetKnots().keys())
+                n_attrs += 1
+                continue
+            times, values = read_samples(r.attr)
+            _attr_spec(layer, r.attr, r.path)
+            new_times = np.asarray(_apply_warp(old, new, times), dtype=np.float64)
+            inv = r.offset.GetInverse()
+            if not inv.IsIdentity():
+                new_times = new_times * inv.scale + inv.offset
+            for t, v in zip(new_times.tolist(), values):
+                set_sample(r.path, t, v)
+            count += len(times)
+            n_attrs += 1
+            if progress is not None:
+                progress(len(times))
     return n_attrs, count
 
 
@@ -195,6 +219,8 @@ def check_writable(path: Path, force: bool, protected: Iterable[Path] = ()) -> N
     if not path.parent.exists():
         raise WriteError(f"{path.parent}: no such folder for the output")
     if not os.access(path.parent, os.W_OK):
+        if os.statvfs(path.parent).f_flag & os.ST_RDONLY:
+            raise WriteError(f"{path.parent}: read-only file system; nothing was written")
         raise WriteError(f"{path.parent}: folder is not writable")
 
 

@@ -277,7 +277,8 @@ def retime(
     """Retime ``target``'s group on ``stage`` from ``sketch``; returns the pass, not yet saved.
 
     ``instances`` says what to do with prims inside instances (``skip``: they are listed in
-    ``skipped``); ``progress(total)`` is called with the number of samples to write and returns
+    ``skipped``; ``prototype``: retimed at their prototype's source when it is in the stage's own
+    layer stack, with a warning naming every instance that changes — usdretime.instances); ``progress(total)`` is called with the number of samples to write and returns
     a ``(n) -> None`` to call as they are written (or None).
 
     ``view`` defaults to the sketch's own view, then ``front``. ``group`` defaults to the subtree
@@ -326,15 +327,22 @@ def retime(
         "range": {"old": [stage.GetStartTimeCode(), stage.GetEndTimeCode()], "new": [start, end]},
         "sketch": _sketch_record(sketch),
     }
+    if attrs.redirected:  # written at the prototype's source, not under the group (--instances prototype)
+        record["prototype_sources"] = sorted({str(r.path) for r in attrs.redirected})
     if timing.options:
         record["options"] = dict(timing.options, messages=list(timing.messages))
     layer = new_pass_layer(meta, record)
     tick = progress(attrs.samples) if progress is not None else None
-    n_attrs, n_samples = write_warped(layer, attrs.sampled, attrs.splined, timing.warp, progress=tick)
+    n_attrs, n_samples = write_warped(
+        layer, attrs.sampled, attrs.splined, timing.warp, progress=tick, redirects=attrs.redirected
+    )
     if timing.inbetweens is not None:
         from usdretime.ease import add_inbetweens
 
         n_samples += add_inbetweens(layer, attrs.sampled, timing.warp, timing.inbetweens)
+        if attrs.redirected:
+            warnings.append("prototype sources are retimed without the eased in-betweens (they get the warp's samples only)")
+    warnings.extend(attrs.notes)
     for s in attrs.skipped:
         warnings.append(f"{s.path}: not retimed — {s.reason}")
     return TimingPass(
