@@ -112,14 +112,9 @@ def _is_usd_error(e: BaseException) -> bool:
 
 
 def _usd_reason(e: BaseException) -> str:
-    for line in str(e).strip().splitlines():
-        line = line.strip()
-        if " : " in line:
-            line = line.rsplit(" : ", 1)[1]
-        line = line.strip("'\" ")
-        if line:
-            return line[:200]
-    return "unknown error"
+    from usdretime.atomic import reason
+
+    return reason(e)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -138,8 +133,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as e:
         if not _is_usd_error(e):
             raise
-        # a value USD could not read (a corrupt file read lazily, found by fuzzing truncated .usdc)
-        print(f"usdretime {args.command}: error: USD could not read the input ({_usd_reason(e)}); the file may be corrupt — re-export it", file=sys.stderr)
+        # USD failed under us: a corrupt file read lazily (found by fuzzing truncated .usdc), a full disk
+        why = _usd_reason(e)
+        hint = "nothing was written" if why in ("the disk is full", "read-only file system") else "if a file is corrupt, re-export it"
+        print(f"usdretime {args.command}: error: USD failed ({why}); {hint}", file=sys.stderr)
         return 1
     except BrokenPipeError:
         return 0

@@ -372,6 +372,40 @@ def cmd_peaks(args: argparse.Namespace) -> int:
     return 0
 
 
+def _build_demo(args: argparse.Namespace, d: Path, files: list[Path], out: Path, root: Path) -> tuple[Any, Any, Path, Any]:
+    """Write the demo's files; on a failure (a full disk, a read-only folder) take back what this run
+    made — the folder if it made it, else the files that were not there — and say it in one line."""
+    import shutil
+
+    from usdretime import shots
+    from usdretime.retime import retime
+    from usdretime.sketch import read_sketch
+    from usdretime.stage import open_stage
+
+    made_dir = not d.exists()
+    fresh = [f for f in files if not f.exists()]
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+        info, sketch_path = shots.build(args.shot, d)
+        stage = open_stage(info.file)
+        sketch = read_sketch(sketch_path)
+        tp = retime(stage, info.target, sketch, view=info.view)
+        tp.save(out, root=root, shot=info.file, force=args.force)
+        return tp, info, sketch_path, sketch
+    except BaseException as e:
+        if made_dir:
+            shutil.rmtree(d, ignore_errors=True)
+        else:
+            for f in fresh:
+                f.unlink(missing_ok=True)
+        usd_failed = type(e).__name__ == "ErrorException" and type(e).__module__.startswith("pxr")
+        if not isinstance(e, OSError) and not usd_failed:
+            raise
+        from usdretime.atomic import reason
+
+        raise WriteError(f"{d}: cannot write the demo ({reason(e)}); nothing was left behind") from None
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     from usdretime import shots
     from usdretime.retime import retime
@@ -389,12 +423,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     there = [str(f) for f in files if f.exists()]
     if there and not args.force:
         raise WriteError(f"{there[0]}: already exists; pass --force to rebuild the demo in {d}, or name another folder")
-    d.mkdir(parents=True, exist_ok=True)
-    info, sketch_path = shots.build(args.shot, d)
-    stage = open_stage(info.file)
-    sketch = read_sketch(sketch_path)
-    tp = retime(stage, info.target, sketch, view=info.view)
-    tp.save(out, root=root, shot=info.file, force=args.force)
+    tp, info, sketch_path, sketch = _build_demo(args, d, files, out, root)
     print(f"built-in shot '{info.name}': {info.description}")
     print(f"shot:   {info.file}")
     print(f"sketch: {sketch_path}  ({len(sketch)} samples over {sketch.duration:.2f} s)")

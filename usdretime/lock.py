@@ -88,6 +88,8 @@ def root_lock(root: str | os.PathLike[str]) -> Iterator[None]:
             del _held[key]
             with contextlib.suppress(OSError):
                 os.ftruncate(fd, 0)
+                if not r.exists():  # a new root that was never written: leave no lock file behind
+                    lp.unlink()
     finally:
         os.close(fd)  # closing the last descriptor drops the flock
 
@@ -153,7 +155,11 @@ def begin(root: Path, pass_path: Path, number: int) -> None:
     from usdretime.atomic import write_text
 
     doc = {"pid": os.getpid(), "pass": os.path.realpath(pass_path), "number": int(number)}
-    write_text(pending_path(root), json.dumps(doc) + "\n", force=True)
+    try:
+        write_text(pending_path(root), json.dumps(doc) + "\n", force=True)
+    except WriteError as e:
+        why = str(e).rsplit(" (", 1)[-1].split(")")[0] if " (" in str(e) else "cannot write"
+        raise WriteError(f"{root}: cannot add a pass beside it ({why}); nothing was written") from None
 
 
 def commit(root: Path) -> None:
