@@ -176,6 +176,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="PRIM",
         help="retime everything under this prim (repeatable; default: the subtree of the target's highest animated ancestor)",
     )
+    p.add_argument(
+        "--instances",
+        choices=("skip", "prototype"),
+        default="skip",
+        help="prims inside instances cannot take an over: skip them (listed as warnings; the default), or retime "
+        "their prototype's source when it is in this file's own layer stack (every instance of it changes; named)",
+    )
     add_match_options(p)
     p.add_argument("--fit", action="store_true", help="keep the first and last key times; only redistribute between them")
     add_timing_options(p)
@@ -262,6 +269,7 @@ def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
         match=args.match,
         threshold=args.threshold,
         fit=args.fit,
+        instances=getattr(args, "instances", "skip"),
         progress=progress_bar("retime", quiet=args.quiet),
         options=options,
         point=args.point,
