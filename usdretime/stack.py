@@ -32,6 +32,7 @@ a missing pass; nothing but the tool's own root and new pass files is ever writt
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -187,19 +188,62 @@ def _shot_range_of(root: Path, user_layers: Sequence[str]) -> tuple[float, float
     return 0.0, 0.0
 
 
+MAX_PASSES = 100_000
+
+
+def _checked_record(root: Path, rec: Any) -> tuple[tuple[PassEntry, ...], int, Any]:
+    """The root's record, validated before anything shows or re-uses it (a root is data: hostile or
+    damaged records are refused in one line, never trusted to choose a file to write or delete)."""
+
+    def bad(what: str) -> ShotError:
+        return ShotError(f"{root}: its usdretime record is damaged ({what}); restore the root from a backup or make a new one")
+
+    raw = rec.get("passes", [])
+    if not isinstance(raw, list) or len(raw) > MAX_PASSES:
+        raise bad("'passes' is not a list of passes")
+    passes = []
+    for p in raw:
+        if not isinstance(p, dict):
+            raise bad("a pass entry is not a record")
+        n, f, m = p.get("number"), p.get("file"), p.get("muted", False)
+        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_PASSES:
+            raise bad(f"pass number {n!r} is not a whole number from 1 to {MAX_PASSES}")
+        if not isinstance(f, str) or not f or any(c in f for c in "\0\n\r") or not f.lower().endswith(USD_SUFFIXES):
+            raise bad(f"pass {n}'s file {f!r} is not a USD layer path")
+        if not isinstance(m, bool):
+            raise bad(f"pass {n}'s 'muted' is {m!r}, not true or false")
+        passes.append(PassEntry(n, f, _resolve(root, f), m))
+    numbers = [p.number for p in passes]
+    if len(set(numbers)) != len(numbers):
+        raise bad("a pass number appears twice")
+    if len({p.path for p in passes}) != len(passes):
+        raise bad("two passes name the same file")
+    nxt = rec.get("next", max(numbers, default=0) + 1)
+    if isinstance(nxt, bool) or not isinstance(nxt, int) or not max(numbers, default=0) < nxt <= MAX_PASSES + 1:
+        raise bad(f"'next' is {nxt!r}; it must be a whole number above every pass number")
+    rng = rec.get("range")
+    if rng is not None and not (
+        isinstance(rng, list) and len(rng) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in rng)
+    ):
+        raise bad("'range' is not two finite numbers")
+    return tuple(passes), nxt, rng
+
+
+def _clean(text: Any, limit: int = 300) -> str:
+    """A string from a file made safe to print: no control characters (no terminal escapes), bounded."""
+    t = str(text)
+    t = "".join(c if c.isprintable() else "?" for c in t)
+    return t if len(t) <= limit else t[:limit] + "…"
+
+
 def _from_layer(root: Path, layer: Any) -> Stack:
     subs = list(layer.subLayerPaths)
     offsets = list(layer.subLayerOffsets)
     rec = _record(layer)
     if rec and rec.get("kind") == KIND:
-        passes = tuple(
-            PassEntry(int(p["number"]), str(p["file"]), _resolve(root, str(p["file"])), bool(p.get("muted", False)))
-            for p in rec.get("passes", [])
-        )
+        passes, nxt, rng = _checked_record(root, rec)
         files = {p.file for p in passes}
         users = [(s, o) for s, o in zip(subs, offsets) if s not in files]
-        nxt = int(rec.get("next", max([p.number for p in passes], default=0) + 1))
-        rng = rec.get("range")
         shot_range = (float(rng[0]), float(rng[1])) if rng else _shot_range_of(root, [s for s, _ in users])
     else:
         # A root written before roots kept a record: its pass sublayers, weakest first, are 1, 2, ...
@@ -263,6 +307,44 @@ def _under(path: str, roots: Iterable[str]) -> list[str]:
     return [r for r in roots if prim == r or prim.startswith(r.rstrip("/") + "/")]
 
 
+def _pair(v: Any) -> tuple[float, float] | None:
+    ok = isinstance(v, list) and len(v) == 2 and all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)
+    return (float(v[0]), float(v[1])) if ok else None
+
+
+def _pass_info(p: PassEntry, rec: Mapping[str, Any]) -> PassInfo:
+    """What a pass's own record says, validated field by field: a wrong type shows as '?', never as a
+    crash; strings lose control characters (a record cannot send escapes to a terminal)."""
+    keys = rec.get("keys") if isinstance(rec.get("keys"), dict) else {}
+    rng = rec.get("range") if isinstance(rec.get("range"), dict) else {}
+    group = rec.get("group")
+    group = tuple(_clean(g) for g in group) if isinstance(group, list) and all(isinstance(g, str) for g in group) else ("?",)
+    view = rec.get("view")
+    if not (isinstance(view, str) or (isinstance(view, dict) and set(view) == {"matrix"})):
+        view = "?"
+    elif isinstance(view, str):
+        view = _clean(view)
+    old = keys.get("old")
+    moved = keys.get("moved", 0)
+    return PassInfo(
+        number=p.number,
+        file=_clean(p.file),
+        path=p.path,
+        muted=p.muted,
+        exists=True,
+        target=_clean(rec.get("target", "")) if isinstance(rec.get("target", ""), str) else "?",
+        group=group,
+        view=view,
+        method=_clean(rec.get("method", ""), 40) if isinstance(rec.get("method", ""), str) else "?",
+        created=_clean(rec.get("created", ""), 40) if isinstance(rec.get("created", ""), str) else "?",
+        keys=len(old) if isinstance(old, list) else 0,
+        moved=moved if isinstance(moved, int) and not isinstance(moved, bool) else 0,
+        old_range=_pair(rng.get("old")),
+        new_range=_pair(rng.get("new")),
+        attributes=_pass_attributes(p.path),
+    )
+
+
 def describe(st: Stack) -> tuple[PassInfo, ...]:
     """Every pass with what made it and which earlier live passes it shadows, oldest first."""
     infos: list[PassInfo] = []
@@ -272,27 +354,7 @@ def describe(st: Stack) -> tuple[PassInfo, ...]:
         if rec is None:
             infos.append(PassInfo(p.number, p.file, p.path, p.muted, exists))
             continue
-        keys = rec.get("keys", {})
-        rng = rec.get("range", {})
-        infos.append(
-            PassInfo(
-                number=p.number,
-                file=p.file,
-                path=p.path,
-                muted=p.muted,
-                exists=True,
-                target=str(rec.get("target", "")),
-                group=tuple(rec.get("group", [])),
-                view=rec.get("view"),
-                method=str(rec.get("method", "")),
-                created=str(rec.get("created", "")),
-                keys=len(keys.get("old", [])),
-                moved=int(keys.get("moved", 0)),
-                old_range=tuple(rng["old"]) if "old" in rng else None,
-                new_range=tuple(rng["new"]) if "new" in rng else None,
-                attributes=_pass_attributes(p.path),
-            )
-        )
+        infos.append(_pass_info(p, rec))
     live = [i for i in infos if not i.muted and i.exists]
     shadows: dict[int, list[Shadow]] = {}
     by: dict[int, list[int]] = {}
@@ -331,8 +393,9 @@ def _live_range(st: Stack) -> tuple[float, float]:
     ranges = []
     for p in st.live():
         rec = pass_record(p.path)
-        if rec and "new" in rec.get("range", {}):
-            ranges.append(tuple(rec["range"]["new"]))
+        r = _pair(rec["range"].get("new")) if rec and isinstance(rec.get("range"), dict) else None
+        if r is not None:
+            ranges.append(r)
     if not ranges:
         return st.shot_range
     return min(r[0] for r in ranges), max(r[1] for r in ranges)
@@ -501,6 +564,9 @@ def _remove_locked(root: str | os.PathLike[str], number: int, delete: bool) -> P
     e = st.get(number)
     _save(replace(st, passes=tuple(p for p in st.passes if p.number != number)))
     if delete and e.path.exists():
+        rec = pass_record(e.path)
+        if not (isinstance(rec, dict) and isinstance(rec.get("stack"), dict) and rec["stack"].get("number") == number):
+            raise WriteError(f"{e.path}: pass {number} is out of the root, but that file does not carry pass {number}'s record, so it was not deleted")
         try:
             e.path.unlink()
         except OSError as err:

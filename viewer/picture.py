@@ -42,7 +42,23 @@ def stroke_rows(px: np.ndarray, pressure: np.ndarray | None = None, *, base: flo
     if len(px) < 2:
         return g.EMPTY
     p = np.ones(len(px)) if pressure is None or len(pressure) != len(px) else np.clip(pressure, 0.0, 1.0)
-    return g.varying_polyline(px, base + gain * p, STROKE)
+    keep = decimate_for_display(px)
+    return g.varying_polyline(px[keep], base + gain * p[keep], STROKE)
+
+
+def decimate_for_display(px: np.ndarray, step: float = 0.75) -> np.ndarray:
+    """Indices of the points to draw: the first, the last, and each point at least ``step`` pixels
+    from the last one kept (a 100,000-sample sketch draws as a few thousand vertices). For display
+    only: matching always uses every sample."""
+    n = len(px)
+    if n <= 2048:
+        return np.arange(n)
+    seg = np.hypot(*np.diff(px, axis=0).T)
+    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    bins = np.floor(arc / step).astype(np.int64)
+    first = np.concatenate([[True], bins[1:] != bins[:-1]])
+    first[-1] = True
+    return np.flatnonzero(first)
 
 
 def match_rows(path_px: np.ndarray, path_features: Sequence[Any], sketch_px: np.ndarray | None,

@@ -1,0 +1,196 @@
+#!/usr/bin/env python
+"""Re-run the reliability suites with a long budget and write docs/RELIABILITY.md from what they did.
+
+    python scripts/reliability.py                 # the long run: 1000 kills, 200 races, 1000 fuzz cases per suite
+    python scripts/reliability.py --quick         # the CI budget (200 kills, 50 races, 60 per fuzz suite)
+    python scripts/reliability.py --kills 300 --races 50 --fuzz 500 --out /tmp/R.md
+
+It runs ``pytest tests/reliability`` with the budgets in the environment (see
+tests/reliability/conftest.py); each test records its numbers as JSON, and pytest's JUnit XML says
+which passed. The table's "lost" column is "nothing" only for a suite whose tests all passed.
+Needs root for the full-disk and read-only mounts (they are skipped, and said so, without).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def run_suites(kills: int, races: int, fuzz: int, work: Path) -> tuple[dict, dict, float, str]:
+    out = work / "records"
+    xml = work / "junit.xml"
+    env = dict(os.environ, USDRETIME_KILLS=str(kills), USDRETIME_RACES=str(races), USDRETIME_FUZZ_EXAMPLES=str(fuzz),
+               USDRETIME_RELIABILITY_OUT=str(out))
+    t0 = time.perf_counter()
+    p = subprocess.run([sys.executable, "-m", "pytest", "tests/reliability", "-q", "-p", "no:cacheprovider", f"--junitxml={xml}"],
+                       cwd=REPO, env=env, capture_output=True, text=True)
+    seconds = time.perf_counter() - t0
+    records = {f.stem: json.loads(f.read_text()) for f in sorted(out.glob("*.json"))} if out.exists() else {}
+    outcomes: dict[str, str] = {}
+    if xml.exists():
+        for case in ET.parse(xml).iter("testcase"):
+            name = case.get("name", "")
+            state = "passed"
+            for child in case:
+                if child.tag in ("failure", "error"):
+                    state = "FAILED"
+                elif child.tag == "skipped":
+                    state = "skipped: " + (child.get("message") or "")[:120]
+            outcomes[name] = state
+    tail = "\n".join(p.stdout.strip().splitlines()[-3:])
+    return records, outcomes, seconds, tail
+
+
+def _status(outcomes: dict[str, str], prefix: str) -> tuple[int, str]:
+    hits = {k: v for k, v in outcomes.items() if k.startswith(prefix)}
+    if not hits:
+        return 0, "not run"
+    bad = [k for k, v in hits.items() if v == "FAILED"]
+    skipped = [v for v in hits.values() if v.startswith("skipped")]
+    if bad:
+        return len(hits), f"FAILED ({', '.join(bad)})"
+    if skipped and len(skipped) == len(hits):
+        return len(hits), skipped[0]
+    return len(hits), "nothing"
+
+
+def table(records: dict, outcomes: dict[str, str]) -> list[tuple[str, str, str, str]]:
+    rows: list[tuple[str, str, str, str]] = []
+    k = records.get("kill", {})
+    n, lost = _status(outcomes, "test_kill_a_writer")
+    if k:
+        rows.append((
+            "SIGKILL of a forked writer at a random moment (`retime --onto`, `passes mute/unmute`)",
+            f"{k['kills']} kills",
+            f"{k['completed_writes']} passes committed between kills; {k['left_journal']} kills landed between journal and root "
+            f"({k['rolled_back']} of them after the pass's rename: rolled back by the next run), {k['left_temps']} left a temporary "
+            f"(removed by the next run); the next run always got the lock at once; root never named a missing or partial pass",
+            "nothing" if lost == "nothing" and not k["failures"] else f"FAILED: {k['failures'][:3]}",
+        ))
+    r = records.get("race", {})
+    n, lost = _status(outcomes, "test_two_writers")
+    if r:
+        rows.append((
+            "Two `retime --onto` on one root, started at the same instant",
+            f"{r['rounds']} rounds",
+            f"{r['one_won']} rounds: one won, the other exit 1 with one line (`{r['refusals'][0] if r['refusals'] else ''}`); "
+            f"{r['passes']} passes at the end, numbered without gaps",
+            "nothing" if lost == "nothing" and not r["failures"] else f"FAILED: {r['failures'][:3]}",
+        ))
+    n, lost = _status(outcomes, "test_a_held_lock_refuses")
+    rows.append(("A held lock (`retime --onto`, `passes mute`, `passes remove`)", f"{n}", "exit 1, one line naming the root and the holder's pid; all files byte-identical", lost))
+    n, lost = _status(outcomes, "test_uncommitted_pass")
+    n2, lost2 = _status(outcomes, "test_rollback_deletes_only")
+    rows.append(("Journal: an uncommitted pass, a half-written temporary, a hostile journal naming another file", f"{n + n2}",
+                 "the uncommitted pass and the temporary are removed, the number is given to the next pass; a file without the journalled pass record is never deleted",
+                 lost if lost != "nothing" else lost2))
+    f = records.get("fuzz", {}).get("counts", {})
+    budget = records.get("fuzz", {}).get("budget", "?")
+
+    def fz(label: str, key: str, prefix: str, did: str) -> None:
+        ok, refused = f.get(f"{key}:ok", 0), f.get(f"{key}:refused", 0)
+        total = f.get(key, ok + refused)
+        what = did if ":" not in did else did
+        if ok or refused:
+            what = f"{refused} refused with exit 1/2 and one line, nothing written; {ok} retimed. " + did
+        rows.append((label, f"{total} (budget {budget})", what, _status(outcomes, prefix)[1]))
+
+    fz("Sketch files: JSON/CSV/raw bytes, truncated, wrong types, NaN/inf, decreasing times, one sample, zero-length, 1e300, nested 100k deep",
+       "sketch-reader", "test_sketch_reader", "every one a valid sketch (≥2 samples, strictly increasing finite times) or one SketchError line naming the file")
+    fz("Same sketches through `retime` (CLI, in-process, fd 2 captured)", "retime-sketch", "test_retime_on_any_sketch", "")
+    fz("USD shots: tcps 0/negative/1e±300/nan, NaN and 1e9–1e300 time samples, NaN/inf values, Scope/Material/typeless targets, bad prim paths, groups with nothing animated, truncated text",
+       "retime-usda", "test_retime_on_any_usda", "")
+    fz("Truncated and bit-flipped `.usdc`", "retime-usdc", "test_truncated_or_corrupt_usdc", "")
+    n, lost = _status(outcomes, "test_named_usd_inputs")
+    rows.append(("Missing file, text file named .usda, a folder, wrong suffix", f"{n}", "exit 1, one line naming the file", lost))
+    n, lost = _status(outcomes, "test_huge_sketch")
+    rows.append(("A sketch file over 256 MB", f"{n}", "refused by size before reading", lost))
+    fz("Serial streams: random bytes with valid packets among them, cut at random points", "serial-bytes", "test_parsers_take_any_bytes",
+       "never an exception, every sample finite")
+    fz("Serial: garbage answers to the model/query request", "serial-answers", "test_garbage_answers", "never an exception")
+    n, lost = _status(outcomes, "test_a_device_that_answers_with_garbage")
+    rows.append(("`record` from a pty device that answers every query with random bytes (ISDV4, Wacom IV)", f"{n * 2}",
+                 "exit 1, one line naming the port; no sketch file", lost))
+    for kind, prefix, title in (("full", "test_full_disk", "Full disk (1 MB tmpfs filled to the last byte)"),
+                                ("ro", "test_read_only_filesystem", "Read-only filesystem (read-only bind mount)")):
+        cases = {k: v for k, v in records.items() if k.startswith(f"mount-{kind}-")}
+        n, lost = _status(outcomes, prefix)
+        lines = "; ".join(f"{v['case']}: `{v['line'].split(': error: ', 1)[-1]}`" for v in cases.values())
+        rows.append((title, f"{len(cases)} commands", (lines or "—").replace(str(Path(tempfile.gettempdir())), "…"), lost))
+    s = records.get("scale", {})
+    n, lost = _status(outcomes, "test_ten_thousand")
+    if s:
+        rows.append((f"Scale: {s['prims']:,} animated prims, a {s['sketch_samples']:,}-sample sketch", "1",
+                     f"retimed {s['attributes']:,} attributes / {s['samples']:,} samples in {s['seconds']} s (whole CLI process), "
+                     f"peak RSS {s['peak_rss_mb']} MB (bound {s['limit_mb']} MB)", lost))
+    v = records.get("viewer-stroke", {})
+    n, lost = _status(outcomes, "test_viewer_stroke")
+    if v:
+        rows.append((f"Viewer drawing a {v['samples']:,}-sample stroke", "1",
+                     f"decimated for display only: {v['rows']:,} vertex rows instead of {v['undecimated_rows']:,}, built in {v['build_ms']} ms; the matched sketch keeps every sample",
+                     lost))
+    for prefix, title in (("test_hostile", "Hostile files"),):
+        hits = {k: o for k, o in outcomes.items() if k.startswith(prefix)}
+        if hits:
+            bad = [k for k, o in hits.items() if o == "FAILED"]
+            rows.append((f"{title}: {', '.join(sorted(h.split('[')[0][len(prefix) + 1:].replace('_', ' ') for h in set(x.split('[')[0] for x in hits)))}",
+                         f"{len(hits)}", "see tests/reliability/test_hostile.py: nothing executed, nothing written outside the named outputs, bad records refused in one line",
+                         "nothing" if not bad else f"FAILED ({', '.join(bad)})"))
+    return rows
+
+
+def render(rows, args, seconds: float, tail: str) -> str:
+    now = dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    out = [
+        "# Reliability report",
+        "",
+        "Generated by `python scripts/reliability.py"
+        + (" --quick" if args.quick else f" --kills {args.kills} --races {args.races} --fuzz {args.fuzz}") + "` "
+        f"on {now} ({platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+        f"{'root' if os.geteuid() == 0 else 'not root'}); the suites took {seconds / 60:.1f} min. Re-run it to refresh this file.",
+        "",
+        "Every fault and bad input below is tried by `tests/reliability/` (CI runs the same tests with a smaller budget: "
+        "200 kills, 50 races, 60 cases per fuzz suite, fixed seeds). *Lost* is what the user lost: it must be nothing.",
+        "",
+        "| Fault or bad input | Cases | What the tool did | Lost |",
+        "|---|---|---|---|",
+    ]
+    for r in rows:
+        out.append("| " + " | ".join(c.replace("|", "\\|").replace("\n", " ") for c in r) + " |")
+    out += ["", f"pytest: {tail.splitlines()[-1] if tail else '?'}", ""]
+    return "\n".join(out)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--kills", type=int, default=1000)
+    ap.add_argument("--races", type=int, default=200)
+    ap.add_argument("--fuzz", type=int, default=1000)
+    ap.add_argument("--quick", action="store_true", help="the CI budget")
+    ap.add_argument("--out", default=str(REPO / "docs" / "RELIABILITY.md"))
+    args = ap.parse_args()
+    if args.quick:
+        args.kills, args.races, args.fuzz = 200, 50, 60
+    with tempfile.TemporaryDirectory(prefix="usdretime-reliability-") as tmp:
+        records, outcomes, seconds, tail = run_suites(args.kills, args.races, args.fuzz, Path(tmp))
+    text = render(table(records, outcomes), args, seconds, tail)
+    Path(args.out).write_text(text)
+    print(text)
+    failed = [k for k, v in outcomes.items() if v == "FAILED"]
+    return 1 if failed or not outcomes else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
