@@ -128,7 +128,7 @@ def table(records: dict, outcomes: dict[str, str]) -> list[tuple[str, str, str, 
         cases = {k: v for k, v in records.items() if k.startswith(f"mount-{kind}-")}
         n, lost = _status(outcomes, prefix)
         lines = "; ".join(f"{v['case']}: `{v['line'].split(': error: ', 1)[-1]}`" for v in cases.values())
-        rows.append((title, f"{len(cases)} commands", (lines or "—").replace(str(Path(tempfile.gettempdir())), "…"), lost))
+        rows.append((title, f"{len(cases)} commands", lines or "—", lost))
     s = records.get("scale", {})
     n, lost = _status(outcomes, "test_ten_thousand")
     if s:
@@ -141,14 +141,23 @@ def table(records: dict, outcomes: dict[str, str]) -> list[tuple[str, str, str, 
         rows.append((f"Viewer drawing a {v['samples']:,}-sample stroke", "1",
                      f"decimated for display only: {v['rows']:,} vertex rows instead of {v['undecimated_rows']:,}, built in {v['build_ms']} ms; the matched sketch keeps every sample",
                      lost))
-    for prefix, title in (("test_hostile", "Hostile files"),):
-        hits = {k: o for k, o in outcomes.items() if k.startswith(prefix)}
-        if hits:
-            bad = [k for k, o in hits.items() if o == "FAILED"]
-            rows.append((f"{title}: {', '.join(sorted(h.split('[')[0][len(prefix) + 1:].replace('_', ' ') for h in set(x.split('[')[0] for x in hits)))}",
-                         f"{len(hits)}", "see tests/reliability/test_hostile.py: nothing executed, nothing written outside the named outputs, bad records refused in one line",
-                         "nothing" if not bad else f"FAILED ({', '.join(bad)})"))
-    return rows
+    for prefix, title, did in (
+        ("test_remove_delete_never_deletes", "Hostile root record pointing `remove --delete` at another file", "refused in one line; the file is not deleted"),
+        ("test_a_damaged_root_record", "Damaged root records (muted as text, next negative or text, number true, file not a USD path, duplicates, passes as text, range as text) × list/mute/retime --onto",
+         "exit 1, one line 'its usdretime record is damaged (…)'; nothing written"),
+        ("test_a_pass_record_with_escapes", "Pass record with terminal escapes and wrong types", "listed (text and JSON) with control characters removed and bad fields shown as '?'"),
+        ("test_sketch_and_shot_contents_are_never_executed", "Sketch whose view/info hold code and foreign output paths", "nothing executed; only the named outputs written"),
+        ("test_a_shot_that_pretends_to_be_a_root", "A root whose record points passes into another folder", "the new pass goes beside the root named on the command line"),
+    ):
+        n, lost = _status(outcomes, prefix)
+        rows.append((title, f"{n}", did, lost))
+    return [tuple(_short(c) for c in r) for r in rows]
+
+
+def _short(text: str) -> str:
+    import re
+
+    return re.sub(r"/tmp/pytest-of-[^/]+/pytest-\d+/[^/ ]+/", "…/", text)
 
 
 def render(rows, args, seconds: float, tail: str) -> str:

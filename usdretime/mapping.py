@@ -110,7 +110,8 @@ def pen_speed(t: np.ndarray, xy: np.ndarray, window: float = SPEED_WINDOW) -> np
     """
     n = len(t)
     dt = float(np.median(np.diff(t))) if n > 1 else 0.0
-    reach = max(1, int(np.ceil(window / dt))) if dt > 0 else 1
+    # at most n: a median spacing of 1e-46 s (found by fuzzing) must not overflow the window's reach
+    reach = max(1, int(min(float(n), np.ceil(window / dt)))) if dt > 0 else 1
     far_fwd = np.zeros(n)
     far_bwd = np.zeros(n)
     cols = [np.ascontiguousarray(c) for c in np.asarray(xy).T]  # 2 or 3 coordinates

@@ -184,6 +184,7 @@ def test_sketch_reader_returns_a_valid_sketch_or_one_clear_error(tmp_path_factor
 @example(f=(".json", json.dumps({"samples": [[0, 0, 0]]}).encode()))  # one sample
 @example(f=(".json", json.dumps({"samples": [[0, 0, 0], [1e-300, 1, 1]]}).encode()))
 @example(f=(".json", json.dumps({"samples": [[0, 0, 0], [1e12, 1, 1], [2e12, 2, 0]]}).encode()))
+@example(f=(".json", b"[[0.0, 0.0, 0.0], [5.768488257934583e-46, 0.0, 0.0], [5.768488264410879e-46, 0.0, 0.0], [0.0625, 0.0, 1.0]]"))  # found at 500
 def test_retime_on_any_sketch_works_or_says_one_line(ball, capfd, tmp_path_factory, f) -> None:
     info, _ = ball
     d = tmp_path_factory.mktemp("rs", numbered=True)
