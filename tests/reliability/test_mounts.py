@@ -104,8 +104,6 @@ def test_full_disk_is_one_line_and_changes_nothing(full_disk, case, record) -> N
     d, root, sketch, info = full_disk
     before = files_state(d)
     r = run_cli(*_cases(d, root, sketch, info)[case])
-    if case == "passes remove --delete":
-        pytest.skip("removing frees space on a full disk: not a failure case")
     assert_one_line_error(r, 1)
     line = r.err.strip()
     assert "full" in line or "no space" in line.lower(), line
