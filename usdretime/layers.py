@@ -191,6 +191,27 @@ def from_vt(value: Any) -> Any:
     return value
 
 
+def layer_record(layer: Any) -> dict[str, Any] | None:
+    """The usdretime record a layer carries in its ``customLayerData``, as plain Python (None if none)."""
+    data = layer.customLayerData.get(RECORD_KEY)
+    return from_vt(data) if data is not None else None
+
+
+def file_record(path: str | os.PathLike[str], *, fresh: bool = False) -> dict[str, Any] | None:
+    """The usdretime record of the layer file at ``path`` (None when it cannot be read or has none).
+
+    ``fresh`` reads the file as it is on disk now, bypassing any copy already open in this process:
+    recovery after a killed writer must judge the bytes, not a cached layer.
+    """
+    from pxr import Sdf, Tf
+
+    try:
+        layer = Sdf.Layer.OpenAsAnonymous(str(path)) if fresh else Sdf.Layer.FindOrOpen(str(path))
+    except Tf.ErrorException:
+        return None
+    return layer_record(layer) if layer is not None else None
+
+
 def new_pass_layer(meta: Mapping[str, Any], record: Mapping[str, Any]) -> Any:
     """An anonymous layer with the shot's metadata and the pass's record in ``customLayerData``."""
     from pxr import Sdf

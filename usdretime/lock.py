@@ -119,10 +119,9 @@ def _named_by_root(root: Path) -> set[str] | None:
     if layer is None:
         return set()
     names = set(layer.subLayerPaths)
-    from usdretime.layers import RECORD_KEY, from_vt
+    from usdretime.layers import layer_record
 
-    rec = layer.customLayerData.get(RECORD_KEY)
-    rec = from_vt(rec) if rec is not None else None
+    rec = layer_record(layer)
     if isinstance(rec, dict) and isinstance(rec.get("passes"), list):
         for p in rec["passes"]:
             if isinstance(p, dict) and isinstance(p.get("file"), str):
@@ -132,18 +131,9 @@ def _named_by_root(root: Path) -> set[str] | None:
 
 def _pass_number(path: Path) -> int | None:
     """The stack number a pass file records (None when it is not a usdretime pass)."""
-    from pxr import Sdf, Tf
+    from usdretime.layers import file_record
 
-    try:
-        layer = Sdf.Layer.OpenAsAnonymous(str(path))
-    except Tf.ErrorException:
-        return None
-    if layer is None:
-        return None
-    from usdretime.layers import RECORD_KEY, from_vt
-
-    rec = layer.customLayerData.get(RECORD_KEY)
-    rec = from_vt(rec) if rec is not None else None
+    rec = file_record(path, fresh=True)
     try:
         return int(rec["stack"]["number"])
     except (TypeError, KeyError, ValueError):

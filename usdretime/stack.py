@@ -139,24 +139,11 @@ class PassInfo:
 # ---------------------------------------------------------------------------------------- reading
 
 
-def _record(layer: Any) -> dict[str, Any] | None:
-    from usdretime.layers import RECORD_KEY, from_vt
-
-    data = layer.customLayerData.get(RECORD_KEY)
-    return from_vt(data) if data is not None else None
-
-
 def pass_record(path: Path) -> dict[str, Any] | None:
     """The record a pass file carries (what made it), or None when it is not a usdretime pass."""
-    from pxr import Sdf, Tf
+    from usdretime.layers import file_record
 
-    try:
-        layer = Sdf.Layer.FindOrOpen(str(path))
-    except Tf.ErrorException:
-        return None
-    if layer is None:
-        return None
-    rec = _record(layer)
+    rec = file_record(path)
     return rec if rec and "warp" in rec else None
 
 
@@ -239,7 +226,9 @@ def _clean(text: Any, limit: int = 300) -> str:
 def _from_layer(root: Path, layer: Any) -> Stack:
     subs = list(layer.subLayerPaths)
     offsets = list(layer.subLayerOffsets)
-    rec = _record(layer)
+    from usdretime.layers import layer_record
+
+    rec = layer_record(layer)
     if rec and rec.get("kind") == KIND:
         passes, nxt, rng = _checked_record(root, rec)
         files = {p.file for p in passes}
