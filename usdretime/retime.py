@@ -316,7 +316,7 @@ def retime(
         "target": path.prim,
         **({"point": int(point)} if point is not None else {}),
         "group": list(attrs.roots),
-        "view": v.spec() if not isinstance(v.spec(), dict) else {"matrix": v.spec()["matrix"]},
+        "view": v.spec(),
         "method": timing.method,
         "match_reason": timing.reason,
         "threshold": float(threshold),
