@@ -84,6 +84,7 @@ class PointerSource(QueueSource):
         self._glfw = glfw  # the callbacks run at >= 500 Hz: no import statement in them
         self._prev["pos"] = glfw.set_cursor_pos_callback(win, self._on_pos)
         self._prev["button"] = glfw.set_mouse_button_callback(win, self._on_button)
+        self._prev["size"] = glfw.set_window_size_callback(win, self._on_size)
         w, h = glfw.get_window_size(win)
         self.extent = (float(w), float(h))
         self.info = {"window": [w, h]}
@@ -106,6 +107,7 @@ class PointerSource(QueueSource):
         else:
             glfw.set_cursor_pos_callback(self.window, self._prev.get("pos"))
             glfw.set_mouse_button_callback(self.window, self._prev.get("button"))
+            glfw.set_window_size_callback(self.window, self._prev.get("size"))
         self.status = "stopped"
 
     def pump(self, seconds: float) -> None:
@@ -123,11 +125,18 @@ class PointerSource(QueueSource):
                 return
 
     def _sample(self, t: float, x: float, y: float) -> None:
-        w, h = self._glfw.get_window_size(self.window)
-        self.extent = (float(w), float(h))
+        # the size comes from the resize callback: asking the server here (a round trip per sample)
+        # would hold up the next event's dispatch whenever another thread is using the display
+        h = self.extent[1]
         self._queue.put(
-            PenSample(t, float(x), float(h) - float(y), 1.0 if self._down else 0.0, self._down, True, self._buttons, 0.0, 0.0, "mouse")
+            PenSample(t, float(x), h - float(y), 1.0 if self._down else 0.0, self._down, True, self._buttons, 0.0, 0.0, "mouse")
         )
+
+    def _on_size(self, win: Any, w: int, h: int) -> None:
+        self.extent = (float(w), float(h))
+        prev = self._prev.get("size")
+        if prev is not None:
+            prev(win, w, h)
 
     def _on_pos(self, win: Any, x: float, y: float) -> None:
         t = time.monotonic()

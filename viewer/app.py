@@ -23,6 +23,8 @@ import numpy as np
 STROKE_FRAME = 1 / 60  # frame period while a stroke is drawn; between frames the loop only polls
 POLL_SLEEP = 0.0008  # seconds slept between polls during a stroke (≈ 1 kHz; the single-thread loop)
 SWITCH_INTERVAL = 0.0002  # seconds: how long the drawing thread may keep the GIL from the polling one
+ARMED_WAIT = 0.001  # seconds: the main thread's longest wait for events while a pen-down may come (1 kHz)
+IDLE_WAIT = 0.05  # seconds: the same when capture is not armed
 
 
 def render_thread_wanted(glfw: Any) -> bool:
@@ -61,12 +63,15 @@ class EventLog:
 
     def __init__(self, path: str | None) -> None:
         self.f = open(path, "w") if path else None
+        self._lock = threading.Lock()  # both the drawing and the polling thread log
 
     def __call__(self, event: dict) -> None:
         if self.f is not None:
             event.setdefault("t", time.monotonic())
-            self.f.write(json.dumps(event) + "\n")
-            self.f.flush()
+            line = json.dumps(event) + "\n"
+            with self._lock:
+                self.f.write(line)
+                self.f.flush()
 
     def close(self) -> None:
         if self.f is not None:
@@ -86,6 +91,7 @@ class App:
         from usdretime.viewer.camera import named_camera, prim_camera
         from usdretime.viewer.frame import Picture
         from usdretime.viewer.input import open_input
+        from usdretime.viewer.pacing import StrokeFrames
 
         glfw = self.glfw = load_glfw()
         self.imgui = imgui
@@ -136,6 +142,8 @@ class App:
         self._events: collections.deque = collections.deque()  # (handler, args, kwargs) queued by the main thread
         self._wake = threading.Event()
         self._gl_released = False
+        self._ui_event = False  # a handler other than the pointer's ran since the last frame
+        self.strokes = StrokeFrames()
         self.frame_target()
         if args.arm:
             self.ctrl.do("arm")
@@ -196,9 +204,15 @@ class App:
                 self._events.append((fn, a, {}))
                 self._wake.set()
             else:
-                fn(*a)
+                self._run(fn, a, {})
 
         return queue
+
+    def _run(self, fn: Any, a: tuple, kw: dict) -> None:
+        """Run one handler; any but the pointer's may change what the panels show (the next frame is whole)."""
+        if fn != self._on_cursor and fn != self._on_button:
+            self._ui_event = True
+        fn(*a, **kw)
 
     def _button_deferred(self, win: Any, button: int, action: int, mods: int) -> None:
         # whether the source took this press as a pen-down is read now, not when it is replayed
@@ -207,14 +221,21 @@ class App:
             self._events.append((self._on_button, (win, button, action, mods), {"took": took}))
             self._wake.set()
         else:
-            self._on_button(win, button, action, mods, took=took)
+            self._run(self._on_button, (win, button, action, mods), {"took": took})
 
     def _replay(self) -> None:
-        """Run the handlers the main thread queued, in order (the drawing thread, at a frame's start)."""
-        ev = self._events
+        """Run the handlers the main thread queued, in order (the drawing thread, at a frame's start).
+
+        Of a run of cursor moves only the last is run: imgui and the pointer want the latest
+        position, and a drag moves by the difference from the last one run, so the sum is kept.
+        """
+        ev, items = self._events, []
         while ev:
-            fn, a, kw = ev.popleft()
-            fn(*a, **kw)
+            items.append(ev.popleft())
+        for i, (fn, a, kw) in enumerate(items):
+            if fn == self._on_cursor and i + 1 < len(items) and items[i + 1][0] == self._on_cursor:
+                continue
+            self._run(fn, a, kw)
 
     def _pen_gate(self, mods: int) -> bool:
         """Whether a left press is a pen-down: capture is armed and the press is not on a panel (or an Alt-orbit)."""
@@ -349,6 +370,26 @@ class App:
                   "new_key_times": rep.result.timing.new_key_times.tolist() if rep.result.ok else None})
         self._pending_preview = t_up
 
+    def _signature(self) -> tuple:
+        """Everything a whole frame is drawn from, apart from the stroke in progress and the panels' hover state."""
+        s, v = self.session, self.state
+        return (v.revision, id(v.camera), v.chart, v.help, v.asking_quit, self.size, s.playback.time, s.playback.ghost,
+                s.playback.playing, id(s.shot.stage), s.message, s.capture.armed)
+
+    def _draw_tail(self) -> None:
+        """Draw the stroke's samples since the last frame over the back buffer, which still holds that frame."""
+        from usdretime.viewer import picture as pic
+
+        k = self.strokes.tail_start()
+        px, pr = self.session.capture.points(k)
+        if k + len(px) > self.strokes.drawn and len(px) >= 2:
+            self.picture.live.update(pic.stroke_rows(px, pr))
+            self._live_rev = -1  # the live buffer holds a tail now: a whole frame uploads the stroke again
+            self.ctx.screen.use()
+            self.picture.live.draw(self.size)
+            _ = self.ctx.error
+        self.strokes.drew_tail(k + len(px))
+
     def _draw(self) -> None:
         from usdretime.viewer import picture as pic
         from usdretime.viewer.frame import group_meshes, static_overlays
@@ -385,6 +426,22 @@ class App:
                 self._live_rev = s.capture.revision
             self.picture.live.draw(self.size)
         _ = ctx.error  # clear what moderngl left (its reads and blits) before PyOpenGL's checked calls
+
+    def frame(self, screenshot: bool = False) -> bool:
+        """Draw one frame into the back buffer: only the stroke's new samples when it may (True), else whole."""
+        s = self.session
+        sig, in_stroke = self._signature(), s.capture.in_stroke
+        tail = not screenshot and self.strokes.can_add(sig, in_stroke, self._ui_event)
+        if tail:
+            self._draw_tail()
+        else:
+            self._draw()
+            self._gui()
+            self.strokes.drew_full(sig, len(s.capture.recorder.current) if in_stroke else 0, in_stroke)
+            if screenshot:
+                self.screenshot(self.args.screenshot)
+        self._ui_event = False
+        return tail
 
     def _gui(self) -> None:
         from usdretime.viewer import ui
@@ -424,10 +481,17 @@ class App:
         glfw.make_context_current(None)
         t = threading.Thread(target=draw_thread, name="usdretime-draw", daemon=True)
         t.start()
+        # no real-time priority here (unlike `usdretime record`): while the socket holds a reply the
+        # drawing thread awaits, GLFW's wait finds it readable and spins, and a real-time spinner
+        # starved the X server (stamps 84–118 ms late at p99 in a trial)
+        pointer = self.args.device == "mouse"
         try:
             while t.is_alive():
-                # returns as soon as an event arrives: the pointer source stamps it then
-                glfw.wait_events_timeout(0.05)
+                # returns as soon as an event arrives on the socket, and the pointer source stamps it
+                # then; but an event another thread's X round trip read into Xlib's queue wakes
+                # nothing, so while a pen-down may come the wait is cut into 1 ms slices
+                armed = pointer and (self.session.capture.armed or self.pen.in_stroke)
+                glfw.wait_events_timeout(ARMED_WAIT if armed else IDLE_WAIT)
         finally:
             self.state.quit = True
             self._wake.set()
@@ -456,12 +520,16 @@ class App:
             self._wake.clear()
 
     def _loop(self) -> int:
+        from usdretime.viewer.pacing import back_buffer_kept
+
         glfw, s = self.glfw, self.session
         frames = 0
         last = time.perf_counter()
         frame_log: list[float] = []
         self._pending_preview = None
         status = 0
+        self.strokes.kept = back_buffer_kept(self.ctx, lambda: glfw.swap_buffers(self.win))
+        self.log({"event": "back_buffer", "kept": self.strokes.kept})
         while not self.state.quit:
             t_frame = time.perf_counter()
             if self.threaded:
@@ -490,15 +558,17 @@ class App:
             s.playback.advance(now - last)
             last = now
             t0 = time.perf_counter()
-            self._draw()
-            self._gui()
             last_frame = bool(self.args.frames and frames + 1 >= self.args.frames)
-            if self.args.screenshot and (last_frame or self.state.quit):
-                self.screenshot(self.args.screenshot)
+            in_stroke = s.capture.in_stroke
+            self.frame(screenshot=bool(self.args.screenshot and (last_frame or self.state.quit)))
             glfw.swap_buffers(self.win)
+            if self.threaded:
+                # the swap's and the frame's X round trips may have read window events off the
+                # socket into Xlib's queue, where the main thread's wait does not see them: wake it
+                glfw.post_empty_event()
             dt = time.perf_counter() - t0
             frames += 1
-            if s.capture.in_stroke:
+            if in_stroke:
                 frame_log.append(dt)
             if self._pending_preview is not None:
                 self.log({"event": "preview", "latency": time.monotonic() - self._pending_preview, "ok": s.timing is not None})
@@ -514,7 +584,7 @@ class App:
             if self.args.frames and frames >= self.args.frames:
                 break
         if frame_log:
-            self.log({"event": "stroke_frames", "seconds": frame_log})
+            self.log({"event": "stroke_frames", "seconds": frame_log, **self.strokes.stroke_ended()})
         return status
 
     def screenshot(self, path: str) -> None:

@@ -217,9 +217,9 @@ class Capture:
         cur = self.recorder.current
         return cur if cur else self.last
 
-    def points(self) -> tuple[np.ndarray, np.ndarray]:
-        """(n, 2) pixel positions and (n,) pressures of the stroke on screen."""
-        s = self.stroke()
+    def points(self, start: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """(n, 2) pixel positions and (n,) pressures of the stroke on screen, from sample ``start`` on."""
+        s = self.stroke()[start:]
         if not s:
             return np.zeros((0, 2)), np.zeros(0)
         return np.array([(q.x, q.y) for q in s], dtype=np.float64), np.array([q.pressure for q in s], dtype=np.float64)
