@@ -1,9 +1,11 @@
 """Drive the real X pointer along a stroke with XTest, logging each event's send time (run as a script).
 
-usage: python xtest_driver.py X0 Y0 N INTERVAL LOG — press at (X0, Y0), move N times one pixel right
-(and a sine up and down), release; each line of LOG is "kind t x y t_sync" with t on time.monotonic()
-when the event was flushed to the server and t_sync when a round trip after it returned (the server
-had handled the event by then: t_sync - t says how late the X server itself was).
+usage: python xtest_driver.py X0 Y0 N INTERVAL LOG [SNAP] — press at (X0, Y0), move N times one pixel
+right (and a sine up and down), release; each line of LOG is "kind t x y t_sync" with t on
+time.monotonic() when the event was flushed to the server and t_sync when a round trip after it
+returned (the server had handled the event by then: t_sync - t says how late the X server itself was).
+With SNAP, the screen is saved as SNAP.before.npy before the press and SNAP.held.npy while the button
+is still held after the last move ((h, w, 3) uint8 RGB, what the X server shows).
 """
 
 from __future__ import annotations
@@ -12,12 +14,23 @@ import math
 import sys
 import time
 
+import numpy as np
 from Xlib import X, display
 from Xlib.ext import xtest
 
 
+def snapshot(d: display.Display, path: str) -> None:
+    """The whole screen as (h, w, 3) RGB, from the server's own picture (GetImage on the root window)."""
+    root = d.screen().root
+    g = root.get_geometry()
+    img = root.get_image(0, 0, g.width, g.height, X.ZPixmap, 0xFFFFFFFF)
+    px = np.frombuffer(img.data, dtype=np.uint8).reshape(g.height, g.width, 4)  # BGRX on a depth-24 screen
+    np.save(path, px[:, :, 2::-1].copy())
+
+
 def main() -> None:
     x0, y0, n, interval, log = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4]), sys.argv[5]
+    snap = sys.argv[6] if len(sys.argv) > 6 else None
     try:
         import os
 
@@ -41,6 +54,9 @@ def main() -> None:
     d.sync()
     time.sleep(0.2)
     send("motion", x0, y0)
+    if snap:
+        time.sleep(0.1)  # a few frames with the pointer here
+        snapshot(d, snap + ".before.npy")
     time.sleep(interval)
     send("press", x0, y0, 1)
     next_t = time.monotonic() + interval
@@ -50,6 +66,9 @@ def main() -> None:
         send("motion", x0 + k, y0 - int(round(40 * math.sin(k / 25.0))))
         next_t += interval
     time.sleep(interval)
+    if snap:
+        time.sleep(0.1)  # the frames that draw the last moves
+        snapshot(d, snap + ".held.npy")
     send("release", x0 + n, y0 - int(round(40 * math.sin(n / 25.0))), 1)
     d.sync()
     with open(log, "w") as f:

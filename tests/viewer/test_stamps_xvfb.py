@@ -5,7 +5,9 @@ devices tests (python-xlib; each event's send time logged after its flush, plus 
 moves 300 times 4 ms apart and releases over the viewport. The take the viewer logs holds every
 sample of the stroke with its stamp: none may be lost, positions are the window's (floats, y up),
 and the stamps' error against the logged sends has a median ≤ 1 ms and a 99th percentile ≤ 4 ms
-while the frames of the stroke are being drawn.
+while the frames of the stroke are being drawn. The screen, grabbed from the X server before the
+press and while the button is still held, shows the stroke along the sent positions and the rest of
+the picture unchanged — what the frames that draw only the stroke's new segments must keep.
 """
 
 from __future__ import annotations
@@ -52,8 +54,9 @@ def _wait_for(log: Path, event: str, proc: subprocess.Popen, timeout: float) -> 
     raise AssertionError(f"no {event!r} event from the viewer within {timeout} s")
 
 
-def _stamps(shot: str, display: str, tmp_path: Path, env_extra: dict | None = None) -> tuple[np.ndarray, list, np.ndarray]:
-    """(|stamp − send| per held event, the take's stroke, the stroke's frame times) for one driven take."""
+def _stamps(shot: str, display: str, tmp_path: Path, env_extra: dict | None = None) -> tuple[np.ndarray, list, dict, dict]:
+    """(stamp − send per held event, the take's stroke, the viewer's log by event, the driven run) for one take."""
+    tmp_path.mkdir(parents=True, exist_ok=True)
     info, _ = shots.build(shot, tmp_path / shot)
     log, out = tmp_path / "viewer.jsonl", tmp_path / "take.pass.usda"
     env = dict(os.environ, DISPLAY=display, **(env_extra or {}))
@@ -69,7 +72,8 @@ def _stamps(shot: str, display: str, tmp_path: Path, env_extra: dict | None = No
         time.sleep(0.5)  # a few frames drawn: the stroke starts on a running loop
         sent_log = tmp_path / "sent.txt"
         x0, y0 = wx + 300, wy + 380  # over the viewport, clear of the panel on the right
-        driver = subprocess.run([sys.executable, str(DRIVER), str(x0), str(y0), str(N), str(INTERVAL), str(sent_log)],
+        snap = tmp_path / "screen"
+        driver = subprocess.run([sys.executable, str(DRIVER), str(x0), str(y0), str(N), str(INTERVAL), str(sent_log), str(snap)],
                                 env=env, timeout=90)
         assert driver.returncode == 0
         take = _wait_for(log, "take", proc, 60)
@@ -78,7 +82,7 @@ def _stamps(shot: str, display: str, tmp_path: Path, env_extra: dict | None = No
         if proc.poll() is None:
             proc.kill()
             proc.wait(5)
-    frames = next((e["seconds"] for e in _events(log) if e["event"] == "stroke_frames"), [])
+    events = {e["event"]: e for e in _events(log)}
     sent = [line.split() for line in sent_log.read_text().splitlines() if line]
     # the stroke: the press and every motion while the button is held, in window pixels, y up
     held = [(float(t), float(int(x) - wx), float(SIZE[1] - (int(y) - wy))) for kind, t, x, y, _ in sent if kind in ("press", "motion")][1:]
@@ -91,26 +95,72 @@ def _stamps(shot: str, display: str, tmp_path: Path, env_extra: dict | None = No
     assert not missing, f"{len(missing)} of {len(held)} samples lost: {missing[:5]}"
     assert len(stroke) == len(held), (len(stroke), len(held))
     err = np.array([by_pos[(x, y)] - t for t, x, y in held])
-    return err, stroke, np.array(frames)
+    lag = np.array([float(r[4]) - float(r[1]) for r in sent if r[0] in ("press", "motion")][1:])
+    run = {"held": held, "window": (wx, wy), "lag": lag,
+           "before": np.load(f"{snap}.before.npy"), "during": np.load(f"{snap}.held.npy")}
+    return err, stroke, events, run
 
 
-def _report(shot: str, err: np.ndarray, frames: np.ndarray) -> str:
+def _report(shot: str, err: np.ndarray, events: dict, lag: np.ndarray) -> str:
     a = np.abs(err) * 1e3
+    sf = events.get("stroke_frames", {})
+    frames = np.array(sf.get("seconds", []))
     f = frames * 1e3 if len(frames) else np.zeros(1)
     return (f"viewer stamps on {shot}: {len(a)} samples, |error| median {np.median(a):.3f} ms, p90 {np.percentile(a, 90):.3f}, "
-            f"p99 {np.percentile(a, 99):.3f}, max {a.max():.3f}; stroke frames {len(frames)}, "
+            f"p99 {np.percentile(a, 99):.3f}, max {a.max():.3f}; X server's own lag p99 {np.percentile(lag, 99) * 1e3:.3f} ms; "
+            f"stroke frames {len(frames)} ({sf.get('incremental', 0)} drew only new segments), "
             f"median {np.median(f):.2f} ms, p95 {np.percentile(f, 95):.2f} ms; load {os.getloadavg()[0]:.1f}")
+
+
+SERVER_BUSY = 0.001  # s: the X server's own p99 lag (send to round trip) above which the machine, not the viewer, was measured
 
 
 @pytest.mark.parametrize("shot", ["ball", "character"])
 def test_viewer_stamps_follow_the_sends_while_the_stroke_is_drawn(shot: str, display: str, tmp_path: Path) -> None:
-    err, stroke, frames = _stamps(shot, display, tmp_path)
-    print(_report(shot, err, frames))
-    assert all(isinstance(x, float) and isinstance(y, float) for _, x, y in stroke)
-    assert len(frames) >= 0.5 * N * INTERVAL * 60  # frames were drawn during the stroke (~60 Hz)
-    a = np.abs(err)
-    ok = np.median(a) <= 0.001 and np.percentile(a, 99) <= 0.004
-    if not ok:
-        # the spec's bounds, unchanged; the tail is not met yet while llvmpipe draws (see
-        # notes/viewer-stamps.md), so a miss is reported as an expected failure, not a pass
-        pytest.xfail("issue 5 item 2 not met in the viewer yet: " + _report(shot, err, frames))
+    # The bounds are the spec's, on stamp minus send. A run in which the X server itself answered
+    # late (its own lag is logged per event) measured the machine's load, not the viewer; such a
+    # run is driven once more, and the second run is judged whatever its lag.
+    for attempt in range(2):
+        err, stroke, events, run = _stamps(shot, display, tmp_path / f"run{attempt}")
+        report = _report(shot, err, events, run["lag"])
+        print(report)
+        assert all(isinstance(x, float) and isinstance(y, float) for _, x, y in stroke)
+        frames = events["stroke_frames"]["seconds"]
+        assert len(frames) >= 0.5 * N * INTERVAL * 60  # frames were drawn during the stroke (~60 Hz)
+        a = np.abs(err)
+        ok = np.median(a) <= 0.001 and np.percentile(a, 99) <= 0.004
+        if ok or np.percentile(run["lag"], 99) <= SERVER_BUSY:
+            break
+    assert ok, report
+
+
+STROKE_RGB = np.array([244, 103, 152])  # picture.STROKE at its alpha over the background
+
+
+def _stroke_mask(held: list, window: tuple[int, int], shape: tuple[int, int], radius: int) -> np.ndarray:
+    """Screen pixels within ``radius`` of a sent position (window pixels, y up)."""
+    m = np.zeros(shape, dtype=bool)
+    for _, x, y in held:
+        sx, sy = int(window[0] + x), int(window[1] + SIZE[1] - y)
+        m[max(0, sy - radius) : sy + radius + 1, max(0, sx - radius) : sx + radius + 1] = True
+    return m
+
+
+def test_viewer_shows_the_stroke_over_the_unchanged_picture_while_the_pen_is_down(display: str, tmp_path: Path) -> None:
+    _, _, events, run = _stamps("ball", display, tmp_path)
+    before, during, (wx, wy) = run["before"].astype(int), run["during"].astype(int), run["window"]
+    if "llvmpipe" in events["ready"]["renderer"]:
+        # Mesa's software rasterizer keeps the back buffer: the stroke's frames draw only what is new
+        assert events["back_buffer"]["kept"] is True
+        sf = events["stroke_frames"]
+        assert sf["incremental"] >= 0.8 * len(sf["seconds"]), sf
+    near = lambda img, x, y: np.abs(img[y - 1 : y + 2, x - 1 : x + 2] - STROKE_RGB).max(axis=2).min()  # noqa: E731
+    on = [near(during, int(wx + x), int(wy + SIZE[1] - y)) for _, x, y in run["held"]]
+    was = [near(before, int(wx + x), int(wy + SIZE[1] - y)) for _, x, y in run["held"]]
+    assert np.mean(np.array(on) <= 16) >= 0.98, np.percentile(on, [50, 90, 99])  # the stroke is on screen everywhere it went
+    assert np.mean(np.array(was) <= 16) <= 0.05  # and was not before the press
+    window = np.zeros(before.shape[:2], dtype=bool)
+    window[wy : wy + SIZE[1], wx : wx + SIZE[0]] = True
+    away = window & ~_stroke_mask(run["held"], (wx, wy), before.shape[:2], 12)
+    same = np.all(before[away] == during[away], axis=1)
+    assert same.mean() >= 0.999, f"{(~same).sum()} pixels away from the stroke changed while it was drawn"
