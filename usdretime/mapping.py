@@ -66,6 +66,15 @@ def jitter(xy: np.ndarray) -> float:
     return float(np.median(d2) / np.sqrt(6.0))
 
 
+def axis_jitter(xy: np.ndarray) -> np.ndarray:
+    """Sensor jitter per coordinate (a standard deviation): the median absolute second difference,
+    over the normal distribution's 0.6745 (median of |N(0, 1)|) and the √6 by which differencing grows white noise."""
+    if len(xy) < 4:
+        return np.zeros(np.asarray(xy).shape[1])
+    d2 = xy[2:] - 2 * xy[1:-1] + xy[:-2]
+    return np.median(np.abs(d2), axis=0) / (0.6745 * np.sqrt(6.0))
+
+
 def is_quiet(xy: np.ndarray) -> bool:
     """Whether a stroke's jitter is too small to be worth smoothing away (see QUIET_JITTER)."""
     if len(xy) < 4:
@@ -280,6 +289,7 @@ class Corners:
     seconds: np.ndarray  # (m,)
     points: np.ndarray  # (m, 2); NaN for start and end
     skip: int  # samples either side of each feature that smoothing may have moved
+    sigma: np.ndarray | None = None  # (m,) standard error of each fitted time from the jitter; inf where none was fitted
 
 
 def feature_times(t: np.ndarray, raw_xy: np.ndarray, features: "list", skip: int = 1) -> Corners:
@@ -289,9 +299,13 @@ def feature_times(t: np.ndarray, raw_xy: np.ndarray, features: "list", skip: int
     jitter averages out) and the extremum is where the two lines meet: exact for the corner that
     linear interpolation leaves at a key, and the apex of a symmetric round turn. ``skip`` samples
     on either side of the feature's index are left out, as the extremum lies somewhere among them.
+    Each fitted time also gets its standard error: the sketch's jitter carried through both line fits
+    to where they meet — large where the turn is shallow (the lines meet at a glancing angle).
     """
     secs = np.array([t[f.index] for f in features], dtype=np.float64)
     pts = np.full((len(features), raw_xy.shape[1]), np.nan)  # 2D, or 3D in the 3d view
+    sigma = np.full(len(features), np.inf)
+    noise = axis_jitter(raw_xy)
     n = len(t)
     dt = float(np.median(np.diff(t))) if n > 1 else 0.0
     width = max(3, int(round(EXTREMUM_FIT / dt))) if dt > 0 else 3
@@ -315,7 +329,10 @@ def feature_times(t: np.ndarray, raw_xy: np.ndarray, features: "list", skip: int
         te = float(np.clip((b2 - b1) / (m1 - m2), t[max(i - skip - 1, 0)], t[min(i + skip + 1, n - 1)]))
         secs[k] = te
         pts[k] = 0.5 * ((fl[0] * te + fl[1]) + (fr[0] * te + fr[1]))
-    return Corners(secs, pts, skip)
+        # each line's value at te is off by noise·sqrt(1/n + (te - mean t)²/Sxx); te by their difference over the slopes'
+        spread = sum(1.0 / len(tt) + (te - tt.mean()) ** 2 / float(np.sum((tt - tt.mean()) ** 2)) for tt in (t[left], t[right]))
+        sigma[k] = float(noise[axis]) * np.sqrt(spread) / (m1 - m2)
+    return Corners(secs, pts, skip, sigma)
 
 
 def with_corners(t: np.ndarray, track: np.ndarray, s: np.ndarray, corners: Corners) -> tuple[np.ndarray, np.ndarray]:
