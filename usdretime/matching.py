@@ -7,7 +7,15 @@ given, the keys (so every key is placed by the dense match, not only by proporti
 
 ``auto`` decides from what can be computed without the answer: whether the features agree in
 count and kind, whether the sketch overruns the path's ends, and whether every matched peak sits
-where the shape match (dp) puts it — a wobble or a tilt moves a peak away from there.
+where the shape match (dp) puts it — a wobble or a tilt moves a peak away from there. When they
+agree it uses both: the two time a feature from different evidence with different errors. Peaks
+times a turn by where two line fits through the raw samples meet, which the hand's slow wobble
+does not move but the sensor's jitter does (more, the shallower the turn); dp times a key by where
+the shape puts it, which averages the jitter away but reads the wobble's slide along the stroke
+as time. So each feature key takes both times weighted by their expected errors (the corner fit's
+standard error from the jitter; the alignment's residual over the pen's speed there), and keys
+between features keep dp's placement, which finds each by shape rather than spacing it by
+arclength between features.
 """
 
 from __future__ import annotations
@@ -19,8 +27,8 @@ import numpy as np
 
 from usdretime.dp import DPMatch, match_dp
 from usdretime.errors import MatchError
-from usdretime.mapping import dwells
-from usdretime.features import Correspondence, Feature, arclength, features_agree, find_features, match_peaks
+from usdretime.mapping import SPEED_WINDOW, dwells, feature_times, smoothing_shift, still_arclength
+from usdretime.features import Correspondence, Feature, arclength, diagonal, features_agree, find_features, match_peaks
 
 END_SNAP = 0.01
 """A path end matched within this fraction of the sketch's length from the sketch's end is that end."""
@@ -37,7 +45,7 @@ class Choice:
     """What matched the curves and why: the correspondence, and one sentence the output prints."""
 
     correspondence: Correspondence
-    method: str
+    method: str  # peaks or dp (auto's combination is dp's anchors, so dp; its reason says what was weighed)
     reason: str
     notes: tuple[str, ...] = ()
     seconds: np.ndarray | None = None  # sub-sample sketch time of each sketch feature, when the matcher knows it
@@ -161,7 +169,7 @@ def choose(
     if m.extra():
         return Choice(dp, "dp", f"auto chose dp: {m.extra()} ({rotation})", notes, secs)
     peaks = match_peaks(pf, sf, threshold=threshold)
-    worst, at = peak_drift(sketch_xy, peaks, res)
+    worst, at = peak_drift(sketch_xy, peaks, res, sketch_t, sketch_raw)
     if worst > AUTO_DRIFT:
         return Choice(
             dp,
@@ -171,18 +179,123 @@ def choose(
             notes,
             secs,
         )
+    agree = f"both curves have {len(pf) - 2} feature(s) agreeing in kind, each within {100 * worst:.1f}% of where the shapes match"
+    if sketch_t is None or secs is None or len(pf) == 2:
+        # no time stamps, or no feature, to weigh; and a featureless stroke gives dp only its ends to align by
+        return Choice(peaks, "peaks", f"auto chose peaks: {agree} ({rotation})")
+    both = combine(path_xy, sketch_t, sketch_xy, sketch_xy if sketch_raw is None else sketch_raw, peaks, res)
     return Choice(
-        peaks,
-        "peaks",
-        f"auto chose peaks: both curves have {len(pf) - 2} feature(s) agreeing in kind, each within "
-        f"{100 * worst:.1f}% of where the shapes match ({rotation})",
+        both.correspondence,
+        "dp",
+        f"auto combined peaks and dp: {agree}, so each is timed by both, weighted by expected error (corner fit "
+        f"±{both.typical(both.corner_sigma)} from the pen's jitter, shape ±{both.typical(both.shape_sigma)} from "
+        f"dp's residual), and dp places the keys between ({rotation})",
+        notes,
+        both.seconds,
     )
 
 
-def peak_drift(sketch_xy: np.ndarray, peaks: Correspondence, dp: DPResult) -> tuple[float, int]:
-    """Largest distance (fraction of the sketch's arclength) between a peak's sketch feature and where dp puts it; and which."""
+@dataclass(frozen=True, eq=False)
+class Combined:
+    """auto's correspondence when the features agree: dp's anchors, each matched feature timed by both matchers."""
+
+    correspondence: Correspondence
+    seconds: np.ndarray  # sub-sample sketch time of every anchor
+    corner_sigma: np.ndarray  # expected error (seconds) of peaks' corner fit at each matched inner feature
+    shape_sigma: np.ndarray  # expected error (seconds) of dp's time there
+    weight: np.ndarray  # the corner fit's share of each of those times
+
+    @staticmethod
+    def typical(sigma: np.ndarray) -> str:
+        """The median of the finite errors, in milliseconds, for the reason line."""
+        ok = sigma[np.isfinite(sigma)]
+        return f"{1000 * float(np.median(ok)):.1f} ms" if len(ok) else "∞"
+
+
+def combine(
+    path_xy: np.ndarray,
+    sketch_t: np.ndarray,
+    sketch_xy: np.ndarray,
+    sketch_raw: np.ndarray,
+    peaks: Correspondence,
+    dp: DPResult,
+) -> Combined:
+    """dp's correspondence with each matched peak's time the inverse-variance mean of its corner fit and dp's time.
+
+    The two errors come from different noise (jitter for the corner fit, wobble for the shape), so
+    the weighted mean is expected to be closer than either; a feature whose corner could not be
+    fitted keeps dp's time.
+    """
+    t = np.asarray(sketch_t, dtype=np.float64)
+    assert dp.seconds is not None
+    corners = feature_times(t, sketch_raw, list(peaks.sketch), smoothing_shift(t, sketch_raw))
+    at = {f.index: j for j, f in enumerate(dp.correspondence.path)}
+    pairs = [(k, at[f.index]) for k, f in enumerate(peaks.path) if 0 < k < len(peaks.path) - 1 and f.index in at]
+    ks = np.array([k for k, _ in pairs], dtype=np.int64)
+    js = np.array([j for _, j in pairs], dtype=np.int64)
+    seconds = dp.seconds.copy()
+    corner = np.asarray(corners.sigma, dtype=np.float64)[ks] if corners.sigma is not None else np.full(len(ks), np.inf)
+    shape = shape_sigma(path_xy, t, sketch_xy, dp, seconds[js])
+    c2, s2 = corner**2, shape**2
+    with np.errstate(invalid="ignore"):
+        w = np.where(np.isinf(corner), 0.0, np.where(np.isinf(shape), 1.0, s2 / np.maximum(c2 + s2, 1e-300)))
+    seconds[js] = w * corners.seconds[ks] + (1.0 - w) * seconds[js]
+    seconds = np.maximum.accumulate(seconds)
+    # the record: each combined feature is the sketch sample nearest its time, of the peak's kind
+    ss = normalized_arclength(sketch_xy)
+    sketch = list(dp.correspondence.sketch)
+    for k, j in pairs:
+        i = int(np.clip(np.searchsorted(t, seconds[j]), 0, len(t) - 1))
+        if i > 0 and seconds[j] - t[i - 1] < t[i] - seconds[j]:
+            i -= 1
+        sketch[j] = Feature(i, peaks.sketch[k].kinds, float(ss[i]))
+    index = np.maximum.accumulate([f.index for f in sketch])
+    sketch = [f if f.index == i else Feature(int(i), f.kinds, float(ss[i])) for f, i in zip(sketch, index)]
+    corr = Correspondence(dp.correspondence.path, tuple(sketch), "dp")  # dp's anchors; the record's vocabulary stays peaks/dp
+    return Combined(corr, seconds, corner, shape, w)
+
+
+def shape_sigma(path_xy: np.ndarray, t: np.ndarray, sketch_xy: np.ndarray, dp: DPResult, when: np.ndarray) -> np.ndarray:
+    """Expected error (seconds) of dp's time for a point the pen passes at ``when``: the shape residual over the pen's speed.
+
+    After alignment the sketch still sits off the path by about the residual; the part of that
+    offset along the stroke moves where the shape puts a key, which the pen's speed on either side
+    of the key turns into time.
+    """
+    m = dp.match
+    a, b = dp.span
+    path_len = float(arclength(path_xy)[-1])
+    sketch_len = float(arclength(sketch_xy[a : b + 1])[-1]) * max(m.end - m.start, 0.0)
+    offset = m.residual * diagonal(path_xy) / max(path_len, 1e-300) * sketch_len  # sketch units
+    s = arclength(sketch_xy)
+    before = (np.interp(when, t, s) - np.interp(when - SPEED_WINDOW, t, s)) / SPEED_WINDOW
+    after = (np.interp(when + SPEED_WINDOW, t, s) - np.interp(when, t, s)) / SPEED_WINDOW
+    with np.errstate(divide="ignore"):
+        return offset * np.sqrt(0.5 * (1.0 / before**2 + 1.0 / after**2))
+
+
+def peak_drift(
+    sketch_xy: np.ndarray,
+    peaks: Correspondence,
+    dp: DPResult,
+    sketch_t: np.ndarray | None = None,
+    sketch_raw: np.ndarray | None = None,
+) -> tuple[float, int]:
+    """Largest distance (fraction of the sketch's arclength) between a peak's sketch feature and where dp puts it; and which.
+
+    With ``sketch_t``, arclength the pen gathers while resting does not count (as in map_keys): where in
+    a dwell the jitter puts a feature is not a disagreement about the shape.
+    """
     where = dp.match.sketch_at(np.array([f.s for f in peaks.path]))
     got = dp.sketch_s(sketch_xy, np.array([f.index for f in peaks.sketch]))
+    if sketch_t is not None:
+        a, b = dp.span
+        runs = dwells(np.asarray(sketch_t, dtype=np.float64), sketch_xy, arclength(sketch_xy), raw_xy=sketch_raw)
+        still = still_arclength(sketch_xy, runs)[a : b + 1]
+        still = (still - still[0]) / (still[-1] - still[0]) if still[-1] > still[0] else np.linspace(0.0, 1.0, len(still))
+        sp = normalized_arclength(sketch_xy[a : b + 1])
+        keep = np.concatenate([[True], np.diff(sp) > 0])
+        where, got = np.interp(where, sp[keep], still[keep]), np.interp(got, sp[keep], still[keep])
     gap = np.abs(got - where)[1:-1]
     if not len(gap):
         return 0.0, 0

@@ -83,11 +83,40 @@ def test_auto_is_never_worse_than_the_better_of_peaks_and_dp_on_the_built_in_sho
         assert err["dp"] < 1.0, (name, err)
 
 
-def test_auto_says_it_chose_peaks_when_the_features_agree_and_sit_where_the_shapes_match() -> None:
+def test_auto_says_it_combined_peaks_and_dp_when_the_features_agree_and_sit_where_the_shapes_match() -> None:
     c = case("bouncing", seed=4, wobble=0.0, jitter=0.0)
     t = time_keys(c.path, FRONT, c.sketch, tcps=TCPS, method="auto")
-    assert t.method == "peaks"
-    assert t.reason.startswith("auto chose peaks: both curves have")
+    assert t.method == "dp"  # the correspondence is dp's anchors; the reason says the peaks' corner times were weighed in
+    assert t.reason.startswith("auto combined peaks and dp: both curves have")
+    assert "weighted by expected error" in t.reason
+
+
+@pytest.mark.parametrize("jitter", [0.0, 0.001])
+def test_auto_weighs_each_feature_time_by_the_expected_errors_of_the_corner_fit_and_the_shape(jitter: float) -> None:
+    from usdretime.features import DEFAULT_THRESHOLD, find_features, match_peaks
+    from usdretime.mapping import feature_times, smooth, smoothing_shift
+    from usdretime.matching import combine, dp_correspondence
+    from usdretime.targets import sketch_points
+
+    c = case("bouncing", seed=4, jitter=jitter)
+    path_xy = FRONT.project(c.path.positions)
+    raw = sketch_points(c.sketch, FRONT)
+    sk = smooth(c.sketch.t, raw)
+    dp = dp_correspondence(path_xy, sk, threshold=DEFAULT_THRESHOLD, anchors=c.path.key_index, sketch_t=c.sketch.t, sketch_raw=raw)
+    peaks = match_peaks(find_features(path_xy, DEFAULT_THRESHOLD), find_features(sk, DEFAULT_THRESHOLD))
+    both = combine(path_xy, c.sketch.t, sk, raw, peaks, dp)
+    corner = feature_times(c.sketch.t, raw, list(peaks.sketch), smoothing_shift(c.sketch.t, raw)).seconds[1:-1]
+    at = [[f.index for f in dp.correspondence.path].index(f.index) for f in peaks.path[1:-1]]
+    shape, got = dp.seconds[at], both.seconds[at]
+    w = both.shape_sigma**2 / (both.corner_sigma**2 + both.shape_sigma**2)
+    np.testing.assert_allclose(both.weight, w)
+    np.testing.assert_allclose(got, w * corner + (1 - w) * shape, atol=1e-12)
+    fitted = np.isfinite(both.corner_sigma)
+    np.testing.assert_array_equal(got[~fitted], shape[~fitted])  # a turn with no corner fit keeps dp's time
+    if jitter == 0.0:  # without sensor noise the corner fit is all but exact: it decides
+        assert w[fitted].min() > 0.99, w
+    else:
+        assert fitted.sum() >= 5 and 0.0 < w[fitted].min() and w[fitted].max() < 1.0, w
 
 
 def test_auto_says_it_chose_dp_and_names_both_counts_when_the_features_differ() -> None:
@@ -194,7 +223,8 @@ def test_cli_retime_says_which_matcher_was_used_and_why(tmp_path: Path, shots_di
     run = run_cli("retime", shot, "--target", "/World/Ball", "--sketch", sk, "-o", tmp_path / "a.usda", "--root", tmp_path / "ra.usda", "--json")
     assert run.code == 0, run.err
     doc = json.loads(run.out)
-    assert doc["method"] in ("peaks", "dp") and doc["match_reason"].startswith("auto chose " + doc["method"])
+    assert doc["method"] in ("peaks", "dp")
+    assert doc["match_reason"].startswith(("auto chose " + doc["method"], "auto combined peaks and dp"))
     run = run_cli("retime", shot, "--target", "/World/Ball", "--sketch", sk, "-o", tmp_path / "b.usda", "--root", tmp_path / "rb.usda", "--match", "dp")
     assert run.code == 0, run.err
     assert "match: asked for --match dp (rotation" in run.out
