@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from support import keyed_prim, new_stage, perform_on
 
+from usdretime.errors import MatchError
 from usdretime.retime import retime
 from usdretime.shots import build, names
 from usdretime.sketch import read_sketch
@@ -77,19 +78,48 @@ def known_timing(old: np.ndarray, seed: int) -> np.ndarray:
 PAIRS = [(n, m) for n in CASES for m in ("auto", "peaks") if not (m == "peaks" and "flat" in n)]
 
 
+def performance(name: str, seed: int):
+    """A case's stage, target, seeded sketch and the key times the performer meant."""
+    stage, target, old = CASES[name]()
+    new = known_timing(old, seed)
+    if name == "stepping with a hold":
+        new[5] = new[4] + 10.0  # the hold lasts 10 frames in the performance
+        new[6:] = new[5] + np.cumsum(np.diff(old)[5:] * 1.2)
+    return stage, target, perform_on(stage, target, "front", new, seed=seed, **HAND), new
+
+
+def errors(name: str, match: str, seeds=SEEDS) -> list[float]:
+    """Mean |new key time − known| (frames) per seed; inf where the matcher refuses."""
+    out = []
+    for seed in seeds:
+        stage, target, sk, new = performance(name, seed)
+        try:
+            tp = retime(stage, target, sk, view="front", match=match)
+        except MatchError:
+            out.append(float("inf"))
+            continue
+        out.append(float(np.mean(np.abs(tp.new_key_times - new))))
+    return out
+
+
 @pytest.mark.parametrize("name, match", PAIRS)
 def test_retimed_keys_land_within_half_a_frame_of_the_known_timing_on_average(name: str, match: str) -> None:
-    errors = []
-    for seed in SEEDS:
-        stage, target, old = CASES[name]()
-        new = known_timing(old, seed)
-        if name == "stepping with a hold":
-            new[5] = new[4] + 10.0  # the hold lasts 10 frames in the performance
-            new[6:] = new[5] + np.cumsum(np.diff(old)[5:] * 1.2)
-        sk = perform_on(stage, target, "front", new, seed=seed, **HAND)
-        tp = retime(stage, target, sk, view="front", match=match)
-        errors.append(float(np.mean(np.abs(tp.new_key_times - new))))
-    assert np.mean(errors) < 0.5, errors
+    errs = errors(name, match)
+    assert np.mean(errs) < 0.5, errs
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_auto_is_never_worse_than_the_better_of_peaks_and_dp_on_each_case(name: str) -> None:
+    err = {m: float(np.mean(errors(name, m))) for m in ("auto", "peaks", "dp")}
+    assert err["auto"] <= min(err["peaks"], err["dp"]) + 1e-9, err
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_a_hold_feature_anywhere_in_the_pens_dwell_is_not_taken_for_drift(seed: int) -> None:
+    # where in a 10-frame rest the pen's jitter puts the hold's feature is no disagreement about shape
+    stage, target, sk, _ = performance("stepping with a hold", seed)
+    tp = retime(stage, target, sk, view="front", match="auto")
+    assert tp.timing.reason.startswith("auto combined peaks and dp"), tp.timing.reason
 
 
 @pytest.mark.parametrize("shot", names())
