@@ -326,7 +326,7 @@ def report(tp: Any, out: Path, root: Path | None, *, as_json: bool = False) -> N
         }
         print(json.dumps(doc, indent=2))
         return
-    n_feat = len(tp.correspondence.path) - 2
+    n_feat = sum(1 for f in tp.correspondence.path[1:-1] if f.kinds != ("key",))  # dp also anchors every key
     print(f"target {tp.target}, view {tp.view.name}, matched {n_feat} feature(s) by {tp.timing.method}")
     if tp.timing.reason:
         print(f"match: {tp.timing.reason}")

@@ -30,6 +30,9 @@ from usdretime.errors import MatchError
 from usdretime.mapping import SPEED_WINDOW, dwells, feature_times, smoothing_shift, still_arclength
 from usdretime.features import Correspondence, Feature, arclength, diagonal, features_agree, find_features, match_peaks
 
+COMBINED = "peaks+dp"
+"""The method auto's combination is recorded and printed as: dp's anchors, each matched feature timed by both matchers."""
+
 END_SNAP = 0.01
 """A path end matched within this fraction of the sketch's length from the sketch's end is that end."""
 
@@ -45,7 +48,7 @@ class Choice:
     """What matched the curves and why: the correspondence, and one sentence the output prints."""
 
     correspondence: Correspondence
-    method: str  # peaks or dp (auto's combination is dp's anchors, so dp; its reason says what was weighed)
+    method: str  # peaks, dp, or peaks+dp (auto's combination: dp's anchors, matched features timed by both)
     reason: str
     notes: tuple[str, ...] = ()
     seconds: np.ndarray | None = None  # sub-sample sketch time of each sketch feature, when the matcher knows it
@@ -186,7 +189,7 @@ def choose(
     both = combine(path_xy, sketch_t, sketch_xy, sketch_xy if sketch_raw is None else sketch_raw, peaks, res)
     return Choice(
         both.correspondence,
-        "dp",
+        COMBINED,
         f"auto combined peaks and dp: {agree}, so each is timed by both, weighted by expected error (corner fit "
         f"±{both.typical(both.corner_sigma)} from the pen's jitter, shape ±{both.typical(both.shape_sigma)} from "
         f"dp's residual), and dp places the keys between ({rotation})",
@@ -251,7 +254,7 @@ def combine(
         sketch[j] = Feature(i, peaks.sketch[k].kinds, float(ss[i]))
     index = np.maximum.accumulate([f.index for f in sketch])
     sketch = [f if f.index == i else Feature(int(i), f.kinds, float(ss[i])) for f, i in zip(sketch, index)]
-    corr = Correspondence(dp.correspondence.path, tuple(sketch), "dp")  # dp's anchors; the record's vocabulary stays peaks/dp
+    corr = Correspondence(dp.correspondence.path, tuple(sketch), COMBINED)
     return Combined(corr, seconds, corner, shape, w)
 
 

@@ -34,7 +34,8 @@ from usdretime.views import View, resolve_view
 from usdretime.warp import TimeWarp
 
 METHODS = ("auto", "peaks", "dp")
-"""Matchers: ``auto`` (peaks when the features agree and fit at least as well, else dp), ``peaks``, ``dp``."""
+"""Matchers: ``auto`` (dp when the features disagree, the sketch overruns or a peak drifts; otherwise both combined,
+recorded as ``peaks+dp``), ``peaks``, ``dp``."""
 
 
 @dataclass(frozen=True, eq=False)

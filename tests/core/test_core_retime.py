@@ -249,7 +249,7 @@ def test_pass_records_what_made_it() -> None:
     tp = retime(stage, "/World/Ball", sk, threshold=0.05)
     rec = tp.layer.customLayerData["usdretime"]
     assert rec["target"] == "/World/Ball" and list(rec["group"]) == ["/World/Ball"]
-    assert rec["view"] == "front" and rec["threshold"] == 0.05 and rec["method"] in ("peaks", "dp")
+    assert rec["view"] == "front" and rec["threshold"] == 0.05 and rec["method"] in ("peaks", "dp", "peaks+dp")
     assert list(rec["warp"]["new"]) == pytest.approx(list(tp.new_key_times))
     assert len(rec["sketch"]["t"]) == len(sk) and list(rec["sketch"]["x"])[:3] == pytest.approx(list(sk.x[:3]))
     kinds = [rec["features"]["path"][k]["kind"] for k in sorted(rec["features"]["path"], key=int)]

@@ -86,7 +86,7 @@ def test_auto_is_never_worse_than_the_better_of_peaks_and_dp_on_the_built_in_sho
 def test_auto_says_it_combined_peaks_and_dp_when_the_features_agree_and_sit_where_the_shapes_match() -> None:
     c = case("bouncing", seed=4, wobble=0.0, jitter=0.0)
     t = time_keys(c.path, FRONT, c.sketch, tcps=TCPS, method="auto")
-    assert t.method == "dp"  # the correspondence is dp's anchors; the reason says the peaks' corner times were weighed in
+    assert t.method == "peaks+dp"  # dp's anchors, with the peaks' corner times weighed in at the features
     assert t.reason.startswith("auto combined peaks and dp: both curves have")
     assert "weighted by expected error" in t.reason
 
@@ -223,7 +223,7 @@ def test_cli_retime_says_which_matcher_was_used_and_why(tmp_path: Path, shots_di
     run = run_cli("retime", shot, "--target", "/World/Ball", "--sketch", sk, "-o", tmp_path / "a.usda", "--root", tmp_path / "ra.usda", "--json")
     assert run.code == 0, run.err
     doc = json.loads(run.out)
-    assert doc["method"] in ("peaks", "dp")
+    assert doc["method"] in ("peaks", "dp", "peaks+dp")
     assert doc["match_reason"].startswith(("auto chose " + doc["method"], "auto combined peaks and dp"))
     run = run_cli("retime", shot, "--target", "/World/Ball", "--sketch", sk, "-o", tmp_path / "b.usda", "--root", tmp_path / "rb.usda", "--match", "dp")
     assert run.code == 0, run.err
