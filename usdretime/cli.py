@@ -124,12 +124,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         with _usd_diagnostics(args.command in QUIET_USD) as usd:
             code = int(args.handler(args) or 0)
+        sys.stdout.flush()  # here, not at exit, so a reader that went away is caught below
     except UsdRetimeError as e:
         print(f"usdretime {args.command}: error: {e}", file=sys.stderr)
         return e.exit_code
     except KeyboardInterrupt:
         print(f"usdretime {args.command}: interrupted; nothing was written", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader of our output went away (`usdretime demo | head`): files are whole (writes are
+        # atomic); stop quietly, and point stdout at /dev/null so the flush at exit cannot raise again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except Exception as e:
         if not _is_usd_error(e):
             raise

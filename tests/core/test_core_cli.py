@@ -131,3 +131,26 @@ def test_threshold_default_is_stated_in_help() -> None:
 
     r = run_cli("retime", "--help")
     assert r.code == 0 and f"default {DEFAULT_THRESHOLD}" in " ".join(r.out.split())
+
+
+@pytest.mark.parametrize("buffered", [False, True])
+def test_output_cut_short_by_its_reader_ends_quietly_with_whole_files(tmp_path: Path, buffered: bool) -> None:
+    import os
+    import subprocess
+    import sys
+
+    # `usdretime demo | head -0`: the reader is gone before the demo prints (it is still importing
+    # USD); no traceback, status 1, the files whole. Unbuffered, the first print finds the pipe
+    # closed; buffered, the final flush does.
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    if not buffered:
+        env["PYTHONUNBUFFERED"] = "1"
+    r, w = os.pipe()
+    proc = subprocess.Popen([sys.executable, "-m", "usdretime.cli", "demo", str(tmp_path / "demo")],
+                            stdout=w, stderr=subprocess.PIPE, env=env)
+    os.close(w)
+    os.close(r)
+    err = proc.stderr.read().decode()
+    assert proc.wait(60) == 1, err
+    assert "Traceback" not in err and "BrokenPipe" not in err and "Exception ignored" not in err, err
+    assert (tmp_path / "demo" / "ball.retimed.usda").exists() and (tmp_path / "demo" / "ball.pass.usda").exists()
