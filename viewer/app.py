@@ -526,6 +526,7 @@ class App:
         frames = 0
         last = time.perf_counter()
         frame_log: list[float] = []
+        whole_log: collections.deque = collections.deque(maxlen=30)  # whole frames before the stroke (the log's comparison)
         self._pending_preview = None
         status = 0
         self.strokes.kept = back_buffer_kept(self.ctx, lambda: glfw.swap_buffers(self.win))
@@ -560,7 +561,7 @@ class App:
             t0 = time.perf_counter()
             last_frame = bool(self.args.frames and frames + 1 >= self.args.frames)
             in_stroke = s.capture.in_stroke
-            self.frame(screenshot=bool(self.args.screenshot and (last_frame or self.state.quit)))
+            tail = self.frame(screenshot=bool(self.args.screenshot and (last_frame or self.state.quit)))
             glfw.swap_buffers(self.win)
             if self.threaded:
                 # the swap's and the frame's X round trips may have read window events off the
@@ -570,6 +571,8 @@ class App:
             frames += 1
             if in_stroke:
                 frame_log.append(dt)
+            elif not tail and not frame_log:
+                whole_log.append(dt)
             if self._pending_preview is not None:
                 self.log({"event": "preview", "latency": time.monotonic() - self._pending_preview, "ok": s.timing is not None})
                 self._pending_preview = None
@@ -584,7 +587,7 @@ class App:
             if self.args.frames and frames >= self.args.frames:
                 break
         if frame_log:
-            self.log({"event": "stroke_frames", "seconds": frame_log, **self.strokes.stroke_ended()})
+            self.log({"event": "stroke_frames", "seconds": frame_log, "whole_before": list(whole_log), **self.strokes.stroke_ended()})
         return status
 
     def screenshot(self, path: str) -> None:

@@ -16,6 +16,9 @@ import numpy as np
 from usdretime.viewer.geometry import OVERLAY_STRIDE, MeshData
 
 BACKGROUND = (0.115, 0.125, 0.145, 1.0)
+DRAW_CHUNK = 30_000
+"""Vertices per draw call: a software rasterizer shades a call's vertices inside it, with the GIL held
+(moderngl keeps it), so a heavy mesh drawn in one call would hold up the thread that stamps pen events."""
 
 
 def shader(name: str) -> str:
@@ -37,6 +40,7 @@ class SceneRenderer:
         self.colors = [m.color for m in meshes]
         self._vaos = []
         self._bufs = []
+        self._counts = [len(m.positions) for m in meshes]
         for m in meshes:
             data = np.hstack([m.positions, m.normals]).astype(np.float32)
             buf = ctx.buffer(data.tobytes())
@@ -56,7 +60,7 @@ class SceneRenderer:
         if alpha < 1.0:
             self.ctx.enable(moderngl.BLEND)
             self.ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
-        for path, color, vao, m in zip(self.paths, self.colors, self._vaos, matrices):
+        for path, color, vao, n, m in zip(self.paths, self.colors, self._vaos, self._counts, matrices):
             if only is not None and path not in only:
                 continue
             c = np.asarray(color, dtype=np.float64)
@@ -64,7 +68,8 @@ class SceneRenderer:
                 c = np.minimum(1.0, c * 1.25 + 0.12)
             self.prog["u_color"].value = tuple(float(v) for v in c)
             self.prog["u_model"].write(_f4(m))
-            vao.render(moderngl.TRIANGLES)
+            for first in range(0, n, DRAW_CHUNK):  # whole triangles: the chunk is a multiple of 3
+                vao.render(moderngl.TRIANGLES, vertices=min(DRAW_CHUNK, n - first), first=first)
         self.ctx.disable(moderngl.DEPTH_TEST)
         if alpha < 1.0:
             self.ctx.disable(moderngl.BLEND)

@@ -108,3 +108,31 @@ def test_preview_reads_the_stage_at_the_warps_inverse(gl_ctx, camera, make_peak_
     warp = s.timing.warp
     new_apex = float(warp(11.0))
     assert s.playback.stage_time(new_apex) == pytest.approx(11.0)
+
+
+def test_a_mesh_larger_than_one_draw_call_is_drawn_whole(gl_ctx) -> None:
+    # the scene draws big meshes in chunks of DRAW_CHUNK vertices (so no call holds the GIL long):
+    # a grid of small triangles over the whole image, 4.5 chunks of them, must leave no pixel out
+    from usdretime.viewer.geometry import MeshData
+    from usdretime.viewer.render import BACKGROUND, DRAW_CHUNK, SceneRenderer, Target
+
+    n = 150  # quads a side: 2·150² triangles = 135,000 vertices
+    assert 6 * n * n > 4 * DRAW_CHUNK
+    u = np.linspace(-1.0, 1.0, n + 1)
+    x0, y0 = np.meshgrid(u[:-1], u[:-1])
+    x1, y1 = x0 + (u[1] - u[0]), y0 + (u[1] - u[0])
+    quad = np.stack([np.stack([x0, y0], -1), np.stack([x1, y0], -1), np.stack([x1, y1], -1),
+                     np.stack([x0, y0], -1), np.stack([x1, y1], -1), np.stack([x0, y1], -1)], axis=2).reshape(-1, 2)
+    pos = np.column_stack([quad, np.zeros(len(quad))]).astype(np.float32)
+    mesh = MeshData("/Grid", pos, np.tile(np.float32([0, 0, 1]), (len(pos), 1)), (0.2, 0.8, 0.3))
+    scene, target = SceneRenderer(gl_ctx, [mesh]), Target(gl_ctx, (97, 61))
+    try:
+        target.use()
+        target.clear()
+        scene.draw(np.eye(4), np.eye(4)[None])
+        img = target.read().astype(int)
+    finally:
+        scene.release()
+        target.release()
+    assert np.abs(img - img[30, 48]).max() == 0  # one colour everywhere: no chunk missing, no seam
+    assert np.abs(img[30, 48] - np.array(BACKGROUND[:3]) * 255).max() > 60

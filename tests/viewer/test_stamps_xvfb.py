@@ -54,10 +54,30 @@ def _wait_for(log: Path, event: str, proc: subprocess.Popen, timeout: float) -> 
     raise AssertionError(f"no {event!r} event from the viewer within {timeout} s")
 
 
-def _stamps(shot: str, display: str, tmp_path: Path, env_extra: dict | None = None) -> tuple[np.ndarray, list, dict, dict]:
+def _add_backdrop(shot_file: Path, n: int) -> None:
+    """A static n×n-quad grid behind the shot (2·n² triangles), so that a whole frame is slow to draw."""
+    from pxr import Usd, UsdGeom, Vt
+
+    stage = Usd.Stage.Open(str(shot_file))
+    up = UsdGeom.GetStageUpAxis(stage)
+    u, v = np.meshgrid(np.linspace(-60.0, 60.0, n + 1), np.linspace(-60.0, 60.0, n + 1))
+    depth = np.full(u.shape, -30.0)
+    pts = np.stack([u, v, depth] if up == UsdGeom.Tokens.y else [u, depth, v], axis=-1).reshape(-1, 3)
+    i = np.arange(n * (n + 1)).reshape(n, n + 1)[:, :n].reshape(-1)
+    quads = np.stack([i, i + 1, i + n + 2, i + n + 1], axis=1).reshape(-1)
+    mesh = UsdGeom.Mesh.Define(stage, "/Backdrop")
+    mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(pts.astype(np.float32)))
+    mesh.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(np.full(n * n, 4, dtype=np.int32)))
+    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(quads.astype(np.int32)))
+    stage.Save()
+
+
+def _stamps(shot: str, display: str, tmp_path: Path, env_extra: dict | None = None, backdrop: int = 0) -> tuple[np.ndarray, list, dict, dict]:
     """(stamp − send per held event, the take's stroke, the viewer's log by event, the driven run) for one take."""
     tmp_path.mkdir(parents=True, exist_ok=True)
     info, _ = shots.build(shot, tmp_path / shot)
+    if backdrop:
+        _add_backdrop(info.file, backdrop)
     log, out = tmp_path / "viewer.jsonl", tmp_path / "take.pass.usda"
     env = dict(os.environ, DISPLAY=display, **(env_extra or {}))
     proc = subprocess.Popen(
@@ -106,27 +126,35 @@ def _report(shot: str, err: np.ndarray, events: dict, lag: np.ndarray) -> str:
     sf = events.get("stroke_frames", {})
     frames = np.array(sf.get("seconds", []))
     f = frames * 1e3 if len(frames) else np.zeros(1)
+    whole = np.median(sf["whole_before"]) * 1e3 if sf.get("whole_before") else float("nan")
     return (f"viewer stamps on {shot}: {len(a)} samples, |error| median {np.median(a):.3f} ms, p90 {np.percentile(a, 90):.3f}, "
             f"p99 {np.percentile(a, 99):.3f}, max {a.max():.3f}; X server's own lag p99 {np.percentile(lag, 99) * 1e3:.3f} ms; "
             f"stroke frames {len(frames)} ({sf.get('incremental', 0)} drew only new segments), "
-            f"median {np.median(f):.2f} ms, p95 {np.percentile(f, 95):.2f} ms; load {os.getloadavg()[0]:.1f}")
+            f"median {np.median(f):.2f} ms, p95 {np.percentile(f, 95):.2f} ms (whole frames before it {whole:.1f} ms); "
+            f"load {os.getloadavg()[0]:.1f}")
 
 
 SERVER_BUSY = 0.001  # s: the X server's own p99 lag (send to round trip) above which the machine, not the viewer, was measured
 
 
-@pytest.mark.parametrize("shot", ["ball", "character"])
-def test_viewer_stamps_follow_the_sends_while_the_stroke_is_drawn(shot: str, display: str, tmp_path: Path) -> None:
+HEAVY = 700  # backdrop quads a side: ~1M triangles, whole frames of 30-40 ms on llvmpipe
+
+
+@pytest.mark.parametrize("shot, backdrop", [("ball", 0), ("character", 0), ("ball", HEAVY)])
+def test_viewer_stamps_follow_the_sends_while_the_stroke_is_drawn(shot: str, backdrop: int, display: str, tmp_path: Path) -> None:
     # The bounds are the spec's, on stamp minus send. A run in which the X server itself answered
     # late (its own lag is logged per event) measured the machine's load, not the viewer; such a
-    # run is driven once more, and the second run is judged whatever its lag.
-    for attempt in range(2):
-        err, stroke, events, run = _stamps(shot, display, tmp_path / f"run{attempt}")
-        report = _report(shot, err, events, run["lag"])
+    # run is driven again, up to three runs, and the last is judged whatever its lag. The heavy
+    # backdrop makes whole frames many times the bound: the stamps must not depend on them (item 2).
+    for attempt in range(3):
+        err, stroke, events, run = _stamps(shot, display, tmp_path / f"run{attempt}", backdrop=backdrop)
+        report = _report(f"{shot}{f' + {2 * backdrop**2} backdrop triangles' if backdrop else ''}", err, events, run["lag"])
         print(report)
         assert all(isinstance(x, float) and isinstance(y, float) for _, x, y in stroke)
         frames = events["stroke_frames"]["seconds"]
         assert len(frames) >= 0.5 * N * INTERVAL * 60  # frames were drawn during the stroke (~60 Hz)
+        if backdrop and "llvmpipe" in events["ready"]["renderer"]:
+            assert np.median(events["stroke_frames"]["whole_before"]) > 0.004  # whole frames were slower than the bound
         a = np.abs(err)
         ok = np.median(a) <= 0.001 and np.percentile(a, 99) <= 0.004
         if ok or np.percentile(run["lag"], 99) <= SERVER_BUSY:
