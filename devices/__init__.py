@@ -11,9 +11,10 @@ The one interface (for the viewer and ``usdretime record``)
                                                  GLFW window (the viewer's), else it opens its own
     tablet[:/dev/input/eventN]                   Linux evdev pen tablet with pressure (first pen
                                                  device found when no path is given)
-    serial:PORT[,protocol=isdv4|wacom4][,baud=N] serial digitizer; PORT a device path or a pyserial
+    serial:PORT[,protocol=isdv4|wacom4|summa][,baud=N]
+                                                 serial digitizer; PORT a device path or a pyserial
                                                  URL (socket://, loop://, spy://); baud= turns the
-                                                 speed fallback off
+                                                 speed fallback off (summa: 9600 8O1 only)
 
 Every source (``source.QueueSource``) has:
 
@@ -41,13 +42,13 @@ Every source (``source.QueueSource``) has:
     down      tip touching / left button held        proximity  pen in range
     buttons   BUTTON_SIDE | BUTTON_SIDE2 | BUTTON_ERASER bits
     tilt_x, tilt_y   -1..1 when the device reports tilt, else 0
-    source    "isdv4" | "wacom4" | "evdev" | "mouse"
+    source    "isdv4" | "wacom4" | "summa" | "evdev" | "mouse"
 
 ``StrokeRecorder`` cuts a sample stream into pen-down..pen-up strokes; ``stroke_sketch`` turns a
 stroke into a ``usdretime.sketch.Sketch`` (DESIGN.md's format, positions / max(extent)).
 
-Modules: ``samples`` (PenSample, strokes), ``parsing`` (the parsers' common buffer), ``isdv4`` and
-``wacom4`` (pure ``feed(bytes)`` parsers and encoders), ``serialport`` (pyserial reader),
+Modules: ``samples`` (PenSample, strokes), ``parsing`` (the parsers' common buffer), ``isdv4``,
+``wacom4`` and ``summa`` (pure ``feed(bytes)`` parsers and encoders), ``serialport`` (pyserial reader),
 ``evdev`` (Linux input_event reader), ``pointer`` (GLFW capture), ``simulate`` (digitizer
 simulator), ``record`` (one-stroke loop), ``source`` (the interface, specs), ``cli``.
 """

@@ -11,7 +11,7 @@ from typing import Any
 
 from usdretime.errors import DeviceError, UsageError
 
-SPEC_HELP = "mouse | tablet[:/dev/input/eventN] | serial:PORT[,protocol=isdv4|wacom4][,baud=N]"
+SPEC_HELP = "mouse | tablet[:/dev/input/eventN] | serial:PORT[,protocol=isdv4|wacom4|summa][,baud=N]"
 
 
 def register(sub: Any) -> None:
@@ -47,11 +47,11 @@ def register(sub: Any) -> None:
             "answer the protocol's handshake and play a stroke as the protocol's bytes at its baud rate."
         ),
     )
-    sim.add_argument("--protocol", choices=("isdv4", "wacom4"), default="isdv4")
+    sim.add_argument("--protocol", choices=("isdv4", "wacom4", "summa"), default="isdv4")
     sim.add_argument("--sketch", metavar="FILE", help="stroke to play (sketch units: 0..1, y up); default: a synthetic one")
     sim.add_argument("--fit", action="store_true", help="scale the sketch's bounding box into the device area")
     sim.add_argument("--rate", type=float, metavar="HZ", help="the device's sample rate (200 synthetic; a sketch's own)")
-    sim.add_argument("--baud", type=int, metavar="N", help="the device's speed (isdv4: 38400, wacom4: 9600)")
+    sim.add_argument("--baud", type=int, metavar="N", help="the device's speed (isdv4: 38400, wacom4 and summa: 9600)")
     sim.add_argument("--tcp", type=int, nargs="?", const=0, metavar="PORT", help="serve on a TCP port (socket://) instead of a pty")
     sim.add_argument("--log", metavar="FILE", help="write each packet's send time (JSON lines, monotonic seconds)")
     sim.add_argument("--hang-after", type=int, metavar="N", help="stop sending after N tip-down packets (test an unplug)")

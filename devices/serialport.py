@@ -11,16 +11,45 @@ from __future__ import annotations
 import collections
 import statistics
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any, Callable
 
-from usdretime.devices import isdv4, wacom4
+from usdretime.devices import isdv4, summa, wacom4
 from usdretime.devices.parsing import ByteParser
 from usdretime.devices.samples import realtime_priority
 from usdretime.devices.source import QueueSource
 from usdretime.errors import DeviceError
 
 BITS_PER_BYTE = 10  # 8N1: start, 8 data, stop
+
+
+@dataclass(frozen=True, slots=True)
+class Line:
+    """How a protocol's device talks: speeds to try, framing, packet size, and how to ask and stop it."""
+
+    bauds: tuple[int, ...]  # tried in this order
+    packet_length: int
+    bits_per_byte: int  # start + data + parity + stop bits
+    parity: str  # pyserial's PARITY_NONE "N" or PARITY_ODD "O"
+    rtscts: bool
+    stop: bytes  # makes the device quiet
+    ask: str  # the query, as the no-answer error names it
+
+    def packet_time(self, baud: int) -> float:
+        """Seconds one packet takes on the wire at ``baud``: the fastest a device can send."""
+        return self.packet_length * self.bits_per_byte / baud
+
+
+LINES = {
+    "isdv4": Line(isdv4.BAUD_RATES, isdv4.PEN_LENGTH, BITS_PER_BYTE, "N", False, isdv4.CMD_STOP, "'*' query"),
+    "wacom4": Line(wacom4.BAUD_RATES, wacom4.PACKET_LENGTH, BITS_PER_BYTE, "N", True, wacom4.COMMAND_STOP,
+                   "'~#' model query"),
+    # XON/XOFF is not turned on for summa: pyserial's xonxoff also sets IXON, and the tty would then
+    # eat every coordinate byte that happens to be 0x11 or 0x13. xf86Summa's "Xoff" is IXOFF only
+    # (its pre-4.0 code: c_iflag = IXOFF), the host pausing the tablet, which a prompt reader never needs.
+    "summa": Line(summa.BAUD_RATES, summa.PACKET_LENGTH, summa.BITS_PER_BYTE, "O", False, summa.CMD_PROMPT_MODE,
+                  "'z?' firmware ID and 'a' config queries"),
+}
 
 
 class PacketClock:
@@ -97,7 +126,7 @@ class _Protocol:
 
 
 class SerialSource(QueueSource):
-    """A serial pen digitizer (ISDV4 or Wacom Protocol IV) read by a pyserial reader thread."""
+    """A serial pen digitizer (ISDV4, Wacom Protocol IV or Summagraphics MM) read by a pyserial reader thread."""
 
     def __init__(
         self,
@@ -109,16 +138,18 @@ class SerialSource(QueueSource):
         answer_timeout: float = 0.6,
     ) -> None:
         super().__init__(f"serial:{port}")
-        if protocol not in ("isdv4", "wacom4"):
-            raise DeviceError(f"unknown serial protocol {protocol!r}; known: isdv4, wacom4")
+        if protocol not in LINES:
+            raise DeviceError(f"unknown serial protocol {protocol!r}; known: {', '.join(LINES)}")
         self.port = port
         self.protocol = protocol
-        self.bauds = (baud,) if baud else (isdv4.BAUD_RATES if protocol == "isdv4" else wacom4.BAUD_RATES)
+        self.line = LINES[protocol]
+        self.bauds = (baud,) if baud else self.line.bauds
         self.settle = settle  # the kernel waits 250 ms after "stop" before it queries
         self.answer_timeout = answer_timeout
-        self.parser: ByteParser = isdv4.Isdv4Parser() if protocol == "isdv4" else wacom4.Wacom4Parser()
-        self.packet_length = isdv4.PEN_LENGTH if protocol == "isdv4" else wacom4.PACKET_LENGTH
-        self.clock = PacketClock(self.packet_length * BITS_PER_BYTE / self.bauds[0])
+        parsers = {"isdv4": isdv4.Isdv4Parser, "wacom4": wacom4.Wacom4Parser, "summa": summa.SummaParser}
+        self.parser: ByteParser = parsers[protocol]()
+        self.packet_length = self.line.packet_length
+        self.clock = PacketClock(self.line.packet_time(self.bauds[0]))
         self.received = 0
         self._handshake_skipped = 0
         self._stopping = False
@@ -134,7 +165,8 @@ class SerialSource(QueueSource):
             ser = serial.serial_for_url(self.port, do_not_open=True)
             ser.baudrate = self.bauds[0]
             ser.timeout = 0.05
-            ser.rtscts = self.protocol == "wacom4"  # Protocol IV tablets use RTS/CTS
+            ser.rtscts = self.line.rtscts  # Protocol IV tablets use RTS/CTS
+            ser.parity = self.line.parity  # MM tablets: odd parity
             ser.open()
         except (serial.SerialException, ValueError, OSError) as e:
             raise DeviceError(f"{self.port}: cannot open the serial port ({_reason(e)}); is the name right?") from None
@@ -144,7 +176,7 @@ class SerialSource(QueueSource):
         except BaseException:
             ser.close()
             raise
-        self.clock = PacketClock(self.packet_length * BITS_PER_BYTE / baud)
+        self.clock = PacketClock(self.line.packet_time(baud))
         self._handshake_skipped = self.parser.skipped
         self.extent = self.parser.extent
         self.info = {"protocol": self.protocol, "baud": baud, "port": self.port, **self._device_info()}
@@ -159,7 +191,7 @@ class SerialSource(QueueSource):
         ser, thread = self._serial, self._thread
         if ser is not None and ser.is_open and self.status == "running":
             try:
-                ser.write(isdv4.CMD_STOP if self.protocol == "isdv4" else wacom4.COMMAND_STOP)
+                ser.write(self.line.stop)
             except Exception:  # the device may be gone already; stopping must still succeed
                 pass
         if thread is not None:
@@ -171,24 +203,23 @@ class SerialSource(QueueSource):
 
     # -- the init handshake -------------------------------------------------------------------
     def _handshake(self, ser: Any) -> int:
+        query = {"isdv4": self._isdv4_query, "wacom4": self._wacom4_query, "summa": self._summa_query}[self.protocol]
         for baud in self.bauds:
-            ser.baudrate = baud
-            if self.protocol == "isdv4" and self._isdv4_query(ser):
-                ser.write(isdv4.CMD_START)
-                return baud
-            if self.protocol == "wacom4" and self._wacom4_query(ser):
+            if ser.baudrate != baud:  # not re-applied needlessly: on a Linux pty, re-applying
+                ser.baudrate = baud  # odd parity (PARENB, which the pty drops) fails with EINVAL
+            if query(ser):  # each query starts the device streaming when it answered
                 return baud
         tried = ", ".join(str(b) for b in self.bauds)
-        ask = "'*' query" if self.protocol == "isdv4" else "'~#' model query"
+        framing = " (8O1)" if self.line.parity == "O" else ""
         raise DeviceError(
-            f"{self.port}: no answer to the {self.protocol} {ask} at {tried} baud; "
+            f"{self.port}: no answer to the {self.protocol} {self.line.ask} at {tried} baud{framing}; "
             "is the digitizer on this port, powered, and speaking that protocol?"
         )
 
-    def _quiet(self, ser: Any, stop: bytes) -> None:
+    def _quiet(self, ser: Any, stop: bytes, settle: float | None = None) -> None:
         ser.write(stop)
         ser.flush()
-        time.sleep(self.settle)
+        time.sleep(self.settle if settle is None else settle)
         ser.reset_input_buffer()
 
     def _isdv4_query(self, ser: Any) -> bool:
@@ -197,7 +228,10 @@ class SerialSource(QueueSource):
         self._quiet(ser, isdv4.CMD_STOP)
         parser.query = None
         ser.write(isdv4.CMD_QUERY)
-        return self._wait(ser, lambda: parser.query is not None)
+        if not self._wait(ser, lambda: parser.query is not None):
+            return False
+        ser.write(isdv4.CMD_START)
+        return True
 
     def _wacom4_query(self, ser: Any) -> bool:
         parser = self.parser
@@ -212,6 +246,28 @@ class SerialSource(QueueSource):
             ser.write(request)
             self._wait(ser, lambda: any(r[1:2] == kind for r in parser.responses))  # optional answers
         ser.write(wacom4.COMMAND_SETUP + wacom4.COMMAND_START)
+        return True
+
+    def _summa_query(self, ser: Any) -> bool:
+        """xf86SumOpen's init: reset, prompt mode, firmware ID, config (max x, max y), then the stream modes.
+
+        A tablet that does not answer "z?" (xf86Summa's "Compatible" ones) is still taken when it
+        answers the config query: only that one is needed.
+        """
+        parser = self.parser
+        assert isinstance(parser, summa.SummaParser)
+        ser.write(summa.RESET)
+        ser.flush()
+        time.sleep(summa.RESET_WAIT)
+        self._quiet(ser, summa.CMD_PROMPT_MODE, 0.02)  # a streaming tablet may finish a packet
+        parser.expect_firmware_id()
+        ser.write(summa.CMD_FIRMWARE_ID)
+        self._wait(ser, lambda: parser.firmware is not None)  # optional answer
+        parser.expect_config()
+        ser.write(summa.config_request())
+        if not self._wait(ser, lambda: parser.config is not None):
+            return False
+        ser.write(summa.setup_command() + summa.CMD_PROMPT)
         return True
 
     def _wait(self, ser: Any, done: Callable[[], bool]) -> bool:
@@ -231,6 +287,8 @@ class SerialSource(QueueSource):
             out.update(max_pressure=p.max_pressure, firmware=p.query.version)
         if isinstance(p, wacom4.Wacom4Parser) and p.model is not None:
             out.update(model=p.model.name, rom=".".join(map(str, p.model.version)), max_pressure=p.max_pressure)
+        if isinstance(p, summa.SummaParser):
+            out.update(firmware=p.firmware, resolution_lpi=summa.RESOLUTION)
         return out
 
 

@@ -3,7 +3,7 @@
 The stroke is sent as the real protocol's packets, paced at its own time stamps and never faster
 than the line allows at the device's baud rate. On a pty the simulated device reads the speed the
 host set (``tcgetattr`` on the master reports the slave's termios) and, like real hardware at the
-wrong speed, does not answer when it differs, so the host's baud fallback is exercised for real.
+wrong speed or framing, does not answer when it differs, so the host's baud fallback is exercised for real.
 Each packet's send time is logged (JSON lines, monotonic clock) so tests can check time stamps.
 """
 
@@ -22,17 +22,21 @@ from typing import IO, Sequence
 
 import numpy as np
 
-from usdretime.devices import isdv4, wacom4
+from usdretime.devices import isdv4, summa, wacom4
 from usdretime.devices.samples import realtime_priority
-from usdretime.devices.serialport import BITS_PER_BYTE
+from usdretime.devices.serialport import LINES
 from usdretime.errors import UsageError
 from usdretime.sketch import Sketch
 
-# the simulated devices: an ISDV4 Tablet PC digitizer and a Wacom Digitizer II (ROM 1.4, 8-bit pressure)
+# the simulated devices: an ISDV4 Tablet PC digitizer, a Wacom Digitizer II (ROM 1.4, 8-bit pressure)
+# and an 18 x 12 inch Summagraphics MM tablet at 500 lpi (xf86Summa's default resolution). Neither
+# summa driver quotes a firmware ID (both only print it), so the simulated one says what it is.
 ISDV4_QUERY = isdv4.Isdv4Query(max_x=26312, max_y=16520, max_pressure=1023, tilt_x_max=0, tilt_y_max=0, version=0x20C)
 WACOM4_MODEL = b"~#UD-1212-R,V1.4\r"
 WACOM4_CONFIG = b"~RE202C900,002,02,1270,1270\r"
 WACOM4_MAX = (15240, 15240)
+SUMMA_FIRMWARE = b"usdretime simulated MM 1812\r"
+SUMMA_MAX = (18 * summa.RESOLUTION, 12 * summa.RESOLUTION)
 
 
 @dataclass(frozen=True)
@@ -51,6 +55,8 @@ def device_area(protocol: str) -> tuple[int, int, int]:
     """(max x, max y, max pressure) of the simulated device."""
     if protocol == "isdv4":
         return ISDV4_QUERY.max_x, ISDV4_QUERY.max_y, ISDV4_QUERY.max_pressure
+    if protocol == "summa":
+        return SUMMA_MAX[0], SUMMA_MAX[1], 1  # no pressure: the tip is down or not
     return WACOM4_MAX[0], WACOM4_MAX[1], 255
 
 
@@ -108,6 +114,8 @@ def encode(protocol: str, pt: DevicePoint) -> bytes:
     """The packet for one point in the protocol's bytes."""
     if protocol == "isdv4":
         return isdv4.encode_pen(pt.x, pt.y, pt.pressure, tip=pt.down, proximity=pt.proximity)
+    if protocol == "summa":
+        return summa.encode_packet(pt.x, pt.y, tip=pt.down, proximity=pt.proximity)
     return wacom4.encode_packet(pt.x, pt.y, pt.pressure if pt.proximity else 0, tip=pt.down, proximity=pt.proximity)
 
 
@@ -143,8 +151,9 @@ class Simulator:
     ) -> None:
         self.protocol = protocol
         self.points = list(points)
-        self.baud = baud or (38400 if protocol == "isdv4" else 9600)
-        self.line_time = (isdv4.PEN_LENGTH if protocol == "isdv4" else wacom4.PACKET_LENGTH) * BITS_PER_BYTE / self.baud
+        self.line = LINES[protocol]
+        self.baud = baud or self.line.bauds[0]
+        self.line_time = self.line.packet_time(self.baud)
         self.log = log
         self.hang_after = hang_after
         self.garbage = garbage
@@ -224,18 +233,28 @@ class Simulator:
             self.log.write(json.dumps(row) + "\n")
             self.log.flush()
 
-    def _speed_ok(self) -> bool:
+    def _line_ok(self) -> bool:
+        """The host's speed and parity are the device's (always so over TCP, which has neither).
+
+        Linux's pty driver forces CS8 and clears PARENB on every termios change (``pty_set_termios``),
+        so PARODD is the one trace of the host's parity that survives: set for odd, cleared by
+        pyserial for none (and even).
+        """
         if not self._is_pty:
             return True
-        speed = termios.tcgetattr(self.fd)[5]
-        return speed == getattr(termios, f"B{self.baud}", None)
+        attrs = termios.tcgetattr(self.fd)
+        odd = bool(attrs[2] & termios.PARODD)
+        return attrs[5] == getattr(termios, f"B{self.baud}", None) and odd == (self.line.parity == "O")
 
     def _send(self, data: bytes) -> None:
         os.write(self.fd, data)
 
     def _commands(self, data: bytes) -> None:
-        if not self._speed_ok():
-            return  # at the wrong speed the device sees framing errors, and answers nothing
+        if not self._line_ok():
+            return  # at the wrong speed or parity the device sees framing errors, and answers nothing
+        if self.protocol == "summa":
+            self._summa_commands(data)
+            return
         if self.protocol == "isdv4":
             for c in data:
                 if c == ord("0"):
@@ -267,6 +286,29 @@ class Simulator:
                     buf.clear()
                 break
 
+    def _summa_commands(self, data: bytes) -> None:
+        """The MM commands xf86SumOpen sends; "z" and "I" take the next byte, the rest are one byte."""
+        buf = self._cmd
+        buf += data
+        i = 0
+        while i < len(buf):
+            c = buf[i : i + 1]
+            if c in (b"z", summa.CMD_INCREMENT):
+                if i + 1 == len(buf):
+                    break  # its argument is still on the way
+                if buf[i : i + 2] == summa.CMD_FIRMWARE_ID:
+                    self._send(SUMMA_FIRMWARE)
+                i += 2  # "zb" binary, "I" + increment: the only format and increment simulated
+                continue
+            if c == b"\0" or c == summa.CMD_PROMPT_MODE:  # reset, or prompt mode: quiet
+                self._queue.clear()
+            elif c == summa.CMD_CONFIG:  # after a resolution letter; one resolution is simulated
+                self._send(summa.encode_config(*SUMMA_MAX))
+            elif c == summa.CMD_STREAM_MODE:
+                self._play()
+            i += 1  # spaces (auto-baud), "0", "b", "F", "P" and resolution letters need no answer
+        del buf[:i]
+
     def _play(self) -> None:
         if self._played and not self.repeat:
             return
@@ -277,7 +319,7 @@ class Simulator:
         if self.garbage:  # bytes without the sync bit: never a packet, always skipped
             rng = np.random.default_rng(5)
             queue.append((start, bytes(rng.integers(0, 0x80, self.garbage).tolist()), None))
-            last = start + self.garbage * BITS_PER_BYTE / self.baud
+            last = start + self.garbage * self.line.bits_per_byte / self.baud
         for pt in self.points:
             due = max(start + pt.t, last + self.line_time)
             queue.append((due, encode(self.protocol, pt), pt))

@@ -16,8 +16,8 @@ from typing import Any
 from usdretime.devices.samples import PenSample
 from usdretime.errors import DeviceError, UsageError
 
-PROTOCOLS = ("isdv4", "wacom4")
-SPEC_HELP = "mouse | tablet[:/dev/input/eventN] | serial:PORT[,protocol=isdv4|wacom4][,baud=N]"
+PROTOCOLS = ("isdv4", "wacom4", "summa")
+SPEC_HELP = "mouse | tablet[:/dev/input/eventN] | serial:PORT[,protocol=isdv4|wacom4|summa][,baud=N]"
 
 
 @dataclass(frozen=True)
@@ -47,8 +47,6 @@ def parse_spec(spec: str) -> DeviceSpec:
     for opt in opts:
         key, eq, value = opt.partition("=")
         if key == "protocol" and eq:
-            if value == "summa":
-                raise UsageError("protocol=summa (Summagraphics MM) is not supported yet; use isdv4 or wacom4")
             if value not in PROTOCOLS:
                 raise UsageError(f"unknown protocol {value!r} in {spec!r}; known: {', '.join(PROTOCOLS)}")
             protocol = value
