@@ -6,6 +6,7 @@ import json
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Iterator
@@ -14,7 +15,7 @@ import numpy as np
 import pytest
 from support import assert_one_line_error, run_cli
 
-from usdretime.devices.simulate import device_area
+from usdretime.devices.simulate import SUMMA_FIRMWARE, Simulator, device_area
 from usdretime.sketch import make_sketch, read_sketch, write_sketch
 
 
@@ -76,7 +77,8 @@ def _expected(protocol: str, path: Path) -> tuple[np.ndarray, np.ndarray, np.nda
     s = read_sketch(path)
     max_x, max_y, max_p = device_area(protocol)
     scale = max(max_x, max_y)
-    return np.rint(s.x * scale) / scale, np.rint(s.y * scale) / scale, np.rint(s.pressure * max_p) / max_p
+    p = np.ones(len(s)) if protocol == "summa" else np.rint(s.pressure * max_p) / max_p  # MM: no pressure
+    return np.rint(s.x * scale) / scale, np.rint(s.y * scale) / scale, p
 
 
 def _check_times(rec, sent: list[dict]) -> np.ndarray:
@@ -96,7 +98,7 @@ def _check_times(rec, sent: list[dict]) -> np.ndarray:
     return err
 
 
-@pytest.mark.parametrize("protocol", ["isdv4", "wacom4"])
+@pytest.mark.parametrize("protocol", ["isdv4", "wacom4", "summa"])
 def test_record_captures_the_simulated_stroke_exactly(protocol: str, sim, stroke: Path, tmp_path: Path) -> None:
     s = sim("--protocol", protocol, "--sketch", str(stroke))
     out = tmp_path / "rec.json"
@@ -128,11 +130,12 @@ def test_given_baud_turns_the_fallback_off(sim, tmp_path: Path) -> None:
     assert not (tmp_path / "rec.json").exists()
 
 
-def test_killing_the_simulator_mid_stroke_keeps_every_sample(sim, stroke: Path, tmp_path: Path) -> None:
-    s = sim("--sketch", str(stroke), "--hang-after", "50")
+@pytest.mark.parametrize("protocol", ["isdv4", "summa"])
+def test_killing_the_simulator_mid_stroke_keeps_every_sample(protocol: str, sim, stroke: Path, tmp_path: Path) -> None:
+    s = sim("--protocol", protocol, "--sketch", str(stroke), "--hang-after", "50")
     out = tmp_path / "rec.json"
     rec_proc = subprocess.Popen(
-        [sys.executable, "-m", "usdretime.cli", "record", "--device", f"serial:{s.port}", "-o", str(out)],
+        [sys.executable, "-m", "usdretime.cli", "record", "--device", f"serial:{s.port},protocol={protocol}", "-o", str(out)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -148,7 +151,7 @@ def test_killing_the_simulator_mid_stroke_keeps_every_sample(sim, stroke: Path, 
     run = Run(rec_proc.returncode, out_text, err)
     assert_one_line_error(run, 1, "connection lost", "50 samples were written")
     rec = read_sketch(out)
-    x, y, _ = _expected("isdv4", stroke)
+    x, y, _ = _expected(protocol, stroke)
     assert len(rec) == 50
     assert np.array_equal(rec.x, x[:50]) and np.array_equal(rec.y, y[:50])
     _check_times(rec, s.sent())
@@ -183,6 +186,36 @@ def test_loop_url_echo_is_not_an_answer(tmp_path: Path) -> None:
     assert_one_line_error(run, 1, "no answer", "38400")
 
 
-def test_unknown_protocol_and_summa_are_usage_errors(tmp_path: Path) -> None:
-    assert_one_line_error(run_cli("record", "--device", "serial:/dev/x,protocol=foo", "-o", tmp_path / "r"), 2, "foo")
-    assert_one_line_error(run_cli("record", "--device", "serial:/dev/x,protocol=summa", "-o", tmp_path / "r"), 2, "summa")
+def test_unknown_protocol_is_a_usage_error(tmp_path: Path) -> None:
+    run = run_cli("record", "--device", "serial:/dev/x,protocol=foo", "-o", tmp_path / "r")
+    assert_one_line_error(run, 2, "foo", "isdv4, wacom4, summa")
+
+
+def test_summa_without_an_answer_is_one_line_naming_the_port_and_speed(sim, tmp_path: Path) -> None:
+    s = sim("--protocol", "wacom4")  # 9600 baud but 8N1 and another command set: it never answers
+    run = run_cli("record", "--device", f"serial:{s.port},protocol=summa", "-o", tmp_path / "r.json")
+    assert_one_line_error(run, 1, s.port, "no answer", "summa", "'z?'", "9600 baud", "8O1")
+    assert not (tmp_path / "r.json").exists()
+    run = run_cli("record", "--device", "serial:loop://,protocol=summa", "-o", tmp_path / "r.json")  # its own echo
+    assert_one_line_error(run, 1, "loop://", "no answer", "9600 baud")
+
+
+def _summa_answer(parity: str) -> bytes:
+    """What the simulated MM tablet answers "z?" with when the host opens its pty with ``parity``."""
+    import serial
+
+    device = Simulator("summa", [])
+    path = device.open_pty()
+    serving = threading.Thread(target=device.run, daemon=True)
+    serving.start()
+    with serial.Serial(path, 9600, parity=parity, timeout=0.3) as host:
+        host.write(b"z?")
+        answer = host.read(64)
+    serving.join(5)  # the host's close ends the simulator
+    return answer
+
+
+def test_summa_simulator_answers_only_at_odd_parity() -> None:
+    assert _summa_answer("O") == SUMMA_FIRMWARE
+    assert _summa_answer("N") == b""  # a real tablet would see parity errors, and answer nothing
+    assert _summa_answer("E") == b""
