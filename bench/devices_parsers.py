@@ -1,7 +1,8 @@
 """Parser throughput in packets/s against the serial line's own limit (a bench prints; it is not a test).
 
 The limit: 9-byte ISDV4 packets at 38400 baud, 10 bits a byte, are at most 38400 / 90 = 427 packets/s
-(7-byte Wacom IV packets at 9600 baud: 137/s). The aim is 1000x headroom over the line.
+(7-byte Wacom IV packets at 9600 baud: 137/s; 5-byte Summagraphics MM packets at 9600 baud 8O1,
+11 bits a byte: 174/s). The aim is 1000x headroom over the line.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import time
 import numpy as np
 
 from usdretime.devices.evdev import ABS_PRESSURE, ABS_X, ABS_Y, EVENT, AbsInfo, EvdevParser
+from usdretime.devices import summa
 from usdretime.devices.isdv4 import Isdv4Parser, encode_pen
 from usdretime.devices.wacom4 import Wacom4Parser, encode_packet
 
@@ -39,6 +41,7 @@ def _bench(name: str, make, stream: bytes, n: int, line_limit: float, chunk: int
 def main() -> None:
     isdv4 = b"".join(encode_pen(int(x), int(y), int(p), tip=True) for x, y, p in zip(xs, ys, ps))
     wacom = b"".join(encode_packet(int(x), int(y), int(p), tip=True) for x, y, p in zip(xs, ys, ps))
+    mm = b"".join(summa.encode_packet(int(x) % 9000, int(y) % 6000, tip=True) for x, y in zip(xs, ys))
     axes = {ABS_X: AbsInfo(0, 0, 20000), ABS_Y: AbsInfo(0, 0, 15000), ABS_PRESSURE: AbsInfo(0, 0, 255)}
     ev = b"".join(
         EVENT.pack(1, k, 3, ABS_X, int(x)) + EVENT.pack(1, k, 3, ABS_Y, int(y)) + EVENT.pack(1, k, 3, ABS_PRESSURE, int(p)) + EVENT.pack(1, k, 0, 0, 0)
@@ -49,6 +52,9 @@ def main() -> None:
     for chunk in (9 * 8, 4096):
         _bench("isdv4", Isdv4Parser, isdv4, N, isdv4_limit, chunk)
     _bench("wacom4", Wacom4Parser, wacom, N, 9600 / (7 * 10), 4096)
+    mm_limit = 9600 / (summa.PACKET_LENGTH * summa.BITS_PER_BYTE)
+    for chunk in (summa.PACKET_LENGTH * 8, 4096):
+        _bench("summa", summa.SummaParser, mm, N, mm_limit, chunk)
     _bench("evdev", lambda: EvdevParser(axes), ev, N, isdv4_limit, 96 * 64)
 
 
