@@ -25,6 +25,7 @@ POLL_SLEEP = 0.0008  # seconds slept between polls during a stroke (≈ 1 kHz; t
 SWITCH_INTERVAL = 0.0002  # seconds: how long the drawing thread may keep the GIL from the polling one
 ARMED_WAIT = 0.001  # seconds: the main thread's longest wait for events while a pen-down may come (1 kHz)
 IDLE_WAIT = 0.05  # seconds: the same when capture is not armed
+IDLE_REDRAW = 0.5  # seconds: the longest an unchanged picture goes undrawn (imgui's own timers, hover delays)
 
 
 def render_thread_wanted(glfw: Any) -> bool:
@@ -143,6 +144,9 @@ class App:
         self._wake = threading.Event()
         self._gl_released = False
         self._ui_event = False  # a handler other than the pointer's ran since the last frame
+        self._any_event = True  # any handler ran since the last frame (imgui may show it)
+        self._drawn_capture = -1  # the capture revision the last frame showed
+        self._last_draw = 0.0
         self.strokes = StrokeFrames()
         self.frame_target()
         if args.arm:
@@ -193,6 +197,7 @@ class App:
         glfw.set_scroll_callback(self.win, d(self._on_scroll))
         glfw.set_framebuffer_size_callback(self.win, d(self._on_resize))
         glfw.set_window_close_callback(self.win, d(self._on_close))
+        glfw.set_window_refresh_callback(self.win, d(self._on_refresh))  # uncovered: the window lost its picture
 
     # With a drawing thread, GLFW's callbacks (main thread, inside wait_events) only queue the
     # viewer's handlers; the drawing thread runs them at the start of its next frame, so the app's
@@ -212,6 +217,7 @@ class App:
         """Run one handler; any but the pointer's may change what the panels show (the next frame is whole)."""
         if fn != self._on_cursor and fn != self._on_button:
             self._ui_event = True
+        self._any_event = True
         fn(*a, **kw)
 
     def _button_deferred(self, win: Any, button: int, action: int, mods: int) -> None:
@@ -240,6 +246,9 @@ class App:
     def _pen_gate(self, mods: int) -> bool:
         """Whether a left press is a pen-down: capture is armed and the press is not on a panel (or an Alt-orbit)."""
         return self.session.capture.armed and not (mods & self.glfw.MOD_ALT) and not self.imgui.get_io().want_capture_mouse
+
+    def _on_refresh(self, win: Any) -> None:
+        """The window was uncovered and lost its picture: running a handler is enough, the next frame is whole."""
 
     def _on_close(self, win: Any) -> None:
         self.glfw.set_window_should_close(win, False)
@@ -427,6 +436,19 @@ class App:
             self.picture.live.draw(self.size)
         _ = ctx.error  # clear what moderngl left (its reads and blits) before PyOpenGL's checked calls
 
+    def frame_wanted(self) -> bool:
+        """Whether this turn of the loop draws: something changed since the last frame, or the idle redraw is due.
+
+        An unchanged picture is not drawn again: with a heavy shot a whole frame keeps a core busy,
+        and while capture is armed the thread that stamps pen events wants that core.
+        """
+        s = self.session
+        if self.args.frames or self.state.quit or self._any_event or s.playback.playing or self._pending_preview is not None:
+            return True
+        if s.capture.revision != self._drawn_capture or self._signature() != self.strokes.shown:
+            return True
+        return time.perf_counter() - self._last_draw >= IDLE_REDRAW
+
     def frame(self, screenshot: bool = False) -> bool:
         """Draw one frame into the back buffer: only the stroke's new samples when it may (True), else whole."""
         s = self.session
@@ -440,7 +462,9 @@ class App:
             self.strokes.drew_full(sig, len(s.capture.recorder.current) if in_stroke else 0, in_stroke)
             if screenshot:
                 self.screenshot(self.args.screenshot)
-        self._ui_event = False
+        self._ui_event = self._any_event = False
+        self._drawn_capture = s.capture.revision
+        self._last_draw = time.perf_counter()
         return tail
 
     def _gui(self) -> None:
@@ -558,6 +582,8 @@ class App:
             now = time.perf_counter()
             s.playback.advance(now - last)
             last = now
+            if not self.frame_wanted():
+                continue
             t0 = time.perf_counter()
             last_frame = bool(self.args.frames and frames + 1 >= self.args.frames)
             in_stroke = s.capture.in_stroke
