@@ -330,15 +330,16 @@ def test_named_usd_inputs(ball, capfd, tmp_path: Path, case, make, needle) -> No
 
 
 @FUZZ_SETTINGS
-@given(protocol=st.sampled_from(["isdv4", "wacom4"]), junk=st.binary(max_size=400), cuts=st.lists(st.integers(0, 400), max_size=10))
+@given(protocol=st.sampled_from(["isdv4", "wacom4", "summa"]), junk=st.binary(max_size=400), cuts=st.lists(st.integers(0, 400), max_size=10))
 def test_parsers_take_any_bytes_cut_anywhere(protocol, junk, cuts) -> None:
     """Random bytes (valid packets among them, cut anywhere): never an exception, never a non-finite sample."""
-    from usdretime.devices.isdv4 import Isdv4Parser, encode_pen
-    from usdretime.devices.wacom4 import Wacom4Parser, encode_packet
+    from usdretime.devices import isdv4, summa, wacom4
 
-    parser = Isdv4Parser() if protocol == "isdv4" else Wacom4Parser()
-    enc = encode_pen if protocol == "isdv4" else encode_packet
-    data = bytes(junk[: len(junk) // 2]) + enc(100, 200, 50, tip=True, proximity=True) + bytes(junk[len(junk) // 2:])
+    parser = {"isdv4": isdv4.Isdv4Parser, "wacom4": wacom4.Wacom4Parser, "summa": summa.SummaParser}[protocol]()
+    packet = {"isdv4": lambda: isdv4.encode_pen(100, 200, 50, tip=True, proximity=True),
+              "wacom4": lambda: wacom4.encode_packet(100, 200, 50, tip=True, proximity=True),
+              "summa": lambda: summa.encode_packet(100, 200, tip=True)}[protocol]()
+    data = bytes(junk[: len(junk) // 2]) + packet + bytes(junk[len(junk) // 2:])
     got = []
     last = 0
     for c in sorted(set(min(c, len(data)) for c in cuts)) + [len(data)]:
