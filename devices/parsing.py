@@ -34,5 +34,10 @@ class ByteParser:
         del buf[: self._scan(buf, t, out)]
         return out
 
+    @property
+    def pending(self) -> int:
+        """Bytes kept for the next ``feed`` (the start of a packet still arriving)."""
+        return len(self._buf)
+
     def _scan(self, buf: bytearray, t: float, out: list[PenSample]) -> int:
         raise NotImplementedError

@@ -264,11 +264,37 @@ class SerialSource(QueueSource):
         ser.write(summa.CMD_FIRMWARE_ID)
         self._wait(ser, lambda: parser.firmware is not None)  # optional answer
         parser.expect_config()
+        before = (parser.skipped, parser.packets)
         ser.write(summa.config_request())
         if not self._wait(ser, lambda: parser.config is not None):
             return False
+        noise = self._summa_noise(ser, before)
+        if noise:
+            # any 5 bytes after a header byte make a config packet, so a line of noise (another
+            # device, the wrong speed) gets this far; a tablet in prompt mode answers and is quiet
+            raise DeviceError(f"{self.port}: the answers to the summa queries are not a tablet's ({noise}); "
+                              f"is a Summagraphics MM tablet on this port at {ser.baudrate} baud, 8O1?")
         ser.write(summa.setup_command() + summa.CMD_PROMPT)
         return True
+
+    def _summa_noise(self, ser: Any, before: tuple[int, int]) -> str | None:
+        """What shows the summa answers to be noise, or None: non-text firmware, an empty tablet, or bytes besides the config.
+
+        ``before``: the parser's (skipped, packets) when the config was asked for.
+        """
+        parser = self.parser
+        assert isinstance(parser, summa.SummaParser) and parser.config is not None
+        if parser.firmware is not None and not all(" " <= c <= "~" for c in parser.firmware):
+            return f"firmware ID {parser.firmware[:20]!a} is not text"
+        if 0 in parser.config:
+            return f"config says the tablet is {parser.config[0]}×{parser.config[1]}"
+        time.sleep(summa.ANSWER_QUIET)
+        if ser.in_waiting:
+            parser.feed(ser.read(ser.in_waiting))
+        extra = parser.skipped - before[0] + (parser.packets - before[1]) * summa.PACKET_LENGTH + parser.pending
+        if extra:
+            return f"{extra} more bytes around the config answer, in prompt mode"
+        return None
 
     def _wait(self, ser: Any, done: Callable[[], bool]) -> bool:
         deadline = time.monotonic() + self.answer_timeout

@@ -47,6 +47,7 @@ from usdretime.devices.samples import BUTTON_SIDE, BUTTON_SIDE2, PenSample, new_
 
 RESET = b" " * 10 + b"\0"  # spaces for a tablet that auto-bauds, then NUL: reset
 RESET_WAIT = 0.4  # xf86Summa: "200 ms isn't enough for the Genius EasyPen"
+ANSWER_QUIET = 0.05  # s a tablet in prompt mode stays silent after its config answer (~45 byte times at 9600)
 CMD_PROMPT_MODE = b"B"  # report only when prompted: the tablet is quiet (our "stop")
 CMD_FIRMWARE_ID = b"z?"
 CMD_CONFIG = b"a"  # after a resolution letter: answer max x / max y as one packet

@@ -219,3 +219,48 @@ def test_summa_simulator_answers_only_at_odd_parity() -> None:
     assert _summa_answer("O") == SUMMA_FIRMWARE
     assert _summa_answer("N") == b""  # a real tablet would see parity errors, and answer nothing
     assert _summa_answer("E") == b""
+
+
+def _noisy_summa(firmware: bytes, after_config: bytes) -> tuple[str, threading.Event]:
+    """A pty 'tablet' that answers "z?" with ``firmware`` and "a" with a config packet plus ``after_config``."""
+    import os
+    import pty
+    import select
+
+    from usdretime.devices import summa
+
+    master, slave = pty.openpty()
+    stop = threading.Event()
+
+    def serve() -> None:
+        try:
+            while not stop.is_set():
+                if not select.select([master], [], [], 0.05)[0]:
+                    continue
+                got = os.read(master, 256)
+                if b"z?" in got:
+                    os.write(master, firmware)
+                if got.endswith(b"a"):
+                    os.write(master, summa.encode_config(9000, 6000) + after_config)
+        except OSError:
+            pass
+        finally:
+            os.close(master)
+
+    threading.Thread(target=serve, daemon=True).start()
+    return os.ttyname(slave), stop
+
+
+@pytest.mark.parametrize("firmware, after, needle", [
+    (b"SummaSketch 1.0\r", bytes(range(0x80, 0x8A)), "10 more bytes around the config answer"),
+    (b"\x85\x01\xfe\x13noise\r", b"", "is not text"),
+])
+def test_summa_answers_that_are_noise_are_refused_in_one_line(firmware: bytes, after: bytes, needle: str, tmp_path: Path) -> None:
+    # any 5 bytes after a header byte make a config packet: a line of noise must not pass for a tablet
+    port, stop = _noisy_summa(firmware, after)
+    try:
+        run = run_cli("record", "--device", f"serial:{port},protocol=summa", "-o", tmp_path / "r.json", "--wait", "2")
+    finally:
+        stop.set()
+    assert_one_line_error(run, 1, port, "not a tablet's", needle, "9600 baud, 8O1")
+    assert not (tmp_path / "r.json").exists()

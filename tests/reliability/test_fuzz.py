@@ -393,7 +393,7 @@ def test_a_device_that_answers_with_garbage_is_one_line(tmp_path: Path) -> None:
     th = threading.Thread(target=device, daemon=True)
     th.start()
     try:
-        for proto in ("isdv4", "wacom4"):
+        for proto in ("isdv4", "wacom4", "summa"):
             out = tmp_path / f"{proto}.json"
             run = run_cli("record", "--device", f"serial:{port},protocol={proto}", "-o", out, "--wait", "2", timeout=120)
             assert run.code == 1, run
