@@ -121,7 +121,7 @@ def table(records: dict, outcomes: dict[str, str]) -> list[tuple[str, str, str, 
        "never an exception, every sample finite")
     fz("Serial: garbage answers to the model/query request", "serial-answers", "test_garbage_answers", "never an exception")
     n, lost = _status(outcomes, "test_a_device_that_answers_with_garbage")
-    rows.append(("`record` from a pty device that answers every query with random bytes (ISDV4, Wacom IV)", f"{n * 2}",
+    rows.append(("`record` from a pty device that answers every query with random bytes (ISDV4, Wacom IV, Summagraphics MM)", f"{n * 3}",
                  "exit 1, one line naming the port; no sketch file", lost))
     for kind, prefix, title in (("full", "test_full_disk", "Full disk (1 MB tmpfs filled to the last byte)"),
                                 ("ro", "test_read_only_filesystem", "Read-only filesystem (read-only bind mount)")):

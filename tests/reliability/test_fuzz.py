@@ -365,6 +365,15 @@ def test_garbage_answers_to_the_model_query_never_raise(answer) -> None:
     p.feed(bytes([0xC0]) + answer[:10].ljust(10, b"\x00"))  # a query reply full of garbage
     for s in p.feed(bytes([0xA1, 1, 2, 3, 4, 5, 6, 7, 8])):
         assert math.isfinite(s.x) and math.isfinite(s.y)
+    from usdretime.devices.summa import SummaParser, encode_packet
+
+    m = SummaParser()
+    m.expect_firmware_id()
+    m.feed(answer + b"\r")
+    m.expect_config()
+    m.feed(answer)  # a config answer of garbage: whatever it sets, pen packets stay in range
+    for s in m.feed(encode_packet(100, 200, tip=True)):
+        assert math.isfinite(s.x) and math.isfinite(s.y) and 0 <= s.x <= m.max_x and 0 <= s.y <= m.max_y
 
 
 def test_a_device_that_answers_with_garbage_is_one_line(tmp_path: Path) -> None:
