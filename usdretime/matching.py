@@ -27,7 +27,7 @@ import numpy as np
 
 from usdretime.dp import DPMatch, match_dp
 from usdretime.errors import MatchError
-from usdretime.mapping import SPEED_WINDOW, dwells, feature_times, smoothing_shift, still_arclength
+from usdretime.mapping import SPEED_WINDOW, Dwell, dwells, feature_times, smoothing_shift, still_arclength
 from usdretime.features import Correspondence, Feature, arclength, diagonal, features_agree, find_features, match_peaks
 
 COMBINED = "peaks+dp"
@@ -69,12 +69,14 @@ def sketch_index_at(sketch_s: np.ndarray, s: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class DPResult:
-    """A dp correspondence, the dense match behind it, sub-sample sketch times, and the sketch span it matched."""
+    """A dp correspondence, the dense match behind it, sub-sample sketch times, the sketch span it matched,
+    and the pen's rests (found once, for the span and for auto's drift check; None without time stamps)."""
 
     correspondence: Correspondence
     match: DPMatch
     seconds: np.ndarray | None
     span: tuple[int, int]
+    rests: list[Dwell] | None = None
 
     def sketch_s(self, sketch_xy: np.ndarray, index: np.ndarray) -> np.ndarray:
         """Normalized arclength of sketch samples ``index`` within the matched span (dp's own measure)."""
@@ -83,17 +85,23 @@ class DPResult:
         return sp[np.clip(np.asarray(index) - a, 0, b - a)]
 
 
-def moving_span(t: np.ndarray | None, xy: np.ndarray, raw_xy: np.ndarray | None = None) -> tuple[int, int]:
-    """First and last sample of the sketch between the performer's rest before moving and after stopping.
+def sketch_rests(t: np.ndarray | None, xy: np.ndarray, raw_xy: np.ndarray | None = None) -> list[Dwell] | None:
+    """The pen's rests in a sketch (None without time stamps).
 
-    ``raw_xy`` (the unsmoothed samples) lets the rest be judged by the pen's own jitter, as map_keys does.
+    ``raw_xy`` (the unsmoothed samples) lets a rest be judged by the pen's own jitter, as map_keys does.
     """
-    if t is None or len(t) < 5:
-        return 0, len(xy) - 1
-    runs = dwells(np.asarray(t, dtype=np.float64), xy, arclength(xy), raw_xy=raw_xy)
-    a = runs[0].end if runs and runs[0].start == 0 else 0
-    b = runs[-1].start if runs and runs[-1].end == len(xy) - 1 else len(xy) - 1
-    return (a, b) if b - a >= 4 else (0, len(xy) - 1)
+    if t is None:
+        return None
+    return dwells(np.asarray(t, dtype=np.float64), xy, arclength(xy), raw_xy=raw_xy)
+
+
+def moving_span(rests: list[Dwell] | None, n: int) -> tuple[int, int]:
+    """First and last of ``n`` sketch samples between the performer's rest before moving and after stopping."""
+    if rests is None or n < 5:
+        return 0, n - 1
+    a = rests[0].end if rests and rests[0].start == 0 else 0
+    b = rests[-1].start if rests and rests[-1].end == n - 1 else n - 1
+    return (a, b) if b - a >= 4 else (0, n - 1)
 
 
 def dp_correspondence(
@@ -111,7 +119,8 @@ def dp_correspondence(
     hand drifts, and that drift is not drawing), and each sketch feature gets a sub-sample time:
     when the pen reaches the matched arclength.
     """
-    a, b = moving_span(sketch_t, sketch_xy, sketch_raw)
+    rests = sketch_rests(sketch_t, sketch_xy, sketch_raw)
+    a, b = moving_span(rests, len(sketch_xy))
     part = sketch_xy[a : b + 1]
     m = match_dp(path_xy, part)
     pf = find_features(path_xy, threshold)
@@ -135,12 +144,12 @@ def dp_correspondence(
     sketch_feats = tuple(Feature(int(j), ("dp",), float(ss[j])) for j in idx)  # found by shape, not a peak of its own
     corr = Correspondence(tuple(path_feats), sketch_feats, "dp")
     if sketch_t is None:
-        return DPResult(corr, m, None, (a, b))
+        return DPResult(corr, m, None, (a, b), rests)
     t = np.asarray(sketch_t, dtype=np.float64)[a : b + 1]
     keep = np.concatenate([[True], np.diff(sp) > 0])
     seconds = np.interp(target, sp[keep], t[keep])
     seconds[[0, -1]] = np.asarray(sketch_t, dtype=np.float64)[idx[[0, -1]]]  # ends: map_keys' rest trimming
-    return DPResult(corr, m, np.maximum.accumulate(seconds), (a, b))
+    return DPResult(corr, m, np.maximum.accumulate(seconds), (a, b), rests)
 
 
 def choose(
@@ -172,7 +181,7 @@ def choose(
     if m.extra():
         return Choice(dp, "dp", f"auto chose dp: {m.extra()} ({rotation})", notes, secs)
     peaks = match_peaks(pf, sf, threshold=threshold)
-    worst, at = peak_drift(sketch_xy, peaks, res, sketch_t, sketch_raw)
+    worst, at = peak_drift(sketch_xy, peaks, res)
     if worst > AUTO_DRIFT:
         return Choice(
             dp,
@@ -277,24 +286,17 @@ def shape_sigma(path_xy: np.ndarray, t: np.ndarray, sketch_xy: np.ndarray, dp: D
         return offset * np.sqrt(0.5 * (1.0 / before**2 + 1.0 / after**2))
 
 
-def peak_drift(
-    sketch_xy: np.ndarray,
-    peaks: Correspondence,
-    dp: DPResult,
-    sketch_t: np.ndarray | None = None,
-    sketch_raw: np.ndarray | None = None,
-) -> tuple[float, int]:
+def peak_drift(sketch_xy: np.ndarray, peaks: Correspondence, dp: DPResult) -> tuple[float, int]:
     """Largest distance (fraction of the sketch's arclength) between a peak's sketch feature and where dp puts it; and which.
 
-    With ``sketch_t``, arclength the pen gathers while resting does not count (as in map_keys): where in
-    a dwell the jitter puts a feature is not a disagreement about the shape.
+    When the sketch has time stamps (dp knows its rests), arclength the pen gathers while resting does
+    not count (as in map_keys): where in a dwell the jitter puts a feature is not a disagreement about the shape.
     """
     where = dp.match.sketch_at(np.array([f.s for f in peaks.path]))
     got = dp.sketch_s(sketch_xy, np.array([f.index for f in peaks.sketch]))
-    if sketch_t is not None:
+    if dp.rests is not None:
         a, b = dp.span
-        runs = dwells(np.asarray(sketch_t, dtype=np.float64), sketch_xy, arclength(sketch_xy), raw_xy=sketch_raw)
-        still = still_arclength(sketch_xy, runs)[a : b + 1]
+        still = still_arclength(sketch_xy, dp.rests)[a : b + 1]
         still = (still - still[0]) / (still[-1] - still[0]) if still[-1] > still[0] else np.linspace(0.0, 1.0, len(still))
         sp = normalized_arclength(sketch_xy[a : b + 1])
         keep = np.concatenate([[True], np.diff(sp) > 0])
