@@ -34,6 +34,7 @@ class Line:
     rtscts: bool
     stop: bytes  # makes the device quiet
     ask: str  # the query, as the no-answer error names it
+    parser: type[ByteParser]
 
     def packet_time(self, baud: int) -> float:
         """Seconds one packet takes on the wire at ``baud``: the fastest a device can send."""
@@ -41,14 +42,15 @@ class Line:
 
 
 LINES = {
-    "isdv4": Line(isdv4.BAUD_RATES, isdv4.PEN_LENGTH, BITS_PER_BYTE, "N", False, isdv4.CMD_STOP, "'*' query"),
+    "isdv4": Line(isdv4.BAUD_RATES, isdv4.PEN_LENGTH, BITS_PER_BYTE, "N", False, isdv4.CMD_STOP, "'*' query",
+                  isdv4.Isdv4Parser),
     "wacom4": Line(wacom4.BAUD_RATES, wacom4.PACKET_LENGTH, BITS_PER_BYTE, "N", True, wacom4.COMMAND_STOP,
-                   "'~#' model query"),
+                   "'~#' model query", wacom4.Wacom4Parser),
     # XON/XOFF is not turned on for summa: pyserial's xonxoff also sets IXON, and the tty would then
     # eat every coordinate byte that happens to be 0x11 or 0x13. xf86Summa's "Xoff" is IXOFF only
     # (its pre-4.0 code: c_iflag = IXOFF), the host pausing the tablet, which a prompt reader never needs.
     "summa": Line(summa.BAUD_RATES, summa.PACKET_LENGTH, summa.BITS_PER_BYTE, "O", False, summa.CMD_PROMPT_MODE,
-                  "'z?' firmware ID and 'a' config queries"),
+                  "'z?' firmware ID and 'a' config queries", summa.SummaParser),
 }
 
 
@@ -146,9 +148,7 @@ class SerialSource(QueueSource):
         self.bauds = (baud,) if baud else self.line.bauds
         self.settle = settle  # the kernel waits 250 ms after "stop" before it queries
         self.answer_timeout = answer_timeout
-        parsers = {"isdv4": isdv4.Isdv4Parser, "wacom4": wacom4.Wacom4Parser, "summa": summa.SummaParser}
-        self.parser: ByteParser = parsers[protocol]()
-        self.packet_length = self.line.packet_length
+        self.parser: ByteParser = self.line.parser()
         self.clock = PacketClock(self.line.packet_time(self.bauds[0]))
         self.received = 0
         self._handshake_skipped = 0
@@ -284,7 +284,7 @@ class SerialSource(QueueSource):
         """
         parser = self.parser
         assert isinstance(parser, summa.SummaParser) and parser.config is not None
-        if parser.firmware is not None and not all(" " <= c <= "~" for c in parser.firmware):
+        if parser.firmware is not None and not (parser.firmware.isascii() and parser.firmware.isprintable()):
             return f"firmware ID {parser.firmware[:20]!a} is not text"
         if 0 in parser.config:
             return f"config says the tablet is {parser.config[0]}×{parser.config[1]}"
