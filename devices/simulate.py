@@ -4,7 +4,9 @@ The stroke is sent as the real protocol's packets, paced at its own time stamps 
 than the line allows at the device's baud rate. On a pty the simulated device reads the speed the
 host set (``tcgetattr`` on the master reports the slave's termios) and, like real hardware at the
 wrong speed or framing, does not answer when it differs, so the host's baud fallback is exercised for real.
-Each packet's send time is logged (JSON lines, monotonic clock) so tests can check time stamps.
+Each packet's send time is logged (JSON lines, monotonic clock) beside the time it was due, so tests
+can check time stamps against what was really sent. A simulator that loses the CPU and falls behind
+its schedule goes on (the overdue packets leave at once) and counts how far behind it fell.
 """
 
 from __future__ import annotations
@@ -165,6 +167,8 @@ class Simulator:
         self._queue: list[tuple[float, bytes, DevicePoint | None]] = []
         self._played = False
         self._down_sent = 0
+        self.behind = 0  # packets written more than 0.5 ms after they were due
+        self.most_behind = 0.0  # seconds: the latest one
 
     # -- connections ---------------------------------------------------------------------------
     def open_pty(self) -> str:
@@ -218,6 +222,9 @@ class Simulator:
             os.write(self.fd, packet)
             t_sent = time.monotonic()
             sent += 1
+            if t_sent - due > 0.0005:
+                self.behind += 1
+                self.most_behind = max(self.most_behind, t_sent - due)
             if pt is not None:
                 self._logged(t_sent, due, pt)
                 if pt.down:
@@ -346,5 +353,6 @@ def serve(
         sim.accept(srv)
         srv.close()
     sent = sim.run()
-    print(f"simulated {protocol} at {sim.baud} baud: sent {sent} packets; the host closed the port", file=sys.stderr)
+    late = f", {sim.behind} more than 0.5 ms behind schedule (at most {sim.most_behind * 1e3:.1f} ms)" if sim.behind else ""
+    print(f"simulated {protocol} at {sim.baud} baud: sent {sent} packets{late}; the host closed the port", file=sys.stderr)
     return 0

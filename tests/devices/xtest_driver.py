@@ -1,9 +1,12 @@
 """Drive the real X pointer along a stroke with XTest, logging each event's send time (run as a script).
 
 usage: python xtest_driver.py X0 Y0 N INTERVAL LOG [SNAP] — press at (X0, Y0), move N times one pixel
-right (and a sine up and down), release; each line of LOG is "kind t x y t_sync" with t on
-time.monotonic() when the event was flushed to the server and t_sync when a round trip after it
-returned (the server had handled the event by then: t_sync - t says how late the X server itself was).
+right (and a sine up and down), release; each line of LOG is "kind t x y t_sync t_pre" with t on
+time.monotonic() when the event was flushed to the server, t_sync when a round trip after it
+returned (the server had handled the event by then: t_sync - t says how late the X server itself was)
+and t_pre just before the event was handed to Xlib (no client can have seen it earlier). The driver
+keeps to its schedule as well as the machine lets it; when it falls behind it goes on, and the log
+holds the real times, which are what the readers are judged against.
 With SNAP, the screen is saved as SNAP.before.npy before the press and SNAP.held.npy while the button
 is still held after the last move ((h, w, 3) uint8 RGB, what the X server shows).
 """
@@ -41,6 +44,7 @@ def main() -> None:
     rows = []
 
     def send(kind: str, x: int, y: int, detail: int = 0) -> None:
+        t_pre = time.monotonic()
         if kind == "motion":
             xtest.fake_input(d, X.MotionNotify, x=x, y=y)
         else:
@@ -48,7 +52,7 @@ def main() -> None:
         d.flush()
         t = time.monotonic()
         d.sync()
-        rows.append(f"{kind} {t:.9f} {x} {y} {time.monotonic():.9f}")
+        rows.append(f"{kind} {t:.9f} {x} {y} {time.monotonic():.9f} {t_pre:.9f}")
 
     xtest.fake_input(d, X.MotionNotify, x=x0 - 5, y=y0)
     d.sync()
