@@ -1,0 +1,284 @@
+"""Benchmark: how closely pen samples are stamped to the moment their event was sent, per input path.
+
+The tests check that every sample arrives, in order, within a sanity bound of its send; the
+millisecond figures live here, beside the machine's load, because on a loaded machine they measure
+the machine as much as the code. Each path is driven for real and every event's send time logged:
+
+- pointer: the devices' GLFW ``PointerSource`` in this process, driven by XTest (tests/devices/xtest_driver.py);
+- record:  ``usdretime record --device mouse``, its own window, the same driver;
+- viewer:  ``usdretime view --arm`` at 1280×720 on the ball and character shots, the same driver;
+- serial:  ``usdretime devices simulate`` on a pty (isdv4, wacom4, summa) read by ``usdretime record``.
+
+The baseline, measured in the same run, is what the machine itself adds: for the X paths the X
+server's own lag (a round trip right after each send: no client can learn of an event sooner), for
+serial a bare pty read loop's lag (a thread blocked in os.read: the tty's worker and a wake-up). The
+simulator's own lateness against its schedule is printed too (it goes on when it falls behind). The ratio
+printed is the stamps' p99 error over the baseline's p99. Aims (the spec): pointer and viewer
+median ≤ 1 ms and p99 ≤ 4 ms, record and serial max ≤ 2 ms to the send.
+
+    python bench/stamps.py                 # every path; starts Xvfb itself when DISPLAY is unset
+    python bench/stamps.py serial pointer  # some of them
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import selectors
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+DRIVER = ROOT / "tests" / "devices" / "xtest_driver.py"
+N, INTERVAL = 300, 0.004  # the tests' stroke: 300 moves 4 ms apart
+
+
+def _xvfb() -> subprocess.Popen | None:
+    """A private Xvfb when DISPLAY is unset (as tests/conftest.py does; a bench script cannot import the tests' conftest)."""
+    if os.environ.get("DISPLAY") or not shutil.which("Xvfb"):
+        return None
+    for n in range(150, 200):
+        if os.path.exists(f"/tmp/.X11-unix/X{n}") or os.path.exists(f"/tmp/.X{n}-lock"):
+            continue
+        p = subprocess.Popen(["Xvfb", f":{n}", "-screen", "0", "1600x1000x24", "-nolisten", "tcp", "+extension", "GLX"],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        for _ in range(100):
+            if os.path.exists(f"/tmp/.X11-unix/X{n}"):
+                os.environ["DISPLAY"] = f":{n}"
+                return p
+            time.sleep(0.05)
+        p.kill()
+    return None
+
+
+def _sent(log: Path, wx: int, wy: int) -> list[tuple[float, int, int, float]]:
+    """The driver's held events (press and the moves after it) as (send, x, y window pixels, X server lag)."""
+    rows = [line.split() for line in log.read_text().splitlines() if line]
+    return [(float(t), int(x) - wx, int(y) - wy, float(ts) - float(t)) for kind, t, x, y, ts, _ in rows if kind in ("press", "motion")][1:]
+
+
+def _drive(x0: int, y0: int, log: Path, n: int = N) -> None:
+    subprocess.run([sys.executable, str(DRIVER), str(x0), str(y0), str(n), str(INTERVAL), str(log)], check=True, timeout=120)
+
+
+def pointer(tmp: Path) -> dict:
+    """PointerSource in this process: stamp minus send for every held move."""
+    import glfw
+    from Xlib import X, display
+
+    from usdretime.devices.pointer import PointerSource
+
+    src = PointerSource(size=(700, 300))
+    src.start()
+    try:
+        d = display.Display()
+        win = d.create_resource_object("window", glfw.get_x11_window(src.window))
+        while win.get_attributes().map_state != X.IsViewable:
+            src.pump(0.01)
+        d.close()
+        src.pump(0.01)
+        wx, wy = glfw.get_window_pos(src.window)
+        log = tmp / "pointer.txt"
+        driver = subprocess.Popen([sys.executable, str(DRIVER), str(wx + 50), str(wy + 150), str(N), str(INTERVAL), str(log)])
+        samples = []
+        while driver.poll() is None:
+            src.pump(0.05)
+            samples += src.drain()
+        while not (any(s.down for s in samples) and not samples[-1].down):
+            src.pump(0.01)
+            samples += src.drain()
+        h = src.extent[1]
+    finally:
+        src.stop()
+    by_pos = {(s.x, s.y): s.t for s in samples if s.down}
+    held = _sent(log, wx, wy)[1:]  # the moves (the press shares the position before it)
+    err = np.array([by_pos[(float(x), h - y)] - t for t, x, y, _ in held])
+    return {"err": err, "base": np.array([lag for *_, lag in held])}
+
+
+def record(tmp: Path) -> dict:
+    """``usdretime record --device mouse``: recorded time minus send."""
+    from usdretime.sketch import read_sketch
+
+    out, log = tmp / "mouse.json", tmp / "record.txt"
+    proc = subprocess.Popen([sys.executable, "-m", "usdretime.cli", "record", "--device", "mouse", "-o", str(out), "--wait", "30",
+                             "--pos", "120,90", "--size", "640x360"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    sel = selectors.DefaultSelector()
+    sel.register(proc.stderr, selectors.EVENT_READ)
+    if not sel.select(60):
+        proc.kill()
+        raise SystemExit("usdretime record said nothing within 60 s")
+    wx, wy = map(int, re.search(r"at (-?\d+),(-?\d+)", proc.stderr.readline().decode()).groups())
+    _drive(wx + 40, wy + 200, log)
+    proc.communicate(timeout=60)
+    sk = read_sketch(out)
+    held = _sent(log, wx, wy)
+    err = np.asarray(sk.t) + sk.info["t0_monotonic"] - np.array([t for t, *_ in held])
+    return {"err": err, "base": np.array([lag for *_, lag in held])}
+
+
+def _events(log: Path) -> list[dict]:
+    out = []
+    for line in log.read_text().splitlines() if log.exists() else []:
+        try:
+            out.append(json.loads(line))
+        except ValueError:  # a line being written
+            break
+    return out
+
+
+def _wait_event(log: Path, event: str, proc: subprocess.Popen, timeout: float) -> dict:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        for e in _events(log):
+            if e["event"] == event:
+                return e
+        if proc.poll() is not None:
+            raise SystemExit(f"the viewer exited early ({proc.returncode}): {proc.stderr.read().decode()[-2000:]}")
+        time.sleep(0.05)  # the poll's interval
+    raise SystemExit(f"no {event!r} event from the viewer within {timeout} s")
+
+
+def viewer(tmp: Path, shot: str) -> dict:
+    """``usdretime view --arm`` on a built-in shot: the take's stamps minus the sends."""
+    from usdretime import shots
+
+    info, _ = shots.build(shot, tmp / shot)
+    log, out = tmp / f"{shot}.jsonl", tmp / f"{shot}.pass.usda"
+    proc = subprocess.Popen([sys.executable, "-m", "usdretime.cli", "view", str(info.file), "--target", info.target, "--arm",
+                             "--save-on-pen-up", str(out), "--pos", "20,30", "--size", "1280x720", "--log", str(log)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        wx, wy = _wait_event(log, "ready", proc, 120)["window_pos"]
+        _wait_event(log, "back_buffer", proc, 60)
+        sent_log = tmp / f"{shot}.txt"
+        _drive(wx + 300, wy + 380, sent_log)
+        take = _wait_event(log, "take", proc, 60)
+        proc.wait(60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(5)
+    by_pos: dict = {}
+    for t, x, y in take["stroke"]:
+        by_pos.setdefault((x, y), t)
+    held = _sent(sent_log, wx, wy)
+    err = np.array([by_pos[(float(x), float(720 - y))] - t for t, x, y, _ in held])
+    return {"err": err, "base": np.array([lag for *_, lag in held])}
+
+
+def pty_floor(n: int = 300, period: float = 0.005) -> np.ndarray:
+    """A bare pty read loop's lag: a thread blocked in ``os.read`` on the slave, packets written to the master.
+
+    What any serial reader on this machine pays at least (the tty's flip-buffer worker and a thread's
+    wake-up), measured beside the real reader: arrival minus write, in seconds.
+    """
+    import threading
+    import tty
+
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    got: list[float] = []
+
+    def read() -> None:
+        from usdretime.devices.samples import realtime_priority
+
+        realtime_priority()  # as the real reader thread asks
+        while len(got) < n:
+            data = os.read(slave, 4096)
+            t = time.monotonic()
+            got.extend([t] * (len(data) // 5))
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    sent = []
+    due = time.monotonic() + 0.05
+    for _ in range(n):
+        while time.monotonic() < due:
+            time.sleep(0.0002)
+        os.write(master, b"\x80abcd")
+        sent.append(time.monotonic())
+        due += period
+    reader.join(10)
+    os.close(master)
+    os.close(slave)
+    return np.array(got[:n]) - np.array(sent)
+
+
+def serial(tmp: Path, protocol: str) -> dict:
+    """The simulator on a pty read by ``usdretime record``: recorded time minus the packet's real send."""
+    from usdretime.sketch import read_sketch
+
+    log, out = tmp / f"{protocol}.jsonl", tmp / f"{protocol}.json"
+    sim = subprocess.Popen([sys.executable, "-m", "usdretime.cli", "devices", "simulate", "--protocol", protocol, "--log", str(log)],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        port = sim.stdout.readline().strip()
+        subprocess.run([sys.executable, "-m", "usdretime.cli", "record", "--device", f"serial:{port},protocol={protocol}", "-o", str(out)],
+                       check=True, capture_output=True, timeout=120)
+    finally:
+        sim.kill()
+        sim.wait(10)
+    down = [json.loads(line) for line in log.read_text().splitlines()]
+    down = [p for p in down if p["down"]]
+    rec = read_sketch(out)
+    err = rec.t + rec.info["t0_monotonic"] - np.array([p["t"] for p in down])
+    return {"err": err, "base": pty_floor(), "behind": np.array([p["t"] - p["due"] for p in down])}
+
+
+def main() -> None:
+    paths = ["pointer", "record", "viewer", "serial"]
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("paths", nargs="*", help=f"which of {', '.join(paths)} (default: all)")
+    ap.add_argument("--repeat", type=int, default=1, help="runs of each path (default 1)")
+    a = ap.parse_args()
+    chosen = a.paths or paths
+    if set(chosen) - set(paths):
+        ap.error(f"unknown path {sorted(set(chosen) - set(paths))[0]!r}: choose from {', '.join(paths)}")
+    xvfb = _xvfb() if set(chosen) - {"serial"} else None
+    rows = []
+    try:
+        with tempfile.TemporaryDirectory() as d:
+            tmp = Path(d)
+            runs = []
+            for p in chosen:
+                if p == "viewer":
+                    runs += [(f"viewer {s}", lambda t, s=s: viewer(t, s)) for s in ("ball", "character")]
+                elif p == "serial":
+                    runs += [(f"serial {q}", lambda t, q=q: serial(t, q)) for q in ("isdv4", "wacom4", "summa")]
+                else:
+                    runs.append((p, globals()[p]))
+            for k in range(a.repeat):
+                for name, fn in runs:
+                    load = os.getloadavg()[0]
+                    sub = tmp / f"{name.replace(' ', '-')}-{k}"
+                    sub.mkdir()
+                    r = fn(sub)
+                    rows.append((name, load, r))
+    finally:
+        if xvfb is not None:
+            xvfb.terminate()
+            xvfb.wait(5)
+    print(f"stamp error = stamp - send (ms); baseline = the X server's own lag after each send (X paths) "
+          f"or a bare pty read loop's lag (serial); ratio = p99 |error| / p99 baseline; cpus {os.cpu_count()}")
+    print(f"{'path':<18} {'n':>4} {'load':>5} {'med |err|':>9} {'p99 |err|':>9} {'max |err|':>9} {'base med':>8} {'base p99':>8} {'ratio':>6}")
+    for name, load, r in rows:
+        e, b = np.abs(r["err"]) * 1e3, np.abs(r["base"]) * 1e3
+        ratio = np.percentile(e, 99) / max(np.percentile(b, 99), 1e-3)
+        print(f"{name:<18} {len(e):>4} {load:>5.2f} {np.median(e):>9.3f} {np.percentile(e, 99):>9.3f} {e.max():>9.3f} "
+              f"{np.median(b):>8.3f} {np.percentile(b, 99):>8.3f} {ratio:>6.2f}"
+              + (f"   simulator behind schedule: p99 {np.percentile(r['behind'], 99) * 1e3:.3f} ms" if "behind" in r else ""))
+    print("aims: pointer and viewer median <= 1 ms, p99 <= 4 ms; record and serial max <= 2 ms "
+          "(load: os.getloadavg() 1-minute average at the start of each run)")
+
+
+if __name__ == "__main__":
+    main()
