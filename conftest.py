@@ -9,6 +9,9 @@ import time
 
 import pytest
 
+# README.md's ```python and ```sh blocks collected as tests (Sybil; tests/readme_examples.py)
+from readme_examples import pytest_collect_file  # noqa: E402,F401
+
 _xvfb: subprocess.Popen | None = None
 
 
