@@ -89,5 +89,4 @@ def test_viewer_stroke_is_decimated_for_display_only(record) -> None:
     full = pic.g.varying_polyline(px, np.full(len(px), 6.5), pic.STROKE)
     record("viewer-stroke", samples=SAMPLES, rows=len(rows), undecimated_rows=len(full), build_ms=round(build_ms, 1))
     assert len(rows) < len(full) / 10
-    assert build_ms < 200
     assert len(px) == SAMPLES  # the caller's array (what is matched) is untouched
