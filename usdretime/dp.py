@@ -4,7 +4,9 @@ Both curves are resampled by arclength (so the pen's speed, rests and dwells do 
 the shape does), the sketch is brought onto the path by a similarity transform — translation, scale
 and rotation (Umeyama's least-squares fit, via numpy's SVD) — and a monotone dynamic time warping
 of the aligned samples pairs every path sample with the sketch's. The warping is
-``dtaidistance``'s C implementation (``dtw_ndim.warping_path``): ``psi`` frees the sketch's ends, so a
+``dtaidistance``'s C implementation (``dtw_ndim.warping_path``) when it can be imported, else
+``usdretime.dtw``'s pure-numpy one with the same semantics (a DCC's Python with only pxr, numpy and
+scipy; ``WARPING`` says which is used): ``psi`` frees the sketch's ends, so a
 sketch that starts early or overshoots is matched on the part that corresponds, and ``window`` bands
 the search. Alignment and warping alternate on a coarse resampling; the full-resolution warping
 then runs once inside a band measured from the coarse path (widened and re-run if the path touches
@@ -13,13 +15,25 @@ its edge), so time is O(n·band) and memory stays bounded by the band, not n·m.
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
-from dtaidistance import dtw_ndim
 
+from usdretime import dtw
 from usdretime.errors import MatchError
 from usdretime.features import arclength
+
+try:
+    from dtaidistance import dtw_ndim
+except ImportError:  # only pxr, numpy and scipy here (a DCC's Python): the numpy warping stands in
+    dtw_ndim = None
+
+WARPING = "dtaidistance" if dtw_ndim is not None else "numpy"
+"""Which warping ``match_dp`` runs: ``"dtaidistance"`` (C, the default when installed) or ``"numpy"`` (``usdretime.dtw``)."""
+
+WARPINGS_RUN: Counter[str] = Counter()
+"""How many warpings each implementation has run in this process (so a caller can tell which one did)."""
 
 DEFAULT_SAMPLES = 400
 """Arclength samples per curve for the full-resolution warping (path and sketch each)."""
@@ -147,9 +161,13 @@ def _normalize(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
 
 def _warp(p: np.ndarray, q: np.ndarray, psi: int, window: int | None = None) -> np.ndarray:
     """Monotone warping path (k, 2) of index pairs; the sketch ``q``'s ends are free for ``psi`` samples."""
+    if WARPING == "numpy" or dtw_ndim is None:
+        WARPINGS_RUN["numpy"] += 1
+        return dtw.warping_path(p, q, window=int(window) if window else None, psi=(0, 0, psi, psi))
     kw = {"psi": (0, 0, psi, psi)} if psi > 0 else {}
     if window:
         kw["window"] = int(window)
+    WARPINGS_RUN["dtaidistance"] += 1
     path = dtw_ndim.warping_path(p, q, use_c=True, **kw)
     return np.asarray(path, dtype=np.int64)
 
