@@ -4,7 +4,10 @@ Prints the median time of ``usdretime.dp.match_dp``; the ratio to dtaidistance's
 path on the same aligned curves (measured in this run); the ratio to a straightforward O(n·m²)
 dynamic programme (each cell minimising over a whole row of predecessors), measured on a smaller
 size and extrapolated by n·m²; and the peak memory of one match (tracemalloc for Python buffers,
-plus the process's peak RSS growth, which sees dtaidistance's C allocations).
+plus the process's peak RSS growth, which sees dtaidistance's C allocations). Then the pure-numpy
+fallback that runs where dtaidistance is not installed (``usdretime.dtw``, ``dp.WARPING = "numpy"``):
+the whole matcher and the bare warping against dtaidistance's, on the same curves, with the
+machine's load average beside them.
 
     python bench/dp.py [--n 2000] [--repeat 7]
 """
@@ -12,6 +15,7 @@ plus the process's peak RSS growth, which sees dtaidistance's C allocations).
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import statistics
 import time
@@ -20,6 +24,8 @@ import tracemalloc
 import numpy as np
 from dtaidistance import dtw_ndim
 
+import usdretime.dp as dp
+from usdretime import dtw
 from usdretime.dp import _normalize, match_dp, resample
 
 
@@ -92,6 +98,23 @@ def main() -> None:
     print(f"O(n*m^2) formulation: {1e3 * cubic_small:.0f} ms at {c} x {c}, extrapolated to {n} x {n}: {cubic:.0f} s -> ratio ours/cubic {ours / cubic:.2e} (cubic is {cubic / ours:,.0f}x slower)")
     print(f"peak memory of one match: {peak / 2**20:.1f} MiB traced by tracemalloc (numpy buffers); "
           f"peak RSS growth while timing ours {max(rss1 - rss0, 0) / 1024:.1f} MiB, then dtaidistance's full matrix {max(rss2 - rss1, 0) / 1024:.1f} MiB more")
+
+    # the fallback (no dtaidistance): same matcher, same curves, numpy warping
+    fallback_repeat = max(1, args.repeat // 2)
+    load0 = os.getloadavg()[0]
+    dp.WARPING = "numpy"
+    try:
+        fb = median_time(lambda: match_dp(path, sk, samples=n), fallback_repeat)
+        m_fb = match_dp(path, sk, samples=n)
+    finally:
+        dp.WARPING = "dtaidistance"
+    fb_warp = median_time(lambda: dtw.warping_path(p, q, psi=(0, 0, psi, psi)), fallback_repeat)
+    load1 = os.getloadavg()[0]
+    same = float(np.max(np.abs(m_fb.sketch_s - m.sketch_s)))
+    print(f"numpy fallback (no dtaidistance), dp matcher {n} x {n}: median {1e3 * fb:.1f} ms over {fallback_repeat} runs "
+          f"-> ratio fallback/dtaidistance-backed {fb / ours:.2f}; same match within {same:.1e}")
+    print(f"numpy fallback warping_path (full, psi) on the same aligned curves: median {1e3 * fb_warp:.1f} ms "
+          f"-> ratio fallback/dtaidistance {fb_warp / lib:.2f}   (load average {load0:.2f} -> {load1:.2f} on {os.cpu_count()} cores)")
 
 
 if __name__ == "__main__":
