@@ -16,10 +16,10 @@ import time
 
 import numpy as np
 
-from usdretime.motion import MotionPath
-from usdretime.retime import time_keys
+from usdretime.usd.motion import MotionPath
+from usdretime.usd.retime import time_keys
 from usdretime.synth import perform, timing_from_keys
-from usdretime.views import named_view
+from usdretime.usd.views import named_view
 
 N = 10_000
 TCPS = 24.0

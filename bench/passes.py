@@ -3,7 +3,7 @@
     python bench/passes.py [--prims 1000] [--attrs 4] [--samples 240]
 
 A group of 1,000 prims x 4 animated attributes x 240 samples (960,000 samples). Measured in this
-run, on the same data: the real write path (``usdretime.layers.write_warped``: resolve info, one
+run, on the same data: the real write path (``usdretime.usd.layers.write_warped``: resolve info, one
 ``GetInfo`` read per attribute with its layer offset applied, the warp, a ``SetTimeSample`` loop in
 one ChangeBlock) against (a) the plain Usd-API loop (``attr.Get`` then ``attr.Set`` under
 ``Usd.EditContext``) and (b) the bare loop with no retime logic: one ``GetInfo`` read per attribute
@@ -60,7 +60,7 @@ def build(path: Path, prims: int, attrs: int, samples: int) -> None:
 
 
 def _attrs(stage):
-    from usdretime.group import collect
+    from usdretime.usd.group import collect
 
     g = collect(stage, ["/World/Crowd"])
     return g.sampled
@@ -69,7 +69,7 @@ def _attrs(stage):
 def time_write_path(shot: Path, warp) -> tuple[float, int]:
     from pxr import Usd
 
-    from usdretime.layers import new_pass_layer, write_warped
+    from usdretime.usd.layers import new_pass_layer, write_warped
 
     stage = Usd.Stage.Open(str(shot))
     attrs = _attrs(stage)
@@ -139,7 +139,7 @@ print(n, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
 CHILD_RETIME = """
 import resource, sys
 from pxr import Usd
-from usdretime.retime import retime
+from usdretime.usd.retime import retime
 from usdretime.sketch import read_sketch
 stage = Usd.Stage.Open(sys.argv[1])
 tp = retime(stage, "/World/Crowd", read_sketch(sys.argv[2]), view="front")
@@ -163,11 +163,11 @@ def main(argv: list[str] | None = None) -> int:
 
     from pxr import Usd
 
-    from usdretime.motion import motion_path
+    from usdretime.usd.motion import motion_path
     from usdretime.sketch import write_sketch
     from usdretime.synth import perform
-    from usdretime.views import resolve_view
-    from usdretime.warp import TimeWarp
+    from usdretime.usd.views import resolve_view
+    from usdretime.timing.warp import TimeWarp
 
     with tempfile.TemporaryDirectory(prefix="usdretime-bench-") as tmp:
         shot = Path(tmp) / "crowd.usdc"

@@ -11,11 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from usdretime.motion import MotionPath
-from usdretime.retime import time_keys
+from usdretime.usd.motion import MotionPath
+from usdretime.usd.retime import time_keys
 from usdretime.sketch import Sketch
 from usdretime.synth import perform, timing_from_keys
-from usdretime.views import named_view
+from usdretime.usd.views import named_view
 
 TCPS = 24.0
 FRONT = named_view("front")

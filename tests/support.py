@@ -85,9 +85,9 @@ def new_stage(tcps: float = 24.0, up: str = "Y", start: float = 0.0, end: float 
 
 def perform_on(stage, target: str, view: str, new_key_times, **kw):
     """A synthetic performance of ``target`` in ``view`` with the known timing ``new_key_times``."""
-    from usdretime.motion import motion_path
+    from usdretime.usd.motion import motion_path
     from usdretime.synth import perform, timing_from_keys
-    from usdretime.views import resolve_view
+    from usdretime.usd.views import resolve_view
 
     path = motion_path(stage, target)
     v = resolve_view(stage, view)

@@ -8,11 +8,11 @@ from typing import Any, Callable
 import numpy as np
 
 from support import keyed_prim, new_stage
-from usdretime.motion import motion_path
-from usdretime.partial import keys_in_range, sub_path
+from usdretime.usd.motion import motion_path
+from usdretime.timing.partial import keys_in_range, sub_path
 from usdretime.sketch import Sketch, write_sketch
 from usdretime.synth import perform, timing_from_keys
-from usdretime.views import resolve_view
+from usdretime.usd.views import resolve_view
 
 BALL = "/World/Ball"
 KEYS = np.arange(0.0, 49.0, 6.0)  # 9 keys, 0..48

@@ -19,7 +19,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from usdretime.sketch import Sketch, make_sketch
-from usdretime.warp import TimeWarp
+from usdretime.timing.warp import TimeWarp
 
 GENERATOR = "usdretime.synth.perform"
 WOBBLE_BAND_HZ = (2.0, 4.0)  # hand wobble: slow drift of a drawing hand, not tremor

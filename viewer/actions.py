@@ -170,7 +170,7 @@ class Controller:
 
     def sync_free_view(self) -> None:
         """In the free camera the match is made in its own projection: record it as a matrix view."""
-        from usdretime.views import matrix_view
+        from usdretime.usd.views import matrix_view
 
         if self.v.camera.mode != "persp":
             return

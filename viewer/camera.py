@@ -1,6 +1,6 @@
 """Camera and projection math for the viewer: named orthographic views, a free orbit camera, camera prims.
 
-Matrices follow the core's convention (``usdretime.views``): 4×4, row vectors, ``[p, 1] · M`` then a
+Matrices follow the core's convention (``usdretime.usd.views``): 4×4, row vectors, ``[p, 1] · M`` then a
 division by w, world → clip. Named views take their orientation from the core's ``named_view`` so the
 viewer shows exactly the plane the match is made in; pan and zoom only move and scale that plane,
 which the match does not depend on. No GL here.
@@ -127,7 +127,7 @@ class Camera:
 
 def named_camera(name: str, up_axis: str = "Y") -> Camera:
     """A Camera looking through the core's named view ``name`` (front, side, top)."""
-    from usdretime.views import named_view
+    from usdretime.usd.views import named_view
 
     v = named_view(name, up_axis)
     wu = (0.0, 0.0, 1.0) if up_axis.upper() == "Z" else (0.0, 1.0, 0.0)
@@ -136,7 +136,7 @@ def named_camera(name: str, up_axis: str = "Y") -> Camera:
 
 def prim_camera(stage: Any, path: str, base: Camera) -> Camera:
     """A Camera looking through the camera prim at ``path`` (its frustum at the stage's start)."""
-    from usdretime.views import camera_view
+    from usdretime.usd.views import camera_view
 
     v = camera_view(stage, path)
     return replace(base, mode=path, prim_matrix=tuple(float(x) for x in v.matrix.reshape(-1)))

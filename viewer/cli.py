@@ -46,7 +46,7 @@ def resolve_shot(shot: str | None, workdir: Path | None = None) -> tuple[Path, A
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``view`` and ``render``."""
-    from usdretime.commands import _threshold, _view_arg
+    from usdretime.cli.commands import _threshold, _view_arg
 
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--target", metavar="PRIM", help="the prim whose motion is acted out (default: a built-in shot's own target)")

@@ -40,13 +40,13 @@ class ShotModel:
 
     @classmethod
     def open(cls, path: str | os.PathLike[str]) -> "ShotModel":
-        from usdretime.stage import open_stage
+        from usdretime.usd.stage import open_stage
 
         return cls(open_stage(path), path)
 
     def animated_prims(self) -> list[str]:
         """Prims whose own transform is keyed: the candidates for a target."""
-        from usdretime.motion import is_animated
+        from usdretime.usd.motion import is_animated
 
         return [str(p.GetPath()) for p in self.stage.Traverse() if is_animated(p)]
 
@@ -58,7 +58,7 @@ class ShotModel:
 # --------------------------------------------------------------------------- selection
 def target_for(stage: Any, prim_path: str) -> str | None:
     """The target a click on ``prim_path`` means: the nearest ancestor-or-self whose transform is keyed."""
-    from usdretime.motion import is_animated
+    from usdretime.usd.motion import is_animated
 
     p = stage.GetPrimAtPath(prim_path)
     while p and p.IsValid() and not p.IsPseudoRoot():
@@ -78,8 +78,8 @@ class Selection:
 
     def set_target(self, stage: Any, path: str) -> None:
         """Choose ``path`` as the target (it must have a motion path); the default group follows it."""
-        from usdretime.group import default_group
-        from usdretime.motion import motion_path
+        from usdretime.usd.group import default_group
+        from usdretime.usd.motion import motion_path
 
         motion_path(stage, path)  # raises PrimError with the reason when it cannot be a target
         self.target = str(stage.GetPrimAtPath(path).GetPath())
@@ -103,7 +103,7 @@ class Selection:
 
     def reset_group(self, stage: Any) -> None:
         """The CLI's default group for the target again."""
-        from usdretime.group import default_group
+        from usdretime.usd.group import default_group
 
         if self.target:
             self.group = tuple(default_group(stage, self.target))
@@ -115,7 +115,7 @@ class Selection:
         A root added over existing ones takes them in (they lie under it); a prim already inside a root
         cannot be left out on its own (the group is whole subtrees); emptying the group restores the default.
         """
-        from usdretime.group import normalize_roots
+        from usdretime.usd.group import normalize_roots
 
         if path in self.group:
             rest = [r for r in self.group if r != path]
@@ -138,7 +138,7 @@ class Selection:
 
     def warnings(self, stage: Any) -> list[str]:
         """What the group leaves out that the target's world path depends on (the CLI's warnings)."""
-        from usdretime.group import group_warnings
+        from usdretime.usd.group import group_warnings
 
         return group_warnings(stage, self.target, list(self.group)) if self.target else []
 
@@ -161,7 +161,7 @@ class TreeRow:
 
 def group_tree(stage: Any, selection: Selection) -> tuple[TreeRow, ...]:
     """The prim hierarchy depth-first, each prim with its place in the group: what the panel lists."""
-    from usdretime.motion import is_animated
+    from usdretime.usd.motion import is_animated
 
     rows = []
     for p in stage.Traverse():
@@ -237,7 +237,7 @@ def stroke_to_sketch(stroke: Sequence[Any], extent: tuple[float, float], view: A
 class MatchResult:
     """What the last match gave: the Timing (None on failure), the features on both curves, and the problem."""
 
-    timing: Any  # usdretime.retime.Timing | None
+    timing: Any  # usdretime.usd.retime.Timing | None
     path_features: tuple[Any, ...]
     sketch_features: tuple[Any, ...]
     error: str | None = None
@@ -252,7 +252,7 @@ class MatchResult:
 
 def available_methods() -> tuple[str, ...]:
     """The matching methods the core offers (``auto``/``dp`` appear when the matching work lands)."""
-    from usdretime.retime import METHODS
+    from usdretime.usd.retime import METHODS
 
     return tuple(METHODS)
 
@@ -261,7 +261,7 @@ class MatchModel:
     """Method, threshold and feature edits; ``compute`` runs the core's ``time_keys`` (pure, no writes)."""
 
     def __init__(self, method: str | None = None, threshold: float | None = None) -> None:
-        from usdretime.features import DEFAULT_THRESHOLD
+        from usdretime.timing.features import DEFAULT_THRESHOLD
 
         self.method = method or available_methods()[0]
         self.threshold = DEFAULT_THRESHOLD if threshold is None else float(threshold)
@@ -274,7 +274,7 @@ class MatchModel:
 
     def curves(self, path: Any, view: Any, sketch: Any) -> tuple[np.ndarray, np.ndarray]:
         """The two curves features live on: the projected path and the smoothed sketch (as the core uses them)."""
-        from usdretime.mapping import smooth
+        from usdretime.timing.mapping import smooth
 
         return view.project(path.positions), smooth(sketch.t, sketch.xy)
 
@@ -282,9 +282,9 @@ class MatchModel:
         """Match ``sketch`` to ``path`` in ``view``; a mismatch is a result that says what differs, not an exception."""
         import time as _time
 
-        from usdretime.editing import edited_correspondence
-        from usdretime.features import find_features
-        from usdretime.retime import time_keys
+        from usdretime.timing.editing import edited_correspondence
+        from usdretime.timing.features import find_features
+        from usdretime.usd.retime import time_keys
 
         t0 = _time.perf_counter()
         path_xy, sk_xy = self.curves(path, view, sketch)
@@ -301,7 +301,7 @@ class MatchModel:
         self.result = MatchResult(timing, tuple(c.path), tuple(c.sketch), None, None, edited, _time.perf_counter() - t0)
         return self.result
 
-    # -- peak editing (the paper's section 5), through the core's usdretime.editing ----------------
+    # -- peak editing (the paper's section 5), through the core's usdretime.timing.editing ----------------
     def _lists(self) -> tuple[list[Any], list[Any]]:
         r = self.result
         pf = list(self.path_edit if self.path_edit is not None else (r.path_features if r else ()))
@@ -310,13 +310,13 @@ class MatchModel:
 
     def remove(self, curve: str, number: int) -> None:
         """Remove feature ``number`` (numbered as ``usdretime peaks`` prints them) from "path" or "sketch"."""
-        from usdretime.editing import remove_feature
+        from usdretime.timing.editing import remove_feature
 
         self._set(curve, remove_feature(self._lists()[curve == "sketch"], number, CURVE_NAMES[curve]))
 
     def add(self, curve: str, index: int, xy: np.ndarray) -> None:
         """Add a feature at sample ``index`` of ``curve`` (its points ``xy``), kept in order along the curve."""
-        from usdretime.editing import add_feature
+        from usdretime.timing.editing import add_feature
 
         self._set(curve, add_feature(xy, self._lists()[curve == "sketch"], index, CURVE_NAMES[curve]))
 
@@ -395,14 +395,14 @@ class Playback:
 
 # --------------------------------------------------------------------------- passes
 class PassesModel:
-    """The passes of the root this session writes, through the passes work's ``usdretime.stack``.
+    """The passes of the root this session writes, through the passes work's ``usdretime.passes.stack``.
 
     The root is ``<shot>.retimed.usda`` beside the shot (or in ``out_dir``), made on the first save;
     a shot that is itself a root is stacked onto directly.
     """
 
     def __init__(self, shot_file: Path | None, out_dir: Path | None = None) -> None:
-        from usdretime import stack
+        from usdretime.passes import stack
 
         self.shot_file = shot_file
         if shot_file is not None and stack.is_root(shot_file):
@@ -418,13 +418,13 @@ class PassesModel:
 
     def entries(self) -> tuple[Any, ...]:
         """``stack.PassInfo`` for each pass, oldest first (empty before the first save)."""
-        from usdretime import stack
+        from usdretime.passes import stack
 
         return stack.describe(stack.load(self.root)) if self.exists else ()
 
     def save(self, tp: Any, path: Path | None = None) -> Path:
         """Write the timing pass and stack it as the root's strongest (the root is made on the first save)."""
-        from usdretime import stack
+        from usdretime.passes import stack
 
         if not self.exists:
             if self.shot_file is None:
@@ -437,14 +437,14 @@ class PassesModel:
         return Path(entry.path)
 
     def set_muted(self, number: int, muted: bool) -> None:
-        from usdretime import stack
+        from usdretime.passes import stack
 
         (stack.mute if muted else stack.unmute)(self.root, number)
         self.revision += 1
 
     def undo_last(self) -> Any:
         """Take the newest pass out of the root and delete its file (the viewer made it)."""
-        from usdretime import stack
+        from usdretime.passes import stack
 
         if not self.exists or not stack.load(self.root).passes:
             return None
@@ -499,7 +499,7 @@ class Session:
         self._refresh_path()
 
     def _refresh_path(self) -> None:
-        from usdretime.motion import motion_path
+        from usdretime.usd.motion import motion_path
 
         self.path = motion_path(self.shot.stage, self.selection.target) if self.selection.target else None
 
@@ -528,7 +528,7 @@ class Session:
 
     def view(self) -> Any:
         """The core View the match is made in (a named view, a camera prim, or the free camera's matrix)."""
-        from usdretime.views import View, resolve_view
+        from usdretime.usd.views import View, resolve_view
 
         return self.view_spec if isinstance(self.view_spec, View) else resolve_view(self.shot.stage, self.view_spec)
 
@@ -575,7 +575,7 @@ class Session:
 
     def save(self, path: Path | None = None) -> Path:
         """Write the current timing as a pass on top of the root, then show the root."""
-        from usdretime.retime import retime
+        from usdretime.usd.retime import retime
 
         if self.timing is None or self.sketch is None:
             raise MatchError("there is no timing to save: act out the motion first")

@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 from support import perform_on, run_cli
 
-from usdretime.layers import composed_samples, read_samples, sample_source
-from usdretime.warp import TimeWarp
+from usdretime.usd.layers import composed_samples, read_samples, sample_source
+from usdretime.timing.warp import TimeWarp
 
 WARP = TimeWarp(np.array([10.0, 18.0, 26.0]), np.array([10.0, 14.0, 30.0]))
 ATTR = "/Shot/Thing.xformOp:translate"
@@ -52,8 +52,8 @@ def _check(shot: Path, attr_path: str = ATTR, *, fast: bool = True) -> dict:
     """Fast read == composed read; the pass over the shot gives old(t) at W(t)."""
     from pxr import Sdf, Usd
 
-    from usdretime.layers import new_pass_layer, write_warped
-    from usdretime.stage import shot_metadata
+    from usdretime.usd.layers import new_pass_layer, write_warped
+    from usdretime.usd.stage import shot_metadata
 
     stage = Usd.Stage.Open(str(shot))
     attr = stage.GetAttributeAtPath(attr_path)
@@ -174,7 +174,7 @@ def test_retime_cli_through_a_referenced_asset_writes_stage_time_samples(tmp_pat
 def test_blocked_and_connected_attributes_are_reported_not_silently_skipped(tmp_path: Path, case: str) -> None:
     from pxr import Gf, Sdf, Usd, UsdGeom
 
-    from usdretime.group import collect
+    from usdretime.usd.group import collect
 
     _asset(tmp_path / "asset.usda", times=(0.0, 4.0, 8.0))
     stage = _shot(tmp_path / "shot.usda")

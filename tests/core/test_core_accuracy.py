@@ -12,10 +12,10 @@ import pytest
 from support import keyed_prim, new_stage, perform_on
 
 from usdretime.errors import MatchError
-from usdretime.retime import retime
+from usdretime.usd.retime import retime
 from usdretime.shots import build, names
 from usdretime.sketch import read_sketch
-from usdretime.stage import open_stage
+from usdretime.usd.stage import open_stage
 
 HAND = dict(scale=0.6, offset=(3.0, -1.5), tilt_deg=3.0, wobble=0.004, jitter=0.0015, rate=120.0)
 SEEDS = (1, 2, 3)

@@ -7,10 +7,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from usdretime.motion import MotionPath, dense_times
-from usdretime.retime import time_keys
+from usdretime.usd.motion import MotionPath, dense_times
+from usdretime.usd.retime import time_keys
 from usdretime.synth import perform, timing_from_keys
-from usdretime.views import named_view
+from usdretime.usd.views import named_view
 
 FRONT = named_view("front")
 TCPS = 24.0

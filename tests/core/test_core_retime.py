@@ -15,8 +15,8 @@ import pytest
 from support import keyed_prim, new_stage, perform_on
 
 from usdretime.errors import PrimError, UsageError
-from usdretime.retime import retime
-from usdretime.stage import open_stage
+from usdretime.usd.retime import retime
+from usdretime.usd.stage import open_stage
 
 
 def bounce_stage(tcps: float = 24.0, up: str = "Y"):
@@ -120,7 +120,7 @@ def test_pass_copies_time_codes_per_second_so_usd_does_not_rescale_it(tmp_path: 
 
 
 def test_z_up_stage_views_are_turned_so_up_is_z() -> None:
-    from usdretime.views import resolve_view
+    from usdretime.usd.views import resolve_view
 
     stage, keys = bounce_stage(up="Z")
     p = np.array([[1.0, 2.0, 3.0]])
@@ -142,7 +142,7 @@ def test_z_up_stage_views_are_turned_so_up_is_z() -> None:
 
 
 def test_y_up_named_views_follow_mayas_conventions() -> None:
-    from usdretime.views import resolve_view
+    from usdretime.usd.views import resolve_view
 
     stage, _ = bounce_stage(up="Y")
     p = np.array([[1.0, 2.0, 3.0]])

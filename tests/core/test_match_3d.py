@@ -9,12 +9,12 @@ import pytest
 from support import assert_one_line_error, keyed_prim, new_stage, run_cli
 
 from usdretime.errors import SketchError, UsageError
-from usdretime.features import find_features
-from usdretime.motion import motion_path
-from usdretime.retime import retime
+from usdretime.timing.features import find_features
+from usdretime.usd.motion import motion_path
+from usdretime.usd.retime import retime
 from usdretime.sketch import make_sketch
 from usdretime.synth import perform, timing_from_keys
-from usdretime.views import resolve_view
+from usdretime.usd.views import resolve_view
 
 OLD = np.array([0.0, 10.0, 20.0, 30.0, 40.0, 50.0])
 NEW = np.array([0.0, 6.0, 19.0, 27.0, 41.0, 47.0])

@@ -11,8 +11,8 @@ from dtaidistance import dtw_ndim
 
 from match_cases import FRONT, PATHS, TCPS, case, error
 from support import run_cli
-from usdretime.dp import fit_similarity, match_dp, resample
-from usdretime.retime import time_keys
+from usdretime.timing.dp import fit_similarity, match_dp, resample
+from usdretime.usd.retime import time_keys
 from usdretime.synth import perform, timing_from_keys
 
 TILTS = (-30.0, -15.0, 15.0, 30.0)
@@ -69,9 +69,9 @@ def shots_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_auto_is_never_worse_than_the_better_of_peaks_and_dp_on_the_built_in_shots(shots_dir: Path) -> None:
     from usdretime import shots
-    from usdretime.retime import retime
+    from usdretime.usd.retime import retime
     from usdretime.sketch import read_sketch
-    from usdretime.stage import open_stage
+    from usdretime.usd.stage import open_stage
 
     for name in shots.names():
         mod = shots.SHOTS[name]
@@ -93,10 +93,10 @@ def test_auto_says_it_combined_peaks_and_dp_when_the_features_agree_and_sit_wher
 
 @pytest.mark.parametrize("jitter", [0.0, 0.001])
 def test_auto_weighs_each_feature_time_by_the_expected_errors_of_the_corner_fit_and_the_shape(jitter: float) -> None:
-    from usdretime.features import DEFAULT_THRESHOLD, find_features, match_peaks
-    from usdretime.mapping import feature_times, smooth, smoothing_shift
-    from usdretime.matching import combine, dp_correspondence
-    from usdretime.targets import sketch_points
+    from usdretime.timing.features import DEFAULT_THRESHOLD, find_features, match_peaks
+    from usdretime.timing.mapping import feature_times, smooth, smoothing_shift
+    from usdretime.timing.matching import combine, dp_correspondence
+    from usdretime.usd.targets import sketch_points
 
     c = case("bouncing", seed=4, jitter=jitter)
     path_xy = FRONT.project(c.path.positions)
@@ -152,13 +152,13 @@ def test_resampling_spaces_points_evenly_along_the_curve_and_ignores_rests() -> 
 
 def test_the_banded_warping_finds_the_same_correspondence_as_the_full_one() -> None:
     c = case("looping", seed=5, tilt=20.0, early=0.1)
-    from usdretime.mapping import smooth
+    from usdretime.timing.mapping import smooth
 
     pxy = FRONT.project(c.path.positions)
     sxy = smooth(c.sketch.t, c.sketch.xy)
     m = match_dp(pxy, sxy, samples=300)
     # the full, unbanded warping of the same aligned curves (dtaidistance, psi over the whole relaxation)
-    from usdretime.dp import _normalize
+    from usdretime.timing.dp import _normalize
 
     p, _, _ = _normalize(resample(pxy, 300))
     q, _, _ = _normalize(resample(sxy, 300))
@@ -200,10 +200,10 @@ def _zup_group_shot(path: Path) -> tuple[np.ndarray, np.ndarray]:
 
 
 def test_dp_retimes_a_tilted_performance_of_a_child_in_an_animated_group_on_a_z_up_stage(tmp_path: Path) -> None:
-    from usdretime.motion import motion_path
-    from usdretime.retime import retime
-    from usdretime.stage import open_stage
-    from usdretime.views import resolve_view
+    from usdretime.usd.motion import motion_path
+    from usdretime.usd.retime import retime
+    from usdretime.usd.stage import open_stage
+    from usdretime.usd.views import resolve_view
 
     keys, _ = _zup_group_shot(tmp_path / "zup.usda")
     stage = open_stage(tmp_path / "zup.usda")

@@ -10,9 +10,9 @@ import pytest
 
 from support import keyed_prim, new_stage, run_cli
 from timing_cases import BALL, KEYS, ball_stage, perform_part, saved
-from usdretime.ease import reparam
-from usdretime.retime import retime
-from usdretime.shaping import TimingOptions
+from usdretime.timing.ease import reparam
+from usdretime.usd.retime import retime
+from usdretime.timing.shaping import TimingOptions
 
 EASE = 0.6  # within each key interval new time runs as x + EASE·sin(2πx)/2π: slow at the keys, fast between
 
@@ -104,9 +104,9 @@ def test_ease_keeps_a_group_with_an_animated_parent_in_sync() -> None:
     for t, x in ((0.0, 0.0), (20.0, 2.0), (48.0, -1.0)):  # the parent keyed at other times than the child
         op.Set(Gf.Vec3d(x, 0.5 * x, 0.0), t)
     keyed_prim(stage, "/World/Rig/Ball", KEYS, [(t / 6, 3 * abs(np.sin(t / 12 * np.pi)), 0.0) for t in KEYS])
-    from usdretime.motion import motion_path
+    from usdretime.usd.motion import motion_path
     from usdretime.synth import perform
-    from usdretime.views import resolve_view
+    from usdretime.usd.views import resolve_view
 
     path = motion_path(stage, "/World/Rig/Ball")
     v = resolve_view(stage, "front")

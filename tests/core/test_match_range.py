@@ -10,11 +10,11 @@ import pytest
 from support import assert_one_line_error, run_cli
 from timing_cases import BALL, KEYS, ball_stage, perform_part, saved
 from usdretime.errors import InputError, UsageError
-from usdretime.layers import RECORD_KEY, from_vt
-from usdretime.partial import blend, keys_in_range, parse_range
-from usdretime.retime import retime
-from usdretime.shaping import TimingOptions
-from usdretime.warp import TimeWarp
+from usdretime.usd.layers import RECORD_KEY, from_vt
+from usdretime.timing.partial import blend, keys_in_range, parse_range
+from usdretime.usd.retime import retime
+from usdretime.timing.shaping import TimingOptions
+from usdretime.timing.warp import TimeWarp
 
 KNOWN = np.array([12.0, 15.0, 22.0, 26.0, 34.0])  # new times of the keys at 12, 18, 24, 30, 36
 
@@ -79,7 +79,7 @@ def test_blend_never_runs_backwards_even_for_a_steep_change_in_speed(inner: floa
 
 
 def test_two_blended_partial_passes_meet_without_a_jump_in_speed(tmp_path: Path) -> None:
-    from usdretime.stage import open_stage
+    from usdretime.usd.stage import open_stage
 
     shot = tmp_path / "ball.usda"
     stage = ball_stage(shot)

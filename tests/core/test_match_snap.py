@@ -11,11 +11,11 @@ import pytest
 from support import assert_one_line_error, run_cli
 from timing_cases import BALL, KEYS, ball_stage, perform_part, saved
 from usdretime.errors import UsageError
-from usdretime.layers import RECORD_KEY, from_vt
-from usdretime.retime import retime
-from usdretime.shaping import TimingOptions
-from usdretime.snap import check_step, snap_times, snap_warp
-from usdretime.warp import TimeWarp
+from usdretime.usd.layers import RECORD_KEY, from_vt
+from usdretime.usd.retime import retime
+from usdretime.timing.shaping import TimingOptions
+from usdretime.timing.snap import check_step, snap_times, snap_warp
+from usdretime.timing.warp import TimeWarp
 
 
 def test_rounding_keeps_order_and_moves_collisions_to_the_next_free_frame() -> None:

@@ -9,13 +9,13 @@ import pytest
 from support import assert_one_line_error, keyed_prim, new_stage, run_cli
 
 from usdretime.errors import MatchError, SketchError
-from usdretime.features import find_features
-from usdretime.motion import motion_path
-from usdretime.retime import retime
+from usdretime.timing.features import find_features
+from usdretime.usd.motion import motion_path
+from usdretime.usd.retime import retime
 from usdretime.sketch import make_sketch
 from usdretime.synth import perform, tap, timing_from_keys
-from usdretime.taps import find_taps, looks_like_taps, tap_key_seconds
-from usdretime.views import named_view
+from usdretime.timing.taps import find_taps, looks_like_taps, tap_key_seconds
+from usdretime.usd.views import named_view
 
 # bounces: every key but the two on the straight run (keys 3, 4) is a peak
 OLD = np.array([0.0, 10.0, 20.0, 25.0, 30.0, 40.0, 50.0])

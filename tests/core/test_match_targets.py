@@ -9,9 +9,9 @@ import pytest
 from support import assert_one_line_error, new_stage, run_cli
 
 from usdretime.errors import PrimError, UsageError
-from usdretime.retime import retime
+from usdretime.usd.retime import retime
 from usdretime.synth import perform, timing_from_keys
-from usdretime.targets import VALUE_ASPECT, parse_target, target_motion
+from usdretime.usd.targets import VALUE_ASPECT, parse_target, target_motion
 
 OLD = np.array([0.0, 12.0, 24.0, 36.0, 48.0])
 NEW = np.array([0.0, 7.0, 25.0, 33.0, 50.0])
@@ -119,7 +119,7 @@ def test_an_attribute_becomes_a_graph_with_time_across_and_its_value_up() -> Non
     assert tm.view.name == "value" and tm.path.prim == "/World/Lamp.inputs:intensity"
     assert np.allclose(tm.path.key_positions[:, 0], VALUE_ASPECT * OLD / 48.0)
     assert np.allclose(tm.path.key_positions[:, 1], np.array([0.0, 5.0, 1.0, 4.0, 2.0]) / 5.0)
-    from usdretime.features import find_features
+    from usdretime.timing.features import find_features
 
     kinds = [f.kind for f in find_features(tm.view.project(tm.path.positions))]
     assert kinds == ["start", "y-max", "y-min", "y-max", "end"]  # its peaks are the value's maxima and minima

@@ -21,7 +21,8 @@ import numpy as np
 import pytest
 from support import assert_one_line_error, perform_on, run_cli
 
-from usdretime import shots, stack
+from usdretime import shots
+from usdretime.passes import stack
 from usdretime.sketch import write_sketch
 
 LEFT = "/Walker/Hip/LeftFoot"
@@ -33,7 +34,7 @@ def _sketch(root_or_shot: Path, target: str, stretch: float, out: Path, view: st
     """A performance of ``target`` on the composed ``root_or_shot`` with its keys spread by ``stretch``."""
     from pxr import Usd
 
-    from usdretime.motion import motion_path
+    from usdretime.usd.motion import motion_path
 
     stage = Usd.Stage.Open(str(root_or_shot))
     keys = motion_path(stage, target).key_times
@@ -122,7 +123,7 @@ def test_passes_lists_three_and_says_pass_3_shadows_pass_1_on_group_a(three: dic
 
 
 def test_retiming_the_same_group_twice_composes_the_second_timing_onto_the_first(three: dict) -> None:
-    from usdretime.warp import TimeWarp
+    from usdretime.timing.warp import TimeWarp
 
     recs = {n: stack.pass_record(p.path) for n, p in ((p.number, p) for p in stack.load(three["root"]).passes)}
     w1, w3 = TimeWarp.from_dict(recs[1]["warp"]), TimeWarp.from_dict(recs[3]["warp"])

@@ -27,7 +27,7 @@ def built(tmp_path_factory: pytest.TempPathFactory) -> dict:
 
 
 def _path(built: dict, name: str):
-    from usdretime.motion import motion_path
+    from usdretime.usd.motion import motion_path
 
     info, _, stage = built[name]
     return motion_path(stage, info.target)
@@ -125,7 +125,7 @@ def test_ball_is_timed_like_physics_slow_apexes_quick_contacts_shorter_bounces(b
 
 @pytest.mark.parametrize("name", shots.names())
 def test_group_is_the_subtree_of_the_targets_highest_animated_ancestor(built: dict, name: str) -> None:
-    from usdretime.motion import is_animated
+    from usdretime.usd.motion import is_animated
 
     info, _, stage = built[name]
     prim, highest = stage.GetPrimAtPath(info.target), info.target
@@ -170,7 +170,7 @@ def test_walk_foot_holds_in_world_space_and_limps_on_the_second_step(built: dict
         np.testing.assert_allclose(path.positions[a : b + 1], np.broadcast_to(path.positions[a], (b - a + 1, 3)), atol=1e-12)
     moving = np.linalg.norm(np.diff(path.key_positions, axis=0), axis=1)
     assert np.count_nonzero(moving < 1e-12) == len(holds)
-    from usdretime.views import resolve_view
+    from usdretime.usd.views import resolve_view
 
     x = resolve_view(stage, "side").project(path.positions)[:, 0]
     assert np.all(np.diff(x) >= -1e-12) and x[-1] - x[0] == pytest.approx(3.0)  # walks to the right
@@ -223,8 +223,8 @@ def test_character_has_splines_visibility_points_and_keys_at_other_times(built: 
 
 @pytest.mark.parametrize("name", shots.names())
 def test_shipped_sketch_has_the_paths_features_at_the_default_threshold(built: dict, name: str) -> None:
-    from usdretime.features import find_features
-    from usdretime.views import resolve_view
+    from usdretime.timing.features import find_features
+    from usdretime.usd.views import resolve_view
 
     info, sketch, stage = built[name]
     path_xy = resolve_view(stage, info.view).project(_path(built, name).positions)

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 from support import assert_one_line_error, perform_on, run_cli
 
-from usdretime.splines import warp_spline
-from usdretime.warp import TimeWarp
+from usdretime.usd.splines import warp_spline
+from usdretime.timing.warp import TimeWarp
 
 WARP = TimeWarp(np.array([1.0, 7.0, 13.0, 19.0, 25.0, 31.0]), np.array([1.0, 4.0, 15.0, 18.5, 30.0, 33.0]))
 DENSE = np.linspace(-15.0, 50.0, 6501)
@@ -165,7 +165,7 @@ SPLINED = {"/Rig/Arm.xformOp:translateX": "double", "/Rig/Arm.xformOp:rotateY": 
 def test_retime_through_the_cli_keeps_every_spline_shape_on_the_composed_root(tmp_path: Path) -> None:
     from pxr import Usd
 
-    from usdretime.layers import from_vt
+    from usdretime.usd.layers import from_vt
 
     shot = tmp_path / "rig.usda"
     _rig(shot)

@@ -33,15 +33,16 @@ os.environ.setdefault("TF_ENV_SETTING_ALERTS_ENABLED", "0")  # without USD's ban
 
 from pxr import Sdf  # noqa: E402
 
-from usdretime import cli, lock, shots  # noqa: E402
-from usdretime.atomic import TEMP_RE  # noqa: E402
-from usdretime.layers import RECORD_KEY, from_vt  # noqa: E402
+from usdretime import cli, shots  # noqa: E402
+from usdretime.passes import lock
+from usdretime.io.atomic import TEMP_RE  # noqa: E402
+from usdretime.usd.layers import RECORD_KEY, from_vt  # noqa: E402
 
 # the imports a child needs, done once in the parent
-import usdretime.commands  # noqa: E402,F401
-import usdretime.passes_cli  # noqa: E402,F401
-import usdretime.retime  # noqa: E402,F401
-import usdretime.stack  # noqa: E402,F401
+import usdretime.cli.commands  # noqa: E402,F401
+import usdretime.cli.passes  # noqa: E402,F401
+import usdretime.usd.retime  # noqa: E402,F401
+import usdretime.passes.stack  # noqa: E402,F401
 
 
 class Broken(AssertionError):

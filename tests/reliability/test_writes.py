@@ -91,7 +91,7 @@ def test_listing_needs_no_lock(shot) -> None:
 
 
 def test_lock_is_reentrant_in_one_process(shot) -> None:
-    from usdretime import lock, stack
+    from usdretime.passes import lock, stack
 
     root, _, _ = shot
     with lock.root_lock(root):
@@ -105,7 +105,7 @@ def test_uncommitted_pass_is_rolled_back_by_the_next_run(shot) -> None:
     """A kill after the pass's rename but before the root's: the next run takes the pass back out."""
     import shutil
 
-    from usdretime import lock, stack
+    from usdretime.passes import lock, stack
 
     root, sketch, target = shot
     st = stack.load(root)
@@ -114,7 +114,7 @@ def test_uncommitted_pass_is_rolled_back_by_the_next_run(shot) -> None:
     # make its record say pass 2, as the killed writer's would
     from pxr import Sdf
 
-    from usdretime.layers import RECORD_KEY, from_vt, to_vt
+    from usdretime.usd.layers import RECORD_KEY, from_vt, to_vt
 
     layer = Sdf.Layer.OpenAsAnonymous(str(orphan))
     rec = from_vt(layer.customLayerData[RECORD_KEY])
@@ -133,7 +133,7 @@ def test_uncommitted_pass_is_rolled_back_by_the_next_run(shot) -> None:
 
 def test_rollback_deletes_only_a_pass_with_the_journalled_number(shot, tmp_path: Path) -> None:
     """A hostile or stale journal naming another file deletes nothing."""
-    from usdretime import lock
+    from usdretime.passes import lock
 
     root, _, _ = shot
     victim = tmp_path / "precious.usda"
@@ -146,7 +146,7 @@ def test_rollback_deletes_only_a_pass_with_the_journalled_number(shot, tmp_path:
 
 
 def test_live_writers_temporaries_are_left_alone(tmp_path: Path) -> None:
-    from usdretime.atomic import clean_orphans
+    from usdretime.io.atomic import clean_orphans
 
     live = tmp_path / f".x.usda.tmp-{os.getpid()}.usda"
     dead = tmp_path / ".x.usda.tmp-999999.abc123"

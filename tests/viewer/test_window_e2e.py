@@ -22,11 +22,11 @@ from pxr import Usd
 
 from support import need
 from usdretime import shots
-from usdretime.retime import time_keys
+from usdretime.usd.retime import time_keys
 from usdretime.sketch import make_sketch
-from usdretime.views import named_view
-from usdretime.motion import motion_path
-from usdretime.stage import open_stage
+from usdretime.usd.views import named_view
+from usdretime.usd.motion import motion_path
+from usdretime.usd.stage import open_stage
 
 pytestmark = [pytest.mark.display, pytest.mark.slow]
 

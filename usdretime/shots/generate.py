@@ -41,11 +41,11 @@ def _rounded(sk: Sketch) -> Sketch:
 
 def performance(name: str) -> Sketch:
     """A fresh performance of the built-in shot ``name``'s intended timing."""
-    from usdretime.motion import motion_path
+    from usdretime.usd.motion import motion_path
     from usdretime.shots import SHOTS, build_shot
-    from usdretime.stage import open_stage
+    from usdretime.usd.stage import open_stage
     from usdretime.synth import perform
-    from usdretime.views import resolve_view
+    from usdretime.usd.views import resolve_view
 
     module = SHOTS[name]
     with tempfile.TemporaryDirectory(prefix=f"usdretime-{name}-") as tmp:

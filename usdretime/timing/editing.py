@@ -19,7 +19,7 @@ from typing import Sequence
 import numpy as np
 
 from usdretime.errors import MatchError, UsageError
-from usdretime.features import Correspondence, Feature, arclength
+from usdretime.timing.features import Correspondence, Feature, arclength
 
 EDITED = "edited"
 
@@ -139,9 +139,9 @@ def edit_on_stage(
     """The CLI's edited correspondence: each curve's peaks with its edits applied (None when there are none)."""
     if not path_edits and not sketch_edits:
         return None
-    from usdretime.features import find_features
-    from usdretime.mapping import smooth
-    from usdretime.targets import sketch_points, target_motion
+    from usdretime.timing.features import find_features
+    from usdretime.timing.mapping import smooth
+    from usdretime.usd.targets import sketch_points, target_motion
 
     tm = target_motion(stage, target, view=view, sketch_view=getattr(sketch, "view", None), point=point)
     v, path = tm.view, tm.path

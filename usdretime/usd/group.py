@@ -10,8 +10,8 @@ from dataclasses import dataclass
 from typing import Any, Sequence
 
 from usdretime.errors import InputError, UsageError
-from usdretime.motion import is_animated
-from usdretime.stage import get_prim
+from usdretime.usd.motion import is_animated
+from usdretime.usd.stage import get_prim
 
 
 @dataclass(frozen=True)
@@ -31,7 +31,7 @@ class GroupAttributes:
     splined: tuple[Any, ...]  # Usd.Attribute holding a Ts spline
     skipped: tuple[Skipped, ...]
     samples: int = 0  # time samples to write (knots not counted)
-    redirected: tuple[Any, ...] = ()  # usdretime.instances.Redirect: written at the prototype's source
+    redirected: tuple[Any, ...] = ()  # usdretime.usd.instances.Redirect: written at the prototype's source
     notes: tuple[str, ...] = ()  # warnings about what the redirects change (every instance named)
 
 
@@ -91,7 +91,7 @@ def collect(stage: Any, roots: Sequence[str], *, instances: str = "skip") -> Gro
 
     ``instances="prototype"``: attributes inside instances are retimed at their prototype's source
     when it is in the root's own layer stack (``redirected``, with ``notes`` naming every instance
-    that changes); otherwise refused, one ``skipped`` entry per source (usdretime.instances).
+    that changes); otherwise refused, one ``skipped`` entry per source (usdretime.usd.instances).
     """
     from pxr import Usd
 
@@ -133,7 +133,7 @@ def collect(stage: Any, roots: Sequence[str], *, instances: str = "skip") -> Gro
     redirected: tuple[Any, ...] = ()
     notes: tuple[str, ...] = ()
     if proxies:
-        from usdretime.instances import plan
+        from usdretime.usd.instances import plan
 
         pl = plan(stage, proxies)
         redirected, notes = pl.redirects, pl.warnings

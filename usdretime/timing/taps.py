@@ -15,8 +15,8 @@ from typing import Any
 import numpy as np
 
 from usdretime.errors import MatchError, SketchError
-from usdretime.features import Correspondence, Feature, diagonal, find_features
-from usdretime.mapping import KeyTiming, hold_runs, strictly_increasing
+from usdretime.timing.features import Correspondence, Feature, diagonal, find_features
+from usdretime.timing.mapping import KeyTiming, hold_runs, strictly_increasing
 
 TAP_MAX_SECONDS = 0.3
 """A pen-down burst longer than this is drawing, not a tap (a deliberate click lasts 50–150 ms)."""

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
-from usdretime import lock
+from usdretime.passes import lock
 from usdretime.errors import InputError, ShotError, UsageError, WriteError
 
 KIND = "stack"
@@ -141,7 +141,7 @@ class PassInfo:
 
 def pass_record(path: Path) -> dict[str, Any] | None:
     """The record a pass file carries (what made it), or None when it is not a usdretime pass."""
-    from usdretime.layers import file_record
+    from usdretime.usd.layers import file_record
 
     rec = file_record(path)
     return rec if rec and "warp" in rec else None
@@ -226,7 +226,7 @@ def _clean(text: Any, limit: int = 300) -> str:
 def _from_layer(root: Path, layer: Any) -> Stack:
     subs = list(layer.subLayerPaths)
     offsets = list(layer.subLayerOffsets)
-    from usdretime.layers import layer_record
+    from usdretime.usd.layers import layer_record
 
     rec = layer_record(layer)
     if rec and rec.get("kind") == KIND:
@@ -365,12 +365,12 @@ def describe(st: Stack) -> tuple[PassInfo, ...]:
 
 def write_layer(layer: Any, path: Path) -> None:
     """The one way this module writes a file: export ``layer`` to ``path`` whole or not at all
-    (:func:`usdretime.atomic.export_layer`: temporary, fsync, rename), then refresh any copy of
+    (:func:`usdretime.io.atomic.export_layer`: temporary, fsync, rename), then refresh any copy of
     that file a stage in this process holds (the viewer sees the change). Callers that change a
-    root hold its lock (:func:`usdretime.lock.root_lock`)."""
+    root hold its lock (:func:`usdretime.passes.lock.root_lock`)."""
     from pxr import Sdf
 
-    from usdretime.layers import export_layer
+    from usdretime.usd.layers import export_layer
 
     export_layer(layer, path)
     cached = Sdf.Layer.Find(str(path))
@@ -394,7 +394,7 @@ def _root_layer(st: Stack, base: Any) -> Any:
     """``base`` (the root as read, or a new layer) with the stack's sublayers, record and range."""
     from pxr import Sdf
 
-    from usdretime.layers import RECORD_KEY, to_vt
+    from usdretime.usd.layers import RECORD_KEY, to_vt
 
     missing = [p for p in st.live() if not p.path.exists()]
     if missing:  # the root must never name a missing pass
@@ -431,7 +431,7 @@ def _save(st: Stack, base: Any | None = None) -> Stack:
 def _new_stack(root: Path, shot: Path, shot_range: tuple[float, float]) -> Stack:
     from pxr import Sdf
 
-    from usdretime.layers import relative_asset_path
+    from usdretime.usd.layers import relative_asset_path
 
     rng = (float(shot_range[0]), float(shot_range[1]))
     return Stack(root, (), (relative_asset_path(shot, root.parent),), (Sdf.LayerOffset(),), 1, rng)
@@ -446,7 +446,7 @@ def create(
     force: bool = False,
 ) -> Stack:
     """Write a new root with no passes over the user's ``shot`` (never written itself)."""
-    from usdretime.layers import check_writable, new_root_layer
+    from usdretime.usd.layers import check_writable, new_root_layer
 
     r, s = Path(root), Path(shot)
     with lock.root_lock(r):
@@ -462,7 +462,7 @@ def default_pass_path(st: Stack, number: int | None = None) -> Path:
 
 def _push(st: Stack, tp: Any, p: Path, force: bool, base: Any | None = None) -> PassEntry:
     """Write ``tp``'s layer to ``p`` and then the root ``st`` with it as the strongest pass."""
-    from usdretime.layers import RECORD_KEY, check_writable, relative_asset_path, to_vt
+    from usdretime.usd.layers import RECORD_KEY, check_writable, relative_asset_path, to_vt
 
     if p.suffix.lower() not in USD_SUFFIXES:
         raise UsageError(f"{p}: a pass must end in .usda, .usdc or .usd")
@@ -492,7 +492,7 @@ def start(
     force: bool = False,
 ) -> PassEntry:
     """A new root over ``shot`` whose first pass is ``tp`` saved at ``path``."""
-    from usdretime.layers import check_writable, new_root_layer
+    from usdretime.usd.layers import check_writable, new_root_layer
 
     r, s = Path(root), Path(shot)
     with lock.root_lock(r):

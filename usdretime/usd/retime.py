@@ -20,18 +20,18 @@ from typing import Any, Sequence
 import numpy as np
 
 from usdretime.errors import MatchError, PrimError, UsageError
-from usdretime.features import (
+from usdretime.timing.features import (
     DEFAULT_THRESHOLD,
     Correspondence,
     diagonal,
     find_features,
     match_peaks,
 )
-from usdretime.mapping import feature_times, map_keys, smooth, smoothing_shift, smoothing_window, to_stage_times
-from usdretime.motion import MotionPath, motion_path
+from usdretime.timing.mapping import feature_times, map_keys, smooth, smoothing_shift, smoothing_window, to_stage_times
+from usdretime.usd.motion import MotionPath, motion_path
 from usdretime.sketch import Sketch
-from usdretime.views import View, resolve_view
-from usdretime.warp import TimeWarp
+from usdretime.usd.views import View, resolve_view
+from usdretime.timing.warp import TimeWarp
 
 METHODS = ("auto", "peaks", "dp")
 """Matchers: ``auto`` (dp when the features disagree, the sketch overruns or a peak drifts; otherwise both combined,
@@ -52,7 +52,7 @@ class Timing:
     warnings: tuple[str, ...] = ()
     holds: tuple[tuple[int, int], ...] = ()
     reason: str = ""  # which matcher made the correspondence and why (auto's choice)
-    options: dict[str, Any] = field(default_factory=dict)  # range/ripple/blend/snap/ease (usdretime.shaping)
+    options: dict[str, Any] = field(default_factory=dict)  # range/ripple/blend/snap/ease (usdretime.timing.shaping)
     messages: tuple[str, ...] = ()  # what the options did, for stdout (e.g. keys snap moved past a collision)
     inbetweens: np.ndarray | None = None  # --ease: old times whose values are added at their eased new times
 
@@ -79,8 +79,8 @@ def choose_match(
     sketch_t: np.ndarray | None = None,
     sketch_raw: np.ndarray | None = None,
 ) -> Any:
-    """:func:`correspond` with the matcher's reason, notes and sub-sample feature times (a ``usdretime.matching.Choice``)."""
-    from usdretime.matching import choose
+    """:func:`correspond` with the matcher's reason, notes and sub-sample feature times (a ``usdretime.timing.matching.Choice``)."""
+    from usdretime.timing.matching import choose
 
     if method not in METHODS:
         raise UsageError(f"unknown --match {method!r}; use one of {', '.join(METHODS)}")
@@ -115,9 +115,9 @@ def time_keys(
 ) -> Timing:
     """Match the sketch to the path in ``view`` and give every key its new stage time (no USD writes).
 
-    ``taps``: True reads the sketch as taps (usdretime.taps), False never, None when it looks like taps."""
-    if options is not None and options.active():  # a usdretime.shaping.TimingOptions: range, snap, ease
-        from usdretime.shaping import shaped_timing
+    ``taps``: True reads the sketch as taps (usdretime.timing.taps), False never, None when it looks like taps."""
+    if options is not None and options.active():  # a usdretime.timing.shaping.TimingOptions: range, snap, ease
+        from usdretime.timing.shaping import shaped_timing
 
         return shaped_timing(
             path, view, sketch, tcps=tcps, method=method, threshold=threshold, fit=fit,
@@ -125,8 +125,8 @@ def time_keys(
         )
     if not (0 < threshold < 1):
         raise UsageError(f"--threshold {threshold:g} must lie between 0 and 1 (a fraction of each curve's size)")
-    from usdretime.taps import tap_timing
-    from usdretime.targets import sketch_points
+    from usdretime.timing.taps import tap_timing
+    from usdretime.usd.targets import sketch_points
 
     path_xy = view.project(path.positions)
     check_moves(path, path_xy, view)
@@ -229,7 +229,7 @@ class TimingPass:
         force: bool = False,
     ) -> tuple[Path, Path | None]:
         """Write the pass to ``path`` and, if ``root`` is given, a root layer ``[pass, shot]`` beside it."""
-        from usdretime.layers import check_writable, export_layer
+        from usdretime.usd.layers import check_writable, export_layer
 
         pass_path = Path(path)
         shot_path = Path(shot or self.shot) if (shot or self.shot) else None
@@ -240,8 +240,8 @@ class TimingPass:
             if shot_path is None:
                 raise UsageError("a root layer needs the shot's file: pass shot=...")
             check_writable(root_path, force, protected + [pass_path])
-        if root_path is not None:  # the root is a stack (usdretime.stack) whose pass 1 is this one
-            from usdretime import stack
+        if root_path is not None:  # the root is a stack (usdretime.passes.stack) whose pass 1 is this one
+            from usdretime.passes import stack
 
             stack.start(root_path, shot_path, self, pass_path, force=force)
         else:
@@ -279,17 +279,17 @@ def retime(
 
     ``instances`` says what to do with prims inside instances (``skip``: they are listed in
     ``skipped``; ``prototype``: retimed at their prototype's source when it is in the stage's own
-    layer stack, with a warning naming every instance that changes — usdretime.instances); ``progress(total)`` is called with the number of samples to write and returns
+    layer stack, with a warning naming every instance that changes — usdretime.usd.instances); ``progress(total)`` is called with the number of samples to write and returns
     a ``(n) -> None`` to call as they are written (or None).
 
     ``view`` defaults to the sketch's own view, then ``front``. ``group`` defaults to the subtree
     of the target's highest animated ancestor. ``target`` may be ``PRIM.ATTR[i]`` and ``point`` a
-    vertex of it (usdretime.targets); ``taps`` as in :func:`time_keys`.
+    vertex of it (usdretime.usd.targets); ``taps`` as in :func:`time_keys`.
     """
-    from usdretime.group import collect, default_group, group_warnings
-    from usdretime.layers import new_pass_layer, write_warped
-    from usdretime.stage import check_stage, shot_metadata
-    from usdretime.targets import target_motion
+    from usdretime.usd.group import collect, default_group, group_warnings
+    from usdretime.usd.layers import new_pass_layer, write_warped
+    from usdretime.usd.stage import check_stage, shot_metadata
+    from usdretime.usd.targets import target_motion
 
     root_id = stage.GetRootLayer().identifier
     check_stage(stage, root_id or "stage")
@@ -338,7 +338,7 @@ def retime(
         layer, attrs.sampled, attrs.splined, timing.warp, progress=tick, redirects=attrs.redirected
     )
     if timing.inbetweens is not None:
-        from usdretime.ease import add_inbetweens
+        from usdretime.timing.ease import add_inbetweens
 
         n_samples += add_inbetweens(layer, attrs.sampled, timing.warp, timing.inbetweens)
         if attrs.redirected:

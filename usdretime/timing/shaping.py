@@ -31,7 +31,7 @@ class TimingOptions:
 
     def check(self) -> None:
         """Refuse option combinations that mean nothing (one line each, usage errors)."""
-        from usdretime.snap import check_step
+        from usdretime.timing.snap import check_step
 
         if self.key_range is None and not self.ripple:
             raise UsageError("--no-ripple needs --range (to keep the whole shot's first and last key, use --fit)")
@@ -64,11 +64,11 @@ def shaped_timing(
     options: TimingOptions,
     taps: bool | None = None,
 ) -> Any:
-    """:func:`usdretime.retime.time_keys` with ``options`` applied; the keys outside a range get warped times too."""
-    from usdretime.ease import reparam
-    from usdretime.partial import blend, check_blend, keys_in_range, shift_path_features, sub_path
-    from usdretime.retime import time_keys
-    from usdretime.snap import snap_warp
+    """:func:`usdretime.usd.retime.time_keys` with ``options`` applied; the keys outside a range get warped times too."""
+    from usdretime.timing.ease import reparam
+    from usdretime.timing.partial import blend, check_blend, keys_in_range, shift_path_features, sub_path
+    from usdretime.usd.retime import time_keys
+    from usdretime.timing.snap import snap_warp
 
     options.check()
     r, part = None, path

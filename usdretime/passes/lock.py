@@ -119,7 +119,7 @@ def _named_by_root(root: Path) -> set[str] | None:
     if layer is None:
         return set()
     names = set(layer.subLayerPaths)
-    from usdretime.layers import layer_record
+    from usdretime.usd.layers import layer_record
 
     rec = layer_record(layer)
     if isinstance(rec, dict) and isinstance(rec.get("passes"), list):
@@ -131,7 +131,7 @@ def _named_by_root(root: Path) -> set[str] | None:
 
 def _pass_number(path: Path) -> int | None:
     """The stack number a pass file records (None when it is not a usdretime pass)."""
-    from usdretime.layers import file_record
+    from usdretime.usd.layers import file_record
 
     rec = file_record(path, fresh=True)
     try:
@@ -142,7 +142,7 @@ def _pass_number(path: Path) -> int | None:
 
 def begin(root: Path, pass_path: Path, number: int) -> None:
     """Record that ``pass_path`` (pass ``number``) is about to be written for ``root``."""
-    from usdretime.atomic import write_text
+    from usdretime.io.atomic import write_text
 
     doc = {"pid": os.getpid(), "pass": os.path.realpath(pass_path), "number": int(number)}
     try:
@@ -161,7 +161,7 @@ def commit(root: Path) -> None:
 def recover(root: Path) -> list[str]:
     """Under the lock: roll back a pass a killed run wrote but never committed, and delete dead
     writers' temporaries beside the root. Returns what was done (for tests and reports)."""
-    from usdretime.atomic import clean_orphans
+    from usdretime.io.atomic import clean_orphans
 
     done = [f"removed temporary {p.name}" for p in clean_orphans(root.parent)]
     jp = pending_path(root)

@@ -18,7 +18,7 @@ NAMED = ("front", "side", "top")
 THREE_D = "3d"
 """The view of a 3D sketch (a tracked wand, a VR controller): world space as it is, no projection."""
 VALUE = "value"
-"""The view an attribute target is acted out in: its synthetic graph's own plane (usdretime.targets)."""
+"""The view an attribute target is acted out in: its synthetic graph's own plane (usdretime.usd.targets)."""
 
 # (right, up) world directions for each named view; Maya's conventions (DESIGN.md).
 _Y_UP = {
@@ -84,7 +84,7 @@ def three_d_view() -> View:
 
 
 def value_view() -> View:
-    """The plane of an attribute's synthetic path (x across, y up; see usdretime.targets)."""
+    """The plane of an attribute's synthetic path (x across, y up; see usdretime.usd.targets)."""
     return ortho_view(VALUE, (1, 0, 0), (0, 1, 0))
 
 

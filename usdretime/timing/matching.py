@@ -1,7 +1,7 @@
 """Correspondences beyond peaks: the dp matcher's anchors, and ``--match auto``'s choice with its reason.
 
 A dp correspondence keeps the paper's model — matched points on both curves, arclength mapped per
-segment between them — but finds the sketch's points by shape (:mod:`usdretime.dp`) instead of
+segment between them — but finds the sketch's points by shape (:mod:`usdretime.timing.dp`) instead of
 asking the sketch to have the same peaks. Its anchors are the path's own features plus, when
 given, the keys (so every key is placed by the dense match, not only by proportion).
 
@@ -25,10 +25,10 @@ from typing import Sequence
 
 import numpy as np
 
-from usdretime.dp import DPMatch, match_dp
+from usdretime.timing.dp import DPMatch, match_dp
 from usdretime.errors import MatchError
-from usdretime.mapping import SPEED_WINDOW, Dwell, dwells, feature_times, smoothing_shift, still_arclength
-from usdretime.features import Correspondence, Feature, arclength, diagonal, features_agree, find_features, match_peaks
+from usdretime.timing.mapping import SPEED_WINDOW, Dwell, dwells, feature_times, smoothing_shift, still_arclength
+from usdretime.timing.features import Correspondence, Feature, arclength, diagonal, features_agree, find_features, match_peaks
 
 COMBINED = "peaks+dp"
 """The method auto's combination is recorded and printed as: dp's anchors, each matched feature timed by both matchers."""

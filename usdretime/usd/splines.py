@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from usdretime.errors import InputError
-from usdretime.warp import TimeWarp
+from usdretime.timing.warp import TimeWarp
 
 
 def _is_held(extrapolation: Any) -> bool:

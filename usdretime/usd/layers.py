@@ -14,9 +14,9 @@ from typing import Any, Callable, Iterable, Mapping
 import numpy as np
 
 from usdretime.errors import WriteError
-from usdretime.splines import warp_spline
-from usdretime.stage import apply_metadata
-from usdretime.warp import TimeWarp
+from usdretime.usd.splines import warp_spline
+from usdretime.usd.stage import apply_metadata
+from usdretime.timing.warp import TimeWarp
 
 RECORD_KEY = "usdretime"
 
@@ -99,7 +99,7 @@ def write_warped(
     Python). Attributes are streamed one at a time so only one attribute's values are held.
     ``progress(n)`` is called with the number of samples written since the last call.
 
-    ``redirects`` (usdretime.instances.Redirect) are instance-proxy attributes written at their
+    ``redirects`` (usdretime.usd.instances.Redirect) are instance-proxy attributes written at their
     prototype's source path instead, at source time ``offset⁻¹(W(t))``.
     """
     from pxr import Sdf
@@ -125,7 +125,7 @@ def write_warped(
             count += len(spline.GetKnots().keys())
             n_attrs += 1
         for r in redirects:
-            if r.spline:  # only under an identity offset (usdretime.instances): stage time is source time
+            if r.spline:  # only under an identity offset (usdretime.usd.instances): stage time is source time
                 spline = warp_spline(r.attr.GetSpline(), warp, str(r.attr.GetPath()))
                 _attr_spec(layer, r.attr, r.path).SetSpline(spline)
                 count += len(spline.GetKnots().keys())
@@ -246,9 +246,9 @@ def check_writable(path: Path, force: bool, protected: Iterable[Path] = ()) -> N
 
 
 def export_layer(layer: Any, path: Path) -> None:
-    """Save an in-memory layer to ``path`` whole or not at all (:func:`usdretime.atomic.export_layer`:
+    """Save an in-memory layer to ``path`` whole or not at all (:func:`usdretime.io.atomic.export_layer`:
     our own temporary, fsync, rename — USD's Export alone leaves a truncated file on a full disk)."""
-    from usdretime.atomic import export_layer as _export
+    from usdretime.io.atomic import export_layer as _export
 
     _export(layer, Path(path))
 

@@ -14,7 +14,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from usdretime.warp import TimeWarp
+from usdretime.timing.warp import TimeWarp
 
 LINEAR_MIX = 0.02  # share of constant speed mixed into a key interval where the pen stood still
 

@@ -72,7 +72,7 @@ def _view(v: Any) -> str:
 
 
 def cmd_passes(args: argparse.Namespace) -> int:
-    from usdretime import stack
+    from usdretime.passes import stack
 
     if args.action == "list":
         if args.number is not None:
@@ -101,8 +101,8 @@ def cmd_passes(args: argparse.Namespace) -> int:
 
 
 def cmd_bake(args: argparse.Namespace) -> int:
-    from usdretime.bake import bake
-    from usdretime.layers import progress_bar
+    from usdretime.passes.bake import bake
+    from usdretime.usd.layers import progress_bar
 
     res = bake(args.root, args.output, flatten=args.flatten, force=args.force, progress=progress_bar("bake", quiet=args.quiet))
     if res.flattened:

@@ -27,10 +27,10 @@ class BakeResult:
 
 def bake(root: str | os.PathLike[str], out: str | os.PathLike[str], *, flatten: bool = False, force: bool = False, progress=None) -> BakeResult:
     """Write the root's resulting timing to ``out`` (one layer over the shot, or a flattened stage)."""
-    from usdretime import stack
-    from usdretime.layers import RECORD_KEY, check_writable, new_pass_layer, to_vt, write_warped
-    from usdretime.stage import open_stage, shot_metadata
-    from usdretime.warp import TimeWarp
+    from usdretime.passes import stack
+    from usdretime.usd.layers import RECORD_KEY, check_writable, new_pass_layer, to_vt, write_warped
+    from usdretime.usd.stage import open_stage, shot_metadata
+    from usdretime.timing.warp import TimeWarp
 
     r, o = Path(root), Path(out)
     if o.suffix.lower() not in stack.USD_SUFFIXES:

@@ -347,8 +347,8 @@ def write_sketch(path: str | os.PathLike[str], sketch: Sketch, *, force: bool = 
 
 def atomic_write_text(path: Path, text: str, *, force: bool = False) -> None:
     """Write ``text`` to ``path`` through a temporary file and a rename, so it appears whole or not at all
-    (:func:`usdretime.atomic.write_text`, which also cleans temporaries of dead writers)."""
-    from usdretime.atomic import write_text
+    (:func:`usdretime.io.atomic.write_text`, which also cleans temporaries of dead writers)."""
+    from usdretime.io.atomic import write_text
 
     write_text(Path(path), text, force=force)
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usdretime.errors import UsageError
-from usdretime.warp import TimeWarp
+from usdretime.timing.warp import TimeWarp
 
 
 @dataclass(frozen=True)

@@ -108,7 +108,7 @@ def motion_path(stage: Any, prim_path: str, *, subdivisions: int = 8) -> MotionP
     """The world-space motion path of the prim at ``prim_path``; errors when it has no animation."""
     from pxr import UsdGeom
 
-    from usdretime.stage import get_prim
+    from usdretime.usd.stage import get_prim
 
     prim = get_prim(stage, prim_path, "target")
     if not prim.IsA(UsdGeom.Xformable):

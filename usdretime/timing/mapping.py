@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import savgol_filter
 
-from usdretime.features import arclength, diagonal
+from usdretime.timing.features import arclength, diagonal
 
 DWELL_FLOOR = 0.05
 """The pen always counts as moving above this fraction of its own typical (75th-percentile) speed."""

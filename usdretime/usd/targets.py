@@ -1,6 +1,6 @@
 """Targets beyond a prim's translation: one vertex of a mesh, a scalar attribute, and the 3D view.
 
-Each gives the same :class:`~usdretime.motion.MotionPath` a moving prim gives, so matching, mapping
+Each gives the same :class:`~usdretime.usd.motion.MotionPath` a moving prim gives, so matching, mapping
 and the warp downstream do not know the difference:
 
 - ``PRIM`` with ``point=N``: the world path of vertex N (the prim's local-to-world applied to its
@@ -20,8 +20,8 @@ from typing import Any
 import numpy as np
 
 from usdretime.errors import PrimError, UsageError
-from usdretime.motion import MotionPath, dense_times, key_times_of, motion_path, xform_attributes
-from usdretime.views import VALUE, View, resolve_view, value_view
+from usdretime.usd.motion import MotionPath, dense_times, key_times_of, motion_path, xform_attributes
+from usdretime.usd.views import VALUE, View, resolve_view, value_view
 
 VALUE_ASPECT = 2.0
 """Width / height of an attribute's synthetic path (time across, value up), like a curve editor's graph."""
@@ -70,7 +70,7 @@ def point_path(stage: Any, prim_path: str, index: int, *, subdivisions: int = 8)
     """The world path of vertex ``index`` of a PointBased prim: its transform and its points, both maybe animated."""
     from pxr import UsdGeom
 
-    from usdretime.stage import get_prim
+    from usdretime.usd.stage import get_prim
 
     prim = get_prim(stage, prim_path, "target")
     if not prim.IsA(UsdGeom.PointBased):
@@ -122,7 +122,7 @@ def _vertex(pts_attr: Any, index: int, times: np.ndarray, prim_path: str) -> np.
 
 def attribute_values(stage: Any, target: Target, times: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The attribute's key times (samples and spline knots) and its value at ``times`` (default: at the keys)."""
-    from usdretime.stage import get_prim
+    from usdretime.usd.stage import get_prim
 
     prim = get_prim(stage, target.prim, "target")
     attr = prim.GetAttribute(target.attribute)

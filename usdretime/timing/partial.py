@@ -17,9 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from usdretime.errors import InputError, MatchError, UsageError
-from usdretime.features import Correspondence
-from usdretime.motion import MotionPath
-from usdretime.warp import TimeWarp
+from usdretime.timing.features import Correspondence
+from usdretime.usd.motion import MotionPath
+from usdretime.timing.warp import TimeWarp
 
 BLEND_CELLS = 64  # linear pieces per blend window: slope steps between them stay a few % of the change
 

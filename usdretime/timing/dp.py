@@ -5,7 +5,7 @@ the shape does), the sketch is brought onto the path by a similarity transform â
 and rotation (Umeyama's least-squares fit, via numpy's SVD) â€” and a monotone dynamic time warping
 of the aligned samples pairs every path sample with the sketch's. The warping is
 ``dtaidistance``'s C implementation (``dtw_ndim.warping_path``) when it can be imported, else
-``usdretime.dtw``'s pure-numpy one with the same semantics (a DCC's Python with only pxr, numpy and
+``usdretime.timing.dtw``'s pure-numpy one with the same semantics (a DCC's Python with only pxr, numpy and
 scipy; ``WARPING`` says which is used): ``psi`` frees the sketch's ends, so a
 sketch that starts early or overshoots is matched on the part that corresponds, and ``window`` bands
 the search. Alignment and warping alternate on a coarse resampling; the full-resolution warping
@@ -20,9 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from usdretime import dtw
+from usdretime.timing import dtw
 from usdretime.errors import MatchError
-from usdretime.features import arclength
+from usdretime.timing.features import arclength
 
 try:
     from dtaidistance import dtw_ndim
@@ -30,7 +30,7 @@ except ImportError:  # only pxr, numpy and scipy here (a DCC's Python): the nump
     dtw_ndim = None
 
 WARPING = "dtaidistance" if dtw_ndim is not None else "numpy"
-"""Which warping ``match_dp`` runs: ``"dtaidistance"`` (C, the default when installed) or ``"numpy"`` (``usdretime.dtw``)."""
+"""Which warping ``match_dp`` runs: ``"dtaidistance"`` (C, the default when installed) or ``"numpy"`` (``usdretime.timing.dtw``)."""
 
 WARPINGS_RUN: Counter[str] = Counter()
 """How many warpings each implementation has run in this process (so a caller can tell which one did)."""

@@ -52,8 +52,8 @@ TARGET_HELP = "the prim whose motion was acted out, or PRIM.ATTR / PRIM.ATTR[i] 
 
 def add_match_options(p: argparse.ArgumentParser) -> None:
     """Options shared by every command that matches a sketch to a path."""
-    from usdretime.features import DEFAULT_THRESHOLD
-    from usdretime.retime import METHODS
+    from usdretime.timing.features import DEFAULT_THRESHOLD
+    from usdretime.usd.retime import METHODS
 
     p.add_argument(
         "--view",
@@ -95,7 +95,7 @@ def add_match_options(p: argparse.ArgumentParser) -> None:
 
 
 def add_timing_options(p: argparse.ArgumentParser) -> None:
-    """Options that shape a matched timing: a partial range, blend, snapping, easing (usdretime.shaping)."""
+    """Options that shape a matched timing: a partial range, blend, snapping, easing (usdretime.timing.shaping)."""
     p.add_argument(
         "--range",
         dest="key_range",
@@ -136,8 +136,8 @@ def add_timing_options(p: argparse.ArgumentParser) -> None:
 
 def timing_options(args: argparse.Namespace) -> Any:
     """The ``TimingOptions`` the command line asks for (range parsed and checked here)."""
-    from usdretime.partial import parse_range
-    from usdretime.shaping import TimingOptions
+    from usdretime.timing.partial import parse_range
+    from usdretime.timing.shaping import TimingOptions
 
     opts = TimingOptions(
         key_range=parse_range(args.key_range) if args.key_range is not None else None,
@@ -221,7 +221,7 @@ def _default_root(shot: Path, pass_path: Path) -> Path:
 
 def cmd_retime(args: argparse.Namespace) -> int:
     from usdretime.sketch import read_sketch
-    from usdretime.stage import open_stage
+    from usdretime.usd.stage import open_stage
 
     if args.onto:
         return retime_onto(args)
@@ -245,10 +245,10 @@ def cmd_retime(args: argparse.Namespace) -> int:
 
 def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
     """``retime`` with the options both ``retime`` forms share."""
-    from usdretime.layers import progress_bar
-    from usdretime.retime import retime
+    from usdretime.usd.layers import progress_bar
+    from usdretime.usd.retime import retime
 
-    from usdretime.editing import edit_on_stage
+    from usdretime.timing.editing import edit_on_stage
 
     if args.taps and (args.path_peaks or args.sketch_peaks):
         raise UsageError("--taps times the path's own features; leave out --path-peaks/--sketch-peaks (or change --threshold)")
@@ -279,10 +279,10 @@ def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
 
 def retime_onto(args: argparse.Namespace) -> int:
     """``retime ROOT --onto``: a pass computed from the composed root, stacked as its strongest."""
-    from usdretime import stack
-    from usdretime.lock import root_lock
+    from usdretime.passes import stack
+    from usdretime.passes.lock import root_lock
     from usdretime.sketch import read_sketch
-    from usdretime.stage import open_stage
+    from usdretime.usd.stage import open_stage
 
     if args.root:
         raise UsageError("--root has no meaning with --onto: the new pass is stacked on ROOT itself")
@@ -343,12 +343,12 @@ def report(tp: Any, out: Path, root: Path | None, *, as_json: bool = False) -> N
 
 
 def cmd_peaks(args: argparse.Namespace) -> int:
-    from usdretime.features import find_features, features_agree
-    from usdretime.mapping import smooth
-    from usdretime.retime import check_moves
+    from usdretime.timing.features import find_features, features_agree
+    from usdretime.timing.mapping import smooth
+    from usdretime.usd.retime import check_moves
     from usdretime.sketch import read_sketch
-    from usdretime.stage import open_stage
-    from usdretime.targets import sketch_points, target_motion
+    from usdretime.usd.stage import open_stage
+    from usdretime.usd.targets import sketch_points, target_motion
 
     stage = open_stage(args.shot)
     sketch = read_sketch(args.sketch) if args.sketch else None
@@ -386,9 +386,9 @@ def _build_demo(args: argparse.Namespace, d: Path, files: list[Path], out: Path,
     import shutil
 
     from usdretime import shots
-    from usdretime.retime import retime
+    from usdretime.usd.retime import retime
     from usdretime.sketch import read_sketch
-    from usdretime.stage import open_stage
+    from usdretime.usd.stage import open_stage
 
     made_dir = not d.exists()
     fresh = [f for f in files if not f.exists()]
@@ -409,16 +409,16 @@ def _build_demo(args: argparse.Namespace, d: Path, files: list[Path], out: Path,
         usd_failed = type(e).__name__ == "ErrorException" and type(e).__module__.startswith("pxr")
         if not isinstance(e, OSError) and not usd_failed:
             raise
-        from usdretime.atomic import reason
+        from usdretime.io.atomic import reason
 
         raise WriteError(f"{d}: cannot write the demo ({reason(e)}); nothing was left behind") from None
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
     from usdretime import shots
-    from usdretime.retime import retime
+    from usdretime.usd.retime import retime
     from usdretime.sketch import read_sketch
-    from usdretime.stage import open_stage
+    from usdretime.usd.stage import open_stage
 
     if args.shot not in shots.names():
         raise UsageError(f"unknown built-in shot {args.shot!r}; choose one of {', '.join(shots.names())}")

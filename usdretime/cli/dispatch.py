@@ -19,8 +19,8 @@ from typing import Iterator, NoReturn, Sequence
 from usdretime.errors import UsdRetimeError
 
 PLUGINS = (
-    "usdretime.commands",  # retime, peaks, demo (the core)
-    "usdretime.passes_cli",  # passes, bake
+    "usdretime.cli.commands",  # retime, peaks, demo (the core)
+    "usdretime.cli.passes",  # passes, bake
     "usdretime.devices.cli",  # record, devices simulate
     "usdretime.viewer.cli",  # view, render
 )
@@ -112,7 +112,7 @@ def _is_usd_error(e: BaseException) -> bool:
 
 
 def _usd_reason(e: BaseException) -> str:
-    from usdretime.atomic import reason
+    from usdretime.io.atomic import reason
 
     return reason(e)
 

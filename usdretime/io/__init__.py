@@ -1,0 +1,1 @@
+"""Files that appear whole or not at all (stdlib only): atomic writes, temporaries, writability."""

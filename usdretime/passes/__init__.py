@@ -1,0 +1,1 @@
+"""A root's stack of timing passes: its record, locks and journal, bake, layer export."""
