@@ -18,6 +18,7 @@ uncommitted pass are left.
 from __future__ import annotations
 
 import argparse
+import fcntl
 import json
 import os
 import random
@@ -136,12 +137,16 @@ def check(root: Path) -> dict:
 
 def after_recovery(root: Path) -> None:
     """Take the lock as the next run would (must not be refused) and check nothing is left over."""
-    t0 = time.perf_counter()
+    fd = os.open(lock.lock_path(root), os.O_RDWR | os.O_CREAT)
+    try:  # the kernel frees a dead holder's flock: it must be free now, not after a wait
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        fcntl.flock(fd, fcntl.LOCK_UN)
+    except BlockingIOError:
+        raise Broken("the killed writer's lock was not freed") from None
+    finally:
+        os.close(fd)
     with lock.root_lock(root):  # recovery runs on taking the lock
         pass
-    waited = time.perf_counter() - t0
-    if waited > 1.0:
-        raise Broken(f"taking the lock took {waited:.2f} s")
     left = [n for n in os.listdir(root.parent) if TEMP_RE.match(n)]
     if left:
         raise Broken(f"temporaries left after recovery: {left}")
@@ -163,11 +168,42 @@ def state(root: Path, named: set[str]) -> dict:
     }
 
 
+KILL_MOMENTS = ("any time", "at the journal", "inside an export", "after a write")
+"""When a kill lands, in turn: a random time; as soon as the journal appears (between pass and root); as soon as
+a temporary appears (inside USD's export); a random time after the root was last replaced (a write completed).
+The last three wait on the files, not on the clock, so a slow or loaded machine still kills inside the write."""
+
+STATE_WAIT = 60.0
+"""Seconds a kill waits for the writer to reach its moment before it is killed wherever it is (not counted)."""
+
+
+def _kill_moment(moment: str, root: Path, rng: random.Random, max_delay: float) -> int:
+    """Wait until ``moment`` (see KILL_MOMENTS); 1 if it was reached, 0 if the wait ran out first."""
+    if moment == "any time":
+        time.sleep(rng.uniform(0.0, max_delay))
+        return 1
+    folder, pending = root.parent, lock.pending_path(root)
+    ino = os.stat(root).st_ino
+    reached = {
+        "at the journal": lambda: pending.exists(),
+        "inside an export": lambda: any(TEMP_RE.match(n) for n in os.listdir(folder)),
+        "after a write": lambda: os.stat(root).st_ino != ino,  # the root is replaced by a rename
+    }[moment]
+    deadline = time.monotonic() + STATE_WAIT
+    while not reached():
+        if time.monotonic() > deadline:
+            return 0
+        time.sleep(0.0005)
+    if moment == "after a write":
+        time.sleep(rng.uniform(0.0, max_delay))
+    return 1
+
+
 def kill_test(kills: int, seed: int, per_dir: int = 8, max_delay: float = 0.6, base: Path | None = None) -> dict:
     rng = random.Random(seed)
     base = Path(base or tempfile.mkdtemp(prefix="usdretime-kill-"))
     stats = {"kills": 0, "left_temps": 0, "left_journal": 0, "rolled_back": 0,
-             "completed_writes": 0, "max_passes": 0, "failures": []}
+             "completed_writes": 0, "max_passes": 0, "failures": [], "moments": dict.fromkeys(KILL_MOMENTS, 0)}
     root = sketch = target = None
     seen: set[int] = set()
     prev: list[int] = []
@@ -188,7 +224,8 @@ def kill_test(kills: int, seed: int, per_dir: int = 8, max_delay: float = 0.6, b
                     _run_cli(["passes", str(root), "mute" if op < 0.9 else "unmute", "1"])
 
         pid = _fork(writer)
-        time.sleep(rng.uniform(0.0, max_delay))
+        moment = KILL_MOMENTS[k % len(KILL_MOMENTS)]
+        stats["moments"][moment] += _kill_moment(moment, root, rng, max_delay)
         os.kill(pid, signal.SIGKILL)
         os.waitpid(pid, 0)
         stats["kills"] += 1

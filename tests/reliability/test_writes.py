@@ -33,7 +33,9 @@ def test_kill_a_writer_at_random_moments(tmp_path: Path, record) -> None:
     record("kill", **out)
     assert out["failures"] == []
     assert out["kills"] == KILLS
-    # the kills landed inside the write: between pass and root, and inside USD's export
+    # the kills landed inside the write: between pass and root, and inside USD's export; and writes completed
+    # (the harness waits on the files for those moments, so a loaded machine reaches them too)
+    assert all(n > 0 for n in out["moments"].values()), out["moments"]
     assert out["left_journal"] > 0 and out["completed_writes"] > 0
 
 
