@@ -1,0 +1,109 @@
+"""MatchModel: method, threshold, the features on both curves (editable), and the Timing or what went wrong."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from usdretime.errors import UsdRetimeError
+from usdretime.timing.editing import add_feature, edited_correspondence, remove_feature
+from usdretime.timing.features import DEFAULT_THRESHOLD, find_features
+from usdretime.timing.mapping import smooth
+from usdretime.usd.retime import METHODS, time_keys
+
+
+@dataclass(frozen=True, eq=False)
+class MatchResult:
+    """What the last match gave: the Timing (None on failure), the features on both curves, and the problem."""
+
+    timing: Any  # usdretime.usd.retime.Timing | None
+    path_features: tuple[Any, ...]
+    sketch_features: tuple[Any, ...]
+    error: str | None = None
+    advice: str | None = None
+    edited: bool = False
+    seconds: float = 0.0  # how long the match took
+
+    @property
+    def ok(self) -> bool:
+        return self.timing is not None
+
+
+def available_methods() -> tuple[str, ...]:
+    """The matching methods the core offers (``usdretime.usd.retime.METHODS``); a new MatchModel uses the first."""
+    return tuple(METHODS)
+
+
+class MatchModel:
+    """Method, threshold and feature edits; ``compute`` runs the core's ``time_keys`` (pure, no writes)."""
+
+    def __init__(self, method: str | None = None, threshold: float | None = None) -> None:
+        self.method = method or available_methods()[0]
+        self.threshold = DEFAULT_THRESHOLD if threshold is None else float(threshold)
+        self.path_edit: list[Any] | None = None  # user-edited feature lists (None: found automatically)
+        self.sketch_edit: list[Any] | None = None
+        self.result: MatchResult | None = None
+
+    def reset_edits(self) -> None:
+        self.path_edit = self.sketch_edit = None
+
+    def curves(self, path: Any, view: Any, sketch: Any) -> tuple[np.ndarray, np.ndarray]:
+        """The two curves features live on: the projected path and the smoothed sketch (as the core uses them)."""
+        return view.project(path.positions), smooth(sketch.t, sketch.xy)
+
+    def compute(self, path: Any, view: Any, sketch: Any, tcps: float) -> MatchResult:
+        """Match ``sketch`` to ``path`` in ``view``; a mismatch is a result that says what differs, not an exception."""
+        t0 = time.perf_counter()
+        path_xy, sk_xy = self.curves(path, view, sketch)
+        pf = self.path_edit if self.path_edit is not None else find_features(path_xy, self.threshold)
+        sf = self.sketch_edit if self.sketch_edit is not None else find_features(sk_xy, self.threshold)
+        edited = self.path_edit is not None or self.sketch_edit is not None
+        try:
+            corr = edited_correspondence(pf, sf) if edited else None  # the CLI's --path-peaks/--sketch-peaks way
+            timing = time_keys(path, view, sketch, tcps=tcps, method=self.method, threshold=self.threshold, correspondence=corr)
+        except UsdRetimeError as e:
+            self.result = MatchResult(None, tuple(pf), tuple(sf), str(e), _advice(pf, sf), edited, time.perf_counter() - t0)
+            return self.result
+        c = timing.correspondence
+        self.result = MatchResult(timing, tuple(c.path), tuple(c.sketch), None, None, edited, time.perf_counter() - t0)
+        return self.result
+
+    # -- peak editing (the paper's section 5), through the core's usdretime.timing.editing ----------------
+    def _lists(self) -> tuple[list[Any], list[Any]]:
+        r = self.result
+        pf = list(self.path_edit if self.path_edit is not None else (r.path_features if r else ()))
+        sf = list(self.sketch_edit if self.sketch_edit is not None else (r.sketch_features if r else ()))
+        return pf, sf
+
+    def remove(self, curve: str, number: int) -> None:
+        """Remove feature ``number`` (numbered as ``usdretime peaks`` prints them) from "path" or "sketch"."""
+        self._set(curve, remove_feature(self._lists()[curve == "sketch"], number, CURVE_NAMES[curve]))
+
+    def add(self, curve: str, index: int, xy: np.ndarray) -> None:
+        """Add a feature at sample ``index`` of ``curve`` (its points ``xy``), kept in order along the curve."""
+        self._set(curve, add_feature(xy, self._lists()[curve == "sketch"], index, CURVE_NAMES[curve]))
+
+    def _set(self, curve: str, features: list[Any]) -> None:
+        pf, sf = self._lists()
+        self.path_edit, self.sketch_edit = (features, sf) if curve == "path" else (pf, features)
+
+
+CURVE_NAMES = {"path": "the motion path", "sketch": "the sketch"}
+
+
+def _advice(pf: Sequence[Any], sf: Sequence[Any]) -> str:
+    """What to do about a mismatch, in the words of the markers on screen."""
+    if len(pf) != len(sf):
+        more = "sketch" if len(sf) > len(pf) else "motion path"
+        return (
+            f"{len(pf) - 2} peak(s) on the path, {len(sf) - 2} on the sketch: click a marker on the {more} to "
+            "remove it, click the other curve to add one, or change the threshold ([ and ])"
+        )
+    for i, (a, b) in enumerate(zip(pf, sf)):
+        if not set(a.kinds) & set(b.kinds):
+            return f"marker {i} is a {a.kind} on the path but a {b.kind} on the sketch: sketch the same shape, or edit the markers"
+    return "edit the markers or change the threshold"

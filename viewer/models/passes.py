@@ -1,0 +1,71 @@
+"""PassesModel: the passes of the root this session writes: save, undo the last, mute (through ``usdretime.passes.stack``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+# pxr at the top: these models exist only for a stage (the CLI never loads them for --help)
+from pxr import Sdf, Usd
+
+from usdretime.errors import UsdRetimeError
+from usdretime.passes import stack
+
+
+class PassesModel:
+    """The passes of the root this session writes, through the passes work's ``usdretime.passes.stack``.
+
+    The root is ``<shot>.retimed.usda`` beside the shot (or in ``out_dir``), made on the first save;
+    a shot that is itself a root is stacked onto directly.
+    """
+
+    def __init__(self, shot_file: Path | None, out_dir: Path | None = None) -> None:
+        self.shot_file = shot_file
+        if shot_file is not None and stack.is_root(shot_file):
+            self.root = Path(shot_file)
+        else:
+            base = out_dir or (shot_file.parent if shot_file else Path.cwd())
+            self.root = Path(base) / f"{shot_file.stem if shot_file else 'shot'}.retimed.usda"
+        self.revision = 0  # bumps on every change, so a panel knows to re-read
+
+    @property
+    def exists(self) -> bool:
+        return self.root.exists()
+
+    def entries(self) -> tuple[Any, ...]:
+        """``stack.PassInfo`` for each pass, oldest first (empty before the first save)."""
+        return stack.describe(stack.load(self.root)) if self.exists else ()
+
+    def save(self, tp: Any, path: Path | None = None) -> Path:
+        """Write the timing pass and stack it as the root's strongest (the root is made on the first save)."""
+        if not self.exists:
+            if self.shot_file is None:
+                raise UsdRetimeError("the shot has no file to build a root on; open the shot from a file")
+            p = Path(path) if path else self.root.parent / f"{self.root.stem}.pass-001.usda"
+            entry = stack.start(self.root, self.shot_file, tp, p, force=path is not None)
+        else:
+            entry = stack.add(self.root, tp, path, force=path is not None)
+        self.revision += 1
+        return Path(entry.path)
+
+    def set_muted(self, number: int, muted: bool) -> None:
+        (stack.mute if muted else stack.unmute)(self.root, number)
+        self.revision += 1
+
+    def undo_last(self) -> Any:
+        """Take the newest pass out of the root and delete its file (the viewer made it)."""
+        if not self.exists or not stack.load(self.root).passes:
+            return None
+        e = stack.undo(self.root, delete=True)
+        self.revision += 1
+        return e
+
+    def open_root(self) -> Any:
+        """The composed root (live passes over the shot), freshly read."""
+        layer = Sdf.Layer.FindOrOpen(str(self.root))
+        layer.Reload()
+        for sub in layer.subLayerPaths:  # passes written since the last read
+            found = Sdf.Layer.Find(layer.ComputeAbsolutePath(sub))
+            if found is not None:
+                found.Reload()
+        return Usd.Stage.Open(layer)
