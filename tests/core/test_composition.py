@@ -148,6 +148,7 @@ def test_value_clips_are_read_through_the_usd_api_and_written_as_plain_samples(t
     assert out["retimed"].GetResolveInfo().GetSource() == Usd.ResolveInfoSourceTimeSamples  # plain samples now
 
 
+@pytest.mark.slow
 def test_retime_cli_through_a_referenced_asset_writes_stage_time_samples(tmp_path: Path) -> None:
     from pxr import Sdf, Usd
 

@@ -54,6 +54,7 @@ def test_retime_table_names_the_group_and_the_files(shot: dict, tmp_path: Path) 
     assert len([l for l in r.out.splitlines() if "->" in l and l.strip()[0].isdigit()]) == 5
 
 
+@pytest.mark.slow
 def test_retime_refuses_to_overwrite_without_force(shot: dict, tmp_path: Path) -> None:
     args = ("retime", shot["shot"], "--target", "/World/Ball", "--sketch", shot["dir"] / "good.json", "-o", tmp_path / "p.usda")
     assert run_cli(*args).code == 0
@@ -78,6 +79,7 @@ def test_retime_refuses_to_overwrite_without_force(shot: dict, tmp_path: Path) -
         ({"threshold": "2"}, 2, ["--threshold", "between 0 and 1"]),
     ],
 )
+@pytest.mark.slow
 def test_each_bad_input_gets_one_line_and_an_exit_status(shot: dict, tmp_path: Path, change: dict, code: int, needles: list) -> None:
     d = shot["dir"]
     args = {"shot": "shot.usda", "target": "/World/Ball", "sketch": "good.json", "view": None, "threshold": None}
@@ -92,6 +94,7 @@ def test_each_bad_input_gets_one_line_and_an_exit_status(shot: dict, tmp_path: P
     assert not (tmp_path / "p.usda").exists() and not (tmp_path / "shot.retimed.usda").exists()
 
 
+@pytest.mark.slow
 def test_feature_counts_that_differ_under_match_peaks_give_both_counts_and_suggest_threshold(shot: dict, tmp_path: Path) -> None:
     r = run_cli("retime", shot["shot"], "--target", "/World/Ball", "--sketch", shot["dir"] / "short.json",
                 "-o", tmp_path / "p.usda", "--match", "peaks")
@@ -99,11 +102,13 @@ def test_feature_counts_that_differ_under_match_peaks_give_both_counts_and_sugge
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_missing_required_option_is_a_one_line_usage_error(shot: dict) -> None:
     r = run_cli("retime", shot["shot"], "--sketch", "x.json", "-o", "p.usda")
     assert_one_line_error(r, 2, "--target")
 
 
+@pytest.mark.slow
 def test_peaks_prints_both_curves_features_and_whether_they_match(shot: dict) -> None:
     r = run_cli("peaks", shot["shot"], "--target", "/World/Ball", "--sketch", shot["dir"] / "good.json", "--json")
     assert r.code == 0, r.err
@@ -116,6 +121,7 @@ def test_peaks_prints_both_curves_features_and_whether_they_match(shot: dict) ->
     assert table.code == 0 and "motion path: 3 feature(s)" in table.out
 
 
+@pytest.mark.slow
 def test_demo_runs_the_whole_pipeline_on_the_bouncing_ball(tmp_path: Path) -> None:
     r = run_cli("demo", tmp_path / "demo")
     assert r.code == 0, r.err
@@ -134,6 +140,7 @@ def test_threshold_default_is_stated_in_help() -> None:
 
 
 @pytest.mark.parametrize("buffered", [False, True])
+@pytest.mark.slow
 def test_output_cut_short_by_its_reader_ends_quietly_with_whole_files(tmp_path: Path, buffered: bool) -> None:
     import os
     import subprocess

@@ -103,6 +103,7 @@ def files(tmp_path_factory):
     return d
 
 
+@pytest.mark.slow
 def test_cli_retimes_from_a_3d_sketch(files) -> None:
     r = run_cli("retime", files / "wand.usda", "--target", "/World/Wand", "--view", "3d", "--sketch", files / "wand3d.json",
                 "-o", files / "p.usda", "--json", "--force")

@@ -152,6 +152,7 @@ def test_cli_range_with_blend_writes_a_pass_and_reports_the_rippled_keys(files: 
         (["--range", "12:36", "--path-peaks=-1"], 2, "cannot be combined with --range"),
     ],
 )
+@pytest.mark.slow
 def test_cli_bad_ranges_are_one_clear_line(files: Path, extra: list[str], code: int, needle: str) -> None:
     r = run_cli("retime", files / "ball.usda", "--target", BALL, "--sketch", files / "part.json", "-o", files / "bad.usda", "--force", *extra)
     assert_one_line_error(r, code, needle)

@@ -66,6 +66,7 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.mark.parametrize("step, grid", [([], 1.0), (["2"], 2.0)])
+@pytest.mark.slow
 def test_cli_snap_puts_every_key_on_the_grid(files: Path, step: list[str], grid: float) -> None:
     r = run_cli("retime", files / "ball.usda", "--target", BALL, "--sketch", files / "take.json", "-o", files / "p.usda",
                 "--force", "--json", "--snap", *step)

@@ -145,12 +145,14 @@ def test_cli_times_a_tapped_sketch(files) -> None:
         ("taps.json", ["--taps", "--path-peaks=-1"], 2, ["--taps", "--path-peaks"]),
     ],
 )
+@pytest.mark.slow
 def test_cli_bad_taps_are_one_clear_line(files, sketch, extra, code, needles) -> None:
     r = run_cli("retime", files / "ball.usda", "--target", "/World/Ball", "--sketch", files / sketch,
                 "-o", files / "bad.usda", "--force", *extra)
     assert_one_line_error(r, code, *needles)
 
 
+@pytest.mark.slow
 def test_taps_are_honoured_with_snap_and_ease_is_refused(files) -> None:
     base = ("retime", files / "ball.usda", "--target", "/World/Ball", "--sketch", files / "taps.json", "--force", "--taps")
     r = run_cli(*base, "-o", files / "snapped.usda", "--snap", "--json")

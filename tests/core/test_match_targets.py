@@ -209,6 +209,7 @@ def shot(tmp_path_factory):
     return d
 
 
+@pytest.mark.slow
 def test_cli_retimes_a_point_and_an_attribute(shot) -> None:
     r = run_cli("retime", shot / "shot.usda", "--target", "/World/Spinner", "--point", "0", "--view", "top",
                 "--sketch", shot / "point.json", "-o", shot / "p.usda", "--json", "--force")
@@ -236,6 +237,7 @@ def test_cli_retimes_a_point_and_an_attribute(shot) -> None:
         (["--target", "/World/Lamp.missing"], 1, ["no attribute 'missing'"]),
     ],
 )
+@pytest.mark.slow
 def test_cli_bad_targets_are_one_clear_line(shot, args, code, needles) -> None:
     r = run_cli("retime", shot / "shot.usda", *args, "--sketch", shot / "lamp.json", "-o", shot / "bad.usda", "--force")
     assert_one_line_error(r, code, *needles)

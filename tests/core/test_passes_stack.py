@@ -98,6 +98,7 @@ def three(tmp_path_factory: pytest.TempPathFactory) -> dict:
     return {"dir": d, "shot": shot, "root": root, "own": own, "after2": after2, "shot_digest": shot_digest}
 
 
+@pytest.mark.slow
 def test_onto_names_passes_after_the_root_and_stacks_newest_strongest(three: dict) -> None:
     from pxr import Sdf
 
@@ -107,6 +108,7 @@ def test_onto_names_passes_after_the_root_and_stacks_newest_strongest(three: dic
     assert subs == ["./walk.root.pass-003.usda", "./walk.root.pass-002.usda", "./walk.pass-a.usda", "./walk.usda"]
 
 
+@pytest.mark.slow
 def test_passes_lists_three_and_says_pass_3_shadows_pass_1_on_group_a(three: dict) -> None:
     r = run_cli("passes", three["root"], "--json")
     assert r.code == 0, r.err
@@ -135,6 +137,7 @@ def test_retiming_the_same_group_twice_composes_the_second_timing_onto_the_first
     assert recs[3]["stack"] == {"number": 3, "onto": [1, 2]}
 
 
+@pytest.mark.slow
 def test_mute_3_gives_a_pass_1_timing_exactly_while_b_keeps_pass_2(three: dict) -> None:
     root, d = three["root"], three["dir"]
     pass_digests = {p: _digest(p) for p in d.glob("walk*.pass*.usda")}
@@ -158,6 +161,7 @@ def test_mute_3_gives_a_pass_1_timing_exactly_while_b_keeps_pass_2(three: dict) 
     assert {p: _digest(p) for p in pass_digests} == pass_digests  # passes are never rewritten
 
 
+@pytest.mark.slow
 def test_mute_2_gives_b_back_the_shots_own_timing_and_unmute_puts_it_back_in_place(three: dict) -> None:
     from pxr import Sdf
 
@@ -172,6 +176,7 @@ def test_mute_2_gives_b_back_the_shots_own_timing_and_unmute_puts_it_back_in_pla
     assert subs[1] == "./walk.root.pass-002.usda"
 
 
+@pytest.mark.slow
 def test_bake_reproduces_the_live_stack_over_the_shot(three: dict) -> None:
     from pxr import Sdf, Usd
 
@@ -203,6 +208,7 @@ def test_bake_reproduces_the_live_stack_over_the_shot(three: dict) -> None:
     assert {t: tuple(a.Get(t)) for t in a.GetTimeSamples()} == _samples(root, LEFT + TRANSLATE)
 
 
+@pytest.mark.slow
 def test_removing_all_passes_gives_the_shots_own_timing_and_keeps_files_unless_delete(three: dict, tmp_path: Path) -> None:
     import shutil
 
@@ -254,6 +260,7 @@ def test_stack_api_undo_removes_the_newest_pass(three: dict, tmp_path: Path) -> 
         (("bake", "{root}", "-o", "{dir}/walk.pass-a.usda"), 1, ("one of your own layers",)),
     ],
 )
+@pytest.mark.slow
 def test_stack_failures_are_one_clear_line(three: dict, args: tuple, code: int, needles: tuple) -> None:
     fmt = {k: str(three[k]) for k in ("root", "shot", "dir")}
     before = _digest(three["root"])

@@ -162,6 +162,7 @@ SPLINED = {"/Rig/Arm.xformOp:translateX": "double", "/Rig/Arm.xformOp:rotateY": 
            "/Rig/Arm.rig:weight": "double", "/Rig/Arm.rig:blend": "half"}
 
 
+@pytest.mark.slow
 def test_retime_through_the_cli_keeps_every_spline_shape_on_the_composed_root(tmp_path: Path) -> None:
     from pxr import Usd
 

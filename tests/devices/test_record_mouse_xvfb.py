@@ -34,6 +34,7 @@ def _line(proc: subprocess.Popen, timeout: float) -> str:
     return proc.stderr.readline().decode()
 
 
+@pytest.mark.slow
 def test_record_mouse_writes_the_driven_stroke_with_its_send_times(display: str, tmp_path: Path) -> None:
     out = tmp_path / "s.json"
     env = dict(os.environ, DISPLAY=display)

@@ -130,6 +130,7 @@ def _tty_drained(port: str, timeout: float = 20.0) -> None:
 
 
 @pytest.mark.parametrize("protocol", ["isdv4", "wacom4", "summa"])
+@pytest.mark.slow
 def test_record_captures_the_simulated_stroke_exactly(protocol: str, sim, stroke: Path, tmp_path: Path) -> None:
     s = sim("--protocol", protocol, "--sketch", str(stroke))
     out = tmp_path / "rec.json"
@@ -144,6 +145,7 @@ def test_record_captures_the_simulated_stroke_exactly(protocol: str, sim, stroke
     _check_times(rec, s.sent())
 
 
+@pytest.mark.slow
 def test_isdv4_falls_back_to_19200_baud(sim, tmp_path: Path) -> None:
     s = sim("--protocol", "isdv4", "--baud", "19200")
     out = tmp_path / "rec.json"
@@ -153,6 +155,7 @@ def test_isdv4_falls_back_to_19200_baud(sim, tmp_path: Path) -> None:
     assert read_sketch(out).info["baud"] == 19200
 
 
+@pytest.mark.slow
 def test_given_baud_turns_the_fallback_off(sim, tmp_path: Path) -> None:
     s = sim("--protocol", "isdv4", "--baud", "19200")
     run = run_cli("record", "--device", f"serial:{s.port},baud=38400", "-o", tmp_path / "rec.json")
@@ -162,6 +165,7 @@ def test_given_baud_turns_the_fallback_off(sim, tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("protocol", ["isdv4", "summa"])
+@pytest.mark.slow
 def test_killing_the_simulator_mid_stroke_keeps_every_sample(protocol: str, sim, stroke: Path, tmp_path: Path) -> None:
     s = sim("--protocol", protocol, "--sketch", str(stroke), "--hang-after", "50")
     out = tmp_path / "rec.json"
@@ -189,6 +193,7 @@ def test_killing_the_simulator_mid_stroke_keeps_every_sample(protocol: str, sim,
     _check_times(rec, s.sent())
 
 
+@pytest.mark.slow
 def test_garbage_is_skipped_counted_and_reported(sim, stroke: Path, tmp_path: Path) -> None:
     s = sim("--sketch", str(stroke), "--garbage", "40")
     out = tmp_path / "rec.json"
@@ -199,6 +204,7 @@ def test_garbage_is_skipped_counted_and_reported(sim, stroke: Path, tmp_path: Pa
     assert len(rec) == 120 and rec.info["skipped_bytes"] == 40
 
 
+@pytest.mark.slow
 def test_socket_url_reaches_a_tcp_simulator(sim, tmp_path: Path) -> None:
     s = sim("--protocol", "wacom4", "--tcp")
     assert s.port.startswith("socket://127.0.0.1:")
@@ -223,6 +229,7 @@ def test_unknown_protocol_is_a_usage_error(tmp_path: Path) -> None:
     assert_one_line_error(run, 2, "foo", "isdv4, wacom4, summa")
 
 
+@pytest.mark.slow
 def test_summa_without_an_answer_is_one_line_naming_the_port_and_speed(sim, tmp_path: Path) -> None:
     s = sim("--protocol", "wacom4")  # 9600 baud but 8N1 and another command set: it never answers
     run = run_cli("record", "--device", f"serial:{s.port},protocol=summa", "-o", tmp_path / "r.json")

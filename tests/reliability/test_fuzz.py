@@ -161,6 +161,7 @@ def _check_sketch(s) -> None:
 @example(f=(".csv", b"t,x,y\n0,0,0\n-1,1,1\n"))
 @example(f=(".json", b"[" * 100000))
 @example(f=(".json", b'{"samples": [[0, 1e999, 0], [1, 0, 0]]}'))
+@pytest.mark.slow
 def test_sketch_reader_returns_a_valid_sketch_or_one_clear_error(tmp_path_factory, f) -> None:
     from usdretime.errors import SketchError
     from usdretime.sketch import read_sketch
@@ -289,6 +290,7 @@ def usdc_bytes(ball, tmp_path_factory) -> bytes:
 
 @FUZZ_SETTINGS
 @given(data=st.data())
+@pytest.mark.slow
 def test_truncated_or_corrupt_usdc_says_one_line(ball, usdc_bytes, capfd, tmp_path_factory, data) -> None:
     info, sketch = ball
     b = bytearray(usdc_bytes)
@@ -376,6 +378,7 @@ def test_garbage_answers_to_the_model_query_never_raise(answer) -> None:
         assert math.isfinite(s.x) and math.isfinite(s.y) and 0 <= s.x <= m.max_x and 0 <= s.y <= m.max_y
 
 
+@pytest.mark.slow
 def test_a_device_that_answers_with_garbage_is_one_line(tmp_path: Path) -> None:
     """`record` against a pty whose 'device' answers every query with random bytes."""
     import pty

@@ -59,6 +59,7 @@ def test_remove_delete_never_deletes_a_file_the_record_points_at(shot, tmp_path:
     ],
     ids=["muted-string", "next-negative", "next-text", "number-bool", "file-not-usd", "duplicate", "passes-text", "range-text"],
 )
+@pytest.mark.slow
 def test_a_damaged_root_record_is_refused_in_one_line(shot, damage, needle) -> None:
     from reliability.common import files_state
 
@@ -71,6 +72,7 @@ def test_a_damaged_root_record_is_refused_in_one_line(shot, damage, needle) -> N
     assert files_state(root.parent) == before
 
 
+@pytest.mark.slow
 def test_a_pass_record_with_escapes_and_wrong_types_lists_safely(shot) -> None:
     root, _, _ = shot
 

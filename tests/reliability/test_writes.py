@@ -25,6 +25,7 @@ def shot(tmp_path: Path):
     return tmp_path / "root.usda", sketch, info.target
 
 
+@pytest.mark.slow
 def test_kill_a_writer_at_random_moments(tmp_path: Path, record) -> None:
     """>= 200 SIGKILLs of a forked writer mid-retime: never a partial or missing pass, nothing left over."""
     r = harness("kill", "--kills", str(KILLS), "--seed", "7", "--max-delay", "0.45", "--dir", str(tmp_path))
@@ -39,6 +40,7 @@ def test_kill_a_writer_at_random_moments(tmp_path: Path, record) -> None:
     assert out["left_journal"] > 0 and out["completed_writes"] > 0
 
 
+@pytest.mark.slow
 def test_two_writers_one_root(tmp_path: Path, record) -> None:
     """Two `retime --onto` started together, 50 rounds: one wins, one is refused in one line, no pass lost."""
     r = harness("race", "--rounds", str(RACES), "--dir", str(tmp_path))
@@ -66,6 +68,7 @@ def _hold(root: Path):
     ],
     ids=["retime-onto", "mute", "remove"],
 )
+@pytest.mark.slow
 def test_a_held_lock_refuses_in_one_line_and_changes_nothing(shot, argv) -> None:
     from reliability.common import files_state
 

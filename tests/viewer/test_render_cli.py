@@ -49,6 +49,7 @@ def test_render_with_sketch_chart_and_time_makes_a_taller_story(tmp_path):
     assert orange.sum() > 20
 
 
+@pytest.mark.slow
 def test_render_errors_are_one_line(tmp_path):
     r = run_cli("render", str(tmp_path / "missing.usda"), "--target", "/World/Ball", "-o", tmp_path / "x.png")
     assert_one_line_error(r, 1, "no such usd file")
