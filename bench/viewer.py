@@ -82,7 +82,7 @@ def bench_shot(name: str, workdir: str) -> dict:
     from usdretime.devices.samples import PenSample
     from usdretime.sketch import read_sketch
     from usdretime.viewer.app import App
-    from usdretime.viewer.cli import open_session
+    from usdretime.viewer.session_open import open_session
     from usdretime.viewer.pacing import back_buffer_kept
 
     info, sketch_file = shots.build(name, os.path.join(workdir, name))

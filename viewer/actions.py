@@ -13,6 +13,7 @@ import numpy as np
 
 from usdretime.errors import UsdRetimeError
 from usdretime.viewer.camera import Camera, named_camera, prim_camera
+from usdretime.viewer.models.match import available_methods
 
 # (key as GLFW names it, modifiers, action, help)
 SHORTCUTS: tuple[tuple[str, str, str, str], ...] = (
@@ -225,8 +226,6 @@ class Controller:
 
     # -- match
     def a_method(self) -> None:
-        from usdretime.viewer.models import available_methods
-
         ms = available_methods()
         self.s.match.method = ms[(ms.index(self.s.match.method) + 1) % len(ms)] if self.s.match.method in ms else ms[0]
         self._rematch()

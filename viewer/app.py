@@ -20,6 +20,9 @@ from typing import Any
 
 import numpy as np
 
+from usdretime.viewer.models.capture import stroke_to_sketch
+from usdretime.viewer.session_open import open_session
+
 STROKE_FRAME = 1 / 60  # frame period while a stroke is drawn; between frames the loop only polls
 POLL_SLEEP = 0.0008  # seconds slept between polls during a stroke (≈ 1 kHz; the single-thread loop)
 SWITCH_INTERVAL = 0.0002  # seconds: how long the drawing thread may keep the GIL from the polling one
@@ -354,8 +357,6 @@ class App:
     # -- one frame
     def _pen(self) -> None:
         """Drain the pen and feed the take; a finished stroke is matched at once (pen-up → preview)."""
-        from usdretime.viewer.models import stroke_to_sketch
-
         samples = self.pen.drain()
         if not samples:
             return
@@ -642,8 +643,6 @@ class App:
 
 def run(args: argparse.Namespace) -> int:
     """``usdretime view``: open the window and run until quit."""
-    from usdretime.viewer.cli import open_session
-
     session, sketch = open_session(args, Path(args.out) if args.out else None)
     if sketch is not None:
         session.take(sketch)

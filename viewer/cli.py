@@ -1,16 +1,12 @@
 """The viewer's subcommands: ``view`` (the window) and ``render`` (the same picture offscreen through EGL).
 
-GL, GLFW and imgui are imported only inside the handlers, so ``usdretime --help`` stays light.
+GL, GLFW, imgui and pxr are imported only inside the handlers, so ``usdretime --help`` stays light; the
+session both commands open is made in ``session_open.py``.
 """
 
 from __future__ import annotations
 
 import argparse
-import tempfile
-from pathlib import Path
-from typing import Any
-
-from usdretime.errors import UsageError
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -29,19 +25,6 @@ def _pos(text: str) -> tuple[int, int]:
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not X,Y (like 0,0)") from None
     return x, y
-
-
-def resolve_shot(shot: str | None, workdir: Path | None = None) -> tuple[Path, Any]:
-    """A shot file, or a built-in shot's name (built into ``workdir`` or a temporary folder); and its ShotInfo."""
-    from usdretime import shots
-
-    name = shot or "ball"
-    p = Path(name)
-    if p.suffix or p.exists() or name not in shots.names():
-        return p, None
-    d = workdir or Path(tempfile.mkdtemp(prefix=f"usdretime-{name}-"))
-    info, _ = shots.build(name, d)
-    return Path(info.file), info
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -82,32 +65,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.set_defaults(handler=cmd_render)
 
 
-def open_session(args: argparse.Namespace, out_dir: Path | None = None) -> tuple[Any, Any]:
-    """The Session for a command line: shot (file or built-in), target, group, view, sketch."""
-    from usdretime.sketch import read_sketch
-    from usdretime.viewer.models import Session, ShotModel
-
-    path, info = resolve_shot(args.shot, None)
-    shot = ShotModel.open(path)
-    target = args.target or (info.target if info else None)
-    if target is None:
-        anim = shot.animated_prims()
-        if not anim:
-            raise UsageError(f"{path}: nothing in the shot is keyed; give --target PRIM")
-        target = anim[0]
-    view = args.view or (info.view if info else "front")
-    session = Session(shot, target=target, group=args.group, view=view, method=args.match, threshold=args.threshold, out_dir=out_dir)
-    sketch = read_sketch(args.sketch) if args.sketch else None
-    return session, sketch
-
-
 def cmd_render(args: argparse.Namespace) -> int:
-    from usdretime.viewer.offscreen import render_command
+    from usdretime.viewer.offscreen import render_command  # deferred: moderngl and pxr, not for --help
 
     return render_command(args)
 
 
 def cmd_view(args: argparse.Namespace) -> int:
-    from usdretime.viewer.app import run
+    from usdretime.viewer.app import run  # deferred: GLFW, imgui and pxr, not for --help
 
     return run(args)

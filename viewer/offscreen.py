@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from usdretime.errors import UsdRetimeError, WriteError
+from usdretime.viewer.session_open import open_session
 
 
 def egl_context() -> Any:
@@ -33,7 +34,6 @@ def camera_for(session: Any, spec: Any) -> Any:
 
 def render_command(args: argparse.Namespace) -> int:
     from usdretime.viewer.actions import room_above
-    from usdretime.viewer.cli import open_session
     from usdretime.viewer.frame import Layout, framed_camera, project, render_offscreen, Picture
     from usdretime.viewer.picture import place_sketch
     from usdretime.viewer.png import write_png

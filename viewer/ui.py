@@ -8,6 +8,7 @@ from __future__ import annotations
 from typing import Any
 
 from usdretime.viewer.actions import MOUSE_HELP, SHORTCUTS, Controller
+from usdretime.viewer.models.match import available_methods
 
 PANEL_WIDTH = 330
 TREE_HEIGHT = 150  # pixels: the prim tree scrolls beyond this
@@ -50,8 +51,6 @@ def draw(imgui: Any, c: Controller) -> None:
     if imgui.button("armed - draw now  [Esc]" if armed else "arm capture  [R]"):
         c.do("disarm" if armed else "arm")
     imgui.separator()
-
-    from usdretime.viewer.models import available_methods
 
     methods = list(available_methods())
     cur = methods.index(s.match.method) if s.match.method in methods else 0
