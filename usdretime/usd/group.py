@@ -10,16 +10,10 @@ from dataclasses import dataclass
 from typing import Any, Sequence
 
 from usdretime.errors import InputError, UsageError
+from usdretime.usd.instances import plan
 from usdretime.usd.motion import is_animated
+from usdretime.usd.skipped import Skipped
 from usdretime.usd.stage import get_prim
-
-
-@dataclass(frozen=True)
-class Skipped:
-    """An attribute or prim in the group that cannot take an over, and why."""
-
-    path: str
-    reason: str
 
 
 @dataclass(frozen=True, eq=False)
@@ -133,8 +127,6 @@ def collect(stage: Any, roots: Sequence[str], *, instances: str = "skip") -> Gro
     redirected: tuple[Any, ...] = ()
     notes: tuple[str, ...] = ()
     if proxies:
-        from usdretime.usd.instances import plan
-
         pl = plan(stage, proxies)
         redirected, notes = pl.redirects, pl.warnings
         skipped.extend(pl.skipped)

@@ -19,7 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Sequence
 
-from usdretime.usd.group import Skipped
+from usdretime.usd.skipped import Skipped
 
 CHOICES = ("skip", "prototype")
 
