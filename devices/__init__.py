@@ -50,7 +50,8 @@ stroke into a ``usdretime.sketch.Sketch`` (DESIGN.md's format, positions / max(e
 Modules: ``samples`` (PenSample, strokes), ``parsing`` (the parsers' common buffer), ``isdv4``,
 ``wacom4`` and ``summa`` (pure ``feed(bytes)`` parsers and encoders), ``serialport`` (pyserial reader),
 ``evdev`` (Linux input_event reader), ``pointer`` (GLFW capture), ``simulate`` (digitizer
-simulator), ``record`` (one-stroke loop), ``source`` (the interface, specs), ``cli``.
+simulator), ``record`` (one-stroke loop), ``source`` (the interface, specs), ``factory`` (``open_device``),
+``cli``.
 """
 
 from __future__ import annotations
@@ -59,7 +60,7 @@ import importlib
 from typing import Any
 
 _LAZY = {
-    "open_device": "usdretime.devices.source",
+    "open_device": "usdretime.devices.factory",
     "parse_spec": "usdretime.devices.source",
     "DeviceSpec": "usdretime.devices.source",
     "QueueSource": "usdretime.devices.source",

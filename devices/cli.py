@@ -77,7 +77,7 @@ def _record(args: argparse.Namespace) -> int:
 
     from usdretime.devices.record import record_stroke
     from usdretime.devices.samples import stroke_sketch
-    from usdretime.devices.source import open_device
+    from usdretime.devices.factory import open_device
     from usdretime.sketch import write_sketch
 
     out = Path(args.output)

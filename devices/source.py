@@ -1,4 +1,7 @@
-"""The one interface every input source offers the viewer and ``usdretime record``, and ``open_device``.
+"""The one interface every input source offers the viewer and ``usdretime record``, and the ``--device`` specs.
+
+``open_device`` (in ``factory``) picks the concrete source for a spec; it is a module of its own because
+the concrete sources subclass ``QueueSource`` from here.
 
 A source is started, drained once a frame (never blocking), and stopped. Reader threads only put
 samples on a ``queue.Queue``; ``drain`` takes everything queued since the last call. A lost
@@ -101,23 +104,3 @@ class QueueSource:
 
     def __exit__(self, *exc: object) -> None:
         self.stop()
-
-
-def open_device(spec: str, **kw: Any) -> QueueSource:
-    """A source for ``spec`` (the ``--device`` syntax), not yet started; ``kw`` goes to its class.
-
-    ``mouse`` takes ``window=`` (an existing GLFW window, e.g. the viewer's) or makes its own;
-    ``tablet`` takes ``area=``; ``serial`` takes ``settle=`` and ``answer_timeout=``.
-    """
-    s = parse_spec(spec)
-    if s.kind == "mouse":
-        from usdretime.devices.pointer import PointerSource
-
-        return PointerSource(**kw)
-    if s.kind == "tablet":
-        from usdretime.devices.evdev import EvdevSource
-
-        return EvdevSource(s.path, **kw)
-    from usdretime.devices.serialport import SerialSource
-
-    return SerialSource(s.path or "", protocol=s.protocol, baud=s.baud, **kw)
