@@ -100,3 +100,44 @@ def test_write_refuses_to_overwrite_without_force(tmp_path: Path) -> None:
         write_sketch(p, s)
     write_sketch(p, s, force=True)
     assert sorted(x.name for x in tmp_path.iterdir()) == ["s.json"]  # no temporary left behind
+
+
+def test_a_csv_saved_with_a_byte_order_mark_reads_as_utf8(tmp_path: Path) -> None:
+    p = tmp_path / "bom.csv"
+    p.write_bytes("\ufefft,x,y\n0,0,0\n0.1,1,2\n0.2,2,1\n".encode("utf-8"))
+    s = read_sketch(p)
+    assert s.t.tolist() == [0, 0.1, 0.2] and s.x.tolist() == [0, 1, 2]
+
+
+def test_a_stroke_sampled_faster_than_the_rate_limit_is_averaged_down_and_says_so() -> None:
+    from usdretime.sketch.model import MAX_RATE
+
+    t = np.linspace(0.0, 2.5, 2_000_000)  # 800,000 samples a second
+    s = make_sketch(t=t, x=np.sin(t), y=np.cos(t), source="fast.json")
+    assert len(s.t) == int(2.5 * MAX_RATE) + 1
+    assert np.all(np.diff(s.t) > 0) and abs(s.t[0] - 0.0) < 1e-3 and abs(s.t[-1] - 2.5) < 1e-3
+    # each bin's position is the mean of its samples, at their mean time: still on the curve
+    assert np.max(np.abs(s.x - np.sin(s.t))) < 1e-6
+    assert s.info["resampled"].startswith("fast.json: 2000000 samples in 2.5 s is more than 2000 a second")
+
+
+def test_a_stroke_at_an_ordinary_rate_is_kept_sample_for_sample() -> None:
+    t = np.arange(0.0, 3.0, 1 / 1000.0)
+    s = make_sketch(t=t, x=t, y=t * t)
+    assert s.t.tolist() == t.tolist() and "resampled" not in s.info
+
+
+def test_a_sketch_with_more_samples_than_the_limit_is_refused_in_one_line(monkeypatch) -> None:
+    import usdretime.sketch.model as model
+
+    monkeypatch.setattr(model, "MAX_SAMPLES", 1000)
+    t = np.arange(0.0, 2.0, 1 / 1000.0)
+    with pytest.raises(SketchError, match=r"long.json: 2000 samples is more than a sketch may hold \(1000\)"):
+        make_sketch(t=t, x=t, y=t, source="long.json")
+
+
+def test_a_non_finite_value_is_named_as_a_number(tmp_path: Path) -> None:
+    p = write(tmp_path, "big.csv", "t,x,y\n0,0,0\n0.1,1e400,2\n0.2,2,1\n")
+    with pytest.raises(SketchError) as e:
+        read_sketch(p)
+    assert "(inf)" in str(e.value) and "np.float64" not in str(e.value)

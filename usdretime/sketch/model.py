@@ -25,6 +25,11 @@ REQUIRED = ("t", "x", "y")
 OPTIONAL = ("pressure", "down", "z")
 KNOWN = REQUIRED + OPTIONAL
 MAX_BYTES = 256 * 1024 * 1024  # a sketch file larger than this is refused, not read into memory
+MAX_RATE = 2000.0
+"""Samples per second a sketch keeps: a faster stroke is averaged down to this rate (no pen needs more:
+digitizers send 100–200 a second, mice 1,000), so the matcher's work stays bounded by the stroke's length."""
+MAX_SAMPLES = 2_000_000
+"""Samples a sketch may hold after that: 1,000 s at the highest rate, far past any performance."""
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -119,7 +124,7 @@ def make_sketch(
         bad = np.flatnonzero(~np.isfinite(arr))
         if bad.size:
             raise SketchError(
-                f"{source}: sample {int(bad[0])} has a non-finite {name} ({arr[bad[0]]!r}); "
+                f"{source}: sample {int(bad[0])} has a non-finite {name} ({float(arr[bad[0]])}); "
                 "remove or fix that sample"
             )
         cols[name] = arr
@@ -142,11 +147,26 @@ def make_sketch(
         if np.any((p < 0) | (p > 1)):
             i = int(np.flatnonzero((p < 0) | (p > 1))[0])
             raise SketchError(f"{source}: sample {i} has pressure {p[i]:g}; pressure must lie in 0..1")
-    # merge samples that share a time stamp (mean position, max pressure, pen down if any)
+    # merge samples that share a time stamp (mean position, max pressure, pen down if any); a stroke sampled
+    # faster than MAX_RATE is merged the same way into bins of 1/MAX_RATE s (its mean time), and said so in info
     starts = np.concatenate([[True], np.diff(tt) > 0])
+    distinct = int(np.count_nonzero(starts))
+    duration = float(tt[-1] - tt[0])
+    binned = duration > 0 and distinct > MAX_RATE * duration + 1
+    if binned:
+        starts = np.concatenate([[True], np.diff(np.floor((tt - tt[0]) * MAX_RATE)) > 0])
+        info = dict(info or {}, resampled=(
+            f"{source}: {distinct} samples in {duration:g} s is more than {MAX_RATE:g} a second; "
+            f"averaged into {int(np.count_nonzero(starts))} samples at {MAX_RATE:g} a second"))
+    if int(np.count_nonzero(starts)) > MAX_SAMPLES:
+        raise SketchError(
+            f"{source}: {int(np.count_nonzero(starts))} samples is more than a sketch may hold ({MAX_SAMPLES}); "
+            "record a shorter stroke, or only the part of the motion to retime (--range)"
+        )
     if not starts.all():
         group = np.cumsum(starts) - 1
         counts = np.bincount(group)
+        mean_t = np.bincount(group, weights=tt) / counts
         for name in ("x", "y", "z"):
             if cols[name] is not None:
                 cols[name] = np.bincount(group, weights=cols[name]) / counts
@@ -155,7 +175,7 @@ def make_sketch(
                 out = np.full(counts.shape[0], -np.inf)
                 np.maximum.at(out, group, cols[name])
                 cols[name] = out
-        cols["t"] = tt[starts]
+        cols["t"] = mean_t if binned else tt[starts]
     if cols["t"].shape[0] < min_samples:
         raise SketchError(
             f"{source}: sketch has only {cols['t'].shape[0]} distinct time stamp(s); at least "
@@ -289,7 +309,7 @@ def read_sketch(path: str | os.PathLike[str]) -> Sketch:
     if size > MAX_BYTES:
         raise SketchError(f"{p}: {size} bytes is too large for a sketch (limit {MAX_BYTES})")
     try:
-        text = p.read_text(encoding="utf-8")
+        text = p.read_text(encoding="utf-8-sig")  # spreadsheets save UTF-8 with a byte-order mark
     except UnicodeDecodeError:
         raise SketchError(f"{p}: not a text file; give a sketch .json or .csv") from None
     except OSError as e:
