@@ -18,7 +18,6 @@ import os
 import select
 import struct
 import threading
-import time
 from dataclasses import dataclass
 from typing import Callable, Mapping
 

@@ -244,7 +244,7 @@ class SerialSource(QueueSource):
                 return False
         for request, kind in ((wacom4.REQUEST_CONFIG, b"R"), (wacom4.REQUEST_MAX, b"C")):
             ser.write(request)
-            self._wait(ser, lambda: any(r[1:2] == kind for r in parser.responses))  # optional answers
+            self._wait(ser, lambda kind=kind: any(r[1:2] == kind for r in parser.responses))  # optional answers
         ser.write(wacom4.COMMAND_SETUP + wacom4.COMMAND_START)
         return True
 

@@ -352,7 +352,13 @@ def text(s: str, at: Sequence[float], height: float, rgba: Color, anchor: str = 
     return rects(np.array(lo), np.array(hi), rgba)
 
 
-def numbered_markers(centers: np.ndarray, rgba: Color, radius: float = 9.0, label_offset: Sequence[float] = (0.0, 18.0), numbers: Sequence[int] | None = None) -> np.ndarray:
+def numbered_markers(
+    centers: np.ndarray,
+    rgba: Color,
+    radius: float = 9.0,
+    label_offset: Sequence[float] = (0.0, 18.0),
+    numbers: Sequence[int] | None = None,
+) -> np.ndarray:
     """Feature markers: a ring at each centre and its number beside it (1-based order along the curve)."""
     c = np.asarray(centers, dtype=np.float64).reshape(-1, 2)
     parts = [rings(c, radius - 2.5, radius, rgba)]

@@ -6,7 +6,6 @@ import argparse
 import sys
 from typing import Any
 
-import numpy as np
 
 from usdretime.errors import UsdRetimeError, WriteError
 from usdretime.viewer.session_open import open_session

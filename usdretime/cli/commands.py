@@ -162,7 +162,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("shot", metavar="SHOT", help="the USD shot (.usda/.usdc/.usd); with --onto, a root layer")
     p.add_argument("--target", required=True, metavar="PRIM", help=TARGET_HELP)
     p.add_argument("--sketch", required=True, metavar="FILE", help="the timing sketch (.json or .csv)")
-    p.add_argument("-o", "--output", metavar="PASS", help="the pass layer to write (required without --onto; with it, default <root name>.pass-NNN.usda beside the root)")
+    p.add_argument(
+        "-o",
+        "--output",
+        metavar="PASS",
+        help="the pass layer to write (required without --onto; with it, default <root name>.pass-NNN.usda beside the root)",
+    )
     p.add_argument("--root", metavar="ROOT", help="the root layer to write (default: <shot name>.retimed.usda beside the pass)")
     p.add_argument(
         "--onto",
@@ -416,9 +421,6 @@ def _build_demo(args: argparse.Namespace, d: Path, files: list[Path], out: Path,
 
 def cmd_demo(args: argparse.Namespace) -> int:
     from usdretime import shots
-    from usdretime.usd.retime import retime
-    from usdretime.sketch import read_sketch
-    from usdretime.usd.stage import open_stage
 
     if args.shot not in shots.names():
         raise UsageError(f"unknown built-in shot {args.shot!r}; choose one of {', '.join(shots.names())}")

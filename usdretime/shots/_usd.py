@@ -41,7 +41,7 @@ def save(stage: Any, path: str | Path) -> Path:
     return p
 
 
-def keyed_translate(xformable: Any, times: Sequence[float], values: np.ndarray) -> Any:
+def keyed_translate(xformable: Any, times: Sequence[float] | np.ndarray, values: np.ndarray) -> Any:
     """Add a translate op with one time sample per (time, xyz)."""
     op = xformable.AddTranslateOp()
     for t, v in zip(times, np.asarray(values, dtype=np.float64).tolist()):

@@ -145,8 +145,8 @@ def build(stage_path: str | Path) -> ShotInfo:
     _usd.static_translate(tail, (0.0, 0.6, -0.2))
     _usd.cube(stage, ROOT + "/Tail/Geom", size=(0.06, 0.06, 0.4), at=(0.0, 0.0, -0.2), color=(0.8, 0.55, 0.3))
     vis = tail.CreateVisibilityAttr()
-    for t, v in TAIL:
-        vis.Set(v, t)
+    for t, token in TAIL:
+        vis.Set(token, t)
 
     out = _usd.save(stage, stage_path)
     return ShotInfo.of(sys.modules[__name__], out, old, new, group=(ROOT,))

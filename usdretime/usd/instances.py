@@ -106,7 +106,8 @@ def plan(stage: Any, proxies: Sequence[tuple[Any, bool, int]]) -> Plan:
         elif depth > 1:
             why = "it is inside nested instances"
         elif node.arcType not in arcs or node.path.ContainsPrimVariantSelection():
-            why = f"its value comes through a {node.arcType.displayName if hasattr(node.arcType, 'displayName') else node.arcType} arc, not a reference, payload, inherit or specialize"
+            arc = node.arcType.displayName if hasattr(node.arcType, "displayName") else node.arcType
+            why = f"its value comes through a {arc} arc, not a reference, payload, inherit or specialize"
         if why is not None:
             key = (str(inst.GetPath()) if inst else str(prim.GetPath()), "")
             e = by_source.setdefault(key, {"why": why, "attrs": [], "instances": set(), "node": node})

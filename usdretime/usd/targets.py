@@ -141,7 +141,7 @@ def attribute_values(stage: Any, target: Target, times: np.ndarray | None = None
         raise UsageError(f"target {target.name}: a {tn} has {n} channels; pick one as {target.name}[i], i in 0..{n - 1}")
     if not vec and target.channel is not None:
         raise UsageError(f"target {target.name}: a {tn} is a single value; leave out [{target.channel}]")
-    if vec and not 0 <= target.channel < int(vec.group(1)):
+    if vec and target.channel is not None and not 0 <= target.channel < int(vec.group(1)):  # None was refused above
         raise UsageError(f"target {target.name}: channel {target.channel} is out of range; a {tn} has channels 0..{int(vec.group(1)) - 1}")
     keys = key_times_of([attr])
     if len(keys) < 2:
