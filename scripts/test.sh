@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Run the whole test suite on a fresh machine: Debian packages for the GL and display tests (as root
-# it installs them; otherwise it prints the one apt-get line and stops), a venv, then pytest.
+# it installs them; otherwise it prints the one apt-get line and stops), a venv, the import, lint and type
+# checks, then pytest.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 debs=(xvfb xauth xdotool libegl1 libegl-mesa0 libgl1-mesa-dri libglx-mesa0 libgl1)
@@ -21,4 +22,9 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 source "$here/scripts/setup.sh"
 cd "$here"
+# The static checks first (seconds each; a failure stops here): the import layers (import-linter, on the
+# distribution's layout so viewer and devices are checked), ruff, and mypy on the core.
+python scripts/lint_imports.py
+ruff check
+mypy
 exec python -m pytest "$@"
