@@ -6,6 +6,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from usdretime.synth import timing_from_keys
+
 
 @dataclass(frozen=True)
 class ShotInfo:
@@ -27,8 +29,6 @@ class ShotInfo:
 
     def timing(self) -> Any:
         """The intended timing as a callable old → new stage time (a ``usdretime.timing.warp.TimeWarp``)."""
-        from usdretime.synth import timing_from_keys
-
         return timing_from_keys(self.old_times, self.new_times)
 
     @classmethod

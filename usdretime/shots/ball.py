@@ -65,7 +65,7 @@ def intended() -> tuple[np.ndarray, np.ndarray]:
 
 def build(stage_path: str | Path) -> ShotInfo:
     """Write the bouncing-ball shot to ``stage_path`` (usda) and describe it."""
-    from pxr import UsdGeom
+    from pxr import UsdGeom  # deferred with _usd below: the shots registry (names, infos, sketch paths) loads no pxr
 
     from usdretime.shots import _usd
 

@@ -75,7 +75,7 @@ def _belly_points(breath: float) -> list[tuple[float, float, float]]:
 
 
 def _antenna_spline():
-    from pxr import Ts
+    from pxr import Ts  # deferred: the shots registry loads no pxr
 
     spline = Ts.Spline("float")  # rotateZ is a float op: the spline's value type must match
     for t, v, w, m in ANTENNA:
@@ -96,7 +96,7 @@ def _antenna_spline():
 
 def build(stage_path: str | Path) -> ShotInfo:
     """Write the character shot to ``stage_path`` (usda) and describe it."""
-    from pxr import Gf, Sdf, UsdGeom, Vt
+    from pxr import Gf, Sdf, UsdGeom, Vt  # deferred with _usd below: the shots registry (names, infos, sketch paths) loads no pxr
 
     from usdretime.shots import _usd
 

@@ -18,7 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
+from usdretime.shots import SHOTS, build_shot, names, sketch_path
 from usdretime.sketch import Sketch, dumps_sketch, make_sketch
+from usdretime.synth import perform
+from usdretime.usd.motion import motion_path
+from usdretime.usd.stage import open_stage
+from usdretime.usd.views import resolve_view
 
 RATE = 120.0
 COMMAND = "python -m usdretime.shots.generate"
@@ -41,12 +46,6 @@ def _rounded(sk: Sketch) -> Sketch:
 
 def performance(name: str) -> Sketch:
     """A fresh performance of the built-in shot ``name``'s intended timing."""
-    from usdretime.usd.motion import motion_path
-    from usdretime.shots import SHOTS, build_shot
-    from usdretime.usd.stage import open_stage
-    from usdretime.synth import perform
-    from usdretime.usd.views import resolve_view
-
     module = SHOTS[name]
     with tempfile.TemporaryDirectory(prefix=f"usdretime-{name}-") as tmp:
         info = build_shot(name, tmp)
@@ -72,8 +71,6 @@ def sketch_text(name: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from usdretime.shots import names, sketch_path
-
     ap = argparse.ArgumentParser(prog=COMMAND, description=__doc__.splitlines()[0])
     ap.add_argument("names", nargs="*", help="shots to regenerate (default: all)")
     ap.add_argument("--check", action="store_true", help="compare with the shipped files, write nothing")

@@ -74,7 +74,7 @@ def intended() -> tuple[np.ndarray, np.ndarray]:
 
 def build(stage_path: str | Path) -> ShotInfo:
     """Write the lyrics shot to ``stage_path`` (usda) and describe it."""
-    from pxr import Sdf, UsdGeom, Vt
+    from pxr import Sdf, UsdGeom, Vt  # deferred with _usd below: the shots registry (names, infos, sketch paths) loads no pxr
 
     from usdretime.shots import _usd
 

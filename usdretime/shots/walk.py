@@ -83,7 +83,7 @@ def _right_foot(old: np.ndarray, holds: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 def build(stage_path: str | Path) -> ShotInfo:
     """Write the walking shot to ``stage_path`` (usda) and describe it."""
-    from pxr import UsdGeom
+    from pxr import UsdGeom  # deferred with _usd below: the shots registry (names, infos, sketch paths) loads no pxr
 
     from usdretime.shots import _usd
 
