@@ -14,11 +14,12 @@ import numpy as np
 from usdretime.errors import UsdRetimeError
 from usdretime.viewer.camera import Camera, named_camera, prim_camera
 from usdretime.viewer.models.match import available_methods
+from usdretime.viewer.models.selection import target_for
 
 # (key as GLFW names it, modifiers, action, help)
 SHORTCUTS: tuple[tuple[str, str, str, str], ...] = (
     ("R", "", "arm", "arm capture: the next pen-down..pen-up is a take"),
-    ("ESCAPE", "", "disarm", "disarm capture / close the help or the quit question"),
+    ("ESCAPE", "", "disarm", "disarm capture / close the help or a question"),
     ("SPACE", "", "play", "play or pause the preview"),
     ("L", "", "loop", "loop the preview"),
     ("G", "", "ghost", "ghost the original timing"),
@@ -44,7 +45,9 @@ SHORTCUTS: tuple[tuple[str, str, str, str], ...] = (
     ("A", "", "add_feature", "add a feature on the curve under the pointer (or shift-click)"),
     ("U", "", "reset_features", "undo feature edits: find features again"),
     ("S", "", "save", "save the timing as a pass on top of the root"),
-    ("Z", "CTRL", "undo_pass", "remove the newest pass"),
+    ("Z", "CTRL+SHIFT", "redo", "redo the last undone edit"),
+    ("Z", "CTRL", "undo", "undo the last edit of this session (take, markers, threshold, method, target, group); never a file"),
+    ("DELETE", "CTRL", "remove_pass", "remove the newest pass from the root (asks; deletes its file only if this session wrote it)"),
     ("C", "", "chart", "show the timing chart"),
     ("SLASH", "SHIFT", "help", "this help (?)"),
     ("H", "", "help", "this help"),
@@ -61,6 +64,11 @@ MOUSE_HELP = (
     ("ctrl+N", "mute / unmute pass N"),
 )
 PICK_RADIUS = 8.0  # pixels
+MERGED = frozenset({"threshold_down", "threshold_up", "zoom_in", "zoom_out"})  # a run of these is one undo step
+
+
+def _view_name(spec: Any) -> str:
+    return spec if isinstance(spec, str) else "the free camera"
 
 
 @dataclass
@@ -72,8 +80,10 @@ class ViewState:
     chart: bool = False
     help: bool = False
     asking_quit: bool = False
+    asking_remove: Any = None  # the PassEntry the "remove pass?" question is about
     quit: bool = False
     pointer: tuple[float, float] = (0.0, 0.0)  # window pixels, y up
+    panels: tuple[tuple[float, float, float, float], ...] = ()  # the panels' rects last drawn (x, y from top-left, w, h)
     shift: bool = False
     revision: int = 0  # bumps when the cached backdrop must be redrawn
 
@@ -91,20 +101,87 @@ class Controller:
         self.frame_cb = frame
         self.cameras = [str(p.GetPath()) for p in session.shot.stage.Traverse() if p.GetTypeName() == "Camera"]
         self.log: Callable[[dict], None] = lambda e: None
+        self.logging = False  # whether actions log the state after them (the window's --log)
 
     def dirty(self) -> None:
         self.v.revision += 1
 
+    def on_panel(self, p: tuple[float, float]) -> bool:
+        """Whether window point ``p`` (y up) lies on a panel: a press there is the panel's, whatever imgui last saw."""
+        x, y = p[0], self.v.size[1] - p[1]
+        return any(rx <= x <= rx + rw and ry <= y <= ry + rh for rx, ry, rw, rh in self.v.panels)
+
     def do(self, name: str) -> None:
-        """Run action ``name``; a problem becomes the status message, never an exception in the loop."""
+        """Run action ``name``; a problem becomes the status message, never an exception in the loop.
+
+        Whatever it changed of the session's edits is one undo step (undo and redo themselves excepted).
+        """
         fn = getattr(self, f"a_{name}", None)
         if fn is None:
             raise KeyError(f"no viewer action {name!r}")
+        self.edit(name, fn, merge=name in MERGED)
+
+    def edit(self, label: str, fn: Callable[..., Any], *args: Any, merge: bool = False) -> None:
+        """Run ``fn(*args)`` as one undoable step named ``label`` (``merge``: a run of them is one, as a slider drag)."""
+        before = self.s.edit_state()
         try:
-            fn()
+            fn(*args)
         except UsdRetimeError as e:
             self.s.message = str(e)
+        if label not in ("undo", "redo"):
+            self.s.history.record(label, before, self.s.edit_state(), merge=merge)
         self.dirty()
+        if self.logging:
+            self.log({"event": "action", "name": label, **self.state_log()})
+
+    def state_log(self) -> dict:
+        """What the tests wait on: the session's state after an action, as plain values."""
+        s, r = self.s, self.s.match.result
+        return {"target": s.selection.target, "group": list(s.selection.group), "take": s.sketch is not None,
+                "unsaved": s.unsaved, "matched": bool(r is not None and r.ok), "asking_quit": self.v.asking_quit,
+                "asking_remove": self.v.asking_remove is not None, "quit": self.v.quit, "message": s.message,
+                "view": s.view_spec if isinstance(s.view_spec, str) else "free", "undo": len(s.history.undo_stack),
+                "redo": len(s.history.redo_stack), "method": s.match.method, "threshold": s.match.threshold,
+                "passes": [[e.number, str(e.path), e.muted] for e in s.passes.entries()],
+                "key_times": s.path.key_times.tolist() if s.path is not None else None,
+                "new_key_times": s.timing.new_key_times.tolist() if s.timing is not None else None,
+                **self.picture_log()}
+
+    def picture_log(self) -> dict:
+        """Where the path, the take and the markers are in window pixels (y up), and the panels' rects."""
+        path_px, sk_px = self.curves_px()
+        r = self.s.match.result
+        markers = []
+        if r is not None:
+            for curve, feats, px in (("path", r.path_features, path_px), ("sketch", r.sketch_features, sk_px)):
+                if px is not None:
+                    markers += [[curve, i, *px[min(f.index, len(px) - 1)].tolist()] for i, f in enumerate(feats)]
+        return {"path_px": None if path_px is None else path_px.tolist(),
+                "sketch_px": None if sk_px is None else sk_px.tolist(),
+                "markers": markers, "panels": [list(p) for p in self.v.panels], "size": list(self.v.size)}
+
+    def take(self, sketch: Any, world: Any = None) -> Any:
+        """A finished take from the window: matched at once, one undoable step."""
+        out: list[Any] = []
+        self.edit("take", lambda: out.append(self.s.take(sketch, world)))
+        return out[0] if out else None
+
+    def set_method(self, method: str) -> None:
+        """The panel's method list: the same step as M."""
+        def go() -> None:
+            self.s.match.method = method
+            self._rematch()
+
+        self.edit("method", go)
+
+    def set_threshold(self, th: float) -> None:
+        """The panel's slider: one undo step per drag."""
+        def go() -> None:
+            self.s.match.threshold = float(th)
+            self.s.match.reset_edits()
+            self._rematch()
+
+        self.edit("threshold", go, merge=True)
 
     # -- capture and preview
     def a_arm(self) -> None:
@@ -113,8 +190,9 @@ class Controller:
         self.s.message = "armed: press and draw the motion at the speed you imagine"
 
     def a_disarm(self) -> None:
-        if self.v.help or self.v.asking_quit:
+        if self.v.help or self.v.asking_quit or self.v.asking_remove is not None:
             self.v.help = self.v.asking_quit = False
+            self.v.asking_remove = None
             return
         self.s.capture.disarm()
 
@@ -140,10 +218,11 @@ class Controller:
 
     # -- views
     def _set_camera(self, cam: Camera, spec: Any) -> None:
+        """Another view: the next take is drawn in it; the take on screen stays matched in its own view."""
         self.v.camera = cam
-        if spec != self.s.view_spec:
-            self.s.view_spec = spec
-            self.s.forget_take()
+        self.s.view_spec = spec
+        if self.s.sketch is not None and spec != self.s.take_view:
+            self.s.message = f"view {spec}: the take stays matched in the view it was drawn in ({_view_name(self.s.take_view)})"
         self.frame_cb()
 
     def a_view_front(self) -> None:
@@ -178,10 +257,7 @@ class Controller:
         aspect = self.v.size[0] / max(1, self.v.size[1])
         m = self.v.camera.world_to_clip(aspect).copy()
         m[:, 0] *= aspect  # isotropic view plane, as the core's camera views
-        view = matrix_view(m.reshape(-1))
-        if self.s.sketch is not None:
-            self.s.forget_take()
-        self.s.view_spec = view
+        self.s.view_spec = matrix_view(m.reshape(-1))  # the take on screen keeps its own view (Session.take_view)
 
     def a_frame(self) -> None:
         self.frame_cb()
@@ -220,9 +296,11 @@ class Controller:
         self.s.selection.reset_group(self.s.shot.stage)
 
     def toggle_group(self, path: str) -> None:
-        """The prim tree's checkbox for ``path``."""
-        self.s.message = self.s.selection.toggle_root(self.s.shot.stage, path)
-        self.dirty()
+        """The prim tree's checkbox for ``path`` (one undo step)."""
+        def go() -> None:
+            self.s.message = self.s.selection.toggle_root(self.s.shot.stage, path)
+
+        self.edit("group", go)
 
     # -- match
     def a_method(self) -> None:
@@ -252,7 +330,13 @@ class Controller:
     def curves_px(self) -> tuple[np.ndarray | None, np.ndarray | None]:
         """The path and the sketch in window pixels (where the markers are drawn)."""
         path_px = self.project(self.s.path.positions) if self.s.path is not None else None
-        return path_px, sketch_pixels(self.s, self.sketch_box())
+        return path_px, self.sketch_px()
+
+    def sketch_px(self) -> np.ndarray | None:
+        """The take in window pixels: its world points through the camera (it lives in the view's space)."""
+        if self.s.sketch is not None and self.s.take_world is not None:
+            return self.project(self.s.take_world)
+        return sketch_pixels(self.s, self.sketch_box())
 
     def sketch_box(self) -> tuple[np.ndarray, np.ndarray] | None:
         """Where a sketch loaded from a file is drawn: the path's own box lifted above it (the paper's Figure 2)."""
@@ -310,8 +394,30 @@ class Controller:
         self.log({"event": "save", "pass": str(p)})
         self.v.asking_quit = False
 
-    def a_undo_pass(self) -> None:
-        self.s.undo_last_pass()
+    def a_undo(self) -> None:
+        self.s.undo()
+        self.frame_cb()
+
+    def a_redo(self) -> None:
+        self.s.redo()
+        self.frame_cb()
+
+    def a_remove_pass(self) -> None:
+        """Ask before taking the newest pass out of the root (Y or Enter removes, Esc keeps it)."""
+        e = self.s.passes.newest()
+        if e is None:
+            self.s.message = "the root has no passes to remove"
+            return
+        self.v.asking_remove = e
+        mine = e.path.resolve() in self.s.passes.written
+        self.s.message = (f"remove pass {e.number} ({e.path.name}) from the root? Y removes, Esc keeps it; "
+                          + ("its file is deleted (this session wrote it)" if mine else "its file stays on disk"))
+
+    def a_confirm_remove(self) -> None:
+        if self.v.asking_remove is None:
+            return
+        self.v.asking_remove = None
+        self.s.remove_newest_pass()
 
     def toggle_mute(self, number: int) -> None:
         infos = {i.number: i for i in self.s.passes.entries()}
@@ -339,6 +445,7 @@ class Controller:
 
     def a_discard_quit(self) -> None:
         self.v.quit = True
+        self.v.asking_quit = False
 
     def a_save_quit(self) -> None:
         self.a_save()
@@ -361,11 +468,18 @@ class Controller:
             if np.min(np.hypot(*(path_px - np.asarray(p)).T)) <= PICK_RADIUS:
                 return  # already the target
         hit = self.pick_mesh(p)
-        if hit is not None and self.s.selection.pick(self.s.shot.stage, hit):
-            self.s.set_target(self.s.selection.target)
-            self.s.message = f"target: {self.s.selection.target} (group {', '.join(self.s.selection.group)})"
-            self.frame_cb()
-        self.dirty()
+        if hit is not None:
+            self.edit("target", self._pick, hit)
+
+    def _pick(self, hit: str) -> None:
+        """Geometry ``hit`` was clicked: its keyed ancestor becomes the target; a take is kept (matched to it)."""
+        t = target_for(self.s.shot.stage, hit)
+        if t is None or t == self.s.selection.target:
+            return
+        self.s.set_target(t)
+        kept = f"; the take is kept: {self.s.message}" if self.s.sketch is not None else ""
+        self.s.message = f"target: {t} (group {', '.join(self.s.selection.group)}){kept}"
+        self.frame_cb()
 
 
 def room_above(session: Any, camera: Camera) -> np.ndarray | None:

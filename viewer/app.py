@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from usdretime.viewer.camera import from_pixels
 from usdretime.viewer.models.capture import stroke_to_sketch
 from usdretime.viewer.session_open import open_session
 
@@ -136,11 +137,13 @@ class App:
         self.picture = Picture(self.ctx, session.shot.stage)
         self.ctrl = Controller(session, self.state, project=self.project, pick_mesh=self.pick_mesh, frame=self.frame_target)
         self.ctrl.log = self.log
+        self.ctrl.logging = bool(args.log)
         self._backdrop_key: Any = None
         self._live_rev = -1
         self._stage_id = id(session.shot.stage)
         self._drag: tuple[str, float, float] | None = None
         self._xy = (0.0, 0.0)  # the pointer in window pixels, y up (picking, drags)
+        self._main_xy = (0.0, 0.0)  # the same as the main thread last saw it (before queued handlers ran)
         self._taking = False  # the left button went down as a pen-down: its release ends the take
         self.threaded = False  # set by run() when a drawing thread is used
         self._events: collections.deque = collections.deque()  # (handler, args, kwargs) queued by the main thread
@@ -157,9 +160,26 @@ class App:
         self._install_callbacks()
         self.pen = open_input(args.device, self.win, self.size, self._pen_gate)  # after: it chains our callbacks
         self.log({"event": "ready", "size": list(self.size), "renderer": self.ctx.info["GL_RENDERER"],
-                  "glfw": loaded_glfw_libraries(), "window_pos": list(glfw.get_window_pos(self.win))})
+                  "glfw": loaded_glfw_libraries(), "window_pos": list(glfw.get_window_pos(self.win)), **self.ctrl.state_log()})
 
     # -- geometry helpers for the controller
+    def take_world(self, sketch: Any) -> np.ndarray | None:
+        """World points under the take's samples, on the plane through the path's middle facing the camera.
+
+        A take is drawn in the window's pixels; kept as world points it is drawn in the view's space,
+        so an orbit, a scroll or the chart strip move it with the path.
+        """
+        if self.session.path is None:
+            return None
+        lay = self.layout()
+        x, y, w, h = lay.viewport
+        m = self.state.camera.world_to_clip(lay.aspect)
+        mid = self.session.path.positions.mean(axis=0, keepdims=True)
+        hc = np.append(mid[0], 1.0) @ m
+        depth = float(hc[2] / hc[3]) if abs(hc[3]) > 1e-12 else 0.0
+        px = sketch.xy * float((sketch.info or {}).get("scale", 1.0)) - np.array([x, y], dtype=np.float64)
+        return from_pixels(m, px, (w, h), depth)
+
     def layout(self) -> Any:
         from usdretime.viewer.frame import Layout
 
@@ -195,7 +215,13 @@ class App:
         d = self._deferred
         glfw.set_key_callback(self.win, d(self._on_key))
         glfw.set_char_callback(self.win, d(self.gui.char_callback))
-        glfw.set_cursor_pos_callback(self.win, d(self._on_cursor))
+        on_cursor = d(self._on_cursor)
+
+        def cursor(win: Any, x: float, y: float) -> None:
+            self._main_xy = (float(x), float(self.size[1] - y))  # at once: a press's gate reads where it lands
+            on_cursor(win, x, y)
+
+        glfw.set_cursor_pos_callback(self.win, cursor)
         glfw.set_mouse_button_callback(self.win, self._button_deferred)
         glfw.set_scroll_callback(self.win, d(self._on_scroll))
         glfw.set_framebuffer_size_callback(self.win, d(self._on_resize))
@@ -248,7 +274,8 @@ class App:
 
     def _pen_gate(self, mods: int) -> bool:
         """Whether a left press is a pen-down: capture is armed and the press is not on a panel (or an Alt-orbit)."""
-        return self.session.capture.armed and not (mods & self.glfw.MOD_ALT) and not self.imgui.get_io().want_capture_mouse
+        return (self.session.capture.armed and not (mods & self.glfw.MOD_ALT) and not self.imgui.get_io().want_capture_mouse
+                and not self.ctrl.on_panel(self._main_xy))
 
     def _on_refresh(self, win: Any) -> None:
         """The window was uncovered and lost its picture: running a handler is enough, the next frame is whole."""
@@ -277,14 +304,19 @@ class App:
             if key in m:
                 self.ctrl.do(m[key])
             return
+        if self.state.asking_remove is not None:
+            m = {glfw.KEY_Y: "confirm_remove", glfw.KEY_ENTER: "confirm_remove", glfw.KEY_ESCAPE: "disarm", glfw.KEY_N: "disarm"}
+            if key in m:
+                self.ctrl.do(m[key])
+            return
         if mods & glfw.MOD_CONTROL and glfw.KEY_1 <= key <= glfw.KEY_9:
             self.ctrl.toggle_mute(key - glfw.KEY_0)
             return
         for name, mod, act, _ in SHORTCUTS:
             if key != getattr(glfw, f"KEY_{name}"):
                 continue
-            want = {"": 0, "SHIFT": glfw.MOD_SHIFT, "CTRL": glfw.MOD_CONTROL}[mod]
-            if mod and not (mods & want):
+            want = {"": 0, "SHIFT": glfw.MOD_SHIFT, "CTRL": glfw.MOD_CONTROL, "CTRL+SHIFT": glfw.MOD_CONTROL | glfw.MOD_SHIFT}[mod]
+            if mod and (mods & want) != want:
                 continue
             if not mod and mods & glfw.MOD_CONTROL:
                 continue
@@ -309,7 +341,9 @@ class App:
         glfw = self.glfw
         self.gui.mouse_button_callback(win, button, action, mods)
         pressed = action == glfw.PRESS
-        if pressed and self.imgui.get_io().want_capture_mouse:
+        if pressed and (self.imgui.get_io().want_capture_mouse or self.ctrl.on_panel(self._xy)):
+            # a press on a panel is the panel's, even when the pointer arrived with it (imgui had not seen it hover)
+            self.log({"event": "panel_press", "at": list(self._xy)})
             return
         if button == glfw.MOUSE_BUTTON_LEFT and not (mods & glfw.MOD_ALT):
             if pressed and (getattr(self.pen, "in_stroke", False) if took is None else took):
@@ -326,6 +360,8 @@ class App:
                     self.ctrl.click(p, shift=bool(mods & glfw.MOD_SHIFT))
             return
         if not pressed:
+            if self._drag is not None:
+                self.log({"event": "camera", "how": self._drag[0], **self.ctrl.state_log()})
             self._drag = None
             return
         if button == glfw.MOUSE_BUTTON_MIDDLE or (button == glfw.MOUSE_BUTTON_RIGHT and mods & glfw.MOD_SHIFT):
@@ -335,10 +371,11 @@ class App:
 
     def _on_scroll(self, win: Any, dx: float, dy: float) -> None:
         self.gui.scroll_callback(win, dx, dy)
-        if not self.imgui.get_io().want_capture_mouse:
+        if not (self.imgui.get_io().want_capture_mouse or self.ctrl.on_panel(self._xy)):
             self.state.camera = self.state.camera.zoom(0.9 ** dy)
             self.ctrl.sync_free_view()
             self.ctrl.dirty()
+            self.log({"event": "camera", "how": "scroll", **self.ctrl.state_log()})
 
     def _scrub(self, x: float) -> None:
         from usdretime.viewer.frame import static_overlays  # noqa: F401
@@ -372,8 +409,9 @@ class App:
             s.message = str(e)
             s.capture.arm()
             return
-        rep = s.take(sketch)
-        self.ctrl.dirty()
+        rep = self.ctrl.take(sketch, self.take_world(sketch))
+        if rep is None:
+            return
         self.log({"event": "take", "ok": rep.result.ok, "error": rep.result.error, "samples": len(stroke),
                   "pen_up": t_up, "match_seconds": rep.seconds,
                   "stroke": [[q.t, q.x, q.y] for q in stroke],
@@ -416,9 +454,7 @@ class App:
         key = (self.state.revision, s.playback.time, self.size, self.state.chart, s.playback.ghost)
         if key != self._backdrop_key:
             # the overlay rows are rebuilt only when something changed; meshes stay uploaded
-            from usdretime.viewer.actions import sketch_pixels
-
-            self.picture.static.update(static_overlays(s, self.state.camera, lay, sketch_pixels(s, self.ctrl.sketch_box())))
+            self.picture.static.update(static_overlays(s, self.state.camera, lay, self.ctrl.sketch_px()))
             self._backdrop_key = key
         # drawing the few gprims again measured cheaper on llvmpipe than blitting a cached 1280×720 frame
         # (2 ms against 5–16 ms), so each frame draws scene + overlays straight into the window
@@ -651,3 +687,5 @@ def run(args: argparse.Namespace) -> int:
         return app.run()
     finally:
         app.close()
+        for p in sorted(session.passes.written):  # where the work went, said on quit
+            print(f"saved {p} (root {session.passes.root})")

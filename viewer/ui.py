@@ -27,10 +27,12 @@ def _key_label(key: str, mods: str) -> str:
 def draw(imgui: Any, c: Controller) -> None:
     """All panels for one frame."""
     s, v = c.s, c.v
-    imgui.set_next_window_pos((v.size[0] - PANEL_WIDTH - 8, 8), imgui.Cond_.always)
+    rects: list[tuple[float, float, float, float]] = []
+    imgui.set_next_window_pos((v.size[0] - PANEL_WIDTH - 8, 8), imgui.Cond_.first_use_ever)
     imgui.set_next_window_size((PANEL_WIDTH, 0), imgui.Cond_.always)
     imgui.set_next_window_bg_alpha(0.82)
-    imgui.begin("usdretime", None, imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_collapse)
+    imgui.begin("usdretime", None, imgui.WindowFlags_.no_resize)  # movable and collapsible (its title bar)
+    _note_rect(imgui, rects)
     shot = s.shot.file.name if s.shot.file else "in-memory stage"
     imgui.text(f"{shot}   view: {s.view_spec if isinstance(s.view_spec, str) else 'free camera'}")
     imgui.text(f"target: {s.selection.target or '(click the geometry)'}")
@@ -56,15 +58,10 @@ def draw(imgui: Any, c: Controller) -> None:
     cur = methods.index(s.match.method) if s.match.method in methods else 0
     changed, idx = imgui.combo("method [M]", cur, methods)
     if changed and methods[idx] != s.match.method:
-        s.match.method = methods[idx]
-        c._rematch()
-        c.dirty()
+        c.set_method(methods[idx])
     changed, th = imgui.slider_float("threshold [ ]", s.match.threshold, 0.005, 0.3, "%.3f")
     if changed:
-        s.match.threshold = th
-        s.match.reset_edits()
-        c._rematch()
-        c.dirty()
+        c.set_threshold(th)
     r = s.match.result
     if r is not None:
         if r.ok:
@@ -103,11 +100,18 @@ def draw(imgui: Any, c: Controller) -> None:
     if imgui.button("save pass [S]"):
         c.do("save")
     imgui.same_line()
-    if imgui.button("undo last [Ctrl+Z]"):
-        c.do("undo_pass")
+    if imgui.button("remove newest pass [Ctrl+Del]"):
+        c.do("remove_pass")
+    if imgui.button("undo [Ctrl+Z]"):
+        c.do("undo")
+    imgui.same_line()
+    if imgui.button("redo [Ctrl+Shift+Z]"):
+        c.do("redo")
     imgui.same_line()
     if imgui.button("chart [C]"):
         c.do("chart")
+    if s.passes.written:
+        imgui.text_wrapped(f"saved in {s.passes.root.parent}")
     if s.message:
         imgui.separator()
         imgui.text_wrapped(s.message)
@@ -115,9 +119,19 @@ def draw(imgui: Any, c: Controller) -> None:
     imgui.end()
 
     if v.help:
-        _help(imgui, c)
+        _help(imgui, c, rects)
     if v.asking_quit:
-        _quit(imgui, c)
+        _quit(imgui, c, rects)
+    if v.asking_remove is not None:
+        _remove(imgui, c, rects)
+    v.panels = tuple(rects)
+
+
+def _note_rect(imgui: Any, rects: list[tuple[float, float, float, float]]) -> None:
+    """Keep the current window's rectangle (x, y from the top-left, w, h): a press inside it is the panel's."""
+    x, y = imgui.get_window_pos()
+    w, h = imgui.get_window_size()
+    rects.append((float(x), float(y), float(w), float(h)))
 
 
 def _group_tree(imgui: Any, c: Controller) -> None:
@@ -143,10 +157,11 @@ def _group_tree(imgui: Any, c: Controller) -> None:
         imgui.text_wrapped(w)
 
 
-def _help(imgui: Any, c: Controller) -> None:
+def _help(imgui: Any, c: Controller, rects: list) -> None:
     imgui.set_next_window_pos((12, 12), imgui.Cond_.always)
     imgui.set_next_window_bg_alpha(0.92)
     imgui.begin("keys (Esc closes)", None, imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_move)
+    _note_rect(imgui, rects)
     if imgui.begin_table("keys", 2):
         for key, mods, _, text in SHORTCUTS:
             imgui.table_next_row()
@@ -164,11 +179,12 @@ def _help(imgui: Any, c: Controller) -> None:
     imgui.end()
 
 
-def _quit(imgui: Any, c: Controller) -> None:
+def _quit(imgui: Any, c: Controller, rects: list) -> None:
     v = c.v
     imgui.set_next_window_pos((v.size[0] / 2 - 170, v.size[1] / 2 - 50), imgui.Cond_.always)
     imgui.begin("quit?", None, imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_move)
-    imgui.text("The new timing is not saved.")
+    _note_rect(imgui, rects)
+    imgui.text("The take is not saved." if c.s.timing is not None else "The take is not saved (it does not match yet).")
     if imgui.button("save and quit [S]"):
         c.do("save_quit")
     imgui.same_line()
@@ -176,5 +192,22 @@ def _quit(imgui: Any, c: Controller) -> None:
         c.do("discard_quit")
     imgui.same_line()
     if imgui.button("stay [Esc]"):
+        c.do("disarm")
+    imgui.end()
+
+
+def _remove(imgui: Any, c: Controller, rects: list) -> None:
+    """The "remove the newest pass?" question: its own confirmed action, never an undo."""
+    v, e = c.v, c.v.asking_remove
+    imgui.set_next_window_pos((v.size[0] / 2 - 200, v.size[1] / 2 - 50), imgui.Cond_.always)
+    imgui.begin("remove pass?", None, imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_move)
+    _note_rect(imgui, rects)
+    mine = e.path.resolve() in c.s.passes.written
+    imgui.text(f"Remove pass {e.number} ({e.path.name}) from {c.s.passes.root.name}?")
+    imgui.text("Its file is deleted: this session wrote it." if mine else "Its file stays on disk (this session did not write it).")
+    if imgui.button("remove [Y]"):
+        c.do("confirm_remove")
+    imgui.same_line()
+    if imgui.button("keep [Esc]"):
         c.do("disarm")
     imgui.end()

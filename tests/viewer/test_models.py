@@ -73,7 +73,7 @@ def test_a_mismatch_says_what_differs_and_editing_fixes_it(make_peak_stage):
 
 
 def test_viewer_edits_give_the_correspondence_the_cli_peaks_options_give(make_peak_stage):
-    from usdretime.timing.editing import edit_on_stage
+    from usdretime.usd.edits import edit_on_stage
 
     stage = make_peak_stage()
     sketch = one_peak_sketch(121, peaks=2)
@@ -116,7 +116,7 @@ def test_playback_loops_on_the_new_range():
     assert pb.time == 25.0 and not pb.playing
 
 
-def test_saving_writes_a_pass_under_a_root_and_undo_removes_it(tmp_path, make_peak_stage):
+def test_saving_writes_a_pass_under_a_root_and_removing_it_deletes_only_its_own_file(tmp_path, make_peak_stage):
     shot = tmp_path / "shot.usda"
     stage = make_peak_stage()  # keep the stage alive: its root layer dies with it
     stage.GetRootLayer().Export(str(shot))
@@ -136,8 +136,8 @@ def test_saving_writes_a_pass_under_a_root_and_undo_removes_it(tmp_path, make_pe
     from pxr import Sdf
 
     assert Sdf.Layer.FindOrOpen(str(s.passes.root)).subLayerPaths[0].endswith(p2.name)
-    s.undo_last_pass()
-    assert not p2.exists() and [e.number for e in s.passes.entries()] == [1]
+    s.remove_newest_pass()
+    assert not p2.exists() and [e.number for e in s.passes.entries()] == [1]  # this session wrote it
     assert s.path.key_times.tolist() == pytest.approx(new.tolist())
     assert shot.read_text().count("timeSamples") == 1  # the user's shot is untouched
 
@@ -182,3 +182,91 @@ def test_checking_prims_in_the_tree_chooses_the_group_and_emptying_it_restores_t
     assert "uncheck /World" in sel.toggle_root(stage, "/World/Dot") and sel.group == ("/World",)
     assert "(the default)" in sel.toggle_root(stage, "/World")
     assert sel.group == ("/World/Dot",) and sel.group_is_default
+
+
+def _shot_with_cli_pass(tmp_path, make_peak_stage):
+    """A shot on disk and a pass over it written by `usdretime retime` (not by the viewer)."""
+    from usdretime.cli import main
+    from usdretime.sketch import write_sketch
+
+    shot = tmp_path / "shot.usda"
+    stage = make_peak_stage()
+    stage.GetRootLayer().Export(str(shot))
+    write_sketch(tmp_path / "take.json", one_peak_sketch())
+    assert main(["retime", str(shot), "--target", "/World/Dot", "--sketch", str(tmp_path / "take.json"),
+                 "-o", str(tmp_path / "shot.pass.usda")]) == 0
+    return shot, stage
+
+
+def _dot_keys(root) -> list[float]:
+    stage = Usd.Stage.Open(str(root))  # held: the prim dies with its stage
+    return list(stage.GetPrimAtPath("/World/Dot").GetAttribute("xformOp:translate").GetTimeSamples())
+
+
+def test_removing_a_pass_the_session_did_not_write_keeps_its_file_and_undo_touches_no_file(tmp_path, make_peak_stage):
+    shot, _stage = _shot_with_cli_pass(tmp_path, make_peak_stage)
+    s = Session(ShotModel.open(shot), target="/World/Dot")
+    files = sorted(p.name for p in tmp_path.iterdir())
+    assert not s.undo() and sorted(p.name for p in tmp_path.iterdir()) == files  # nothing to undo: no file goes
+    e = s.remove_newest_pass()
+    assert e.number == 1 and (tmp_path / "shot.pass.usda").exists() and "kept on disk" in s.message
+    assert s.passes.entries() == ()
+
+
+def test_a_root_with_passes_opens_showing_its_timing_and_save_stacks_what_retime_onto_writes(tmp_path, make_peak_stage):
+    import shutil
+
+    from usdretime.cli import main
+    from usdretime.sketch import write_sketch
+
+    shot, _stage = _shot_with_cli_pass(tmp_path, make_peak_stage)
+    root = tmp_path / "shot.retimed.usda"
+    shown = _dot_keys(root)
+    assert shown != [1.0, 11.0, 21.0]  # the CLI's pass moved the keys
+    s = Session(ShotModel.open(shot), target="/World/Dot")
+    assert s.path.key_times.tolist() == pytest.approx(shown)  # the root's timing, not the bare shot's
+    second = one_peak_sketch(81)
+    second = make_sketch(second.t ** 1.4, second.x, second.y)  # another timing
+    s.take(second)
+    other = tmp_path / "cli"
+    other.mkdir()
+    for f in ("shot.usda", "shot.pass.usda", "shot.retimed.usda"):
+        shutil.copy(tmp_path / f, other / f)
+    write_sketch(other / "second.json", second)
+    p = s.save()
+    assert main(["retime", str(other / "shot.retimed.usda"), "--onto", "--target", "/World/Dot",
+                 "--sketch", str(other / "second.json")]) == 0
+    assert p.name == "shot.retimed.pass-002.usda" and (other / p.name).exists()  # the same file naming
+    ours, cli = _dot_keys(root), _dot_keys(other / "shot.retimed.usda")
+    assert len(ours) == 3 and ours == pytest.approx(cli, abs=1e-9)  # the same warp
+
+
+def test_undo_and_redo_walk_the_session_edits_and_a_new_target_keeps_the_take(make_peak_stage):
+    from pxr import Gf, UsdGeom
+
+    stage = make_peak_stage()
+    other = UsdGeom.Xform.Define(stage, "/World/Other").AddTranslateOp()
+    for t, p in ((1, (0, 0, 0)), (11, (1, 1, 0)), (21, (2, 0, 0))):
+        other.Set(Gf.Vec3d(*p), t)
+    s = Session(ShotModel(stage), target="/World/Dot")
+    h = s.history
+
+    def step(label, fn):
+        before = s.edit_state()
+        fn()
+        assert h.record(label, before, s.edit_state())
+
+    take = one_peak_sketch()
+    step("take", lambda: s.take(take))
+    th = s.match.threshold
+    step("threshold", lambda: setattr(s.match, "threshold", th * 2))
+    step("target", lambda: s.set_target("/World/Other"))
+    assert s.sketch is take and s.selection.target == "/World/Other" and s.timing is not None  # kept, matched anew
+    assert s.undo() and s.selection.target == "/World/Dot" and s.sketch is take
+    assert s.undo() and s.match.threshold == th
+    assert s.undo() and s.sketch is None and s.timing is None and not s.unsaved
+    assert not s.undo()
+    assert s.redo() and s.sketch is take and s.timing is not None
+    assert s.redo() and s.match.threshold == th * 2
+    step("method", lambda: setattr(s.match, "method", "peaks"))
+    assert h.redo_stack == []  # a new edit after an undo clears redo

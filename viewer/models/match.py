@@ -55,7 +55,7 @@ class MatchModel:
         """The two curves features live on: the projected path and the smoothed sketch (as the core uses them)."""
         return view.project(path.positions), smooth(sketch.t, sketch.xy)
 
-    def compute(self, path: Any, view: Any, sketch: Any, tcps: float) -> MatchResult:
+    def compute(self, path: Any, view: Any, sketch: Any, tcps: float, options: Any = None) -> MatchResult:
         """Match ``sketch`` to ``path`` in ``view``; a mismatch is a result that says what differs, not an exception."""
         t0 = time.perf_counter()
         path_xy, sk_xy = self.curves(path, view, sketch)
@@ -64,7 +64,8 @@ class MatchModel:
         edited = self.path_edit is not None or self.sketch_edit is not None
         try:
             corr = edited_correspondence(pf, sf) if edited else None  # the CLI's --path-peaks/--sketch-peaks way
-            timing = time_keys(path, view, sketch, tcps=tcps, method=self.method, threshold=self.threshold, correspondence=corr)
+            timing = time_keys(path, view, sketch, tcps=tcps, method=self.method, threshold=self.threshold, correspondence=corr,
+                               options=options if options is not None and options.active() else None)
         except UsdRetimeError as e:
             self.result = MatchResult(None, tuple(pf), tuple(sf), str(e), _advice(pf, sf), edited, time.perf_counter() - t0)
             return self.result

@@ -27,6 +27,7 @@ class PassesModel:
             base = out_dir or (shot_file.parent if shot_file else Path.cwd())
             self.root = Path(base) / f"{shot_file.stem if shot_file else 'shot'}.retimed.usda"
         self.revision = 0  # bumps on every change, so a panel knows to re-read
+        self.written: set[Path] = set()  # the pass files this session wrote: the only ones it may delete
 
     @property
     def exists(self) -> bool:
@@ -46,19 +47,30 @@ class PassesModel:
         else:
             entry = stack.add(self.root, tp, path, force=path is not None)
         self.revision += 1
+        self.written.add(Path(entry.path).resolve())
         return Path(entry.path)
 
     def set_muted(self, number: int, muted: bool) -> None:
         (stack.mute if muted else stack.unmute)(self.root, number)
         self.revision += 1
 
-    def undo_last(self) -> Any:
-        """Take the newest pass out of the root and delete its file (the viewer made it)."""
-        if not self.exists or not stack.load(self.root).passes:
+    def newest(self) -> Any:
+        """The newest pass's ``PassEntry`` (what Ctrl+Delete would remove), or None."""
+        if not self.exists:
             return None
-        e = stack.undo(self.root, delete=True)
+        passes = stack.load(self.root).passes
+        return passes[-1] if passes else None
+
+    def remove_newest(self) -> tuple[Any, bool]:
+        """Take the newest pass out of the root; delete its file only if this session wrote it. (entry, deleted)."""
+        e = self.newest()
+        if e is None:
+            return None, False
+        mine = Path(e.path).resolve() in self.written
+        stack.remove(self.root, e.number, delete=mine)
+        self.written.discard(Path(e.path).resolve())
         self.revision += 1
-        return e
+        return e, mine
 
     def open_root(self) -> Any:
         """The composed root (live passes over the shot), freshly read."""

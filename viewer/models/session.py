@@ -1,6 +1,7 @@
-"""Session: wires the models: pen-up → match → timing → preview; what quitting must ask about.
+"""Session: wires the models: pen-up → match → timing → preview; undo/redo of edits; what quitting must ask about.
 
-Nothing is written until ``save`` is asked for.
+Nothing is written until ``save`` is asked for, and no file is deleted that this session did not write.
+A root that already holds passes is what is shown (and retimed), as ``retime --onto`` sees it.
 """
 
 from __future__ import annotations
@@ -11,11 +12,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from usdretime.errors import MatchError, PrimError
+from usdretime.errors import MatchError, PrimError, UsdRetimeError
+from usdretime.timing.shaping import TimingOptions
 from usdretime.usd.motion import motion_path
 from usdretime.usd.retime import retime
 from usdretime.usd.views import View, resolve_view
 from usdretime.viewer.models.capture import Capture
+from usdretime.viewer.models.history import Edit, History
 from usdretime.viewer.models.match import MatchModel, MatchResult
 from usdretime.viewer.models.passes import PassesModel
 from usdretime.viewer.models.playback import Playback
@@ -43,14 +46,21 @@ class Session:
         self.match = MatchModel(method, threshold)
         self.playback = Playback(shot.start, shot.end, shot.tcps, shot.start)
         self.passes = PassesModel(shot.file, out_dir)
-        self.view_spec: Any = view
+        self.history = History()
+        self.view_spec: Any = view  # the camera's view: where the next take is drawn
         self.sketch: Any = None
+        self.take_view: Any = None  # the view the take was drawn and is matched in (camera moves keep it)
+        self.take_world: Any = None  # (n, 3) world points of the take's samples, so it is drawn in the view's space
+        self.options = TimingOptions()  # the CLI's --range/--blend/--snap/--ease
         self.path: Any = None  # the target's MotionPath
         self.saved_revision = 0
         self.timing_revision = 0
         self.message = ""
+        if self.passes.exists and self.passes.entries():
+            self.shot.reload(self.passes.open_root())  # show what the root shows: S stacks onto it
+            self.message = f"showing {self.passes.root.name}: {len(self.passes.entries())} pass(es) over the shot"
         if target:
-            self.selection.set_target(shot.stage, target)
+            self.selection.set_target(self.shot.stage, target)
         if group:
             self.selection.set_group(group)
         self._refresh_path()
@@ -67,13 +77,16 @@ class Session:
         return self._tree
 
     def set_target(self, path: str) -> None:
+        """Choose the target; a take is kept and matched to the new target's motion (undo goes back)."""
         self.selection.set_target(self.shot.stage, path)
         self._refresh_path()
-        self.forget_take()
+        if self.sketch is not None:
+            self.match.reset_edits()  # marker edits belong to the old target's path
+            self._rematch(time.perf_counter())
 
     def forget_take(self) -> None:
-        """Drop the current sketch and match (a new target or view makes them meaningless)."""
-        self.sketch = None
+        """Drop the current sketch and match (an undoable edit: the take comes back with Ctrl+Z)."""
+        self.sketch = self.take_view = self.take_world = None
         self.match.result = None
         self.match.reset_edits()
         self.playback.set_warp(None, self.shot.start, self.shot.end)
@@ -82,8 +95,13 @@ class Session:
         self.saved_revision = self.timing_revision
 
     def view(self) -> Any:
-        """The core View the match is made in (a named view, a camera prim, or the free camera's matrix)."""
+        """The camera's core View (a named view, a camera prim, or the free camera's matrix): where a new take is drawn."""
         return self.view_spec if isinstance(self.view_spec, View) else resolve_view(self.shot.stage, self.view_spec)
+
+    def match_view(self) -> Any:
+        """The View the take is matched (and saved) in: the one it was drawn in, whatever the camera does since."""
+        spec = self.take_view if self.sketch is not None and self.take_view is not None else self.view_spec
+        return spec if isinstance(spec, View) else resolve_view(self.shot.stage, spec)
 
     @property
     def timing(self) -> Any:
@@ -92,15 +110,65 @@ class Session:
 
     @property
     def unsaved(self) -> bool:
-        """A timing exists that has not been saved as a pass: quitting must ask first."""
-        return self.timing is not None and self.timing_revision != self.saved_revision
+        """A take (matched or not) that is not saved as a pass: quitting must ask first."""
+        return self.sketch is not None
 
-    def take(self, sketch: Any) -> PenUpReport:
-        """A finished performance: match it, retime the keys, start the preview. Nothing is written."""
+    def take(self, sketch: Any, world: Any = None) -> PenUpReport:
+        """A finished performance: match it, retime the keys, start the preview. Nothing is written.
+
+        It is matched in the camera's view now, and stays in it; ``world`` are its samples' world points.
+        """
         t0 = time.perf_counter()
         self.sketch = sketch
+        self.take_view = self.view_spec
+        self.take_world = world
         self.match.reset_edits()
         return self._rematch(t0)
+
+    # -- undo/redo of session edits (plain data: models.history)
+    def edit_state(self) -> Edit:
+        """Everything the user edited in this session, as one value undo can return to."""
+        sel, m = self.selection, self.match
+        return Edit(self.sketch, self.take_view, self.take_world, sel.target, tuple(sel.group), sel.group_is_default,
+                    m.method, m.threshold, None if m.path_edit is None else tuple(m.path_edit),
+                    None if m.sketch_edit is None else tuple(m.sketch_edit), self.options)
+
+    def restore(self, e: Edit) -> None:
+        """Go back to edit state ``e``: selection, options, the take and its marker edits, matched again."""
+        sel, m = self.selection, self.match
+        if e.target is not None and e.target != sel.target:
+            sel.set_target(self.shot.stage, e.target)
+        sel.group, sel.group_is_default = tuple(e.group), e.group_is_default
+        m.method, m.threshold, self.options = e.method, e.threshold, e.options
+        self._refresh_path()
+        self.sketch, self.take_view, self.take_world = e.sketch, e.take_view, e.take_world
+        if self.sketch is None:
+            self.match.result = None
+            self.match.reset_edits()
+            self.playback.set_warp(None, self.shot.start, self.shot.end)
+            return
+        m.path_edit = None if e.path_edit is None else list(e.path_edit)
+        m.sketch_edit = None if e.sketch_edit is None else list(e.sketch_edit)
+        self._rematch(time.perf_counter())
+
+    def undo(self) -> bool:
+        """Ctrl+Z: the last session edit undone (never a file); False when there is none."""
+        got = self.history.undo(self.edit_state())
+        if got is None:
+            self.message = "nothing to undo (a saved pass is removed with Ctrl+Delete)"
+            return False
+        self.restore(got[1])
+        self.message = f"undid {got[0]}" + (f"; {self.message}" if self.sketch is not None else "")
+        return True
+
+    def redo(self) -> bool:
+        got = self.history.redo(self.edit_state())
+        if got is None:
+            self.message = "nothing to redo"
+            return False
+        self.restore(got[1])
+        self.message = f"redid {got[0]}" + (f"; {self.message}" if self.sketch is not None else "")
+        return True
 
     def rematch(self) -> PenUpReport:
         """Match again after a method, threshold or feature edit (the retime updates live)."""
@@ -109,7 +177,7 @@ class Session:
     def _rematch(self, t0: float) -> PenUpReport:
         if self.path is None or self.sketch is None:
             raise PrimError("pick a target and act out its motion first")
-        r = self.match.compute(self.path, self.view(), self.sketch, self.shot.tcps)
+        r = self.match.compute(self.path, self.match_view(), self.sketch, self.shot.tcps, self.options)
         self.timing_revision += 1
         if r.ok:
             self.playback.set_warp(r.timing.warp, self.shot.start, self.shot.end)
@@ -121,38 +189,67 @@ class Session:
         return PenUpReport(r, time.perf_counter() - t0)
 
     def save(self, path: Path | None = None) -> Path:
-        """Write the current timing as a pass on top of the root, then show the root."""
+        """Write the current timing as a pass on top of the root, then show the root.
+
+        The pass is ``retime``'s on the stage shown (the root, when it has passes: ``retime --onto``);
+        the match's correspondence is handed over only when the markers were edited (the CLI's --path-peaks).
+        """
         if self.timing is None or self.sketch is None:
             raise MatchError("there is no timing to save: act out the motion first")
         r = self.match.result
-        corr = r.timing.correspondence
+        corr = r.timing.correspondence if r.edited else None
         tp = retime(self.shot.stage, self.selection.target, self.sketch, group=list(self.selection.group),
-                    view=self.view(), match=self.match.method, threshold=self.match.threshold, correspondence=corr)
+                    view=self.match_view(), match=self.match.method, threshold=self.match.threshold,
+                    correspondence=corr, options=self.options if self.options.active() else None)
         p = self.passes.save(tp, path)
         self._show_root()
         self.saved_revision = self.timing_revision
-        self.message = f"saved {p.name} on {self.passes.root.name}"
+        self.message = f"saved {p} on {self.passes.root}"
         return p
 
-    def undo_last_pass(self) -> Any:
-        """Remove the newest pass from the root (and its file) and show what is left."""
-        e = self.passes.undo_last()
+    def remove_newest_pass(self) -> Any:
+        """Take the newest pass out of the root and show what is left (a confirmed action, not an undo).
+
+        Its file is deleted only when this session wrote it; any other stays on disk.
+        """
+        e, deleted = self.passes.remove_newest()
         if e is not None:
-            self._show_root()
-            self.message = f"removed pass {e.number} ({e.path.name})"
+            self._reshow_keeping_take()
+            kept = "deleted (this session wrote it)" if deleted else "kept on disk"
+            self.message = f"removed pass {e.number} from {self.passes.root.name}; {e.path.name} {kept}"
         return e
 
     def set_muted(self, number: int, muted: bool) -> None:
+        """Mute or unmute a pass and show the root's new timing; a take on screen is kept, matched to it."""
         self.passes.set_muted(number, muted)
-        self._show_root()
+        self._reshow_keeping_take()
+
+    def _reshow_keeping_take(self) -> None:
+        """Show the root again after a mute or a removal; a take on screen stays and is matched to what it shows."""
+        self.shot.reload(self.passes.open_root())
+        self._check_target()
+        self._refresh_path()
+        self.playback = Playback(self.shot.start, self.shot.end, self.shot.tcps, self.shot.start,
+                                 loop=self.playback.loop, ghost=self.playback.ghost)
+        if self.sketch is not None:
+            self._rematch(time.perf_counter())
 
     def _show_root(self) -> None:
         self.shot.reload(self.passes.open_root())
+        self.playback = Playback(self.shot.start, self.shot.end, self.shot.tcps, self.shot.start,
+                                 loop=self.playback.loop, ghost=self.playback.ghost)
         self._after_reload()
 
+    def _check_target(self) -> None:
+        if self.selection.target and not self.shot.stage.GetPrimAtPath(self.selection.target):
+            raise UsdRetimeError(f"{self.selection.target}: not on the root's stage any more")
+
     def _after_reload(self) -> None:
+        """After a save or a pass removal: the take is in the pass (or was not asked to stay)."""
+        self._check_target()
         self._refresh_path()
-        self.sketch = None
+        self.history.clear()  # the stage under the edits changed: undo goes back no further than a save
+        self.sketch = self.take_view = self.take_world = None
         self.match.result = None
         self.match.reset_edits()
         self.playback.set_warp(None, self.shot.start, self.shot.end)
