@@ -320,7 +320,7 @@ def targets_cases() -> dict[str, Case]:
 
 def editing_cases(tmp: Path) -> dict[str, Case]:
     """test_match_editing.py: the demo ball with feature 3 removed from both curves (--path-peaks=-3 --sketch-peaks=-3)."""
-    from usdretime.timing.editing import edit_on_stage
+    from usdretime.usd.edits import edit_on_stage
     from usdretime.timing.features import DEFAULT_THRESHOLD
     from usdretime.usd.retime import retime
     from usdretime.shots import SHOTS, build

@@ -10,6 +10,7 @@ import numpy as np
 from support import keyed_prim, new_stage
 from usdretime.usd.motion import motion_path
 from usdretime.timing.partial import keys_in_range, sub_path
+from usdretime.usd.retime import project_path
 from usdretime.sketch import Sketch, write_sketch
 from usdretime.synth import perform, timing_from_keys
 from usdretime.usd.views import resolve_view
@@ -30,11 +31,11 @@ def ball_stage(path: Path | None = None) -> Any:
 def perform_part(stage: Any, start: float, end: float, timing: Callable[[Any], Any] | np.ndarray, seed: int = 1) -> Sketch:
     """A seeded pen performance of the target's keys inside ``start..end`` (``timing``: new key times or old→new callable)."""
     path = motion_path(stage, BALL)
-    sp = sub_path(path, keys_in_range(path.key_times, start, end, path.prim))
+    tcps = stage.GetTimeCodesPerSecond()
+    sp = sub_path(project_path(path, resolve_view(stage, "front"), tcps), keys_in_range(path.key_times, start, end, path.prim))
     if not callable(timing):
         timing = timing_from_keys(sp.key_times, timing)
-    v = resolve_view(stage, "front")
-    return perform(sp.times, v.project(sp.positions), timing, tcps=stage.GetTimeCodesPerSecond(), seed=seed, jitter=0.0005)
+    return perform(sp.times, sp.positions, timing, tcps=tcps, seed=seed, jitter=0.0005)
 
 
 def saved(sketch: Sketch, path: Path) -> Path:

@@ -158,7 +158,9 @@ class Controller:
                     markers += [[curve, i, *px[min(f.index, len(px) - 1)].tolist()] for i, f in enumerate(feats)]
         return {"path_px": None if path_px is None else path_px.tolist(),
                 "sketch_px": None if sk_px is None else sk_px.tolist(),
-                "markers": markers, "panels": [list(p) for p in self.v.panels], "size": list(self.v.size)}
+                "markers": markers, "panels": [list(p) for p in self.v.panels], "size": list(self.v.size),
+                "features": None if r is None else {"path": [f.to_dict() for f in r.path_features],
+                                                    "sketch": [f.to_dict() for f in r.sketch_features]}}
 
     def take(self, sketch: Any, world: Any = None) -> Any:
         """A finished take from the window: matched at once, one undoable step."""
@@ -347,19 +349,28 @@ class Controller:
         return px.min(axis=0), px.max(axis=0)
 
     def marker_at(self, p: tuple[float, float]) -> tuple[str, int] | None:
+        """The marker a click at ``p`` means: on the curve under the pointer (the nearer curve), its nearest marker.
+
+        Where a path and a sketch marker overlap, the curve the pointer is on decides, not the marker drawn last.
+        """
         r = self.s.match.result
         if r is None:
             return None
         path_px, sk_px = self.curves_px()
-        best, best_d = None, PICK_RADIUS * 1.5
+        q = np.asarray(p, dtype=np.float64)
+        best = None  # (distance to the curve, distance to the marker, curve, number)
         for curve, feats, px in (("path", r.path_features, path_px), ("sketch", r.sketch_features, sk_px)):
-            if px is None:
+            if px is None or not len(px) or not feats:
                 continue
-            for i, f in enumerate(feats):
-                d = float(np.hypot(*(px[min(f.index, len(px) - 1)] - p)))
-                if d < best_d:
-                    best, best_d = (curve, i), d
-        return best
+            d_marker = [float(np.hypot(*(px[min(f.index, len(px) - 1)] - q))) for f in feats]
+            i = int(np.argmin(d_marker))
+            if d_marker[i] > PICK_RADIUS * 1.5:
+                continue
+            d_curve = float(np.min(np.hypot(*(px - q).T)))
+            cand = (d_curve, d_marker[i], curve, i)
+            if best is None or cand[:2] < best[:2]:
+                best = cand
+        return None if best is None else (best[2], best[3])
 
     def a_remove_feature(self) -> None:
         m = self.marker_at(self.v.pointer)

@@ -359,13 +359,36 @@ def numbered_markers(
     label_offset: Sequence[float] = (0.0, 18.0),
     numbers: Sequence[int] | None = None,
 ) -> np.ndarray:
-    """Feature markers: a ring at each centre and its number beside it (1-based order along the curve)."""
+    """Feature markers: a ring at each centre and its number beside it (1-based order along the curve).
+
+    Markers on one spot (a hold) are drawn once, labelled with their range ("2-4") or list ("2,5").
+    """
     c = np.asarray(centers, dtype=np.float64).reshape(-1, 2)
+    nums = list(numbers) if numbers is not None else list(range(1, len(c) + 1))
     parts = [rings(c, radius - 2.5, radius, rgba)]
-    for i, p in enumerate(c):
-        n = (numbers[i] if numbers is not None else i + 1)
-        parts.append(text(str(n), (p[0] + label_offset[0], p[1] + label_offset[1]), 11.0, rgba))
+    for group in coincident(c, radius * 0.5):
+        p = c[group[0]]
+        parts.append(text(_label([nums[i] for i in group]), (p[0] + label_offset[0], p[1] + label_offset[1]), 11.0, rgba))
     return np.concatenate(parts) if parts else EMPTY
+
+
+def coincident(centers: np.ndarray, tol: float) -> list[list[int]]:
+    """Indices of ``centers`` grouped where consecutive ones lie within ``tol`` pixels of the group's first."""
+    groups: list[list[int]] = []
+    for i, p in enumerate(np.asarray(centers, dtype=np.float64).reshape(-1, 2)):
+        if groups and float(np.hypot(*(p - centers[groups[-1][0]]))) <= tol:
+            groups[-1].append(i)
+        else:
+            groups.append([i])
+    return groups
+
+
+def _label(nums: list[int]) -> str:
+    if len(nums) == 1:
+        return str(nums[0])
+    if nums == list(range(nums[0], nums[0] + len(nums))):
+        return f"{nums[0]}-{nums[-1]}"
+    return ",".join(str(n) for n in nums)
 
 
 def concat(parts: Iterable[np.ndarray]) -> np.ndarray:

@@ -83,7 +83,7 @@ def _with(monkeypatch: pytest.MonkeyPatch, warping: str, fn):
 
 
 def test_the_fallback_aligns_the_dp_matching_cases_as_dtaidistance_does(monkeypatch: pytest.MonkeyPatch) -> None:
-    from usdretime.timing.mapping import smooth
+    from usdretime.timing.stroke import smooth
 
     for c in _match_cases():
         pxy, sxy = FRONT.project(c.path.positions), smooth(c.sketch.t, c.sketch.xy)

@@ -93,19 +93,18 @@ def test_auto_says_it_combined_peaks_and_dp_when_the_features_agree_and_sit_wher
 
 @pytest.mark.parametrize("jitter", [0.0, 0.001])
 def test_auto_weighs_each_feature_time_by_the_expected_errors_of_the_corner_fit_and_the_shape(jitter: float) -> None:
-    from usdretime.timing.features import DEFAULT_THRESHOLD, find_features, match_peaks
-    from usdretime.timing.mapping import feature_times, smooth, smoothing_shift
+    from usdretime.timing.features import DEFAULT_THRESHOLD, match_peaks
+    from usdretime.timing.mapping import feature_times
     from usdretime.timing.matching import combine, dp_correspondence
-    from usdretime.usd.targets import sketch_points
+    from usdretime.usd.retime import project_path, sketch_stroke
 
     c = case("bouncing", seed=4, jitter=jitter)
-    path_xy = FRONT.project(c.path.positions)
-    raw = sketch_points(c.sketch, FRONT)
-    sk = smooth(c.sketch.t, raw)
-    dp = dp_correspondence(path_xy, sk, threshold=DEFAULT_THRESHOLD, anchors=c.path.key_index, sketch_t=c.sketch.t, sketch_raw=raw)
-    peaks = match_peaks(find_features(path_xy, DEFAULT_THRESHOLD), find_features(sk, DEFAULT_THRESHOLD))
-    both = combine(path_xy, c.sketch.t, sk, raw, peaks, dp)
-    corner = feature_times(c.sketch.t, raw, list(peaks.sketch), smoothing_shift(c.sketch.t, raw)).seconds[1:-1]
+    path = project_path(c.path, FRONT, TCPS)
+    stroke = sketch_stroke(c.sketch, FRONT)
+    dp = dp_correspondence(path, stroke, DEFAULT_THRESHOLD)
+    peaks = match_peaks(path.features(DEFAULT_THRESHOLD), stroke.features(DEFAULT_THRESHOLD))
+    both = combine(path, stroke, peaks, dp)
+    corner = feature_times(stroke, list(peaks.sketch)).seconds[1:-1]
     at = [[f.index for f in dp.correspondence.path].index(f.index) for f in peaks.path[1:-1]]
     shape, got = dp.seconds[at], both.seconds[at]
     w = both.shape_sigma**2 / (both.corner_sigma**2 + both.shape_sigma**2)
@@ -152,7 +151,7 @@ def test_resampling_spaces_points_evenly_along_the_curve_and_ignores_rests() -> 
 
 def test_the_banded_warping_finds_the_same_correspondence_as_the_full_one() -> None:
     c = case("looping", seed=5, tilt=20.0, early=0.1)
-    from usdretime.timing.mapping import smooth
+    from usdretime.timing.stroke import smooth
 
     pxy = FRONT.project(c.path.positions)
     sxy = smooth(c.sketch.t, c.sketch.xy)

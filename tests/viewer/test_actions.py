@@ -47,3 +47,18 @@ def test_threshold_and_method_keys_rematch_live(make_peak_stage):
     m = c.s.match.method
     c.do("method")
     assert c.s.match.method != m
+
+
+def test_coincident_markers_share_one_label_and_a_click_picks_the_curve_under_the_pointer(make_peak_stage):
+    from usdretime.viewer.geometry import _label, coincident
+
+    c = np.array([[0.0, 0.0], [10.0, 0.0], [10.2, 0.1], [10.1, 0.0], [30.0, 0.0]])
+    assert coincident(c, 4.0) == [[0], [1, 2, 3], [4]]
+    assert _label([1, 2, 3]) == "1-3" and _label([2, 5]) == "2,5" and _label([4]) == "4"
+    c = controller(make_peak_stage())
+    x = np.linspace(0, 2, 61)
+    c.s.take(make_sketch(np.linspace(0, 1, 61), x, 2 - np.abs(x - 1) * 2))  # the sketch lies on the path's own shape
+    path_px, sk_px = c.curves_px()
+    apex = c.s.match.result.path_features[1].index
+    # a point on the path's apex: the path's marker 1, though the sketch's marker there may be as near
+    assert c.marker_at(tuple(path_px[apex])) == ("path", 1)

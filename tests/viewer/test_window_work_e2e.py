@@ -220,3 +220,24 @@ def test_a_take_drawn_in_the_window_moves_with_the_path_when_the_camera_zooms_an
         assert e["take"]
     finally:
         v.close()
+
+
+@pytest.mark.parametrize("method", ["auto", "dp", "peaks"])
+def test_the_numbered_markers_are_the_features_usdretime_peaks_prints(display, xdotool, tmp_path, capsys, method):
+    info, sketch_file = shots.build("ball", tmp_path)
+    capsys.readouterr()
+    assert cli_main(["peaks", str(info.file), "--target", info.target, "--sketch", str(sketch_file), "--json"]) == 0
+    peaks = json.loads(capsys.readouterr().out)
+    v = Viewer([str(info.file), "--sketch", str(sketch_file), "--match", method], tmp_path / "viewer.jsonl", display)
+    try:
+        v.wait(lambda e: e["event"] == "ready", "ready")
+        _xdo("mousemove", "200", "300")
+        _xdo("key", "g")
+        e = v.action("ghost")
+    finally:
+        v.close()
+    for curve in ("path", "sketch"):
+        assert [(f["index"], f["kind"]) for f in e["features"][curve]] == [(f["index"], f["kind"]) for f in peaks[curve]]
+        drawn = [m[1] for m in e["markers"] if m[0] == curve]
+        assert drawn == list(range(len(peaks[curve])))  # numbered 0.. as peaks numbers them (-N in --path-peaks)
+    assert len(peaks["path"]) < len(e["key_times"])  # keys are drawn as keys, not numbered as features

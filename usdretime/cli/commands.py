@@ -253,7 +253,7 @@ def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
     from usdretime.usd.layers import progress_bar
     from usdretime.usd.retime import retime
 
-    from usdretime.timing.editing import edit_on_stage
+    from usdretime.usd.edits import edit_on_stage
 
     if args.taps and (args.path_peaks or args.sketch_peaks):
         raise UsageError("--taps times the path's own features; leave out --path-peaks/--sketch-peaks (or change --threshold)")
@@ -349,8 +349,9 @@ def report(tp: Any, out: Path, root: Path | None, *, as_json: bool = False) -> N
 
 def cmd_peaks(args: argparse.Namespace) -> int:
     from usdretime.timing.features import find_features, features_agree
-    from usdretime.timing.mapping import smooth
-    from usdretime.usd.retime import check_moves
+    from usdretime.timing.path import check_moves
+    from usdretime.timing.stroke import smooth
+    from usdretime.usd.retime import project_path
     from usdretime.sketch import read_sketch
     from usdretime.usd.stage import open_stage
     from usdretime.usd.targets import sketch_points, target_motion
@@ -359,9 +360,9 @@ def cmd_peaks(args: argparse.Namespace) -> int:
     sketch = read_sketch(args.sketch) if args.sketch else None
     tm = target_motion(stage, args.target, view=args.view, sketch_view=sketch.view if sketch else None, point=args.point)
     view, path = tm.view, tm.path
-    xy = view.project(path.positions)
-    check_moves(path, xy, view)
-    pf = find_features(xy, args.threshold)
+    projected = project_path(path, view, stage.GetTimeCodesPerSecond())
+    check_moves(projected)
+    pf = projected.features(args.threshold)
     rows = {"path": [dict(f.to_dict(), time=float(path.times[f.index])) for f in pf]}
     sf = None
     if sketch is not None:

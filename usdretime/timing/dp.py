@@ -20,9 +20,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from usdretime.timing import dtw
 from usdretime.errors import MatchError
-from usdretime.timing.features import arclength
+from usdretime.timing import dtw
+from usdretime.timing.curve import arclength, rising
+from usdretime.timing.stroke import END_SNAP
 
 try:
     from dtaidistance import dtw_ndim
@@ -110,20 +111,20 @@ class DPMatch:
     def extra(self) -> str | None:
         """One sentence on the sketch's unmatched ends, or None when both ends were used."""
         parts = []
-        if self.start > 0.01:  # matching.END_SNAP
+        if self.start > END_SNAP:
             parts.append(f"starts {100 * self.start:.0f}% of its length before the path")
-        if self.end < 0.99:
+        if self.end < 1.0 - END_SNAP:
             parts.append(f"runs {100 * (1 - self.end):.0f}% past the path's end")
         if not parts:
             return None
         return "the sketch " + " and ".join(parts) + "; that part was left unmatched"
 
 
-def resample(xy: np.ndarray, n: int) -> np.ndarray:
-    """``n`` points evenly spaced by arclength along the polyline ``xy`` (k, d)."""
+def resample(xy: np.ndarray, n: int, s: np.ndarray | None = None) -> np.ndarray:
+    """``n`` points evenly spaced by arclength along the polyline ``xy`` (k, d) whose arclength ``s`` may be known."""
     xy = np.asarray(xy, dtype=np.float64)
-    s = arclength(xy)
-    keep = np.concatenate([[True], np.diff(s) > 0])  # repeated points (rests) carry no shape
+    s = arclength(xy) if s is None else s
+    keep = rising(s)  # repeated points (rests) carry no shape
     s, pts = s[keep], xy[keep]
     if s[-1] <= 0:
         raise MatchError("--match dp: a curve has no length to match")
@@ -234,15 +235,19 @@ def match_dp(
     samples: int | tuple[int, int] = DEFAULT_SAMPLES,
     open_end: float = OPEN_END,
     coarse: int = COARSE_SAMPLES,
+    lengths: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> DPMatch:
-    """The dense shape correspondence of a sketch to a path (any dimension, same for both)."""
+    """The dense shape correspondence of a sketch to a path (any dimension, same for both).
+
+    ``lengths``: the cumulative arclengths of the path and the sketch, when the caller has them already."""
     path_xy = np.asarray(path_xy, dtype=np.float64)
     sketch_xy = np.asarray(sketch_xy, dtype=np.float64)
     if path_xy.shape[1] != sketch_xy.shape[1]:
         raise MatchError(f"--match dp: the path is {path_xy.shape[1]}D but the sketch is {sketch_xy.shape[1]}D")
     n, m = (samples, samples) if isinstance(samples, int) else samples
-    p, _, p_rms = _normalize(resample(path_xy, n))
-    q, _, _ = _normalize(resample(sketch_xy, m))
+    path_s, sketch_s = (None, None) if lengths is None else lengths
+    p, _, p_rms = _normalize(resample(path_xy, n, path_s))
+    q, _, _ = _normalize(resample(sketch_xy, m, sketch_s))
 
     # coarse: find the alignment
     cn, cm = min(coarse, n), min(coarse, m)

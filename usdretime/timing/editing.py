@@ -1,6 +1,7 @@
 """Peak editing (the paper's section 5): add and remove features on either curve, then match them in order.
 
-A small pure API the viewer calls and the CLI's ``--path-peaks`` / ``--sketch-peaks`` parse into:
+A small pure API the viewer calls and the CLI's ``--path-peaks`` / ``--sketch-peaks`` parse into
+(``usdretime.usd.edits`` applies them to a stage's target):
 features are numbered as ``usdretime peaks`` prints them (0 is the start, the last is the end; only
 the ones between can be removed); a feature is added at a sample index, at a time (stage time on
 the path, sketch seconds on the sketch) or at the sample nearest a view-plane position.
@@ -19,9 +20,11 @@ from typing import Sequence
 import numpy as np
 
 from usdretime.errors import MatchError, UsageError
-from usdretime.timing.features import Correspondence, Feature, arclength
+from usdretime.timing.curve import normalized_arclength
+from usdretime.timing.features import Correspondence, Feature
 
 EDITED = "edited"
+"""The kind of a feature a person added, and the method of a correspondence built from edited features."""
 
 
 @dataclass(frozen=True)
@@ -58,11 +61,6 @@ def parse_edits(text: str, option: str) -> list[Edit]:
     return out
 
 
-def _norm_s(xy: np.ndarray) -> np.ndarray:
-    s = arclength(xy)
-    return s / s[-1] if s[-1] > 0 else np.linspace(0.0, 1.0, len(xy))
-
-
 def remove_feature(features: Sequence[Feature], number: int, curve: str = "curve") -> list[Feature]:
     """The features without feature ``number``; start and end cannot be removed, a missing one is an error."""
     last = len(features) - 1
@@ -79,7 +77,7 @@ def add_feature(xy: np.ndarray, features: Sequence[Feature], index: int, curve: 
         raise MatchError(f"{curve}: sample {index} is not inside the curve (samples 1..{n - 2} can carry a new feature)")
     if any(f.index == index for f in features):
         raise MatchError(f"{curve}: sample {index} is already a feature")
-    s = float(_norm_s(np.asarray(xy, dtype=np.float64))[index])
+    s = float(normalized_arclength(np.asarray(xy, dtype=np.float64))[index])
     return sorted([*features, Feature(int(index), (EDITED,), s)], key=lambda f: f.index)
 
 
@@ -123,30 +121,3 @@ def edited_correspondence(path: Sequence[Feature], sketch: Sequence[Feature]) ->
             f"{len(sketch) - 2}; add or remove features until they pair up"
         )
     return Correspondence(tuple(path), tuple(sketch), EDITED)
-
-
-def edit_on_stage(
-    stage: object,
-    target: str,
-    sketch: object,
-    *,
-    view: object = None,
-    threshold: float,
-    path_edits: str | None = None,
-    sketch_edits: str | None = None,
-    point: int | None = None,
-) -> Correspondence | None:
-    """The CLI's edited correspondence: each curve's peaks with its edits applied (None when there are none)."""
-    if not path_edits and not sketch_edits:
-        return None
-    from usdretime.timing.features import find_features
-    from usdretime.timing.mapping import smooth
-    from usdretime.usd.targets import sketch_points, target_motion
-
-    tm = target_motion(stage, target, view=view, sketch_view=getattr(sketch, "view", None), point=point)
-    v, path = tm.view, tm.path
-    pxy = v.project(path.positions)
-    sxy = smooth(sketch.t, sketch_points(sketch, v))  # type: ignore[attr-defined]
-    pf = apply_edits(pxy, path.times, find_features(pxy, threshold), parse_edits(path_edits or "", "--path-peaks"), "--path-peaks on the motion path")
-    sf = apply_edits(sxy, sketch.t, find_features(sxy, threshold), parse_edits(sketch_edits or "", "--sketch-peaks"), "--sketch-peaks on the sketch")  # type: ignore[attr-defined]
-    return edited_correspondence(pf, sf)

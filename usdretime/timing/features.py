@@ -15,6 +15,7 @@ import numpy as np
 from scipy.signal import find_peaks, peak_prominences
 
 from usdretime.errors import MatchError
+from usdretime.timing.curve import arclength, diagonal, normalized
 
 DEFAULT_THRESHOLD = 0.04
 """Default noise threshold (fraction of each curve's bounding-box diagonal); chosen on the built-in shots."""
@@ -40,20 +41,6 @@ class Feature:
 
     def to_dict(self) -> dict:
         return {"index": self.index, "kind": self.kind, "s": round(self.s, 9)}
-
-
-def arclength(xy: np.ndarray) -> np.ndarray:
-    """Cumulative arclength along a polyline (n, d), starting at 0."""
-    seg = np.linalg.norm(np.diff(xy, axis=0), axis=1)
-    return np.concatenate([[0.0], np.cumsum(seg)])
-
-
-def diagonal(xy: np.ndarray) -> float:
-    """The bounding-box diagonal of a curve."""
-    if not len(xy):
-        return 0.0
-    # column by column: numpy's axis-0 reductions over an (n, 2) array are ~12x slower
-    return float(np.sqrt(sum((float(c.max()) - float(c.min())) ** 2 for c in np.asarray(xy).T)))
 
 
 def extrema(xy: np.ndarray, threshold: float) -> list[tuple[int, str]]:
@@ -133,10 +120,12 @@ def _merge_ties(v: np.ndarray, peaks: np.ndarray, prominence: float) -> list[int
 def find_features(xy: np.ndarray, threshold: float = DEFAULT_THRESHOLD) -> list[Feature]:
     """The curve's features in order along it: start, the thresholded extrema, end."""
     xy = np.asarray(xy, dtype=np.float64)
+    return features_of(xy, normalized(arclength(xy)) if len(xy) else np.zeros(0), threshold)
+
+
+def features_of(xy: np.ndarray, norm: np.ndarray, threshold: float) -> list[Feature]:
+    """:func:`find_features` of a curve whose normalized arclength ``norm`` (0..1) is already known."""
     n = len(xy)
-    s = arclength(xy)
-    total = s[-1] if n else 0.0
-    norm = s / total if total > 0 else np.linspace(0.0, 1.0, n)
     tol = MERGE_FRACTION
     raw = extrema(xy, threshold)
     groups: list[list[tuple[int, str]]] = []

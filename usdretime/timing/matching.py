@@ -2,8 +2,8 @@
 
 A dp correspondence keeps the paper's model — matched points on both curves, arclength mapped per
 segment between them — but finds the sketch's points by shape (:mod:`usdretime.timing.dp`) instead of
-asking the sketch to have the same peaks. Its anchors are the path's own features plus, when
-given, the keys (so every key is placed by the dense match, not only by proportion).
+asking the sketch to have the same peaks. Its anchors are the path's own features plus the keys (so every key is placed by the dense match,
+not only by proportion).
 
 ``auto`` decides from what can be computed without the answer: whether the features agree in
 count and kind, whether the sketch overruns the path's ends, and whether every matched peak sits
@@ -25,16 +25,16 @@ from typing import Sequence
 
 import numpy as np
 
-from usdretime.timing.dp import DPMatch, match_dp
 from usdretime.errors import MatchError
-from usdretime.timing.mapping import SPEED_WINDOW, Dwell, dwells, feature_times, smoothing_shift, still_arclength
-from usdretime.timing.features import Correspondence, Feature, arclength, diagonal, features_agree, find_features, match_peaks
+from usdretime.timing.curve import diagonal, rising
+from usdretime.timing.dp import DPMatch, match_dp
+from usdretime.timing.features import Correspondence, Feature, features_agree, match_peaks
+from usdretime.timing.mapping import feature_times
+from usdretime.timing.path import ProjectedPath
+from usdretime.timing.stroke import END_SNAP, SPEED_WINDOW, Stroke
 
 COMBINED = "peaks+dp"
 """The method auto's combination is recorded and printed as: dp's anchors, each matched feature timed by both matchers."""
-
-END_SNAP = 0.01
-"""A path end matched within this fraction of the sketch's length from the sketch's end is that end."""
 
 AUTO_DRIFT = 0.01
 """auto takes dp when a matched peak lies further than this fraction of the sketch from where dp puts it.
@@ -54,12 +54,6 @@ class Choice:
     seconds: np.ndarray | None = None  # sub-sample sketch time of each sketch feature, when the matcher knows it
 
 
-def normalized_arclength(xy: np.ndarray) -> np.ndarray:
-    """Arclength 0..1 at every sample (uniform when the curve has no length)."""
-    s = arclength(xy)
-    return s / s[-1] if s[-1] > 0 else np.linspace(0.0, 1.0, len(xy))
-
-
 def sketch_index_at(sketch_s: np.ndarray, s: np.ndarray) -> np.ndarray:
     """The sketch sample index nearest to each normalized arclength ``s`` (never going back)."""
     i = np.clip(np.searchsorted(sketch_s, s, side="left"), 1, len(sketch_s) - 1)
@@ -69,119 +63,69 @@ def sketch_index_at(sketch_s: np.ndarray, s: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class DPResult:
-    """A dp correspondence, the dense match behind it, sub-sample sketch times, the sketch span it matched,
-    and the pen's rests (found once, for the span and for auto's drift check; None without time stamps)."""
+    """A dp correspondence, the dense match behind it and the sub-sample sketch time of each anchor."""
 
     correspondence: Correspondence
     match: DPMatch
-    seconds: np.ndarray | None
-    span: tuple[int, int]
-    rests: list[Dwell] | None = None
-
-    def sketch_s(self, sketch_xy: np.ndarray, index: np.ndarray) -> np.ndarray:
-        """Normalized arclength of sketch samples ``index`` within the matched span (dp's own measure)."""
-        a, b = self.span
-        sp = normalized_arclength(sketch_xy[a : b + 1])
-        return sp[np.clip(np.asarray(index) - a, 0, b - a)]
+    seconds: np.ndarray
 
 
-def sketch_rests(t: np.ndarray | None, xy: np.ndarray, raw_xy: np.ndarray | None = None) -> list[Dwell] | None:
-    """The pen's rests in a sketch (None without time stamps).
+def dp_correspondence(path: ProjectedPath, stroke: Stroke, threshold: float) -> DPResult:
+    """The path's features and keys with their dp-matched sketch samples and sub-sample sketch times.
 
-    ``raw_xy`` (the unsmoothed samples) lets a rest be judged by the pen's own jitter, as map_keys does.
+    Only the stroke's moving span is matched by shape (a resting hand drifts, and that drift is not
+    drawing); each sketch feature's time is when the pen reaches the matched arclength.
     """
-    if t is None:
-        return None
-    return dwells(np.asarray(t, dtype=np.float64), xy, arclength(xy), raw_xy=raw_xy)
-
-
-def moving_span(rests: list[Dwell] | None, n: int) -> tuple[int, int]:
-    """First and last of ``n`` sketch samples between the performer's rest before moving and after stopping."""
-    if rests is None or n < 5:
-        return 0, n - 1
-    a = rests[0].end if rests and rests[0].start == 0 else 0
-    b = rests[-1].start if rests and rests[-1].end == n - 1 else n - 1
-    return (a, b) if b - a >= 4 else (0, n - 1)
-
-
-def dp_correspondence(
-    path_xy: np.ndarray,
-    sketch_xy: np.ndarray,
-    *,
-    threshold: float,
-    anchors: Sequence[int] = (),
-    sketch_t: np.ndarray | None = None,
-    sketch_raw: np.ndarray | None = None,
-) -> DPResult:
-    """The path's features (and ``anchors``, dense-path indices) with their dp-matched sketch samples.
-
-    With ``sketch_t``, the rests at the sketch's ends are left out of the shape match (a resting
-    hand drifts, and that drift is not drawing), and each sketch feature gets a sub-sample time:
-    when the pen reaches the matched arclength.
-    """
-    rests = sketch_rests(sketch_t, sketch_xy, sketch_raw)
-    a, b = moving_span(rests, len(sketch_xy))
-    part = sketch_xy[a : b + 1]
-    m = match_dp(path_xy, part)
-    pf = find_features(path_xy, threshold)
-    ps = normalized_arclength(path_xy)
-    by_index: dict[int, Feature] = {f.index: f for f in pf}
-    for i in anchors:
+    a, b = stroke.span
+    part = stroke.track[a : b + 1]
+    m = match_dp(path.positions, part, lengths=(path.arclength, stroke.span_arclength))
+    ps = path.normalized
+    by_index: dict[int, Feature] = {f.index: f for f in path.features(threshold)}
+    for i in path.key_index:
         i = int(i)
         if i not in by_index:
             by_index[i] = Feature(i, ("key",), float(ps[i]))
     path_feats = [by_index[i] for i in sorted(by_index)]
     target = m.sketch_at(np.array([f.s for f in path_feats]))
-    sp = normalized_arclength(part)
+    sp = stroke.span_normalized
     idx = a + sketch_index_at(sp, target)
     # ends the sketch does not overrun are its own ends, so map_keys trims the performer's rests there
     if target[0] <= END_SNAP:
         idx[0] = 0
     if target[-1] >= 1.0 - END_SNAP:
-        idx[-1] = len(sketch_xy) - 1
+        idx[-1] = len(stroke) - 1
     idx = np.maximum.accumulate(idx)
-    ss = normalized_arclength(sketch_xy)
+    ss = stroke.normalized
     sketch_feats = tuple(Feature(int(j), ("dp",), float(ss[j])) for j in idx)  # found by shape, not a peak of its own
     corr = Correspondence(tuple(path_feats), sketch_feats, "dp")
-    if sketch_t is None:
-        return DPResult(corr, m, None, (a, b), rests)
-    t = np.asarray(sketch_t, dtype=np.float64)[a : b + 1]
-    keep = np.concatenate([[True], np.diff(sp) > 0])
+    t = stroke.t[a : b + 1]
+    keep = rising(sp)
     seconds = np.interp(target, sp[keep], t[keep])
-    seconds[[0, -1]] = np.asarray(sketch_t, dtype=np.float64)[idx[[0, -1]]]  # ends: map_keys' rest trimming
-    return DPResult(corr, m, np.maximum.accumulate(seconds), (a, b), rests)
+    seconds[[0, -1]] = stroke.t[idx[[0, -1]]]  # ends: map_keys' rest trimming
+    return DPResult(corr, m, np.maximum.accumulate(seconds))
 
 
-def choose(
-    path_xy: np.ndarray,
-    sketch_xy: np.ndarray,
-    *,
-    method: str,
-    threshold: float,
-    anchors: Sequence[int] = (),
-    sketch_t: np.ndarray | None = None,
-    sketch_raw: np.ndarray | None = None,
-) -> Choice:
+def choose(path: ProjectedPath, stroke: Stroke, *, method: str, threshold: float) -> Choice:
     """Put the curves in correspondence by ``method`` (auto, peaks or dp) and say which matcher did it and why."""
     if method == "peaks":
-        corr = match_peaks(find_features(path_xy, threshold), find_features(sketch_xy, threshold), threshold=threshold)
+        corr = match_peaks(path.features(threshold), stroke.features(threshold), threshold=threshold)
         return Choice(corr, "peaks", "asked for --match peaks")
     if method not in ("dp", "auto"):
         raise MatchError(f"unknown matcher {method!r}")
-    res = dp_correspondence(path_xy, sketch_xy, threshold=threshold, anchors=anchors, sketch_t=sketch_t, sketch_raw=sketch_raw)
+    res = dp_correspondence(path, stroke, threshold)
     dp, m, secs = res.correspondence, res.match, res.seconds
     notes = (m.extra(),) if m.extra() else ()
     rotation = f"rotation {m.align.angle_deg:+.1f}°"
     if method == "dp":
         return Choice(dp, "dp", f"asked for --match dp ({rotation})", notes, secs)
-    pf, sf = find_features(path_xy, threshold), find_features(sketch_xy, threshold)
+    pf, sf = path.features(threshold), stroke.features(threshold)
     if not features_agree(pf, sf):
         why = _disagreement(pf, sf)
         return Choice(dp, "dp", f"auto chose dp: {why} (threshold {threshold:g}; {rotation})", notes, secs)
     if m.extra():
         return Choice(dp, "dp", f"auto chose dp: {m.extra()} ({rotation})", notes, secs)
     peaks = match_peaks(pf, sf, threshold=threshold)
-    worst, at = peak_drift(sketch_xy, peaks, res)
+    worst, at = peak_drift(stroke, peaks, res)
     if worst > AUTO_DRIFT:
         return Choice(
             dp,
@@ -192,10 +136,9 @@ def choose(
             secs,
         )
     agree = f"both curves have {len(pf) - 2} feature(s) agreeing in kind, each within {100 * worst:.1f}% of where the shapes match"
-    if sketch_t is None or secs is None or len(pf) == 2:
-        # no time stamps, or no feature, to weigh; and a featureless stroke gives dp only its ends to align by
+    if len(pf) == 2:  # no feature to weigh: a featureless stroke gives dp only its ends to align by
         return Choice(peaks, "peaks", f"auto chose peaks: {agree} ({rotation})")
-    both = combine(path_xy, sketch_t, sketch_xy, sketch_xy if sketch_raw is None else sketch_raw, peaks, res)
+    both = combine(path, stroke, peaks, res)
     return Choice(
         both.correspondence,
         COMBINED,
@@ -224,37 +167,29 @@ class Combined:
         return f"{1000 * float(np.median(ok)):.1f} ms" if len(ok) else "∞"
 
 
-def combine(
-    path_xy: np.ndarray,
-    sketch_t: np.ndarray,
-    sketch_xy: np.ndarray,
-    sketch_raw: np.ndarray,
-    peaks: Correspondence,
-    dp: DPResult,
-) -> Combined:
+def combine(path: ProjectedPath, stroke: Stroke, peaks: Correspondence, dp: DPResult) -> Combined:
     """dp's correspondence with each matched peak's time the inverse-variance mean of its corner fit and dp's time.
 
     The two errors come from different noise (jitter for the corner fit, wobble for the shape), so
     the weighted mean is expected to be closer than either; a feature whose corner could not be
     fitted keeps dp's time.
     """
-    t = np.asarray(sketch_t, dtype=np.float64)
-    assert dp.seconds is not None
-    corners = feature_times(t, sketch_raw, list(peaks.sketch), smoothing_shift(t, sketch_raw))
+    t = stroke.t
+    corners = feature_times(stroke, list(peaks.sketch))
     at = {f.index: j for j, f in enumerate(dp.correspondence.path)}
     pairs = [(k, at[f.index]) for k, f in enumerate(peaks.path) if 0 < k < len(peaks.path) - 1 and f.index in at]
     ks = np.array([k for k, _ in pairs], dtype=np.int64)
     js = np.array([j for _, j in pairs], dtype=np.int64)
     seconds = dp.seconds.copy()
     corner = np.asarray(corners.sigma, dtype=np.float64)[ks] if corners.sigma is not None else np.full(len(ks), np.inf)
-    shape = shape_sigma(path_xy, t, sketch_xy, dp, seconds[js])
+    shape = shape_sigma(path, stroke, dp.match, seconds[js])
     c2, s2 = corner**2, shape**2
     with np.errstate(invalid="ignore"):
         w = np.where(np.isinf(corner), 0.0, np.where(np.isinf(shape), 1.0, s2 / np.maximum(c2 + s2, 1e-300)))
     seconds[js] = w * corners.seconds[ks] + (1.0 - w) * seconds[js]
     seconds = np.maximum.accumulate(seconds)
     # the record: each combined feature is the sketch sample nearest its time, of the peak's kind
-    ss = normalized_arclength(sketch_xy)
+    ss = stroke.normalized
     sketch = list(dp.correspondence.sketch)
     for k, j in pairs:
         i = int(np.clip(np.searchsorted(t, seconds[j]), 0, len(t) - 1))
@@ -267,40 +202,38 @@ def combine(
     return Combined(corr, seconds, corner, shape, w)
 
 
-def shape_sigma(path_xy: np.ndarray, t: np.ndarray, sketch_xy: np.ndarray, dp: DPResult, when: np.ndarray) -> np.ndarray:
+def shape_sigma(path: ProjectedPath, stroke: Stroke, m: DPMatch, when: np.ndarray) -> np.ndarray:
     """Expected error (seconds) of dp's time for a point the pen passes at ``when``: the shape residual over the pen's speed.
 
     After alignment the sketch still sits off the path by about the residual; the part of that
     offset along the stroke moves where the shape puts a key, which the pen's speed on either side
     of the key turns into time.
     """
-    m = dp.match
-    a, b = dp.span
-    path_len = float(arclength(path_xy)[-1])
-    sketch_len = float(arclength(sketch_xy[a : b + 1])[-1]) * max(m.end - m.start, 0.0)
-    offset = m.residual * diagonal(path_xy) / max(path_len, 1e-300) * sketch_len  # sketch units
-    s = arclength(sketch_xy)
+    t = stroke.t
+    path_len = float(path.arclength[-1])
+    sketch_len = float(stroke.span_arclength[-1]) * max(m.end - m.start, 0.0)
+    offset = m.residual * diagonal(path.positions) / max(path_len, 1e-300) * sketch_len  # sketch units
+    s = stroke.arclength
     before = (np.interp(when, t, s) - np.interp(when - SPEED_WINDOW, t, s)) / SPEED_WINDOW
     after = (np.interp(when + SPEED_WINDOW, t, s) - np.interp(when, t, s)) / SPEED_WINDOW
     with np.errstate(divide="ignore"):
         return offset * np.sqrt(0.5 * (1.0 / before**2 + 1.0 / after**2))
 
 
-def peak_drift(sketch_xy: np.ndarray, peaks: Correspondence, dp: DPResult) -> tuple[float, int]:
+def peak_drift(stroke: Stroke, peaks: Correspondence, dp: DPResult) -> tuple[float, int]:
     """Largest distance (fraction of the sketch's arclength) between a peak's sketch feature and where dp puts it; and which.
 
-    When the sketch has time stamps (dp knows its rests), arclength the pen gathers while resting does
-    not count (as in map_keys): where in a dwell the jitter puts a feature is not a disagreement about the shape.
+    Arclength the pen gathers while resting does not count (as in map_keys): where in a dwell the
+    jitter puts a feature is not a disagreement about the shape.
     """
+    a, b = stroke.span
+    sp = stroke.span_normalized
     where = dp.match.sketch_at(np.array([f.s for f in peaks.path]))
-    got = dp.sketch_s(sketch_xy, np.array([f.index for f in peaks.sketch]))
-    if dp.rests is not None:
-        a, b = dp.span
-        still = still_arclength(sketch_xy, dp.rests)[a : b + 1]
-        still = (still - still[0]) / (still[-1] - still[0]) if still[-1] > still[0] else np.linspace(0.0, 1.0, len(still))
-        sp = normalized_arclength(sketch_xy[a : b + 1])
-        keep = np.concatenate([[True], np.diff(sp) > 0])
-        where, got = np.interp(where, sp[keep], still[keep]), np.interp(got, sp[keep], still[keep])
+    got = sp[np.clip(np.array([f.index for f in peaks.sketch]) - a, 0, b - a)]
+    still = stroke.still[a : b + 1]
+    still = (still - still[0]) / (still[-1] - still[0]) if still[-1] > still[0] else np.linspace(0.0, 1.0, len(still))
+    keep = rising(sp)
+    where, got = np.interp(where, sp[keep], still[keep]), np.interp(got, sp[keep], still[keep])
     gap = np.abs(got - where)[1:-1]
     if not len(gap):
         return 0.0, 0

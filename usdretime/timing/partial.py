@@ -18,7 +18,7 @@ import numpy as np
 
 from usdretime.errors import InputError, MatchError, UsageError
 from usdretime.timing.features import Correspondence
-from usdretime.usd.motion import MotionPath
+from usdretime.timing.path import ProjectedPath
 from usdretime.timing.warp import TimeWarp
 
 BLEND_CELLS = 64  # linear pieces per blend window: slope steps between them stay a few % of the change
@@ -62,17 +62,9 @@ def keys_in_range(key_times: np.ndarray, start: float, end: float, prim: str) ->
     return KeyRange(float(start), float(end), int(inside[0]), int(inside[-1]))
 
 
-def sub_path(path: MotionPath, r: KeyRange) -> MotionPath:
-    """The part of the motion path from key ``r.first`` to key ``r.last`` (dense samples included)."""
-    i0, i1 = int(path.key_index[r.first]), int(path.key_index[r.last])
-    return MotionPath(
-        prim=path.prim,
-        key_times=path.key_times[r.first : r.last + 1].copy(),
-        key_positions=path.key_positions[r.first : r.last + 1].copy(),
-        times=path.times[i0 : i1 + 1].copy(),
-        positions=path.positions[i0 : i1 + 1].copy(),
-        key_index=path.key_index[r.first : r.last + 1] - i0,
-    )
+def sub_path(path: ProjectedPath, r: KeyRange) -> ProjectedPath:
+    """The part of the projected path from key ``r.first`` to key ``r.last`` (dense samples included)."""
+    return path.between(r.first, r.last)
 
 
 def shift_path_features(corr: Correspondence, offset: int) -> Correspondence:

@@ -2,7 +2,8 @@
 
 Each acts on the ``TimeWarp`` (and so on every key time), so passes, records and the viewer's
 preview take it as they take any warp. Order: match the range → blend its ends → snap the keys →
-ease between them (easing moves nothing at a key, so it comes last).
+ease between them (easing moves nothing at a key, so it comes last). Shaping runs above the engine
+(``usdretime.timing.engine``): it calls :func:`~usdretime.timing.engine.time_path`, never the other way.
 """
 
 from __future__ import annotations
@@ -14,6 +15,12 @@ from typing import Any
 import numpy as np
 
 from usdretime.errors import UsageError
+from usdretime.timing.ease import reparam
+from usdretime.timing.engine import MatchOptions, Timing, time_path
+from usdretime.timing.partial import blend, check_blend, keys_in_range, shift_path_features, sub_path
+from usdretime.timing.path import ProjectedPath
+from usdretime.timing.snap import check_step, snap_warp
+from usdretime.timing.stroke import Stroke
 
 
 @dataclass(frozen=True)
@@ -31,8 +38,6 @@ class TimingOptions:
 
     def check(self) -> None:
         """Refuse option combinations that mean nothing (one line each, usage errors)."""
-        from usdretime.timing.snap import check_step
-
         if self.key_range is None and not self.ripple:
             raise UsageError("--no-ripple needs --range (to keep the whole shot's first and last key, use --fit)")
         if self.key_range is None and self.blend:
@@ -51,38 +56,19 @@ class TimingOptions:
         return rec
 
 
-def shaped_timing(
-    path: Any,
-    view: Any,
-    sketch: Any,
-    *,
-    tcps: float,
-    method: str,
-    threshold: float,
-    fit: bool,
-    correspondence: Any,
-    options: TimingOptions,
-    taps: bool | None = None,
-) -> Any:
-    """:func:`usdretime.usd.retime.time_keys` with ``options`` applied; the keys outside a range get warped times too."""
-    from usdretime.timing.ease import reparam
-    from usdretime.timing.partial import blend, check_blend, keys_in_range, shift_path_features, sub_path
-    from usdretime.usd.retime import time_keys
-    from usdretime.timing.snap import snap_warp
-
+def shaped_timing(path: ProjectedPath, stroke: Stroke, match: MatchOptions, options: TimingOptions) -> Timing:
+    """:func:`~usdretime.timing.engine.time_path` with ``options`` applied; the keys outside a range get warped times too."""
     options.check()
     r, part = None, path
     if options.key_range is not None:
-        if correspondence is not None:
+        if match.correspondence is not None:
             raise UsageError("--path-peaks/--sketch-peaks edit the whole path's features; they cannot be combined with --range yet")
         r = keys_in_range(path.key_times, *options.key_range, path.prim)
         if options.blend:
             check_blend(options.blend, r, path.key_times)
         part = sub_path(path, r)
-        fit = fit or not options.ripple
-    base = time_keys(
-        part, view, sketch, tcps=tcps, method=method, threshold=threshold, fit=fit, correspondence=correspondence, taps=taps
-    )
+        match = dataclasses.replace(match, fit=match.fit or not options.ripple)
+    base = time_path(part, stroke, match)
     if options.ease and base.method == "taps":
         raise UsageError("--ease follows the pen's speed between keys, and taps have none; leave out --ease or draw the motion")
     warp = base.warp
@@ -95,13 +81,12 @@ def shaped_timing(
         messages.extend(m.message() for m in snapped.moved)
     inbetweens = None
     if options.ease:
-        dense = dataclasses.replace(part, key_times=part.times, key_positions=part.positions, key_index=np.arange(len(part.times)))
-        pen = time_keys(dense, view, sketch, tcps=tcps, threshold=threshold, fit=fit, correspondence=base.correspondence)
+        pen = time_path(part.keyed_densely(), stroke, MatchOptions(threshold=match.threshold, fit=match.fit, correspondence=base.correspondence))
         warp = warp.compose(reparam(part.times, pen.new_key_times, part.key_times))
         inbetweens = part.times  # each attribute gets the ones where it has no sample of its own
     first = r.first if r else 0
     new = np.asarray(warp(path.key_times), dtype=np.float64)
-    seconds = base.key_seconds[0] + (new - new[first]) / tcps
+    seconds = base.key_seconds[0] + (new - new[first]) / path.tcps
     seconds[first : first + len(base.key_seconds)] = base.key_seconds
     corr = shift_path_features(base.correspondence, int(path.key_index[r.first])) if r else base.correspondence
     return dataclasses.replace(

@@ -10,19 +10,37 @@ the pen is mostly up with short pen-down bursts (:func:`looks_like_taps`), or wh
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Protocol
 
 import numpy as np
 
 from usdretime.errors import MatchError, SketchError
-from usdretime.timing.features import Correspondence, Feature, diagonal, find_features
-from usdretime.timing.mapping import KeyTiming, hold_runs, strictly_increasing
+from usdretime.timing.curve import hold_runs, hold_tolerance
+from usdretime.timing.features import Correspondence, Feature
+from usdretime.timing.mapping import KeyTiming, strictly_increasing
+from usdretime.timing.path import ProjectedPath
+from usdretime.timing.stroke import Stroke
 
 TAP_MAX_SECONDS = 0.3
 """A pen-down burst longer than this is drawing, not a tap (a deliberate click lasts 50–150 ms)."""
 
 TAP_DOWN_FRACTION = 0.5
 """A tap sketch has the pen down at most this fraction of its duration."""
+
+MIN_TAP_SAMPLES = 3
+"""A sketch of fewer samples is never read as taps."""
+
+HOLD_STEP = 1e-9
+"""Every step of the path's progress is at least this share of the mean speed's step, so features stay distinct."""
+
+
+class PenSamples(Protocol):
+    """What tap detection reads: time stamps and the pen-down column (a ``Sketch`` or a ``Stroke``)."""
+
+    t: np.ndarray
+    down: np.ndarray | None
+
+    def __len__(self) -> int: ...
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,9 +73,9 @@ def find_taps(t: np.ndarray, down: np.ndarray) -> Taps:
     return Taps(secs, starts, lift - t[starts], down_time / span if span > 0 else 1.0)
 
 
-def looks_like_taps(sketch: Any) -> bool:
+def looks_like_taps(sketch: PenSamples) -> bool:
     """Whether a sketch is taps: a ``down`` column, two or more bursts, each short, the pen mostly up."""
-    if sketch.down is None or len(sketch) < 3:
+    if sketch.down is None or len(sketch) < MIN_TAP_SAMPLES:
         return False
     taps = find_taps(sketch.t, sketch.down)
     return (
@@ -72,13 +90,12 @@ def progress(path_xy: np.ndarray, times: np.ndarray, key_index: np.ndarray) -> n
     to its duration at the path's mean moving speed (so keys in a hold do not fall on one instant)."""
     ds = np.linalg.norm(np.diff(path_xy, axis=0), axis=1)
     dt = np.diff(times)
-    tol = 1e-7 * max(diagonal(path_xy), 1e-300)
     still = np.zeros(len(ds), dtype=bool)
-    for i, j in hold_runs(path_xy[key_index], tol):
+    for i, j in hold_runs(path_xy[key_index], hold_tolerance(path_xy)):
         still[key_index[i] : key_index[j]] = True
     moving_time = float(dt[~still].sum())
     speed = float(ds[~still].sum()) / moving_time if moving_time > 0 else 1.0
-    w = np.where(still, dt * speed, ds) + 1e-9 * speed * dt  # never flat: features stay distinct
+    w = np.where(still, dt * speed, ds) + HOLD_STEP * speed * dt  # never flat: features stay distinct
     return np.concatenate([[0.0], np.cumsum(w)])
 
 
@@ -99,38 +116,34 @@ class TapTiming:
     reason: str
 
 
-def tap_timing(
-    path_xy: np.ndarray,
-    times: np.ndarray,
-    key_index: np.ndarray,
-    sketch: Any,
-    *,
-    threshold: float,
-    taps: bool | None = None,
-    view_name: str = "",
-) -> TapTiming | None:
-    """Time the path's features by the sketch's taps; None when the sketch is not taps (``taps`` None: detect)."""
-    if taps is False or (taps is None and not looks_like_taps(sketch)):
+def reads_as_taps(sketch: PenSamples, taps: bool | None) -> bool:
+    """Whether the sketch is to be timed as taps: ``taps`` True always, False never, None when it looks like taps."""
+    return bool(taps) or (taps is None and looks_like_taps(sketch))
+
+
+def tap_timing(path: ProjectedPath, stroke: Stroke, threshold: float, taps: bool | None = None) -> TapTiming | None:
+    """Time the path's features by the stroke's taps; None when it is not taps (``taps`` None: detect)."""
+    if not reads_as_taps(stroke, taps):
         return None
-    if sketch.down is None:
+    if stroke.down is None:
         raise SketchError("--taps: the sketch has no 'down' column, so its taps cannot be told apart; record it with pen-down")
-    found = find_taps(sketch.t, sketch.down)
+    found = find_taps(stroke.t, stroke.down)
     n = len(found.seconds)
     if n < 2:
         raise SketchError(f"--taps: the sketch has {n} pen-down(s); tap once at the start, at each feature and at the end")
-    pf = find_features(path_xy, threshold)
+    pf = path.features(threshold)
     if n != len(pf):
         inner = ", ".join(f.kind for f in pf[1:-1][:8]) or "none"
         hint = "; it looks like the start and end were not tapped" if n == len(pf) - 2 else ""
-        where = f" in view {view_name}" if view_name else ""
+        where = f" in view {path.view}" if path.view else ""
         raise MatchError(
             f"taps: the sketch has {n} taps but the motion path has {len(pf)} features{where} (start, {len(pf) - 2} "
             f"between: {inner}, end){hint}; tap once for each, start and end included, or change --threshold (now {threshold:g})"
         )
-    seconds = tap_key_seconds(path_xy, times, key_index, np.array([f.index for f in pf]), found.seconds)
-    seconds, nudged = strictly_increasing(seconds, np.asarray(sketch.t, dtype=np.float64))
+    seconds = tap_key_seconds(path.positions, path.times, path.key_index, np.array([f.index for f in pf]), found.seconds)
+    seconds, nudged = strictly_increasing(seconds, stroke.t)
     warnings = (f"{len(nudged)} key(s) fell on one instant and were nudged apart: {list(nudged)[:10]}",) if nudged else ()
-    holds = tuple(hold_runs(path_xy[key_index], 1e-7 * max(diagonal(path_xy), 1e-300)))
+    holds = path.holds
     span = max(float(found.seconds[-1] - found.seconds[0]), 1e-12)
     sk = tuple(Feature(int(i), ("tap",), float((s - found.seconds[0]) / span)) for i, s in zip(found.index, found.seconds))
     corr = Correspondence(tuple(pf), sk, "taps")

@@ -19,85 +19,45 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from usdretime.errors import MatchError, PrimError, UsageError
-from usdretime.timing.features import (
-    DEFAULT_THRESHOLD,
-    Correspondence,
-    diagonal,
-    find_features,
-    match_peaks,
-)
-from usdretime.timing.mapping import feature_times, map_keys, smooth, smoothing_shift, smoothing_window, to_stage_times
+from usdretime.errors import SketchError, UsageError
+from usdretime.timing.engine import METHODS, MatchOptions, Timing, time_path
+from usdretime.timing.features import DEFAULT_THRESHOLD, Correspondence
+from usdretime.timing.path import ProjectedPath
+from usdretime.timing.shaping import TimingOptions, shaped_timing
+from usdretime.timing.stroke import Stroke, prepare_stroke
+from usdretime.timing.taps import reads_as_taps
+from usdretime.usd.inbetweens import add_inbetweens
+from usdretime.usd.targets import sketch_points
 from usdretime.usd.motion import MotionPath, motion_path
 from usdretime.sketch import Sketch
 from usdretime.usd.views import View, resolve_view
 from usdretime.timing.warp import TimeWarp
 
-METHODS = ("auto", "peaks", "dp")
-"""Matchers: ``auto`` (dp when the features disagree, the sketch overruns or a peak drifts; otherwise both combined,
-recorded as ``peaks+dp``), ``peaks``, ``dp``."""
-
-
-@dataclass(frozen=True, eq=False)
-class Timing:
-    """The new timing of a target's keys, before anything is written: match, key times, warp."""
-
-    correspondence: Correspondence
-    old_key_times: np.ndarray
-    new_key_times: np.ndarray
-    key_seconds: np.ndarray
-    warp: TimeWarp
-    method: str
-    threshold: float
-    warnings: tuple[str, ...] = ()
-    holds: tuple[tuple[int, int], ...] = ()
-    reason: str = ""  # which matcher made the correspondence and why (auto's choice)
-    options: dict[str, Any] = field(default_factory=dict)  # range/ripple/blend/snap/ease (usdretime.timing.shaping)
-    messages: tuple[str, ...] = ()  # what the options did, for stdout (e.g. keys snap moved past a collision)
-    inbetweens: np.ndarray | None = None  # --ease: old times whose values are added at their eased new times
-
-
-def correspond(
-    path_xy: np.ndarray,
-    sketch_xy: np.ndarray,
-    *,
-    method: str = "peaks",
-    threshold: float = DEFAULT_THRESHOLD,
-    anchors: Sequence[int] = (),
-) -> Correspondence:
-    """Features of both curves put in correspondence by ``method`` (``anchors``: extra dense-path indices for dp)."""
-    return choose_match(path_xy, sketch_xy, method=method, threshold=threshold, anchors=anchors).correspondence
-
-
-def choose_match(
-    path_xy: np.ndarray,
-    sketch_xy: np.ndarray,
-    *,
-    method: str = "auto",
-    threshold: float = DEFAULT_THRESHOLD,
-    anchors: Sequence[int] = (),
-    sketch_t: np.ndarray | None = None,
-    sketch_raw: np.ndarray | None = None,
-) -> Any:
-    """:func:`correspond` with the matcher's reason, notes and sub-sample feature times (a ``usdretime.timing.matching.Choice``)."""
-    from usdretime.timing.matching import choose
-
-    if method not in METHODS:
-        raise UsageError(f"unknown --match {method!r}; use one of {', '.join(METHODS)}")
-    return choose(
-        path_xy, sketch_xy, method=method, threshold=threshold, anchors=anchors, sketch_t=sketch_t, sketch_raw=sketch_raw
+def project_path(path: MotionPath, view: View, tcps: float) -> ProjectedPath:
+    """The motion path as the timing engine reads it: projected into ``view``, ``tcps`` time codes per second."""
+    return ProjectedPath(
+        prim=path.prim,
+        view=view.name,
+        positions=view.project(path.positions),
+        times=path.times,
+        key_index=path.key_index,
+        key_times=path.key_times,
+        tcps=tcps,
+        world=path.positions,
     )
 
 
-def check_moves(path: MotionPath, path_xy: np.ndarray, view: View) -> None:
-    """Refuse a target whose path has no extent in the view (nothing to trace)."""
-    extent3 = path.extent
-    extent2 = diagonal(path_xy)
-    if extent2 <= 1e-9 * max(extent3, 1.0):
-        others = [v for v in ("front", "side", "top") if v != view.name]
-        hint = f"; try --view {others[0]} or {others[1]}" if len(others) == 2 else ""
-        what = "does not move at all" if extent3 <= 1e-12 else f"does not move in the {view.name} view"
-        raise PrimError(f"target {path.prim}: {what}{hint}")
+def sketch_stroke(sketch: Sketch, view: View, *, taps: bool | None = None, correspondence: Correspondence | None = None) -> Stroke:
+    """The sketch's stroke in ``view`` (its (x, y), or (x, y, z) in the 3d view), prepared once for the engine.
+
+    Taps are timed by their pen-downs alone, so a 2D tap sketch may time a 3d view: its positions are then zeros."""
+    try:
+        raw = sketch_points(sketch, view)
+    except SketchError:
+        if correspondence is not None or not reads_as_taps(sketch, taps):
+            raise
+        raw = np.zeros((len(sketch), view.dims))
+    return prepare_stroke(sketch.t, raw, sketch.down)
 
 
 def time_keys(
@@ -111,78 +71,19 @@ def time_keys(
     fit: bool = False,
     correspondence: Correspondence | None = None,
     taps: bool | None = None,
-    options: Any = None,
+    options: TimingOptions | None = None,
 ) -> Timing:
     """Match the sketch to the path in ``view`` and give every key its new stage time (no USD writes).
 
-    ``taps``: True reads the sketch as taps (usdretime.timing.taps), False never, None when it looks like taps."""
-    if options is not None and options.active():  # a usdretime.timing.shaping.TimingOptions: range, snap, ease
-        from usdretime.timing.shaping import shaped_timing
-
-        return shaped_timing(
-            path, view, sketch, tcps=tcps, method=method, threshold=threshold, fit=fit,
-            correspondence=correspondence, options=options, taps=taps,
-        )
-    if not (0 < threshold < 1):
-        raise UsageError(f"--threshold {threshold:g} must lie between 0 and 1 (a fraction of each curve's size)")
-    from usdretime.timing.taps import tap_timing
-    from usdretime.usd.targets import sketch_points
-
-    path_xy = view.project(path.positions)
-    check_moves(path, path_xy, view)
-    notes: tuple[str, ...] = ()
-    tapped = None
-    if correspondence is None:
-        tapped = tap_timing(path_xy, path.times, path.key_index, sketch, threshold=threshold, taps=taps, view_name=view.name)
-    if tapped is not None:
-        corr, reason, timing = tapped.correspondence, tapped.reason, tapped.timing
-    else:
-        raw = sketch_points(sketch, view)  # (x, y), or (x, y, z) in the 3d view
-        window = smoothing_window(sketch.t, raw)  # decided once: it costs a median over the sketch
-        sk_xy = smooth(sketch.t, raw, window=window)
-        if diagonal(raw) <= 0:  # the raw samples: smoothing a still pen leaves rounding noise
-            raise MatchError("the sketch does not move; trace the motion, not a single point (or tap it, with a down column)")
-        seconds = None
-        if correspondence is not None:
-            corr, reason = correspondence, f"the given ({correspondence.method}) correspondence"
-        else:
-            choice = choose_match(
-                path_xy, sk_xy, method=method, threshold=threshold, anchors=path.key_index, sketch_t=sketch.t, sketch_raw=raw
-            )
-            corr, reason, notes, seconds = choice.correspondence, choice.reason, choice.notes, choice.seconds
-        timing = map_keys(
-            path_xy,
-            path.key_index,
-            np.array([f.index for f in corr.path]),
-            sketch.t,
-            sk_xy,
-            np.array([f.index for f in corr.sketch]),
-            key_times=path.key_times,
-            feature_seconds=(
-                feature_times(sketch.t, raw, list(corr.sketch), smoothing_shift(sketch.t, raw, window))
-                if seconds is None
-                else seconds
-            ),
-            raw_xy=raw,
-            window=window,
-            smoothed=True,
-        )
-    if fit and timing.seconds[-1] - timing.seconds[0] <= 0:
-        raise MatchError("--fit: the sketch's keys all fall at one instant; sketch the whole motion")
-    new = to_stage_times(timing.seconds, path.key_times, tcps, fit=fit)
-    warp = TimeWarp(path.key_times, new)
-    return Timing(
-        correspondence=corr,
-        old_key_times=path.key_times,
-        new_key_times=new,
-        key_seconds=timing.seconds,
-        warp=warp,
-        method=corr.method,
-        threshold=threshold,
-        warnings=tuple(notes) + tuple(timing.warnings),
-        holds=timing.holds,
-        reason=reason,
-    )
+    ``taps``: True reads the sketch as taps (usdretime.timing.taps), False never, None when it looks like taps;
+    ``options``: range, snap and ease (usdretime.timing.shaping). The path is projected and the stroke
+    prepared once here; the engine (usdretime.timing.engine) does the rest."""
+    projected = project_path(path, view, tcps)
+    stroke = sketch_stroke(sketch, view, taps=taps, correspondence=correspondence)
+    match = MatchOptions(method=method, threshold=threshold, fit=fit, taps=taps, correspondence=correspondence)
+    if options is not None and options.active():
+        return shaped_timing(projected, stroke, match, options)
+    return time_path(projected, stroke, match)
 
 
 @dataclass(frozen=True, eq=False)
@@ -338,8 +239,6 @@ def retime(
         layer, attrs.sampled, attrs.splined, timing.warp, progress=tick, redirects=attrs.redirected
     )
     if timing.inbetweens is not None:
-        from usdretime.timing.ease import add_inbetweens
-
         n_samples += add_inbetweens(layer, attrs.sampled, timing.warp, timing.inbetweens)
         if attrs.redirected:
             warnings.append("prototype sources are retimed without the eased in-betweens (they get the warp's samples only)")

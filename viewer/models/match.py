@@ -21,7 +21,7 @@ class MatchResult:
     """What the last match gave: the Timing (None on failure), the features on both curves, and the problem."""
 
     timing: Any  # usdretime.usd.retime.Timing | None
-    path_features: tuple[Any, ...]
+    path_features: tuple[Any, ...]  # the markers: the features as `usdretime peaks` numbers them (or as edited)
     sketch_features: tuple[Any, ...]
     error: str | None = None
     advice: str | None = None
@@ -69,8 +69,9 @@ class MatchModel:
         except UsdRetimeError as e:
             self.result = MatchResult(None, tuple(pf), tuple(sf), str(e), _advice(pf, sf), edited, time.perf_counter() - t0)
             return self.result
-        c = timing.correspondence
-        self.result = MatchResult(timing, tuple(c.path), tuple(c.sketch), None, None, edited, time.perf_counter() - t0)
+        # the markers are the features as `usdretime peaks` numbers them (dp and auto also pin every key in the
+        # correspondence; keys are drawn as keys, not numbered)
+        self.result = MatchResult(timing, tuple(pf), tuple(sf), None, None, edited, time.perf_counter() - t0)
         return self.result
 
     # -- peak editing (the paper's section 5), through the core's usdretime.timing.editing ----------------

@@ -27,6 +27,7 @@ from pxr import Gf, Sdf, Usd, UsdGeom
 from usdretime.sketch import write_sketch
 from usdretime.synth import perform, timing_from_keys
 from usdretime.timing.partial import keys_in_range, sub_path
+from usdretime.usd.retime import project_path
 from usdretime.usd.targets import target_motion
 
 KEYS = [0.0, 12.0, 24.0, 36.0, 48.0]
@@ -62,9 +63,10 @@ def shot() -> None:
 def sketch(stage_file: str, target: str, new: list[float], out: str, seed: int, part: tuple[float, float] | None = None) -> None:
     stage = Usd.Stage.Open(stage_file)
     tm = target_motion(stage, target)
-    path = sub_path(tm.path, keys_in_range(tm.path.key_times, *part, tm.path.prim)) if part else tm.path
+    path = project_path(tm.path, tm.view, 24.0)
+    path = sub_path(path, keys_in_range(path.key_times, *part, path.prim)) if part else path
     timing = timing_from_keys(path.key_times, np.array(new))
-    sk = perform(path.times, tm.view.project(path.positions), timing, tcps=24.0, rate=60.0,
+    sk = perform(path.times, path.positions, timing, tcps=24.0, rate=60.0,
                  seed=seed, wobble=0.005, jitter=0.0005, lead_in=0.2, lead_out=0.2)
     write_sketch(out, sk)
 

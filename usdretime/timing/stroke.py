@@ -1,0 +1,359 @@
+"""A sketch's stroke prepared once for timing: jitter, smoothing, pen speed, the pen's rests, still arclength,
+the track parameter and the moving span — the one place where a stroke's start and end are decided.
+
+:func:`prepare_stroke` computes each of these once; the matchers (peaks, dp, auto, taps) and the key
+mapping read them from the :class:`Stroke` instead of deriving them again from loose arrays.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.signal import savgol_filter
+
+from usdretime.timing.curve import arclength, diagonal, line_fit, normalized
+from usdretime.timing.features import Feature, features_of
+
+DWELL_FLOOR = 0.05
+"""The pen always counts as moving above this fraction of its own typical (75th-percentile) speed."""
+
+DWELL_NOISE = 4.0
+"""A resting pen moves at most this many jitters (see jitter) per speed window; chosen on the built-in shots."""
+
+DWELL_CALIBRATION_WINDOW = 5
+"""Smoothing window (samples, at 120 Hz) DWELL_NOISE was calibrated at: a wider one averages more jitter away."""
+
+TYPICAL_SPEED_PERCENTILE = 75
+"""The pen's typical moving speed is this percentile of its speeds (see DWELL_FLOOR)."""
+
+SPEED_WINDOW = 0.05
+"""Seconds over which pen speed is measured on each side of a sample (keeps jitter from reading as motion)."""
+
+SHORT_SPEED_SPAN = 0.25
+"""A speed measured over less than this fraction of SPEED_WINDOW (at the stroke's ends) is not a speed: infinite."""
+
+SMOOTH_SECONDS = 0.035
+"""Span (seconds) of the sketch smoothing before arclength, so sensor jitter does not add length."""
+
+MIN_SMOOTH_WINDOW = 5
+"""The narrowest smoothing window (samples): a quadratic fit over fewer keeps the jitter."""
+
+MIN_SMOOTHED_SAMPLES = 7
+"""A stroke with fewer samples is left as it is."""
+
+QUIET_JITTER = 0.02
+"""Below this jitter (a fraction of the median step between samples) the sketch is not smoothed:
+jitter that small adds (0.02)² = 0.04 % to the arclength, far less than smoothing costs at corners."""
+
+MEDIAN_ABS_NORMAL = 0.6745
+"""The median of |N(0, 1)|: a median absolute deviation over this is a standard deviation."""
+
+EDGE_WINDOW = 0.06
+"""Seconds of motion next to a dwell that are fitted to find where the pen leaves or reaches it."""
+
+END_SNAP = 0.01
+"""A path end matched within this fraction of the sketch's length from the sketch's end is that end."""
+
+MIN_SPAN_STEPS = 4
+"""A moving span shorter than this many steps (or a stroke of fewer than MIN_SPAN_STEPS + 1 samples) is the whole stroke."""
+
+
+@dataclass(frozen=True)
+class Dwell:
+    """A stretch of sketch samples ``[start, end]`` where the pen stays put, from ``t0`` (reached) to ``t1`` (left)."""
+
+    start: int
+    end: int
+    t0: float
+    t1: float
+    s: float  # arclength at the dwell
+
+
+def jitter(xy: np.ndarray) -> float:
+    """Estimated sensor jitter (position noise) of a densely sampled stroke.
+
+    The second difference of white noise of size e has size sqrt(6)·e, while a smooth stroke's
+    second differences are tiny except at a few corners, which the median ignores.
+    """
+    if len(xy) < 4:
+        return 0.0
+    d2 = np.linalg.norm(xy[2:] - 2 * xy[1:-1] + xy[:-2], axis=1)
+    return float(np.median(d2) / np.sqrt(6.0))
+
+
+def axis_jitter(xy: np.ndarray) -> np.ndarray:
+    """Sensor jitter per coordinate (a standard deviation): the median absolute second difference,
+    over MEDIAN_ABS_NORMAL and the √6 by which differencing grows white noise."""
+    if len(xy) < 4:
+        return np.zeros(np.asarray(xy).shape[1])
+    d2 = xy[2:] - 2 * xy[1:-1] + xy[:-2]
+    return np.median(np.abs(d2), axis=0) / (MEDIAN_ABS_NORMAL * np.sqrt(6.0))
+
+
+def _quiet(xy: np.ndarray, noise: float) -> bool:
+    """Whether jitter ``noise`` is too small beside the stroke's median step to be worth smoothing away."""
+    if len(xy) < 4:
+        return True
+    step = float(np.median(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
+    return noise < QUIET_JITTER * step
+
+
+def is_quiet(xy: np.ndarray) -> bool:
+    """Whether a stroke's jitter is too small to be worth smoothing away (see QUIET_JITTER)."""
+    return _quiet(xy, jitter(xy)) if len(xy) >= 4 else True
+
+
+def _window(t: np.ndarray, quiet: bool, seconds: float = SMOOTH_SECONDS) -> int:
+    """Samples in a smoothing window spanning about ``seconds`` of ``t`` (1: leave the stroke as it is)."""
+    n = len(t)
+    if n < MIN_SMOOTHED_SAMPLES or seconds <= 0 or quiet:
+        return 1  # nothing to remove: the raw samples are the best track there is
+    dt = float(np.median(np.diff(t)))
+    window = max(MIN_SMOOTH_WINDOW, int(round(seconds / dt)) | 1) if dt > 0 else MIN_SMOOTH_WINDOW
+    return 1 if window >= n else window
+
+
+def smoothing_window(t: np.ndarray, xy: np.ndarray, seconds: float = SMOOTH_SECONDS) -> int:
+    """Samples in the smoothing window :func:`smooth` uses on this stroke (1: it is left as it is)."""
+    if len(t) < MIN_SMOOTHED_SAMPLES or seconds <= 0:
+        return 1
+    return _window(t, is_quiet(xy), seconds)
+
+
+def smoothing_shift(window: int) -> int:
+    """How many samples smoothing over ``window`` samples may move an extremum (1 when the stroke is not smoothed)."""
+    return max(1, window // 2)
+
+
+def _savgol(xy: np.ndarray, window: int) -> np.ndarray:
+    """``xy`` through a quadratic Savitzky–Golay filter of ``window`` samples (a copy when the window is 1)."""
+    if window == 1:
+        return xy.copy()
+    return savgol_filter(xy, window, 2, axis=0, mode="interp")
+
+
+def smooth(t: np.ndarray, xy: np.ndarray, seconds: float = SMOOTH_SECONDS, window: int | None = None) -> np.ndarray:
+    """Smooth a sketch with a Savitzky–Golay filter spanning about ``seconds`` (at least 5 samples).
+
+    A local quadratic fit drops sensor jitter but keeps the corners at keys nearly sharp; a
+    Gaussian of the same strength cut them by enough to mistime the keys just after a corner.
+    """
+    return _savgol(xy, smoothing_window(t, xy, seconds) if window is None else window)
+
+
+def pen_speed(t: np.ndarray, xy: np.ndarray, window: float = SPEED_WINDOW) -> np.ndarray:
+    """How fast the pen leaves each sample: the farthest it gets within ``window`` seconds, per second.
+
+    Taken on each side of the sample and the smaller kept, so a dwell's edges fall where the pen
+    really stops and starts. The farthest point, not the end point, so a pen that turns back within
+    the window (up to an apex and down again) does not read as resting.
+    """
+    n = len(t)
+    dt = float(np.median(np.diff(t))) if n > 1 else 0.0
+    # at most n: a median spacing of 1e-46 s (found by fuzzing) must not overflow the window's reach
+    reach = max(1, int(min(float(n), np.ceil(window / dt)))) if dt > 0 else 1
+    far_fwd = np.zeros(n)
+    far_bwd = np.zeros(n)
+    cols = [np.ascontiguousarray(c) for c in np.asarray(xy).T]  # 2 or 3 coordinates
+    for k in range(1, min(reach, n - 1) + 1):  # a loop over offsets, each step vectorized over samples
+        d = sum((c[k:] - c[:-k]) ** 2 for c in cols)  # squared: one square root at the end
+        np.maximum(far_fwd[:-k], d, out=far_fwd[:-k])
+        np.maximum(far_bwd[k:], d, out=far_bwd[k:])
+    far_fwd = np.sqrt(far_fwd)
+    far_bwd = np.sqrt(far_bwd)
+    idx = np.arange(n)
+    fwd_span = t[np.minimum(idx + reach, n - 1)] - t
+    bwd_span = t - t[np.maximum(idx - reach, 0)]
+    fwd = np.where(fwd_span > SHORT_SPEED_SPAN * window, far_fwd / np.maximum(fwd_span, 1e-9), np.inf)
+    bwd = np.where(bwd_span > SHORT_SPEED_SPAN * window, far_bwd / np.maximum(bwd_span, 1e-9), np.inf)
+    return np.minimum(fwd, bwd)
+
+
+def resting_speed(speed: np.ndarray, noise: float, window: int, floor: float = DWELL_FLOOR) -> float:
+    """The speed below which the pen counts as resting: what its jitter ``noise`` explains, at least a floor.
+
+    A pen at rest still shows its sensor noise, less of it the more samples smoothing (``window``)
+    averaged; and the floor is a fraction of the pen's own typical speed, so neither the sketch's size
+    nor its length decides what counts as slow.
+    """
+    moving_noise = DWELL_NOISE * noise * np.sqrt(DWELL_CALIBRATION_WINDOW / max(window, DWELL_CALIBRATION_WINDOW)) / SPEED_WINDOW
+    moving = speed[np.isfinite(speed)]
+    typical = float(np.percentile(moving, TYPICAL_SPEED_PERCENTILE)) if len(moving) else 0.0
+    return max(floor * typical, moving_noise)
+
+
+def find_rests(t: np.ndarray, track: np.ndarray, s: np.ndarray, noise: float, window: int) -> list[Dwell]:
+    """Runs of samples where the pen on ``track`` (arclength ``s``) moves slower than its resting speed.
+
+    ``noise`` is the raw stroke's jitter and ``window`` the smoothing that made ``track`` (see :func:`resting_speed`).
+    Each rest's edge times are where the moving pen really left or reached it (see :func:`edge_time`).
+    """
+    if diagonal(track) <= 0:
+        return [Dwell(0, len(t) - 1, float(t[0]), float(t[-1]), 0.0)]
+    speed = pen_speed(t, track)
+    slow = speed < resting_speed(speed, noise, window)
+    if not slow.any():
+        return []
+    edges = np.diff(np.concatenate([[0], slow.astype(np.int8), [0]]))
+    starts = np.flatnonzero(edges == 1)
+    ends = np.flatnonzero(edges == -1) - 1
+    out = []
+    for a, b in zip(starts.tolist(), ends.tolist()):
+        rest = np.median(track[a : b + 1], axis=0)
+        t0 = edge_time(t, track, rest, a, -1) if a > 0 else float(t[a])
+        t1 = edge_time(t, track, rest, b, +1) if b < len(t) - 1 else float(t[b])
+        if t1 <= t0:
+            t0, t1 = float(t[a]), float(t[b])
+        out.append(Dwell(a, b, t0, t1, float(s[(a + b) // 2])))
+    return out
+
+
+def edge_time(t: np.ndarray, xy: np.ndarray, rest: np.ndarray, edge: int, direction: int) -> float:
+    """When the pen leaves (``direction`` +1) or reaches (-1) ``rest``, to a fraction of a sample.
+
+    Speed windows flag a few milliseconds of motion as rest; fitting the distance from the rest
+    position over the motion just outside the dwell with a line, and extrapolating it to zero,
+    puts the edge where the moving pen really was at the rest position.
+    """
+    if direction > 0:
+        sel = np.flatnonzero((t > t[edge]) & (t <= t[edge] + EDGE_WINDOW))
+    else:
+        sel = np.flatnonzero((t < t[edge]) & (t >= t[edge] - EDGE_WINDOW))
+    if len(sel) < 3:
+        return float(t[edge])
+    d = np.linalg.norm(xy[sel] - rest, axis=1)
+    tt = t[sel]
+    slope, icpt = line_fit(tt, d[:, None])[:, 0]
+    if direction * slope <= 0:
+        return float(t[edge])
+    te = -icpt / slope
+    # the pen cannot have left before the dwell's last slow sample's neighbour, nor after the window
+    lo, hi = (t[max(edge - 1, 0)], tt[-1]) if direction > 0 else (tt[0], t[min(edge + 1, len(t) - 1)])
+    return float(np.clip(te, lo, hi))
+
+
+def still_arclength(xy: np.ndarray, runs: tuple[Dwell, ...] | list[Dwell]) -> np.ndarray:
+    """Arclength along the sketch with nothing added while the pen dwells.
+
+    A resting hand still drifts; over a long hold that drift adds length, and the keys after the
+    hold would then be reached while the pen is still resting.
+    """
+    inc = np.linalg.norm(np.diff(xy, axis=0), axis=1)
+    for d in runs:
+        inc[d.start : d.end] = 0.0
+    return np.concatenate([[0.0], np.cumsum(inc)])
+
+
+def track_parameter(raw: np.ndarray, track: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Arclength of each raw sample projected onto the smoothed track's tangent at the same index.
+
+    Smoothing in time slides points along a straight stroke wherever the pen changes speed, so a
+    key on that stroke would be reached early or late; projecting the raw samples onto the track
+    keeps their place along it (exactly, on straight strokes) while dropping the jitter across it.
+    Corners, where the tangent turns, are restored by ``mapping.with_corners``.
+    """
+    n = len(track)
+    if n < 3:
+        return s.copy()
+    tangent = np.empty_like(track)
+    tangent[1:-1] = track[2:] - track[:-2]
+    tangent[0] = track[1] - track[0]
+    tangent[-1] = track[-1] - track[-2]
+    norm = np.linalg.norm(tangent, axis=1)
+    tangent = tangent / np.where(norm > 0, norm, 1.0)[:, None]
+    return s + np.einsum("ij,ij->i", raw - track, tangent)
+
+
+def moving_span(rests: tuple[Dwell, ...] | list[Dwell], n: int) -> tuple[int, int]:
+    """First and last of ``n`` sketch samples between the performer's rest before moving and after stopping."""
+    if n < MIN_SPAN_STEPS + 1:
+        return 0, n - 1
+    a = rests[0].end if rests and rests[0].start == 0 else 0
+    b = rests[-1].start if rests and rests[-1].end == n - 1 else n - 1
+    return (a, b) if b - a >= MIN_SPAN_STEPS else (0, n - 1)
+
+
+@dataclass(frozen=True, eq=False)
+class Stroke:
+    """A sketch's stroke, prepared once (:func:`prepare_stroke`): everything the matchers and the key mapping read.
+
+    ``raw`` are the samples in the view's dimensions, ``track`` the same smoothed over ``window`` samples
+    where the pen is jittery; ``arclength`` runs along the track, ``still`` is that arclength with nothing
+    added while the pen rests, and ``parameter`` is where each sample lies along the track (``still``, with
+    the raw samples projected onto the track when it was smoothed). ``span`` is the moving span between
+    the rest before moving and the rest after stopping, ``span_arclength`` the track's own arclength over it.
+    """
+
+    t: np.ndarray
+    raw: np.ndarray
+    down: np.ndarray | None
+    window: int
+    track: np.ndarray
+    jitter: float
+    axis_jitter: np.ndarray
+    arclength: np.ndarray
+    normalized: np.ndarray
+    rests: tuple[Dwell, ...]
+    still: np.ndarray
+    parameter: np.ndarray
+    span: tuple[int, int]
+    span_arclength: np.ndarray
+    span_normalized: np.ndarray
+    _features: dict[float, list[Feature]] = field(default_factory=dict, repr=False)
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    @property
+    def shift(self) -> int:
+        """How many samples the smoothing may have moved an extremum (see :func:`smoothing_shift`)."""
+        return smoothing_shift(self.window)
+
+    @property
+    def rest_before(self) -> Dwell | None:
+        """The performer's rest before moving (a rest at the first sample), or None."""
+        return self.rests[0] if self.rests and self.rests[0].start == 0 else None
+
+    @property
+    def rest_after(self) -> Dwell | None:
+        """The performer's rest after stopping (a rest at the last sample), or None."""
+        return self.rests[-1] if self.rests and self.rests[-1].end == len(self.t) - 1 else None
+
+    def features(self, threshold: float) -> list[Feature]:
+        """The track's features (``features.find_features``) at ``threshold``, found once per threshold."""
+        if threshold not in self._features:
+            self._features[threshold] = features_of(self.track, self.normalized, threshold)
+        return list(self._features[threshold])
+
+
+def prepare_stroke(t: np.ndarray, raw: np.ndarray, down: np.ndarray | None = None) -> Stroke:
+    """The stroke of a sketch's times ``t`` and samples ``raw`` (n, 2) or (n, 3), each quantity computed once."""
+    t = np.asarray(t, dtype=np.float64)
+    raw = np.asarray(raw, dtype=np.float64)
+    noise = jitter(raw)
+    window = _window(t, _quiet(raw, noise)) if len(t) >= MIN_SMOOTHED_SAMPLES else 1
+    track = _savgol(raw, window)
+    s = arclength(track)
+    rests = tuple(find_rests(t, track, s, noise, window))
+    still = still_arclength(track, rests)
+    parameter = np.maximum.accumulate(track_parameter(raw, track, still)) if window > 1 else still
+    a, b = moving_span(rests, len(t))
+    span_s = arclength(track[a : b + 1])
+    return Stroke(
+        t=t,
+        raw=raw,
+        down=None if down is None else np.asarray(down, dtype=np.float64),
+        window=window,
+        track=track,
+        jitter=noise,
+        axis_jitter=axis_jitter(raw),
+        arclength=s,
+        normalized=normalized(s),
+        rests=rests,
+        still=still,
+        parameter=parameter,
+        span=(a, b),
+        span_arclength=span_s,
+        span_normalized=normalized(span_s),
+    )
