@@ -22,7 +22,7 @@ import numpy as np
 
 from usdretime.viewer.camera import from_pixels
 from usdretime.viewer.models.capture import stroke_to_sketch
-from usdretime.viewer.session_open import open_session
+from usdretime.viewer.session_open import is_builtin, open_session
 
 STROKE_FRAME = 1 / 60  # frame period while a stroke is drawn; between frames the loop only polls
 POLL_SLEEP = 0.0008  # seconds slept between polls during a stroke (≈ 1 kHz; the single-thread loop)
@@ -679,7 +679,12 @@ class App:
 
 def run(args: argparse.Namespace) -> int:
     """``usdretime view``: open the window and run until quit."""
-    session, sketch = open_session(args, Path(args.out) if args.out else None)
+    out = Path(args.out) if args.out else None
+    builtin = is_builtin(args.shot)  # before it is built: then a file of that name exists
+    # a built-in shot is built where the user can see it: --out, else the current folder
+    session, sketch = open_session(args, out, build_dir=out or Path.cwd())
+    if builtin:
+        print(f"the built-in shot {args.shot or 'ball'} is {session.shot.file}; passes go to {session.passes.root}")
     if sketch is not None:
         session.take(sketch)
     app = App(session, args)

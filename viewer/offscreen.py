@@ -60,6 +60,9 @@ def render_command(args: argparse.Namespace) -> int:
         elif sketch is not None:
             path_px = project(camera, layout, session.path.positions)
             sketch_px = place_sketch(sketch.xy, path_px.min(axis=0), path_px.max(axis=0))
+        if args.time is not None:
+            session.playback.playing = False
+            session.playback.scrub(args.time)  # the timeline's playhead shows --time too, not the start
         img = render_offscreen(ctx, session, camera, args.size, time=args.time, chart=args.chart,
                                timeline=args.timeline, sketch_px=sketch_px)
         try:

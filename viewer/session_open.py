@@ -7,6 +7,7 @@ Both the window (``app.py``) and the offscreen picture (``offscreen.py``) open t
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -17,20 +18,37 @@ from usdretime.sketch import Sketch, read_sketch
 from usdretime.viewer.models import Session, ShotModel
 
 
-def resolve_shot(shot: str | None, workdir: Path | None = None) -> tuple[Path, Any]:
-    """A shot file, or a built-in shot's name (built into ``workdir`` or a temporary folder); and its ShotInfo."""
+def is_builtin(shot: str | None) -> bool:
+    """Whether the SHOT argument names a built-in shot (no suffix, no such file, a known name; none means the ball)."""
     name = shot or "ball"
     p = Path(name)
-    if p.suffix or p.exists() or name not in shots.names():
+    return not (p.suffix or p.exists()) and name in shots.names()
+
+
+def resolve_shot(shot: str | None, workdir: Path | None = None) -> tuple[Path, Any]:
+    """A shot file, or a built-in shot's name (built into ``workdir`` or a temporary folder); and its ShotInfo.
+
+    In ``workdir`` a shot already built there is opened again, not rebuilt: passes made over it stay valid.
+    """
+    name = shot or "ball"
+    p = Path(name)
+    if not is_builtin(shot):
         return p, None
     d = workdir or Path(tempfile.mkdtemp(prefix=f"usdretime-{name}-"))
+    built = d / f"{name}.usda"
+    if workdir is not None and built.exists():
+        # the facts (target, view) from a throwaway build; the file is the one already in workdir
+        info = shots.build_shot(name, Path(tempfile.mkdtemp(prefix=f"usdretime-{name}-")))
+        return built, dataclasses.replace(info, file=built)
     info, _ = shots.build(name, d)
     return Path(info.file), info
 
 
-def open_session(args: argparse.Namespace, out_dir: Path | None = None) -> tuple[Session, Sketch | None]:
-    """The Session for a command line: shot (file or built-in), target, group, view; and the ``--sketch`` read, if given."""
-    path, info = resolve_shot(args.shot, None)
+def open_session(args: argparse.Namespace, out_dir: Path | None = None,
+                 build_dir: Path | None = None) -> tuple[Session, Sketch | None]:
+    """The Session for a command line: shot (file or built-in, built into ``build_dir`` or a temporary folder),
+    target, group, view; and the ``--sketch`` read, if given."""
+    path, info = resolve_shot(args.shot, build_dir)
     shot = ShotModel.open(path)
     target = args.target or (info.target if info else None)
     if target is None:

@@ -33,8 +33,8 @@ def draw(imgui: Any, c: Controller) -> None:
     imgui.set_next_window_bg_alpha(0.82)
     imgui.begin("usdretime", None, imgui.WindowFlags_.no_resize)  # movable and collapsible (its title bar)
     _note_rect(imgui, rects)
-    shot = s.shot.file.name if s.shot.file else "in-memory stage"
-    imgui.text(f"{shot}   view: {s.view_spec if isinstance(s.view_spec, str) else 'free camera'}")
+    shot = str(s.shot.file) if s.shot.file else "in-memory stage"
+    imgui.text_wrapped(f"{shot}   view: {s.view_spec if isinstance(s.view_spec, str) else 'free camera'}")
     imgui.text(f"target: {s.selection.target or '(click the geometry)'}")
     imgui.text_wrapped(f"group: {', '.join(s.selection.group)}{'' if s.selection.group_is_default else ' (chosen)'}")
     if imgui.small_button("next [Tab]"):

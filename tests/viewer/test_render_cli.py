@@ -57,3 +57,22 @@ def test_render_errors_are_one_line(tmp_path):
     assert_one_line_error(r, 1, "/World/Nope")
     r = run_cli("render", "ball", "--size", "12", "-o", tmp_path / "x.png")
     assert_one_line_error(r, 2, "widthxheight")
+
+
+def _playhead_x(png) -> float:
+    """The column of the timeline's white playhead bar (the strip is the bottom 34 rows)."""
+    strip = read_png(png)[-30:-4].astype(int)  # inside the strip, clear of its edges
+    white = np.all(strip > 225, axis=2).sum(axis=0)  # the bar spans the strip's height; the label is short
+    return float(np.argmax(white))
+
+
+def test_render_draws_the_playhead_at_time(tmp_path):
+    need(_egl_ok(), "no EGL")
+    xs = []
+    for t in (1, 50, 100):
+        out = tmp_path / f"t{t}.png"
+        r = run_cli("render", "ball", "--timeline", "--time", str(t), "--size", "640x300", "-o", out)
+        assert r.code == 0, r.err
+        xs.append(_playhead_x(out))
+    assert xs[0] < xs[1] < xs[2]
+    assert (xs[1] - xs[0]) == pytest.approx((xs[2] - xs[1]) * 49 / 50, abs=3)  # linear in time

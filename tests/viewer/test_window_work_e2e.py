@@ -241,3 +241,17 @@ def test_the_numbered_markers_are_the_features_usdretime_peaks_prints(display, x
         drawn = [m[1] for m in e["markers"] if m[0] == curve]
         assert drawn == list(range(len(peaks[curve])))  # numbered 0.. as peaks numbers them (-N in --path-peaks)
     assert len(peaks["path"]) < len(e["key_times"])  # keys are drawn as keys, not numbered as features
+
+
+def test_a_built_in_shot_opens_into_the_out_folder_says_where_and_is_reused(display, tmp_path):
+    out = tmp_path / "work"
+    env = dict(os.environ, DISPLAY=display)
+    cmd = [sys.executable, "-m", "usdretime.cli", "view", "ball", "--out", str(out), "--frames", "2", "--size", "320x240"]
+    r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    shot = out / "ball.usda"
+    assert shot.exists() and f"the built-in shot ball is {shot}" in r.stdout and str(out / "ball.retimed.usda") in r.stdout
+    stamp = shot.stat().st_mtime_ns
+    r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert shot.stat().st_mtime_ns == stamp  # opened again, not rebuilt under passes made over it
