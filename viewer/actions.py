@@ -51,7 +51,7 @@ SHORTCUTS: tuple[tuple[str, str, str, str], ...] = (
     ("C", "", "chart", "show the timing chart"),
     ("SLASH", "SHIFT", "help", "this help (?)"),
     ("H", "", "help", "this help"),
-    ("Q", "", "quit", "quit (asks first when the timing is not saved)"),
+    ("Q", "", "quit", "quit (asks first while a take is not saved)"),
 )
 MOUSE_HELP = (
     ("left drag", "perform (when armed) / orbit with Alt"),

@@ -17,7 +17,7 @@ TREE_INDENT = 12.0  # pixels per level of the prim tree
 
 def _key_label(key: str, mods: str) -> str:
     names = {"SLASH": "?", "EQUAL": "=", "MINUS": "-", "LEFT_BRACKET": "[", "RIGHT_BRACKET": "]", "PAGE_UP": "PgUp",
-             "PAGE_DOWN": "PgDn", "ESCAPE": "Esc", "SPACE": "Space", "LEFT": "Left", "RIGHT": "Right", "HOME": "Home", "TAB": "Tab"}
+             "PAGE_DOWN": "PgDn", "DELETE": "Del", "ESCAPE": "Esc", "SPACE": "Space", "LEFT": "Left", "RIGHT": "Right", "HOME": "Home", "TAB": "Tab"}
     if key == "SLASH" and mods == "SHIFT":
         return "?"
     k = names.get(key, key)
