@@ -13,7 +13,7 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -371,11 +371,3 @@ def atomic_write_text(path: Path, text: str, *, force: bool = False) -> None:
     from usdretime.io.atomic import write_text
 
     write_text(Path(path), text, force=force)
-
-
-def resample_uniform(sketch: Sketch, rate: float) -> Iterable[tuple[float, float, float]]:
-    """Yield (t, x, y) at a fixed rate along the sketch, linearly interpolated (for players/simulators)."""
-    times = np.arange(sketch.t[0], sketch.t[-1] + 1e-12, 1.0 / rate)
-    xs = np.interp(times, sketch.t, sketch.x)
-    ys = np.interp(times, sketch.t, sketch.y)
-    return zip(times.tolist(), xs.tolist(), ys.tolist())
