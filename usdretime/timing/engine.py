@@ -69,9 +69,11 @@ def match_and_map(path: ProjectedPath, stroke: Stroke, options: MatchOptions) ->
             return tapped.correspondence, tapped.reason, (), tapped.timing
     if diagonal(stroke.raw) <= 0:  # the raw samples: smoothing a still pen leaves rounding noise
         raise MatchError("the sketch does not move; trace the motion, not a single point (or tap it, with a down column)")
+    notes: tuple[str, ...] = ()
+    seconds: np.ndarray | None = None
     if options.correspondence is not None:
         corr = options.correspondence
-        reason, notes, seconds = f"the given ({corr.method}) correspondence", (), None
+        reason = f"the given ({corr.method}) correspondence"
     else:
         if options.method not in METHODS:
             raise UsageError(f"unknown --match {options.method!r}; use one of {', '.join(METHODS)}")

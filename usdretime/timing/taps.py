@@ -37,8 +37,11 @@ HOLD_STEP = 1e-9
 class PenSamples(Protocol):
     """What tap detection reads: time stamps and the pen-down column (a ``Sketch`` or a ``Stroke``)."""
 
-    t: np.ndarray
-    down: np.ndarray | None
+    @property
+    def t(self) -> np.ndarray: ...
+
+    @property
+    def down(self) -> np.ndarray | None: ...
 
     def __len__(self) -> int: ...
 
