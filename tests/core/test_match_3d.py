@@ -64,7 +64,7 @@ def test_a_3d_performance_lands_on_the_known_timing(kw, limit) -> None:
     tp = retime(st, "/World/Wand", _act(st, seed=2, **kw), view="3d")
     err = float(np.mean(np.abs(tp.new_key_times - NEW)))
     assert err < limit, (tp.new_key_times, tp.timing.reason)
-    assert tp.record["view"] == "3d"
+    assert tp.record.view == "3d"
 
 
 def test_depth_only_motion_is_timed_in_3d_though_no_2d_view_sees_its_peaks() -> None:

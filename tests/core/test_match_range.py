@@ -10,7 +10,7 @@ import pytest
 from support import assert_one_line_error, run_cli
 from timing_cases import BALL, KEYS, ball_stage, perform_part, saved
 from usdretime.errors import InputError, UsageError
-from usdretime.usd.layers import RECORD_KEY, from_vt
+from usdretime.usd.record import RECORD_KEY, from_vt
 from usdretime.timing.partial import blend, keys_in_range, parse_range
 from usdretime.usd.retime import retime
 from usdretime.timing.shaping import TimingOptions

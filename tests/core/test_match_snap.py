@@ -11,7 +11,7 @@ import pytest
 from support import assert_one_line_error, run_cli
 from timing_cases import BALL, KEYS, ball_stage, perform_part, saved
 from usdretime.errors import UsageError
-from usdretime.usd.layers import RECORD_KEY, from_vt
+from usdretime.usd.record import RECORD_KEY, from_vt
 from usdretime.usd.retime import retime
 from usdretime.timing.shaping import TimingOptions
 from usdretime.timing.snap import check_step, snap_times, snap_warp

@@ -77,7 +77,7 @@ def test_acting_out_a_vertex_times_an_object_that_does_not_translate(scale: bool
     tp = retime(st, "/World/Spinner", _act(tm), view=view, point=0)
     assert _frames(tp) < 1.0, tp.new_key_times
     assert tp.group == ("/World/Spinner",)
-    assert tp.record["point"] == 0
+    assert tp.record.point == 0
 
 
 def test_time_sampled_points_move_the_vertex_without_any_transform() -> None:
@@ -150,7 +150,7 @@ def test_one_channel_of_a_colour_is_acted_out_and_the_whole_colour_retimed() -> 
     assert np.allclose(tm.path.key_positions[:, 1], (np.array([0.1, 0.9, 0.2, 0.8, 0.4]) - 0.1) / 0.8, atol=1e-6)
     tp = retime(st, "/World/Lamp.inputs:color[1]", _act(tm, seed=5))
     assert _frames(tp) < 1.0, tp.new_key_times
-    assert tp.record["target"] == "/World/Lamp.inputs:color[1]"
+    assert tp.record.target == "/World/Lamp.inputs:color[1]"
 
 
 def test_a_splined_attribute_takes_its_knots_as_keys() -> None:

@@ -120,7 +120,7 @@ def test_prototype_retimes_the_source_once_and_both_instances_follow(tmp_path: P
     spec = layer.GetAttributeAtPath(f"/Prototypes/Tree/{BRANCH}")
     assert spec and len(layer.ListTimeSamplesForPath(spec.path)) == 4  # written once, not once per instance
     assert not layer.GetPrimAtPath("/World/Crowd/I0") and not layer.GetPrimAtPath("/World/Crowd/I1")
-    assert tp.attributes == 2 and tp.record["prototype_sources"] == [f"/Prototypes/Tree/{BRANCH}"]
+    assert tp.attributes == 2 and tp.record.prototype_sources == (f"/Prototypes/Tree/{BRANCH}",)
     for name in ("I0", "I1"):
         times, old, got, a1 = _old_new(stage, tmp_path / "root.usda", name, tp.warp)
         assert a1.GetPrim().IsInstanceProxy()

@@ -24,6 +24,7 @@ from support import assert_one_line_error, perform_on, run_cli
 from usdretime import shots
 from usdretime.passes import stack
 from usdretime.sketch import write_sketch
+from usdretime.usd.record import PassRecord, StackPlace
 
 LEFT = "/Walker/Hip/LeftFoot"
 RIGHT = "/Walker/Hip/RightFoot"
@@ -125,16 +126,14 @@ def test_passes_lists_three_and_says_pass_3_shadows_pass_1_on_group_a(three: dic
 
 
 def test_retiming_the_same_group_twice_composes_the_second_timing_onto_the_first(three: dict) -> None:
-    from usdretime.timing.warp import TimeWarp
-
-    recs = {n: stack.pass_record(p.path) for n, p in ((p.number, p) for p in stack.load(three["root"]).passes)}
-    w1, w3 = TimeWarp.from_dict(recs[1]["warp"]), TimeWarp.from_dict(recs[3]["warp"])
+    recs = {p.number: PassRecord.read(p.path) for p in stack.load(three["root"]).passes}
+    w1, w3 = recs[1].warp, recs[3].warp
     now = _samples(three["root"], LEFT + TRANSLATE)
     own = three["own"][LEFT]
     expected = sorted(float(w3(w1(t))) for t in own)
     np.testing.assert_allclose(sorted(now), expected, atol=1e-9)
     assert list(now.values()) == list(own.values())  # same poses, new times
-    assert recs[3]["stack"] == {"number": 3, "onto": [1, 2]}
+    assert recs[3].stack == StackPlace(3, (1, 2))
 
 
 @pytest.mark.slow

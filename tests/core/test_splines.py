@@ -166,7 +166,7 @@ SPLINED = {"/Rig/Arm.xformOp:translateX": "double", "/Rig/Arm.xformOp:rotateY": 
 def test_retime_through_the_cli_keeps_every_spline_shape_on_the_composed_root(tmp_path: Path) -> None:
     from pxr import Usd
 
-    from usdretime.usd.layers import from_vt
+    from usdretime.usd.record import from_vt
 
     shot = tmp_path / "rig.usda"
     _rig(shot)

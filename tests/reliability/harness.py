@@ -37,7 +37,7 @@ from pxr import Sdf  # noqa: E402
 from usdretime import cli, shots  # noqa: E402
 from usdretime.passes import lock
 from usdretime.io.atomic import TEMP_RE  # noqa: E402
-from usdretime.usd.layers import RECORD_KEY, from_vt  # noqa: E402
+from usdretime.usd.record import RECORD_KEY, from_vt  # noqa: E402
 
 # the imports a child needs, done once in the parent
 import usdretime.cli.commands  # noqa: E402,F401

@@ -23,7 +23,7 @@ def shot(tmp_path: Path):
 def _edit_record(path: Path, fn) -> None:
     from pxr import Sdf
 
-    from usdretime.usd.layers import RECORD_KEY, from_vt, to_vt
+    from usdretime.usd.record import RECORD_KEY, from_vt, to_vt
 
     layer = Sdf.Layer.OpenAsAnonymous(str(path))
     rec = from_vt(layer.customLayerData[RECORD_KEY])

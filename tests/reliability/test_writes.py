@@ -119,7 +119,7 @@ def test_uncommitted_pass_is_rolled_back_by_the_next_run(shot) -> None:
     # make its record say pass 2, as the killed writer's would
     from pxr import Sdf
 
-    from usdretime.usd.layers import RECORD_KEY, from_vt, to_vt
+    from usdretime.usd.record import RECORD_KEY, from_vt, to_vt
 
     layer = Sdf.Layer.OpenAsAnonymous(str(orphan))
     rec = from_vt(layer.customLayerData[RECORD_KEY])

@@ -61,6 +61,8 @@ def print_list(root: str, infos: Any, st: Any) -> None:
             f"method {i.method}  {i.moved}/{i.keys} key(s) moved  range {_rng(i.old_range)} -> {_rng(i.new_range)}  made {i.created}"
         )
         print(f"        file {i.file}")
+        if i.problem:
+            print(f"        record damaged: {i.problem}")
         for s in i.shadows:
             print(f"        shadows pass {s.number} on {', '.join(s.groups)} ({s.attributes} attribute(s))")
         if i.shadowed_by:
@@ -72,7 +74,8 @@ def _view(v: Any) -> str:
 
 
 def cmd_passes(args: argparse.Namespace) -> int:
-    from usdretime.passes import stack
+    """``passes ROOT [list|mute|unmute|remove N]``: list the root's passes or change one of them."""
+    from usdretime.passes import stack  # deferred: it loads pxr, which --help must not
 
     if args.action == "list":
         if args.number is not None:
@@ -101,7 +104,8 @@ def cmd_passes(args: argparse.Namespace) -> int:
 
 
 def cmd_bake(args: argparse.Namespace) -> int:
-    from usdretime.passes.bake import bake
+    """``bake ROOT -o OUT [--flatten]``: the root's resulting timing as one layer."""
+    from usdretime.passes.bake import bake  # deferred: it loads pxr, which --help must not
     from usdretime.usd.layers import progress_bar
 
     res = bake(args.root, args.output, flatten=args.flatten, force=args.force, progress=progress_bar("bake", quiet=args.quiet))

@@ -9,7 +9,7 @@ deletes those whose process is dead.
 
 USD's ``Export`` alone is not enough: on a full disk it renames a truncated file into place (seen
 with usd-core 26.11 on a small tmpfs), so the export goes to the temporary and only a complete one
-is renamed.
+is renamed (:func:`usdretime.usd.export.write_layer` over :func:`write_whole`). Standard library only.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import errno
 import os
 import re
 from pathlib import Path
-from typing import Any
+from typing import Callable
 
 from usdretime.errors import WriteError
 
@@ -82,6 +82,7 @@ def _ours(folder: Path, path: Path) -> list[Path]:
 
 
 def fsync_file(path: Path) -> None:
+    """Flush a file's content to disk (before the rename that makes it the destination)."""
     fd = os.open(path, os.O_RDONLY | getattr(os, "O_CLOEXEC", 0))
     try:
         os.fsync(fd)
@@ -101,6 +102,11 @@ def fsync_dir(folder: Path) -> None:
         pass  # some filesystems do not sync folders; the rename is still atomic
     finally:
         os.close(fd)
+
+
+def is_usd_error(err: BaseException) -> bool:
+    """Whether ``err`` is USD's own error (``pxr.Tf.ErrorException``), recognised without importing pxr."""
+    return type(err).__name__ == "ErrorException" and type(err).__module__.startswith("pxr")
 
 
 def reason(err: BaseException) -> str:
@@ -135,26 +141,25 @@ def _unlink_quiet(paths: list[Path]) -> None:
             pass
 
 
-def export_layer(layer: Any, path: Path) -> None:
-    """Save an in-memory ``Sdf.Layer`` to ``path`` whole or not at all (temporary, fsync, rename)."""
-    from pxr import Tf
+def write_whole(path: Path, write: Callable[[Path], bool], what: str = "the file") -> None:
+    """Write ``path`` whole or not at all: ``write(temporary)`` fills a temporary beside it (False when
+    it could not), which is flushed to disk and renamed over ``path``; then the folder is flushed.
 
+    ``what`` names the content in the one-line error. The temporary, and any the writer made from
+    its name (USD's ``Export`` makes its own ``<temporary>.XXXXXX``), are removed on the way out.
+    """
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     clean_orphans(folder)
     tmp = temp_path(path)
     try:
-        try:
-            ok = layer.Export(str(tmp))
-        except Tf.ErrorException as e:
-            raise WriteError(f"{path}: cannot write the layer ({reason(e)}); nothing was written") from None
-        if not ok:
-            raise WriteError(f"{path}: cannot write the layer; nothing was written")
+        if not write(tmp):
+            raise WriteError(f"{path}: cannot write {what}; nothing was written")
         try:
             fsync_file(tmp)
             os.replace(tmp, path)
         except OSError as e:
-            raise WriteError(f"{path}: cannot write the layer ({reason(e)}); nothing was written") from None
+            raise WriteError(f"{path}: cannot write {what} ({reason(e)}); nothing was written") from None
     finally:
         _unlink_quiet(_ours(folder, path))
     fsync_dir(folder)

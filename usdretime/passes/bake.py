@@ -10,8 +10,18 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, Callable
 
 from usdretime.errors import InputError, UsageError
+from usdretime.passes import stack
+from usdretime.timing.warp import TimeWarp
+from usdretime.usd.export import write_layer
+from usdretime.usd.layers import check_writable, new_pass_layer, write_warped
+from usdretime.usd.paths import resolve_asset
+from usdretime.usd.record import USD_SUFFIXES, set_record
+from usdretime.usd.stage import open_stage, shot_metadata
+
+RECORD_VERSION = 1  # the layout of the bake's and the flatten's own records
 
 
 @dataclass(frozen=True)
@@ -25,39 +35,42 @@ class BakeResult:
     flattened: bool
 
 
-def bake(root: str | os.PathLike[str], out: str | os.PathLike[str], *, flatten: bool = False, force: bool = False, progress=None) -> BakeResult:
-    """Write the root's resulting timing to ``out`` (one layer over the shot, or a flattened stage)."""
-    from usdretime.passes import stack
-    from usdretime.usd.layers import RECORD_KEY, check_writable, new_pass_layer, to_vt, write_warped
-    from usdretime.usd.stage import open_stage, shot_metadata
-    from usdretime.timing.warp import TimeWarp
+def bake(
+    root: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    *,
+    flatten: bool = False,
+    force: bool = False,
+    progress: Callable[[int], Any] | None = None,
+) -> BakeResult:
+    """Write the root's resulting timing to ``out`` (one layer over the shot, or a flattened stage).
 
+    ``progress(total)`` is called with the number of samples to write and returns a ``(n) -> None``
+    to call as they are written (or None)."""
     r, o = Path(root), Path(out)
-    if o.suffix.lower() not in stack.USD_SUFFIXES:
+    if o.suffix.lower() not in USD_SUFFIXES:
         raise UsageError(f"{o}: the bake must end in .usda, .usdc or .usd")
     st = stack.load(r)
-    protected = [st.root] + [stack._resolve(st.root, u) for u in st.user_layers] + [p.path for p in st.passes]
+    protected = [st.root] + [resolve_asset(st.root, u) for u in st.user_layers] + [p.path for p in st.passes]
     check_writable(o, force, protected)
     live = st.live()
     stage = open_stage(r)
     numbers = tuple(p.number for p in live)
     if flatten:
         layer = stage.Flatten()
-        data = dict(layer.customLayerData)
-        data[RECORD_KEY] = to_vt({"kind": "flatten", "version": 1, "root": str(r), "passes": list(numbers)})
-        layer.customLayerData = data
-        stack.write_layer(layer, o)
+        set_record(layer, {"kind": "flatten", "version": RECORD_VERSION, "root": str(r), "passes": list(numbers)})
+        write_layer(layer, o)
         return BakeResult(o, numbers, 0, 0, True)
     if not live:
         raise InputError(f"{r}: no live passes to bake (all are muted or removed); the shot alone is its own timing")
-    paths = sorted(set().union(*(stack._pass_attributes(p.path) for p in live)))
+    paths = sorted(set().union(*(stack.pass_attributes(p.path) for p in live)))
     attrs = [stage.GetAttributeAtPath(p) for p in paths]
     attrs = [a for a in attrs if a and a.IsValid()]
     splined = [a for a in attrs if a.HasSpline()]
     sampled = [a for a in attrs if not a.HasSpline() and a.GetNumTimeSamples() > 0]
     record = {
         "kind": "bake",
-        "version": 1,
+        "version": RECORD_VERSION,
         "root": str(r),
         "passes": list(numbers),
         "shot": list(st.user_layers),
@@ -69,5 +82,5 @@ def bake(root: str | os.PathLike[str], out: str | os.PathLike[str], *, flatten: 
     total = sum(a.GetNumTimeSamples() for a in sampled)
     tick = progress(total) if progress is not None else None
     n_attrs, n_samples = write_warped(layer, sampled, splined, TimeWarp.identity(), progress=tick)
-    stack.write_layer(layer, o)
+    write_layer(layer, o)
     return BakeResult(o, numbers, n_attrs, n_samples, False)

@@ -18,27 +18,36 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import fcntl
 import json
 import os
 from pathlib import Path
 from typing import Any, Iterator
 
+from pxr import Sdf, Tf
+
 from usdretime.errors import LockError, WriteError
+from usdretime.io.atomic import clean_orphans, write_text
+from usdretime.usd.record import PassRecord, RecordError, StackRecord, layer_record
+
+PID_BYTES = 32  # the most of the lock file read back as the holder's pid
 
 _held: dict[str, list[Any]] = {}  # lock file (real path) -> [fd, depth]
 
 
 def lock_path(root: Path) -> Path:
+    """The lock file beside ``root``: ``.<root name>.lock``."""
     return root.parent / f".{root.name}.lock"
 
 
 def pending_path(root: Path) -> Path:
+    """The journal beside ``root`` naming a pass being added: ``.<root name>.pending``."""
     return root.parent / f".{root.name}.pending"
 
 
 def _holder(fd: int) -> str:
     try:
-        text = os.pread(fd, 32, 0).decode("ascii", "replace").strip()
+        text = os.pread(fd, PID_BYTES, 0).decode("ascii", "replace").strip()
     except OSError:
         return ""
     return f" (pid {int(text)})" if text.isdigit() else ""
@@ -47,8 +56,6 @@ def _holder(fd: int) -> str:
 @contextlib.contextmanager
 def root_lock(root: str | os.PathLike[str]) -> Iterator[None]:
     """Hold the root's write lock (refusing at once if another process holds it), then recover."""
-    import fcntl
-
     r = Path(root)
     lp = lock_path(r)
     key = os.path.realpath(lp)
@@ -106,10 +113,13 @@ def holds(root: str | os.PathLike[str]) -> bool:
 # ----------------------------------------------------------------------------------- the journal
 
 
-def _named_by_root(root: Path) -> set[str] | None:
-    """Real paths of every pass the root on disk records (live or muted); None if there is no root."""
-    from pxr import Sdf, Tf
+class _Unknown(Exception):
+    """The root on disk has a record that cannot be read: which passes it names is unknown."""
 
+
+def _named_by_root(root: Path) -> set[str] | None:
+    """Real paths of every pass the root on disk records (live or muted); None if there is no root.
+    Raises :class:`_Unknown` when its record is damaged (then nothing may be rolled back)."""
     if not root.exists():
         return None
     try:
@@ -119,31 +129,26 @@ def _named_by_root(root: Path) -> set[str] | None:
     if layer is None:
         return set()
     names = set(layer.subLayerPaths)
-    from usdretime.usd.layers import layer_record
-
-    rec = layer_record(layer)
-    if isinstance(rec, dict) and isinstance(rec.get("passes"), list):
-        for p in rec["passes"]:
-            if isinstance(p, dict) and isinstance(p.get("file"), str):
-                names.add(p["file"])
+    data = layer_record(layer)
+    if data is not None:
+        try:
+            names.update(p.file for p in StackRecord.from_data(data, root).passes)
+        except RecordError:
+            raise _Unknown() from None
     return {os.path.realpath(root.parent / n) for n in names if n}
 
 
 def _pass_number(path: Path) -> int | None:
-    """The stack number a pass file records (None when it is not a usdretime pass)."""
-    from usdretime.usd.layers import file_record
-
-    rec = file_record(path, fresh=True)
+    """The stack number a pass file records (None when it is not a usdretime pass, or not a stacked one)."""
     try:
-        return int(rec["stack"]["number"])
-    except (TypeError, KeyError, ValueError):
+        rec = PassRecord.read(path, fresh=True)
+    except RecordError:
         return None
+    return rec.stack.number if rec is not None and rec.stack is not None else None
 
 
 def begin(root: Path, pass_path: Path, number: int) -> None:
     """Record that ``pass_path`` (pass ``number``) is about to be written for ``root``."""
-    from usdretime.io.atomic import write_text
-
     doc = {"pid": os.getpid(), "pass": os.path.realpath(pass_path), "number": int(number)}
     try:
         write_text(pending_path(root), json.dumps(doc) + "\n", force=True)
@@ -161,8 +166,6 @@ def commit(root: Path) -> None:
 def recover(root: Path) -> list[str]:
     """Under the lock: roll back a pass a killed run wrote but never committed, and delete dead
     writers' temporaries beside the root. Returns what was done (for tests and reports)."""
-    from usdretime.io.atomic import clean_orphans
-
     done = [f"removed temporary {p.name}" for p in clean_orphans(root.parent)]
     jp = pending_path(root)
     if not jp.exists():
@@ -174,8 +177,11 @@ def recover(root: Path) -> list[str]:
     except (OSError, ValueError, KeyError, TypeError):
         doc, target, number = None, None, None
     if target is not None:
-        named = _named_by_root(root) or set()
-        if os.path.realpath(target) not in named and target.is_file() and _pass_number(target) == number:
+        try:
+            named: set[str] | None = _named_by_root(root) or set()
+        except _Unknown:
+            named = None  # a damaged root record: which passes it names is unknown, so none is rolled back
+        if named is not None and os.path.realpath(target) not in named and target.is_file() and _pass_number(target) == number:
             # a complete pass the root never named: the run that wrote it died before committing
             with contextlib.suppress(OSError):
                 target.unlink()

@@ -26,24 +26,38 @@ API for tools (the CLI, the viewer) — every call takes the root's path and rea
     stack.undo(root)                      # remove the newest pass (its file stays unless delete)
     stack.create(root, shot, meta, (s, e))  # a new, empty root over the user's shot
 
-Writes go through :func:`write_layer` only, pass first and root second, so the root never names
-a missing pass; nothing but the tool's own root and new pass files is ever written.
+Writes go through :func:`usdretime.usd.export.write_layer` only, pass first and root second, so the
+root never names a missing pass; nothing but the tool's own root and new pass files is ever written.
+The records themselves (a pass's, the root's) are read, checked and written by
+:mod:`usdretime.usd.record`.
 """
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
-from usdretime.passes import lock
+from pxr import Sdf, Tf
+
 from usdretime.errors import InputError, ShotError, UsageError, WriteError
+from usdretime.passes import lock
+from usdretime.usd.export import write_layer
+from usdretime.usd.layers import check_writable, new_root_layer
+from usdretime.usd.paths import relative_asset_path, resolve_asset, roots_containing
+from usdretime.usd.record import (
+    USD_SUFFIXES,
+    PassRecord,
+    RecordError,
+    StackEntry,
+    StackPlace,
+    StackRecord,
+    layer_record,
+)
 
-KIND = "stack"
-VERSION = 1
-USD_SUFFIXES = (".usda", ".usdc", ".usd")
+CLEAN_LIMIT = 300  # characters of a recorded string shown in a listing
+SHORT_LIMIT = 40  # the same for the short fields (method, created)
 
 
 @dataclass(frozen=True)
@@ -114,9 +128,11 @@ class PassInfo:
     attributes: frozenset[str] = field(default_factory=frozenset)
     shadows: tuple[Shadow, ...] = ()  # earlier live passes this one hides, per group
     shadowed_by: tuple[int, ...] = ()
+    problem: str = ""  # why the pass's record could not be read (its fields then show as '?')
 
     def to_dict(self) -> dict[str, Any]:
-        return {
+        """The listing's JSON form of this pass (``passes ROOT --json``)."""
+        doc = {
             "number": self.number,
             "file": self.file,
             "muted": self.muted,
@@ -134,26 +150,21 @@ class PassInfo:
             "shadows": [{"pass": s.number, "groups": list(s.groups), "attributes": s.attributes} for s in self.shadows],
             "shadowed_by": list(self.shadowed_by),
         }
+        if self.problem:
+            doc["problem"] = self.problem
+        return doc
 
 
 # ---------------------------------------------------------------------------------------- reading
 
 
-def pass_record(path: Path) -> dict[str, Any] | None:
-    """The record a pass file carries (what made it), or None when it is not a usdretime pass."""
-    from usdretime.usd.layers import file_record
-
-    rec = file_record(path)
-    return rec if rec and "warp" in rec else None
-
-
-def _resolve(root: Path, asset: str) -> Path:
-    return (root.parent / asset).resolve() if not os.path.isabs(asset) else Path(asset)
+def pass_record(path: Path) -> PassRecord | None:
+    """The record a pass file carries (what made it), or None when it is not a usdretime pass;
+    :class:`~usdretime.usd.record.RecordError` when it is a damaged one."""
+    return PassRecord.read(path)
 
 
 def _open_root(root: Path) -> Any:
-    from pxr import Sdf, Tf
-
     if not root.exists():
         raise ShotError(f"{root}: no such root layer")
     try:
@@ -166,57 +177,14 @@ def _open_root(root: Path) -> Any:
 
 
 def _shot_range_of(root: Path, user_layers: Sequence[str]) -> tuple[float, float]:
-    from pxr import Sdf
-
     for asset in user_layers:
-        layer = Sdf.Layer.FindOrOpen(str(_resolve(root, asset)))
+        layer = Sdf.Layer.FindOrOpen(str(resolve_asset(root, asset)))
         if layer is not None and layer.HasStartTimeCode():
             return float(layer.startTimeCode), float(layer.endTimeCode)
     return 0.0, 0.0
 
 
-MAX_PASSES = 100_000
-
-
-def _checked_record(root: Path, rec: Any) -> tuple[tuple[PassEntry, ...], int, Any]:
-    """The root's record, validated before anything shows or re-uses it (a root is data: hostile or
-    damaged records are refused in one line, never trusted to choose a file to write or delete)."""
-
-    def bad(what: str) -> ShotError:
-        return ShotError(f"{root}: its usdretime record is damaged ({what}); restore the root from a backup or make a new one")
-
-    raw = rec.get("passes", [])
-    if not isinstance(raw, list) or len(raw) > MAX_PASSES:
-        raise bad("'passes' is not a list of passes")
-    passes = []
-    for p in raw:
-        if not isinstance(p, dict):
-            raise bad("a pass entry is not a record")
-        n, f, m = p.get("number"), p.get("file"), p.get("muted", False)
-        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_PASSES:
-            raise bad(f"pass number {n!r} is not a whole number from 1 to {MAX_PASSES}")
-        if not isinstance(f, str) or not f or any(c in f for c in "\0\n\r") or not f.lower().endswith(USD_SUFFIXES):
-            raise bad(f"pass {n}'s file {f!r} is not a USD layer path")
-        if not isinstance(m, bool):
-            raise bad(f"pass {n}'s 'muted' is {m!r}, not true or false")
-        passes.append(PassEntry(n, f, _resolve(root, f), m))
-    numbers = [p.number for p in passes]
-    if len(set(numbers)) != len(numbers):
-        raise bad("a pass number appears twice")
-    if len({p.path for p in passes}) != len(passes):
-        raise bad("two passes name the same file")
-    nxt = rec.get("next", max(numbers, default=0) + 1)
-    if isinstance(nxt, bool) or not isinstance(nxt, int) or not max(numbers, default=0) < nxt <= MAX_PASSES + 1:
-        raise bad(f"'next' is {nxt!r}; it must be a whole number above every pass number")
-    rng = rec.get("range")
-    if rng is not None and not (
-        isinstance(rng, list) and len(rng) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in rng)
-    ):
-        raise bad("'range' is not two finite numbers")
-    return tuple(passes), nxt, rng
-
-
-def _clean(text: Any, limit: int = 300) -> str:
+def _clean(text: Any, limit: int = CLEAN_LIMIT) -> str:
     """A string from a file made safe to print: no control characters (no terminal escapes), bounded."""
     t = str(text)
     t = "".join(c if c.isprintable() else "?" for c in t)
@@ -226,27 +194,11 @@ def _clean(text: Any, limit: int = 300) -> str:
 def _from_layer(root: Path, layer: Any) -> Stack:
     subs = list(layer.subLayerPaths)
     offsets = list(layer.subLayerOffsets)
-    from usdretime.usd.layers import layer_record
-
-    rec = layer_record(layer)
-    if rec and rec.get("kind") == KIND:
-        passes, nxt, rng = _checked_record(root, rec)
-        files = {p.file for p in passes}
-        users = [(s, o) for s, o in zip(subs, offsets) if s not in files]
-        shot_range = (float(rng[0]), float(rng[1])) if rng else _shot_range_of(root, [s for s, _ in users])
-    else:
-        # A root written before roots kept a record: its pass sublayers, weakest first, are 1, 2, ...
-        found = [(s, o) for s, o in zip(subs, offsets) if pass_record(_resolve(root, s)) is not None]
-        if not found:
-            raise ShotError(
-                f"{root}: not a usdretime root (it stacks no timing passes); make one with "
-                f"'usdretime retime SHOT -o PASS --root {root.name}'"
-            )
-        names = {s for s, _ in found}
-        users = [(s, o) for s, o in zip(subs, offsets) if s not in names]
-        passes = tuple(PassEntry(i + 1, s, _resolve(root, s)) for i, (s, _) in enumerate(reversed(found)))
-        nxt = len(passes) + 1
-        shot_range = _shot_range_of(root, [s for s, _ in users])
+    rec = StackRecord.from_data(layer_record(layer), root)  # refuses a layer that is not a root
+    passes = tuple(PassEntry(p.number, p.file, resolve_asset(root, p.file), p.muted) for p in rec.passes)
+    files = {p.file for p in passes}
+    users = [(s, o) for s, o in zip(subs, offsets) if s not in files]
+    shot_range = rec.shot_range if rec.shot_range is not None else _shot_range_of(root, [s for s, _ in users])
     if not users:
         raise ShotError(f"{root}: the root stacks passes over nothing (no shot layer among its sublayers)")
     return Stack(
@@ -254,7 +206,7 @@ def _from_layer(root: Path, layer: Any) -> Stack:
         passes=tuple(sorted(passes, key=lambda p: p.number)),
         user_layers=tuple(s for s, _ in users),
         user_offsets=tuple(o for _, o in users),
-        next_number=nxt,
+        next_number=rec.next_number,
         shot_range=shot_range,
     )
 
@@ -274,10 +226,8 @@ def is_root(path: str | os.PathLike[str]) -> bool:
     return True
 
 
-def _pass_attributes(path: Path) -> frozenset[str]:
-    """Every attribute path in a pass layer that holds time samples or a spline."""
-    from pxr import Sdf
-
+def pass_attributes(path: Path) -> frozenset[str]:
+    """Every attribute path in a pass layer that holds time samples or a spline (what the pass retimes)."""
     layer = Sdf.Layer.FindOrOpen(str(path))
     out: set[str] = set()
 
@@ -291,46 +241,37 @@ def _pass_attributes(path: Path) -> frozenset[str]:
     return frozenset(out)
 
 
-def _under(path: str, roots: Iterable[str]) -> list[str]:
-    prim = path.split(".", 1)[0]
-    return [r for r in roots if prim == r or prim.startswith(r.rstrip("/") + "/")]
+def _view_shown(view: Any) -> Any:
+    return _clean(view) if isinstance(view, str) else view
 
 
-def _pair(v: Any) -> tuple[float, float] | None:
-    ok = isinstance(v, list) and len(v) == 2 and all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)
-    return (float(v[0]), float(v[1])) if ok else None
-
-
-def _pass_info(p: PassEntry, rec: Mapping[str, Any]) -> PassInfo:
-    """What a pass's own record says, validated field by field: a wrong type shows as '?', never as a
-    crash; strings lose control characters (a record cannot send escapes to a terminal)."""
-    keys = rec.get("keys") if isinstance(rec.get("keys"), dict) else {}
-    rng = rec.get("range") if isinstance(rec.get("range"), dict) else {}
-    group = rec.get("group")
-    group = tuple(_clean(g) for g in group) if isinstance(group, list) and all(isinstance(g, str) for g in group) else ("?",)
-    view = rec.get("view")
-    if not (isinstance(view, str) or (isinstance(view, dict) and set(view) == {"matrix"})):
-        view = "?"
-    elif isinstance(view, str):
-        view = _clean(view)
-    old = keys.get("old")
-    moved = keys.get("moved", 0)
+def _pass_info(p: PassEntry, rec: PassRecord) -> PassInfo:
+    """What a pass's own record says; strings lose control characters (a record cannot send escapes to
+    a terminal)."""
     return PassInfo(
         number=p.number,
         file=_clean(p.file),
         path=p.path,
         muted=p.muted,
         exists=True,
-        target=_clean(rec.get("target", "")) if isinstance(rec.get("target", ""), str) else "?",
-        group=group,
-        view=view,
-        method=_clean(rec.get("method", ""), 40) if isinstance(rec.get("method", ""), str) else "?",
-        created=_clean(rec.get("created", ""), 40) if isinstance(rec.get("created", ""), str) else "?",
-        keys=len(old) if isinstance(old, list) else 0,
-        moved=moved if isinstance(moved, int) and not isinstance(moved, bool) else 0,
-        old_range=_pair(rng.get("old")),
-        new_range=_pair(rng.get("new")),
-        attributes=_pass_attributes(p.path),
+        target=_clean(rec.target),
+        group=tuple(_clean(g) for g in rec.group),
+        view=_view_shown(rec.view),
+        method=_clean(rec.method, SHORT_LIMIT),
+        created=_clean(rec.created, SHORT_LIMIT),
+        keys=len(rec.old_keys),
+        moved=rec.moved,
+        old_range=rec.old_range,
+        new_range=rec.new_range,
+        attributes=pass_attributes(p.path),
+    )
+
+
+def _damaged_info(p: PassEntry, err: RecordError) -> PassInfo:
+    """A pass whose record is damaged: listed with '?' for what it says, and the one line saying why."""
+    return PassInfo(
+        number=p.number, file=_clean(p.file), path=p.path, muted=p.muted, exists=True, target="?", group=("?",),
+        view="?", method="?", created="?", attributes=pass_attributes(p.path), problem=_clean(err),
     )
 
 
@@ -339,7 +280,11 @@ def describe(st: Stack) -> tuple[PassInfo, ...]:
     infos: list[PassInfo] = []
     for p in st.passes:
         exists = p.path.exists()
-        rec = pass_record(p.path) if exists else None
+        try:
+            rec = pass_record(p.path) if exists else None
+        except RecordError as e:
+            infos.append(_damaged_info(p, e))
+            continue
         if rec is None:
             infos.append(PassInfo(p.number, p.file, p.path, p.muted, exists))
             continue
@@ -354,7 +299,7 @@ def describe(st: Stack) -> tuple[PassInfo, ...]:
             both = later.attributes & earlier.attributes
             if not both:
                 continue
-            groups = sorted({g for a in both for g in _under(a, earlier.group)}) or sorted(earlier.group)
+            groups = sorted({g for a in both for g in roots_containing(a, earlier.group)}) or sorted(earlier.group)
             shadows.setdefault(later.number, []).append(Shadow(earlier.number, tuple(groups), len(both)))
             by.setdefault(earlier.number, []).append(later.number)
     return tuple(replace(i, shadows=tuple(shadows.get(i.number, ())), shadowed_by=tuple(by.get(i.number, ()))) for i in infos)
@@ -363,28 +308,9 @@ def describe(st: Stack) -> tuple[PassInfo, ...]:
 # ---------------------------------------------------------------------------------------- writing
 
 
-def write_layer(layer: Any, path: Path) -> None:
-    """The one way this module writes a file: export ``layer`` to ``path`` whole or not at all
-    (:func:`usdretime.io.atomic.export_layer`: temporary, fsync, rename), then refresh any copy of
-    that file a stage in this process holds (the viewer sees the change). Callers that change a
-    root hold its lock (:func:`usdretime.passes.lock.root_lock`)."""
-    from pxr import Sdf
-
-    from usdretime.usd.layers import export_layer
-
-    export_layer(layer, path)
-    cached = Sdf.Layer.Find(str(path))
-    if cached is not None and cached is not layer:
-        cached.Reload(force=True)
-
-
 def _live_range(st: Stack) -> tuple[float, float]:
-    ranges = []
-    for p in st.live():
-        rec = pass_record(p.path)
-        r = _pair(rec["range"].get("new")) if rec and isinstance(rec.get("range"), dict) else None
-        if r is not None:
-            ranges.append(r)
+    """The hull of the live passes' retimed ranges, or the shot's own range when none is live."""
+    ranges = [rec.new_range for rec in (pass_record(p.path) for p in st.live()) if rec is not None]
     if not ranges:
         return st.shot_range
     return min(r[0] for r in ranges), max(r[1] for r in ranges)
@@ -392,10 +318,6 @@ def _live_range(st: Stack) -> tuple[float, float]:
 
 def _root_layer(st: Stack, base: Any) -> Any:
     """``base`` (the root as read, or a new layer) with the stack's sublayers, record and range."""
-    from pxr import Sdf
-
-    from usdretime.usd.layers import RECORD_KEY, to_vt
-
     missing = [p for p in st.live() if not p.path.exists()]
     if missing:  # the root must never name a missing pass
         m = missing[0]
@@ -408,17 +330,8 @@ def _root_layer(st: Stack, base: Any) -> Any:
     start, end = _live_range(st)
     base.startTimeCode = float(start)
     base.endTimeCode = float(end)
-    data = dict(base.customLayerData)
-    data[RECORD_KEY] = to_vt(
-        {
-            "kind": KIND,
-            "version": VERSION,
-            "next": st.next_number,
-            "range": list(st.shot_range),
-            "passes": [{"number": p.number, "file": p.file, "muted": p.muted} for p in st.passes],
-        }
-    )
-    base.customLayerData = data
+    entries = tuple(StackEntry(p.number, p.file, p.muted) for p in st.passes)
+    StackRecord(entries, st.next_number, st.shot_range).write(base)
     return base
 
 
@@ -429,10 +342,6 @@ def _save(st: Stack, base: Any | None = None) -> Stack:
 
 
 def _new_stack(root: Path, shot: Path, shot_range: tuple[float, float]) -> Stack:
-    from pxr import Sdf
-
-    from usdretime.usd.layers import relative_asset_path
-
     rng = (float(shot_range[0]), float(shot_range[1]))
     return Stack(root, (), (relative_asset_path(shot, root.parent),), (Sdf.LayerOffset(),), 1, rng)
 
@@ -446,8 +355,6 @@ def create(
     force: bool = False,
 ) -> Stack:
     """Write a new root with no passes over the user's ``shot`` (never written itself)."""
-    from usdretime.usd.layers import check_writable, new_root_layer
-
     r, s = Path(root), Path(shot)
     with lock.root_lock(r):
         check_writable(r, force, [s])
@@ -462,20 +369,14 @@ def default_pass_path(st: Stack, number: int | None = None) -> Path:
 
 def _push(st: Stack, tp: Any, p: Path, force: bool, base: Any | None = None) -> PassEntry:
     """Write ``tp``'s layer to ``p`` and then the root ``st`` with it as the strongest pass."""
-    from usdretime.usd.layers import RECORD_KEY, check_writable, relative_asset_path, to_vt
-
     if p.suffix.lower() not in USD_SUFFIXES:
         raise UsageError(f"{p}: a pass must end in .usda, .usdc or .usd")
     if p.resolve() == st.root.resolve():
         raise UsageError(f"{p}: the pass and the root must be different files")
-    protected = [_resolve(st.root, u) for u in st.user_layers] + [e.path for e in st.passes]
+    protected = [resolve_asset(st.root, u) for u in st.user_layers] + [e.path for e in st.passes]
     check_writable(p, force, protected)
     number = st.next_number
-    data = dict(tp.layer.customLayerData)
-    rec = dict(tp.record)
-    rec["stack"] = {"number": number, "onto": [e.number for e in st.live()]}
-    data[RECORD_KEY] = to_vt(rec)
-    tp.layer.customLayerData = data
+    replace(tp.record, stack=StackPlace(number, tuple(e.number for e in st.live()))).write(tp.layer)
     entry = PassEntry(number, relative_asset_path(p, st.root.parent), p.resolve())
     with lock.adding(st.root, p, number):  # journalled: a kill between the two writes is rolled back
         write_layer(tp.layer, p)  # the pass first: the root never names a missing file
@@ -492,12 +393,10 @@ def start(
     force: bool = False,
 ) -> PassEntry:
     """A new root over ``shot`` whose first pass is ``tp`` saved at ``path``."""
-    from usdretime.usd.layers import check_writable, new_root_layer
-
     r, s = Path(root), Path(shot)
     with lock.root_lock(r):
         check_writable(r, force, [s, Path(path)])
-        st = _new_stack(r, s, (tp.record["range"]["old"][0], tp.record["range"]["old"][1]))
+        st = _new_stack(r, s, tp.record.old_range)
         return _push(st, tp, Path(path), force, new_root_layer(tp.meta, [], tp.start, tp.end))
 
 
@@ -553,8 +452,11 @@ def _remove_locked(root: str | os.PathLike[str], number: int, delete: bool) -> P
     e = st.get(number)
     _save(replace(st, passes=tuple(p for p in st.passes if p.number != number)))
     if delete and e.path.exists():
-        rec = pass_record(e.path)
-        if not (isinstance(rec, dict) and isinstance(rec.get("stack"), dict) and rec["stack"].get("number") == number):
+        try:
+            rec = pass_record(e.path)
+        except RecordError:
+            rec = None  # a damaged record is not pass ``number``'s: its file stays
+        if rec is None or rec.stack is None or rec.stack.number != number:
             raise WriteError(f"{e.path}: pass {number} is out of the root, but that file does not carry pass {number}'s record, so it was not deleted")
         try:
             e.path.unlink()

@@ -1,5 +1,8 @@
 """Writing timing passes: overs with warped time samples, and the root layer that stacks them.
 
+The records they carry are :mod:`usdretime.usd.record`'s; saving a layer to disk is
+:func:`usdretime.usd.export.write_layer`.
+
 The pass is built in memory (an anonymous ``Sdf.Layer``) with one ``Sdf.ChangeBlock`` around all
 the writes, after one read of each attribute's samples. It copies the shot's layer metadata;
 without ``timeCodesPerSecond`` USD would silently rescale its samples under the shot.
@@ -14,12 +17,10 @@ from typing import Any, Callable, Iterable, Mapping
 import numpy as np
 
 from usdretime.errors import WriteError
+from usdretime.usd.record import set_record
 from usdretime.usd.splines import warp_spline
 from usdretime.usd.stage import apply_metadata
 from usdretime.timing.warp import TimeWarp
-
-RECORD_KEY = "usdretime"
-
 
 def composed_samples(attr: Any) -> tuple[list[float], list[Any]]:
     """An attribute's composed time samples and values through ``attr.Get`` (value clips need this)."""
@@ -156,77 +157,14 @@ def _apply_warp(old: np.ndarray, new: np.ndarray, times: list[float]) -> list[fl
     return out.tolist()
 
 
-def to_vt(value: Any) -> Any:
-    """Convert plain Python data to what ``customLayerData`` can hold (typed arrays, nested dicts)."""
-    from pxr import Vt
-
-    if isinstance(value, Mapping):
-        return {str(k): to_vt(v) for k, v in value.items() if v is not None}
-    if isinstance(value, np.ndarray):
-        value = value.tolist()
-    if isinstance(value, (list, tuple)):
-        if all(isinstance(v, str) for v in value):
-            return Vt.StringArray(list(value))
-        if all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in value):
-            return Vt.Int64Array([int(v) for v in value])
-        if all(isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool) for v in value):
-            return Vt.DoubleArray([float(v) for v in value])
-        return {str(i): to_vt(v) for i, v in enumerate(value)}
-    if isinstance(value, (np.floating,)):
-        return float(value)
-    if isinstance(value, (np.integer,)):
-        return int(value)
-    return value
-
-
-def from_vt(value: Any) -> Any:
-    """The inverse of :func:`to_vt`, for reading a pass's record back as plain Python."""
-    if isinstance(value, Mapping):
-        keys = list(value.keys())
-        if keys and all(k.isdigit() for k in keys):
-            return [from_vt(value[k]) for k in sorted(keys, key=int)]
-        return {k: from_vt(v) for k, v in value.items()}
-    if hasattr(value, "__len__") and not isinstance(value, (str, bytes)) and type(value).__module__.startswith("pxr"):
-        return [from_vt(v) for v in value]
-    return value
-
-
-def layer_record(layer: Any) -> dict[str, Any] | None:
-    """The usdretime record a layer carries in its ``customLayerData``, as plain Python (None if none)."""
-    data = layer.customLayerData.get(RECORD_KEY)
-    return from_vt(data) if data is not None else None
-
-
-def file_record(path: str | os.PathLike[str], *, fresh: bool = False) -> dict[str, Any] | None:
-    """The usdretime record of the layer file at ``path`` (None when it cannot be read or has none).
-
-    ``fresh`` reads the file as it is on disk now, bypassing any copy already open in this process:
-    recovery after a killed writer must judge the bytes, not a cached layer.
-    """
-    from pxr import Sdf, Tf
-
-    try:
-        layer = Sdf.Layer.OpenAsAnonymous(str(path)) if fresh else Sdf.Layer.FindOrOpen(str(path))
-    except Tf.ErrorException:
-        return None
-    return layer_record(layer) if layer is not None else None
-
-
 def new_pass_layer(meta: Mapping[str, Any], record: Mapping[str, Any]) -> Any:
     """An anonymous layer with the shot's metadata and the pass's record in ``customLayerData``."""
     from pxr import Sdf
 
     layer = Sdf.Layer.CreateAnonymous("usdretime-pass.usda")
     apply_metadata(layer, dict(meta))
-    layer.customLayerData = {RECORD_KEY: to_vt(record)}
+    set_record(layer, record)
     return layer
-
-
-def relative_asset_path(target: Path, anchor_dir: Path) -> str:
-    """An asset path for ``target`` relative to ``anchor_dir`` (``./x.usda`` style), for sublayer lists."""
-    rel = os.path.relpath(target.resolve(), anchor_dir.resolve())
-    rel = rel.replace(os.sep, "/")
-    return rel if rel.startswith(".") else "./" + rel
 
 
 def check_writable(path: Path, force: bool, protected: Iterable[Path] = ()) -> None:
@@ -245,14 +183,6 @@ def check_writable(path: Path, force: bool, protected: Iterable[Path] = ()) -> N
         raise WriteError(f"{path.parent}: folder is not writable")
 
 
-def export_layer(layer: Any, path: Path) -> None:
-    """Save an in-memory layer to ``path`` whole or not at all (:func:`usdretime.io.atomic.export_layer`:
-    our own temporary, fsync, rename — USD's Export alone leaves a truncated file on a full disk)."""
-    from usdretime.io.atomic import export_layer as _export
-
-    _export(layer, Path(path))
-
-
 def new_root_layer(meta: Mapping[str, Any], sublayers: list[str], start: float, end: float) -> Any:
     """An anonymous root layer stacking ``sublayers`` (strongest first) with the retimed range."""
     from pxr import Sdf
@@ -266,6 +196,7 @@ def new_root_layer(meta: Mapping[str, Any], sublayers: list[str], start: float, 
 
 
 PROGRESS_MIN = 100_000  # samples: smaller passes finish before a bar is worth drawing
+BAR_CELLS = 25  # characters in the progress bar (4 % each)
 
 
 def progress_bar(label: str = "writing", *, quiet: bool = False, stream: Any = None, minimum: int = PROGRESS_MIN) -> Callable[[int], Progress | None]:
@@ -286,7 +217,8 @@ def progress_bar(label: str = "writing", *, quiet: bool = False, stream: Any = N
             if pct == state["shown"]:
                 return
             state["shown"] = pct
-            bar = "#" * (pct // 4) + "." * (25 - pct // 4)
+            done = pct * BAR_CELLS // 100
+            bar = "#" * done + "." * (BAR_CELLS - done)
             out.write(f"\r{label} [{bar}] {pct:3d}%  {state['done']:,}/{total:,} samples")
             if state["done"] >= total:
                 out.write("\n")

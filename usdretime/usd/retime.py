@@ -13,7 +13,7 @@ Runs in any Python that has ``pxr`` — usd-core, Houdini's, Maya's. The CLI is 
 from __future__ import annotations
 
 import datetime as _dt
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -29,10 +29,16 @@ from usdretime.timing.stroke import Stroke, prepare_stroke
 from usdretime.timing.taps import reads_as_taps
 from usdretime.usd.inbetweens import add_inbetweens
 from usdretime.usd.targets import sketch_points
+from usdretime.usd.export import write_layer
+from usdretime.usd.layers import check_writable
 from usdretime.usd.motion import MotionPath
+from usdretime.usd.record import PassRecord
 from usdretime.sketch import Sketch
 from usdretime.usd.views import View
 from usdretime.timing.warp import TimeWarp
+
+MOVED_FRAMES = 1e-9  # a key whose new time differs from its old by more than this counts as moved
+
 
 def project_path(path: MotionPath, view: View, tcps: float) -> ProjectedPath:
     """The motion path as the timing engine reads it: projected into ``view``, ``tcps`` time codes per second."""
@@ -104,7 +110,7 @@ class TimingPass:
     samples: int
     warnings: tuple[str, ...] = ()
     skipped: tuple[Any, ...] = ()
-    record: dict[str, Any] = field(default_factory=dict)
+    record: PassRecord | None = None  # what made it, as the layer records it (usdretime.usd.record)
 
     @property
     def warp(self) -> TimeWarp:
@@ -131,23 +137,20 @@ class TimingPass:
         force: bool = False,
     ) -> tuple[Path, Path | None]:
         """Write the pass to ``path`` and, if ``root`` is given, a root layer ``[pass, shot]`` beside it."""
-        from usdretime.usd.layers import check_writable, export_layer
+        from usdretime.passes import stack  # deferred: passes sits above usd (a root is a stack of passes)
 
         pass_path = Path(path)
         shot_path = Path(shot or self.shot) if (shot or self.shot) else None
         protected = [shot_path] if shot_path else []
         check_writable(pass_path, force, protected)
-        root_path = Path(root) if root is not None else None
-        if root_path is not None:
-            if shot_path is None:
-                raise UsageError("a root layer needs the shot's file: pass shot=...")
-            check_writable(root_path, force, protected + [pass_path])
-        if root_path is not None:  # the root is a stack (usdretime.passes.stack) whose pass 1 is this one
-            from usdretime.passes import stack
-
-            stack.start(root_path, shot_path, self, pass_path, force=force)
-        else:
-            export_layer(self.layer, pass_path)
+        if root is None:
+            write_layer(self.layer, pass_path)
+            return pass_path, None
+        if shot_path is None:
+            raise UsageError("a root layer needs the shot's file: pass shot=...")
+        root_path = Path(root)
+        check_writable(root_path, force, protected + [pass_path])
+        stack.start(root_path, shot_path, self, pass_path, force=force)  # the root's pass 1 is this one
         return pass_path, root_path
 
 
@@ -211,30 +214,30 @@ def retime(
     meta = shot_metadata(stage)
     start = float(timing.warp(stage.GetStartTimeCode()))
     end = float(timing.warp(stage.GetEndTimeCode()))
-    moved = int(np.sum(np.abs(timing.new_key_times - timing.old_key_times) > 1e-9))
-    record = {
-        "version": 1,
-        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "shot": root_id,
-        "target": path.prim,
-        **({"point": int(point)} if point is not None else {}),
-        "group": list(attrs.roots),
-        "view": v.spec(),
-        "method": timing.method,
-        "match_reason": timing.reason,
-        "threshold": float(threshold),
-        "fit": bool(fit),
-        "features": timing.correspondence.to_dict(),
-        "warp": timing.warp.to_dict(),
-        "keys": {"old": timing.old_key_times, "new": timing.new_key_times, "moved": moved},
-        "range": {"old": [stage.GetStartTimeCode(), stage.GetEndTimeCode()], "new": [start, end]},
-        "sketch": _sketch_record(sketch),
-    }
-    if attrs.redirected:  # written at the prototype's source, not under the group (--instances prototype)
-        record["prototype_sources"] = sorted({str(r.path) for r in attrs.redirected})
-    if timing.options:
-        record["options"] = dict(timing.options, messages=list(timing.messages))
-    layer = new_pass_layer(meta, record)
+    record = PassRecord(
+        created=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        shot=root_id,
+        target=path.prim,
+        point=None if point is None else int(point),
+        group=tuple(attrs.roots),
+        view=v.spec(),
+        method=timing.method,
+        match_reason=timing.reason,
+        threshold=float(threshold),
+        fit=bool(fit),
+        features=timing.correspondence.to_dict(),
+        warp=timing.warp,
+        old_keys=timing.old_key_times,
+        new_keys=timing.new_key_times,
+        moved=int(np.sum(np.abs(timing.new_key_times - timing.old_key_times) > MOVED_FRAMES)),
+        old_range=(float(stage.GetStartTimeCode()), float(stage.GetEndTimeCode())),
+        new_range=(start, end),
+        sketch=_sketch_record(sketch),
+        # written at the prototype's source, not under the group (--instances prototype)
+        prototype_sources=tuple(sorted({str(r.path) for r in attrs.redirected})),
+        options=dict(timing.options, messages=list(timing.messages)) if timing.options else None,
+    )
+    layer = new_pass_layer(meta, record.to_data())
     tick = progress(attrs.samples) if progress is not None else None
     n_attrs, n_samples = write_warped(
         layer, attrs.sampled, attrs.splined, timing.warp, progress=tick, redirects=attrs.redirected

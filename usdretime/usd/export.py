@@ -1,0 +1,32 @@
+"""Saving a layer to disk whole or not at all: the one way usdretime writes a USD file.
+
+The layer is exported to a temporary beside its destination, flushed and renamed into place
+(:func:`usdretime.io.atomic.write_whole`); then any copy of that file a stage in this process holds
+is reloaded, so an open stage (the viewer's) sees the new content.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from usdretime.errors import WriteError
+from usdretime.io.atomic import reason, write_whole
+
+
+def write_layer(layer: Any, path: str | Path) -> None:
+    """Export the in-memory ``Sdf.Layer`` to ``path`` atomically, then refresh a cached copy of that file."""
+    from pxr import Sdf, Tf  # deferred: usd.retime imports this module and the CLI loads that for --help
+
+    dest = Path(path)
+
+    def export(tmp: Path) -> bool:
+        try:
+            return bool(layer.Export(str(tmp)))
+        except Tf.ErrorException as e:
+            raise WriteError(f"{dest}: cannot write the layer ({reason(e)}); nothing was written") from None
+
+    write_whole(dest, export, "the layer")
+    cached = Sdf.Layer.Find(str(dest))
+    if cached is not None and cached is not layer:
+        cached.Reload(force=True)
