@@ -29,15 +29,15 @@ def _pos(text: str) -> tuple[int, int]:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``view`` and ``render``."""
-    from usdretime.cli.commands import _threshold, _view_arg
+    from usdretime.cli.commands import threshold_arg, view_arg
 
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--target", metavar="PRIM", help="the prim whose motion is acted out (default: a built-in shot's own target)")
     common.add_argument("--group", action="append", metavar="PRIM", help="retime everything under this prim (repeatable; default as in retime)")
-    common.add_argument("--view", type=_view_arg, metavar="V", help="front, side, top, a camera prim path or {\"matrix\": [...]} (default: the shot's view, else front)")
+    common.add_argument("--view", type=view_arg, metavar="V", help="front, side, top, a camera prim path or {\"matrix\": [...]} (default: the shot's view, else front)")
     common.add_argument("--sketch", metavar="FILE", help="a recorded sketch to match (.json or .csv)")
     common.add_argument("--match", metavar="METHOD", help="matching method (default: the core's default)")
-    common.add_argument("--threshold", type=_threshold, help="peak noise threshold (fraction of each curve's size)")
+    common.add_argument("--threshold", type=threshold_arg, help="peak noise threshold (fraction of each curve's size)")
     common.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH", help="window or image size (default 1280x720)")
 
     v = sub.add_parser("view", parents=[common], help="open the viewer: act out the timing, inspect the match, save passes",

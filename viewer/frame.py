@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from usdretime.usd.paths import roots_containing
 from usdretime.viewer import geometry as g
 from usdretime.viewer import picture as pic
 from usdretime.viewer.camera import Camera, to_pixels
@@ -138,7 +139,7 @@ def group_meshes(picture: Picture, roots: tuple[str, ...]) -> set[str]:
     """The mesh paths under the group roots (the ghost shows only what the timing moves)."""
     out = set()
     for m in picture.meshes:
-        if any(m.path == r or m.path.startswith(r.rstrip("/") + "/") for r in roots):
+        if roots_containing(m.path, roots):
             out.add(m.path)
     return out
 

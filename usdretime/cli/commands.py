@@ -9,6 +9,8 @@ from pathlib import Path
 from typing import Any
 
 from usdretime.errors import UsageError, WriteError
+from usdretime.io.atomic import is_usd_error, reason
+from usdretime.usd.group import INSTANCE_CHOICES
 
 THRESHOLD_HELP = (
     "noise threshold for peaks, as a fraction of each curve's own bounding-box diagonal "
@@ -17,7 +19,8 @@ THRESHOLD_HELP = (
 )
 
 
-def _threshold(text: str) -> float:
+def threshold_arg(text: str) -> float:
+    """argparse type for --threshold: a number strictly between 0 and 1 (also the viewer's)."""
     try:
         v = float(text)
     except ValueError:
@@ -27,7 +30,7 @@ def _threshold(text: str) -> float:
     return v
 
 
-def _view_arg(text: str) -> Any:
+def view_arg(text: str) -> Any:
     t = text.strip()
     if t.startswith("{"):
         try:
@@ -57,7 +60,7 @@ def add_match_options(p: argparse.ArgumentParser) -> None:
 
     p.add_argument(
         "--view",
-        type=_view_arg,
+        type=view_arg,
         metavar="V",
         help="front, side, top, a camera prim path, {\"matrix\": [16 numbers]}, or 3d (a sketch with a z column matched "
         "against the world path, no projection) (default: the sketch's own view, else front)",
@@ -83,7 +86,7 @@ def add_match_options(p: argparse.ArgumentParser) -> None:
         "survives tilt, an early start, an overshoot), auto (peaks when the features agree and sit where the "
         "shapes match, else dp; the output says which and why) (default %(default)s)",
     )
-    p.add_argument("--threshold", type=_threshold, default=DEFAULT_THRESHOLD, help=THRESHOLD_HELP)
+    p.add_argument("--threshold", type=threshold_arg, default=DEFAULT_THRESHOLD, help=THRESHOLD_HELP)
     for curve in ("path", "sketch"):
         p.add_argument(
             f"--{curve}-peaks",
@@ -183,7 +186,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--instances",
-        choices=("skip", "prototype"),
+        choices=INSTANCE_CHOICES,
         default="skip",
         help="prims inside instances cannot take an over: skip them (listed as warnings; the default), or retime "
         "their prototype's source when it is in this file's own layer stack (every instance of it changes; named)",
@@ -412,10 +415,8 @@ def _build_demo(args: argparse.Namespace, d: Path, files: list[Path], out: Path,
         else:
             for f in fresh:
                 f.unlink(missing_ok=True)
-        usd_failed = type(e).__name__ == "ErrorException" and type(e).__module__.startswith("pxr")
-        if not isinstance(e, OSError) and not usd_failed:
+        if not isinstance(e, OSError) and not is_usd_error(e):
             raise
-        from usdretime.io.atomic import reason
 
         raise WriteError(f"{d}: cannot write the demo ({reason(e)}); nothing was left behind") from None
 

@@ -17,6 +17,7 @@ import tempfile
 from typing import Iterator, NoReturn, Sequence
 
 from usdretime.errors import UsdRetimeError
+from usdretime.io.atomic import is_usd_error, reason
 
 PLUGINS = (
     "usdretime.cli.commands",  # retime, peaks, demo (the core)
@@ -107,16 +108,6 @@ def _usd_diagnostics(enabled: bool) -> Iterator[list[str]]:
 _USD_PREFIX = re.compile(r"^(Warning|Coding Error|Runtime Error|Error|Status): in \S+ at line \d+ of \S+ -- ")
 
 
-def _is_usd_error(e: BaseException) -> bool:
-    return type(e).__name__ == "ErrorException" and type(e).__module__.startswith("pxr")
-
-
-def _usd_reason(e: BaseException) -> str:
-    from usdretime.io.atomic import reason
-
-    return reason(e)
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status (0 ok, 1 cannot do it, 2 usage)."""
     parser = build_parser()
@@ -137,15 +128,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
     except Exception as e:
-        if not _is_usd_error(e):
+        if not is_usd_error(e):
             raise
         # USD failed under us: a corrupt file read lazily (found by fuzzing truncated .usdc), a full disk
-        why = _usd_reason(e)
+        why = reason(e)
         hint = "nothing was written" if why in ("the disk is full", "read-only file system") else "if a file is corrupt, re-export it"
         print(f"usdretime {args.command}: error: USD failed ({why}); {hint}", file=sys.stderr)
         return 1
-    except BrokenPipeError:
-        return 0
     for w in usd:
         print(f"warning: USD: {w}", file=sys.stderr)
     return code

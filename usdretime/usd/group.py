@@ -12,6 +12,7 @@ from typing import Any, Sequence
 from usdretime.errors import InputError, UsageError
 from usdretime.usd.instances import plan
 from usdretime.usd.motion import is_animated
+from usdretime.usd.paths import roots_containing
 from usdretime.usd.skipped import Skipped
 from usdretime.usd.stage import get_prim
 
@@ -30,6 +31,7 @@ class GroupAttributes:
 
 
 INSTANCE_CHOICES = ("skip", "prototype")
+"""What ``--instances`` (and ``collect``'s ``instances``) takes: skip prims inside instances, or retime their prototype's source."""
 
 def animated_ancestors(target: Any) -> list[Any]:
     """The target's ancestors (nearest first) whose own transform varies in time."""
@@ -55,7 +57,7 @@ def group_warnings(stage: Any, target_path: str, roots: Sequence[str]) -> list[s
     out = []
     for anc in animated_ancestors(target):
         a = str(anc.GetPath())
-        if not any(a == r or a.startswith(r.rstrip("/") + "/") for r in roots):
+        if not roots_containing(a, roots):
             out.append(
                 f"the group leaves out {a}, an animated ancestor of the target: the target's world "
                 "path will change; add it with --group"
@@ -68,7 +70,7 @@ def normalize_roots(stage: Any, roots: Sequence[str]) -> tuple[str, ...]:
     paths = sorted({str(get_prim(stage, r, "group").GetPath()) for r in roots})
     kept: list[str] = []
     for p in paths:
-        if not any(p == k or p.startswith(k.rstrip("/") + "/") for k in kept):
+        if not roots_containing(p, kept):
             kept.append(p)
     return tuple(kept)
 

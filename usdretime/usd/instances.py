@@ -21,8 +21,6 @@ from typing import Any, Sequence
 
 from usdretime.usd.skipped import Skipped
 
-CHOICES = ("skip", "prototype")
-
 
 @dataclass(frozen=True, eq=False)
 class Redirect:

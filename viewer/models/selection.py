@@ -11,6 +11,7 @@ from typing import Any
 
 from usdretime.usd.group import default_group, group_warnings, normalize_roots
 from usdretime.usd.motion import is_animated, motion_path
+from usdretime.usd.paths import is_within
 
 
 def target_for(stage: Any, prim_path: str) -> str | None:
@@ -72,7 +73,7 @@ class Selection:
             else:
                 self.reset_group(stage)
             return f"group: {', '.join(self.group)}{' (the default)' if self.group_is_default else ''}"
-        outer = next((r for r in self.group if _under(path, r)), None)
+        outer = next((r for r in self.group if is_within(path, r)), None)
         if outer is not None:
             return f"{path} is inside the group root {outer}: uncheck {outer} to retime less"
         self.set_group(normalize_roots(stage, [*self.group, path]))
@@ -82,15 +83,11 @@ class Selection:
         """"root" for a group root, "inside" for a prim under one, "" for a prim the timing leaves alone."""
         if path in self.group:
             return "root"
-        return "inside" if any(_under(path, r) for r in self.group) else ""
+        return "inside" if any(is_within(path, r) for r in self.group) else ""
 
     def warnings(self, stage: Any) -> list[str]:
         """What the group leaves out that the target's world path depends on (the CLI's warnings)."""
         return group_warnings(stage, self.target, list(self.group)) if self.target else []
-
-
-def _under(path: str, root: str) -> bool:
-    return path.startswith(root.rstrip("/") + "/")
 
 
 @dataclass(frozen=True)
