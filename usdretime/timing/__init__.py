@@ -1,2 +1,3 @@
-"""The timing engine: a prepared stroke, a projected path, features, dp, matching, mapping, taps, warp,
-range/snap/ease. numpy, scipy and dtaidistance only: no pxr."""
+"""The timing engine: a stroke prepared once (stroke), a projected path (path), one entry point (engine.time_path)
+over the matchers (features/peaks, dp, matching's auto, taps, edits), the key mapping and the warp; shaping
+(range, snap, ease) runs above it. numpy, scipy and dtaidistance only: no pxr."""
