@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 from usdretime.usd.motion import MotionPath
-from usdretime.usd.retime import time_keys
+from usdretime.passes.retime import time_keys
 from usdretime.synth import perform, timing_from_keys
 from usdretime.usd.views import named_view
 

@@ -139,7 +139,7 @@ print(n, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
 CHILD_RETIME = """
 import resource, sys
 from pxr import Usd
-from usdretime.usd.retime import retime
+from usdretime.passes.retime import retime
 from usdretime.sketch import read_sketch
 stage = Usd.Stage.Open(sys.argv[1])
 tp = retime(stage, "/World/Crowd", read_sketch(sys.argv[2]), view="front")

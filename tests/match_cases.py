@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usdretime.usd.motion import MotionPath
-from usdretime.usd.retime import time_keys
+from usdretime.passes.retime import time_keys
 from usdretime.sketch import Sketch
 from usdretime.synth import perform, timing_from_keys
 from usdretime.usd.views import named_view

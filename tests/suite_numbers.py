@@ -84,7 +84,7 @@ def measure(case: Case, method: str) -> dict[str, Any]:
 
 def accuracy_cases(tmp: Path) -> dict[str, Case]:
     """test_core_accuracy.py: every case × seed, and the built-in shots (match_dp's shot test times the same)."""
-    from usdretime.usd.retime import retime
+    from usdretime.passes.retime import retime
     from usdretime.shots import build, names
     from usdretime.sketch import read_sketch
     from usdretime.usd.stage import open_stage
@@ -114,7 +114,7 @@ def _synthetic(c: Any) -> Case:
     """A match_cases.Case, timed by time_keys on its MotionPath in the front view."""
     from match_cases import FRONT, TCPS
 
-    from usdretime.usd.retime import time_keys
+    from usdretime.passes.retime import time_keys
 
     return Case(lambda m: time_keys(c.path, FRONT, c.sketch, tcps=TCPS, method=m), c.truth)
 
@@ -123,7 +123,7 @@ def dp_cases(tmp: Path) -> dict[str, Case]:
     """test_match_dp.py: tilted, early and overshooting performances, auto's suite, and the z-up group shot."""
     from match_cases import PATHS, TCPS, case
 
-    from usdretime.usd.retime import retime
+    from usdretime.passes.retime import retime
     from usdretime.usd.stage import open_stage
 
     mod = suite_module("core/test_match_dp.py")
@@ -164,7 +164,7 @@ def dp_cases(tmp: Path) -> dict[str, Case]:
 def _ball_case(stage: Any, sketch: Any, truth: np.ndarray, known: np.ndarray | None, **options: Any) -> Case:
     from timing_cases import BALL
 
-    from usdretime.usd.retime import retime
+    from usdretime.passes.retime import retime
     from usdretime.timing.shaping import TimingOptions
 
     opts = TimingOptions(**options)
@@ -226,7 +226,7 @@ def ease_cases() -> dict[str, Case]:
 
 def taps_cases() -> dict[str, Case]:
     """test_match_taps.py: tapped features (exact and spread), long presses (refused, then forced) and the CLI's take."""
-    from usdretime.usd.retime import retime
+    from usdretime.passes.retime import retime
 
     mod = suite_module("core/test_match_taps.py")
     st = mod._ball()
@@ -248,7 +248,7 @@ def taps_cases() -> dict[str, Case]:
 
 def three_d_cases() -> dict[str, Case]:
     """test_match_3d.py: a wand's 3d performance, plain, tilted and scaled, depth-only, and the CLI's take."""
-    from usdretime.usd.retime import retime
+    from usdretime.passes.retime import retime
 
     mod = suite_module("core/test_match_3d.py")
 
@@ -272,7 +272,7 @@ def targets_cases() -> dict[str, Case]:
     from pxr import Gf, Sdf, Ts, UsdGeom, Vt
     from support import new_stage
 
-    from usdretime.usd.retime import retime
+    from usdretime.passes.retime import retime
     from usdretime.usd.targets import target_motion
 
     mod = suite_module("core/test_match_targets.py")
@@ -322,7 +322,7 @@ def editing_cases(tmp: Path) -> dict[str, Case]:
     """test_match_editing.py: the demo ball with feature 3 removed from both curves (--path-peaks=-3 --sketch-peaks=-3)."""
     from usdretime.usd.edits import edit_on_stage
     from usdretime.timing.features import DEFAULT_THRESHOLD
-    from usdretime.usd.retime import retime
+    from usdretime.passes.retime import retime
     from usdretime.shots import SHOTS, build
     from usdretime.sketch import read_sketch
     from usdretime.usd.stage import open_stage

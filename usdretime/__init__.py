@@ -3,7 +3,7 @@
 This file stays light on purpose: ``import usdretime.devices`` runs it first, and the devices must
 not pull in pxr. The public API is therefore exported lazily through a module ``__getattr__``.
 No public name is also the name of a submodule of this package (the function ``retime`` lives in
-``usdretime.usd.retime``), so importing a submodule never replaces a public object.
+``usdretime.passes.retime``), so importing a submodule never replaces a public object.
 """
 
 from __future__ import annotations
@@ -15,9 +15,9 @@ __version__ = "0.1.0"
 
 # public name -> module that defines it (imported on first use); a name in _SUBMODULES is that module
 _LAZY = {
-    "retime": "usdretime.usd.retime",
-    "time_keys": "usdretime.usd.retime",
-    "TimingPass": "usdretime.usd.retime",
+    "retime": "usdretime.passes.retime",
+    "time_keys": "usdretime.passes.retime",
+    "TimingPass": "usdretime.passes.retime",
     "MotionPath": "usdretime.usd.motion",
     "motion_path": "usdretime.usd.motion",
     "View": "usdretime.usd.views",

@@ -34,7 +34,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--target", metavar="PRIM", help="the prim whose motion is acted out (default: a built-in shot's own target)")
     common.add_argument("--group", action="append", metavar="PRIM", help="retime everything under this prim (repeatable; default as in retime)")
-    common.add_argument("--view", type=view_arg, metavar="V", help="front, side, top, a camera prim path or {\"matrix\": [...]} (default: the shot's view, else front)")
+    common.add_argument("--view", type=view_arg, metavar="V",
+                        help="front, side, top, a camera prim path or {\"matrix\": [...]} (default: the shot's view, else front)")
     common.add_argument("--sketch", metavar="FILE", help="a recorded sketch to match (.json or .csv)")
     common.add_argument("--match", metavar="METHOD", help="matching method (default: the core's default)")
     common.add_argument("--threshold", type=threshold_arg, help="peak noise threshold (fraction of each curve's size)")

@@ -12,7 +12,7 @@ import pytest
 from support import keyed_prim, new_stage, perform_on
 
 from usdretime.errors import MatchError
-from usdretime.usd.retime import retime
+from usdretime.passes.retime import retime
 from usdretime.shots import build, names
 from usdretime.sketch import read_sketch
 from usdretime.usd.stage import open_stage

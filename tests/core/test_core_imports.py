@@ -18,7 +18,7 @@ def loaded_after(statement: str) -> set[str]:
     "statement",
     [
         "import usdretime",
-        "import usdretime.usd.retime, usdretime.cli.commands, usdretime.usd.layers, usdretime.usd.splines",
+        "import usdretime.passes.retime, usdretime.cli.commands, usdretime.usd.layers, usdretime.usd.splines",
         "import usdretime.cli; usdretime.cli.build_parser()",
     ],
 )

@@ -8,7 +8,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from usdretime.usd.motion import MotionPath, dense_times
-from usdretime.usd.retime import time_keys
+from usdretime.passes.retime import time_keys
 from usdretime.synth import perform, timing_from_keys
 from usdretime.usd.views import named_view
 

@@ -15,7 +15,7 @@ import pytest
 from support import keyed_prim, new_stage, perform_on
 
 from usdretime.errors import PrimError, UsageError
-from usdretime.usd.retime import retime
+from usdretime.passes.retime import retime
 from usdretime.usd.stage import open_stage
 
 

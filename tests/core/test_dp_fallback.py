@@ -19,7 +19,7 @@ import pytest
 import usdretime.timing.dp as dp
 from match_cases import FRONT, PATHS, TCPS, case
 from usdretime.timing import dtw
-from usdretime.usd.retime import retime, time_keys
+from usdretime.passes.retime import retime, time_keys
 
 TESTS = Path(__file__).resolve().parents[1]
 TOL = 1e-9

@@ -11,7 +11,7 @@ from support import assert_one_line_error, keyed_prim, new_stage, run_cli
 from usdretime.errors import SketchError, UsageError
 from usdretime.timing.features import find_features
 from usdretime.usd.motion import motion_path
-from usdretime.usd.retime import retime
+from usdretime.passes.retime import retime
 from usdretime.sketch import make_sketch
 from usdretime.synth import perform, timing_from_keys
 from usdretime.usd.views import resolve_view

@@ -12,7 +12,7 @@ from dtaidistance import dtw_ndim
 from match_cases import FRONT, PATHS, TCPS, case, error
 from support import run_cli
 from usdretime.timing.dp import fit_similarity, match_dp, resample
-from usdretime.usd.retime import time_keys
+from usdretime.passes.retime import time_keys
 from usdretime.synth import perform, timing_from_keys
 
 TILTS = (-30.0, -15.0, 15.0, 30.0)
@@ -69,7 +69,7 @@ def shots_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_auto_is_never_worse_than_the_better_of_peaks_and_dp_on_the_built_in_shots(shots_dir: Path) -> None:
     from usdretime import shots
-    from usdretime.usd.retime import retime
+    from usdretime.passes.retime import retime
     from usdretime.sketch import read_sketch
     from usdretime.usd.stage import open_stage
 
@@ -96,7 +96,7 @@ def test_auto_weighs_each_feature_time_by_the_expected_errors_of_the_corner_fit_
     from usdretime.timing.features import DEFAULT_THRESHOLD, match_peaks
     from usdretime.timing.mapping import feature_times
     from usdretime.timing.matching import combine, dp_correspondence
-    from usdretime.usd.retime import project_path, sketch_stroke
+    from usdretime.passes.retime import project_path, sketch_stroke
 
     c = case("bouncing", seed=4, jitter=jitter)
     path = project_path(c.path, FRONT, TCPS)
@@ -200,7 +200,7 @@ def _zup_group_shot(path: Path) -> tuple[np.ndarray, np.ndarray]:
 
 def test_dp_retimes_a_tilted_performance_of_a_child_in_an_animated_group_on_a_z_up_stage(tmp_path: Path) -> None:
     from usdretime.usd.motion import motion_path
-    from usdretime.usd.retime import retime
+    from usdretime.passes.retime import retime
     from usdretime.usd.stage import open_stage
     from usdretime.usd.views import resolve_view
 

@@ -12,7 +12,7 @@ from timing_cases import BALL, KEYS, ball_stage, perform_part, saved
 from usdretime.errors import InputError, UsageError
 from usdretime.usd.record import RECORD_KEY, from_vt
 from usdretime.timing.partial import blend, keys_in_range, parse_range
-from usdretime.usd.retime import retime
+from usdretime.passes.retime import retime
 from usdretime.timing.shaping import TimingOptions
 from usdretime.timing.warp import TimeWarp
 

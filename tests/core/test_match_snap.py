@@ -12,7 +12,7 @@ from support import assert_one_line_error, run_cli
 from timing_cases import BALL, KEYS, ball_stage, perform_part, saved
 from usdretime.errors import UsageError
 from usdretime.usd.record import RECORD_KEY, from_vt
-from usdretime.usd.retime import retime
+from usdretime.passes.retime import retime
 from usdretime.timing.shaping import TimingOptions
 from usdretime.timing.snap import check_step, snap_times, snap_warp
 from usdretime.timing.warp import TimeWarp

@@ -9,7 +9,7 @@ import pytest
 from support import assert_one_line_error, new_stage, run_cli
 
 from usdretime.errors import PrimError, UsageError
-from usdretime.usd.retime import retime
+from usdretime.passes.retime import retime
 from usdretime.synth import perform, timing_from_keys
 from usdretime.usd.targets import VALUE_ASPECT, parse_target, target_motion
 

@@ -57,7 +57,7 @@ def _shot(path: Path, offsets=(None, None), external: bool = False) -> Path:
 def _retime(shot: Path, tmp: Path, instances: str | None):
     from pxr import Usd
 
-    from usdretime.usd.retime import retime
+    from usdretime.passes.retime import retime
 
     stage = Usd.Stage.Open(str(shot))
     sketch = perform_on(stage, "/World/Crowd", "front", ACT, rate=240.0)

@@ -15,7 +15,7 @@ import pytest
 
 import usdretime.timing
 import usdretime.timing.stroke as stroke_mod
-import usdretime.usd.retime as retime_mod
+import usdretime.passes.retime as retime_mod
 from usdretime.synth import perform, timing_from_keys
 from usdretime.timing.curve import arclength
 from usdretime.timing.shaping import TimingOptions

@@ -42,7 +42,7 @@ from usdretime.usd.record import RECORD_KEY, from_vt  # noqa: E402
 # the imports a child needs, done once in the parent
 import usdretime.cli.commands  # noqa: E402,F401
 import usdretime.cli.passes  # noqa: E402,F401
-import usdretime.usd.retime  # noqa: E402,F401
+import usdretime.passes.retime  # noqa: E402,F401
 import usdretime.passes.stack  # noqa: E402,F401
 
 

@@ -22,7 +22,7 @@ from pxr import Usd
 
 from support import need
 from usdretime import shots
-from usdretime.usd.retime import time_keys
+from usdretime.passes.retime import time_keys
 from usdretime.sketch import make_sketch
 from usdretime.usd.views import named_view
 from usdretime.usd.motion import motion_path

@@ -56,7 +56,7 @@ TARGET_HELP = "the prim whose motion was acted out, or PRIM.ATTR / PRIM.ATTR[i] 
 def add_match_options(p: argparse.ArgumentParser) -> None:
     """Options shared by every command that matches a sketch to a path."""
     from usdretime.timing.features import DEFAULT_THRESHOLD
-    from usdretime.usd.retime import METHODS
+    from usdretime.timing.engine import METHODS
 
     p.add_argument(
         "--view",
@@ -254,7 +254,7 @@ def cmd_retime(args: argparse.Namespace) -> int:
 def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
     """``retime`` with the options both ``retime`` forms share."""
     from usdretime.usd.layers import progress_bar
-    from usdretime.usd.retime import retime
+    from usdretime.passes.retime import retime
 
     from usdretime.usd.edits import edit_on_stage
 
@@ -354,7 +354,7 @@ def cmd_peaks(args: argparse.Namespace) -> int:
     from usdretime.timing.features import find_features, features_agree
     from usdretime.timing.path import check_moves
     from usdretime.timing.stroke import smooth
-    from usdretime.usd.retime import project_path
+    from usdretime.passes.retime import project_path
     from usdretime.sketch import read_sketch
     from usdretime.usd.stage import open_stage
     from usdretime.usd.targets import sketch_points, target_motion
@@ -395,7 +395,7 @@ def _build_demo(args: argparse.Namespace, d: Path, files: list[Path], out: Path,
     import shutil
 
     from usdretime import shots
-    from usdretime.usd.retime import retime
+    from usdretime.passes.retime import retime
     from usdretime.sketch import read_sketch
     from usdretime.usd.stage import open_stage
 

@@ -17,7 +17,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from usdretime.errors import SketchError, WriteError
+from usdretime.errors import SketchError
 
 FORMAT = "usdretime.sketch"
 VERSION = 1

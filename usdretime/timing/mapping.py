@@ -17,7 +17,6 @@ from usdretime.timing.curve import line_fit, rising
 from usdretime.timing.features import Correspondence, Feature
 from usdretime.timing.path import ProjectedPath
 from usdretime.timing.stroke import Dwell, Stroke
-from usdretime.timing.stroke import smooth as smooth  # re-exported for viewer/models/match.py until it imports it from stroke
 
 HOLD_REACH = 0.05
 """A dwell further than this fraction of the sketch's (still) arclength from a hold's place belongs to another point."""

@@ -12,15 +12,15 @@ import numpy as np
 from usdretime.errors import UsdRetimeError
 from usdretime.timing.editing import add_feature, edited_correspondence, remove_feature
 from usdretime.timing.features import DEFAULT_THRESHOLD, find_features
-from usdretime.timing.mapping import smooth
-from usdretime.usd.retime import METHODS, time_keys
+from usdretime.timing.stroke import smooth
+from usdretime.passes.retime import METHODS, time_keys
 
 
 @dataclass(frozen=True, eq=False)
 class MatchResult:
     """What the last match gave: the Timing (None on failure), the features on both curves, and the problem."""
 
-    timing: Any  # usdretime.usd.retime.Timing | None
+    timing: Any  # usdretime.passes.retime.Timing | None
     path_features: tuple[Any, ...]  # the markers: the features as `usdretime peaks` numbers them (or as edited)
     sketch_features: tuple[Any, ...]
     error: str | None = None
@@ -34,7 +34,7 @@ class MatchResult:
 
 
 def available_methods() -> tuple[str, ...]:
-    """The matching methods the core offers (``usdretime.usd.retime.METHODS``); a new MatchModel uses the first."""
+    """The matching methods the core offers (``usdretime.passes.retime.METHODS``); a new MatchModel uses the first."""
     return tuple(METHODS)
 
 

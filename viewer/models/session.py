@@ -15,7 +15,7 @@ from typing import Any
 from usdretime.errors import MatchError, PrimError, UsdRetimeError
 from usdretime.timing.shaping import TimingOptions
 from usdretime.usd.motion import motion_path
-from usdretime.usd.retime import retime
+from usdretime.passes.retime import retime
 from usdretime.usd.views import View, resolve_view
 from usdretime.viewer.models.capture import Capture
 from usdretime.viewer.models.history import Edit, History

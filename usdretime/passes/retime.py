@@ -1,5 +1,8 @@
 """The public retime API: an open ``Usd.Stage`` and a sketch in, a timing pass (in memory) out.
 
+It sits with the passes, above the USD layer, because saving a pass with a root writes a stack
+(:mod:`usdretime.passes.stack`: the locked, journalled root) — the one thing the usd layer below cannot do.
+
 Runs in any Python that has ``pxr`` — usd-core, Houdini's, Maya's. The CLI is a thin layer over
 :func:`retime` and :meth:`TimingPass.save`.
 
@@ -18,6 +21,8 @@ from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
+
+from usdretime.passes import stack
 
 from usdretime.errors import SketchError, UsageError
 from usdretime.timing.engine import METHODS as METHODS  # the matchers' names, for the CLI and the viewer
@@ -137,8 +142,6 @@ class TimingPass:
         force: bool = False,
     ) -> tuple[Path, Path | None]:
         """Write the pass to ``path`` and, if ``root`` is given, a root layer ``[pass, shot]`` beside it."""
-        from usdretime.passes import stack  # deferred: passes sits above usd (a root is a stack of passes)
-
         pass_path = Path(path)
         shot_path = Path(shot or self.shot) if (shot or self.shot) else None
         protected = [shot_path] if shot_path else []
@@ -184,8 +187,9 @@ def retime(
 
     ``instances`` says what to do with prims inside instances (``skip``: they are listed in
     ``skipped``; ``prototype``: retimed at their prototype's source when it is in the stage's own
-    layer stack, with a warning naming every instance that changes — usdretime.usd.instances); ``progress(total)`` is called with the number of samples to write and returns
-    a ``(n) -> None`` to call as they are written (or None).
+    layer stack, with a warning naming every instance that changes — usdretime.usd.instances);
+    ``progress(total)`` is called with the number of samples to write and returns a ``(n) -> None`` to
+    call as they are written (or None).
 
     ``view`` defaults to the sketch's own view, then ``front``. ``group`` defaults to the subtree
     of the target's highest animated ancestor. ``target`` may be ``PRIM.ATTR[i]`` and ``point`` a
