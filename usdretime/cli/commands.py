@@ -70,6 +70,12 @@ def add_match_options(p: argparse.ArgumentParser) -> None:
         "scaling object with no translation can be timed",
     )
     p.add_argument(
+        "--joint",
+        metavar="JOINT",
+        help="act out joint JOINT of a Skeleton target (its path as in the skeleton's joints, or its last element "
+        "where unique); without it, peaks lists the joints and how far each travels, retime uses the farthest",
+    )
+    p.add_argument(
         "--taps",
         action="store_true",
         help="read the sketch as taps: one pen-down at the start, at each feature (as `usdretime peaks` lists them) and "
@@ -257,7 +263,7 @@ def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
         raise UsageError("--path-peaks/--sketch-peaks edit the whole path's features; they cannot be combined with --range yet")
     edited = edit_on_stage(
         stage, args.target, sketch, view=args.view, threshold=args.threshold,
-        path_edits=args.path_peaks, sketch_edits=args.sketch_peaks, point=args.point,
+        path_edits=args.path_peaks, sketch_edits=args.sketch_peaks, point=args.point, joint=args.joint,
     )
     return retime(
         stage,
@@ -274,6 +280,7 @@ def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
         options=options,
         point=args.point,
         taps=True if args.taps else None,
+        joint=args.joint,
     )
 
 
@@ -352,7 +359,14 @@ def cmd_peaks(args: argparse.Namespace) -> int:
 
     stage = open_stage(args.shot)
     sketch = read_sketch(args.sketch) if args.sketch else None
-    tm = target_motion(stage, args.target, view=args.view, sketch_view=sketch.view if sketch else None, point=args.point)
+    if args.joint is None and args.point is None:
+        from usdretime.cli.skel import print_joints  # a Skeleton without --joint: list its joints
+
+        if print_joints(stage, args, sketch.view if sketch else None):
+            return 0
+    tm = target_motion(
+        stage, args.target, view=args.view, sketch_view=sketch.view if sketch else None, point=args.point, joint=args.joint
+    )
     view, path = tm.view, tm.path
     xy = view.project(path.positions)
     check_moves(path, xy, view)

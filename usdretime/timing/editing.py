@@ -135,6 +135,7 @@ def edit_on_stage(
     path_edits: str | None = None,
     sketch_edits: str | None = None,
     point: int | None = None,
+    joint: str | None = None,
 ) -> Correspondence | None:
     """The CLI's edited correspondence: each curve's peaks with its edits applied (None when there are none)."""
     if not path_edits and not sketch_edits:
@@ -143,7 +144,7 @@ def edit_on_stage(
     from usdretime.timing.mapping import smooth
     from usdretime.usd.targets import sketch_points, target_motion
 
-    tm = target_motion(stage, target, view=view, sketch_view=getattr(sketch, "view", None), point=point)
+    tm = target_motion(stage, target, view=view, sketch_view=getattr(sketch, "view", None), point=point, joint=joint)
     v, path = tm.view, tm.path
     pxy = v.project(path.positions)
     sxy = smooth(sketch.t, sketch_points(sketch, v))  # type: ignore[attr-defined]

@@ -49,8 +49,14 @@ def animated_ancestors(target: Any) -> list[Any]:
 
 
 def default_group(stage: Any, target_path: str) -> list[str]:
-    """The subtree of the target's highest animated ancestor, or the target itself."""
+    """The subtree of the target's highest animated ancestor, or the target itself; for a Skeleton or a
+    skinned prim, the character (usdretime.usd.skel.character_group)."""
     target = get_prim(stage, target_path, "target")
+    from usdretime.usd.skel import character_group  # pxr at its top, like the pxr imports deferred here
+
+    character = character_group(stage, target_path, lambda p: (animated_ancestors(p) or [p])[-1])
+    if character is not None:  # a Skeleton or a skinned prim: the whole character and its bound animation
+        return character
     ancestors = animated_ancestors(target)
     return [str((ancestors[-1] if ancestors else target).GetPath())]
 
@@ -145,6 +151,9 @@ def collect(stage: Any, roots: Sequence[str], *, instances: str = "skip") -> Gro
             f"group {', '.join(roots_t)}: nothing in it can be retimed (no time samples or splines){why}; "
             "choose a --group that holds the animation"
         )
+    from usdretime.usd.skel import shared_animation_notes
+
+    notes += shared_animation_notes(stage, sampled)  # a SkelAnimation several skeletons share: every one named
     return GroupAttributes(roots_t, tuple(sampled), tuple(splined), tuple(skipped), total, redirected, notes)
 
 

@@ -274,6 +274,7 @@ def retime(
     point: int | None = None,
     taps: bool | None = None,
     options: Any = None,
+    joint: str | None = None,
 ) -> TimingPass:
     """Retime ``target``'s group on ``stage`` from ``sketch``; returns the pass, not yet saved.
 
@@ -284,7 +285,8 @@ def retime(
 
     ``view`` defaults to the sketch's own view, then ``front``. ``group`` defaults to the subtree
     of the target's highest animated ancestor. ``target`` may be ``PRIM.ATTR[i]`` and ``point`` a
-    vertex of it (usdretime.usd.targets); ``taps`` as in :func:`time_keys`.
+    vertex of it (usdretime.usd.targets); ``joint`` a joint of a Skeleton target (usdretime.usd.skel; default:
+    the one that travels farthest in the view); ``taps`` as in :func:`time_keys`.
     """
     from usdretime.usd.group import collect, default_group, group_warnings
     from usdretime.usd.layers import new_pass_layer, write_warped
@@ -293,7 +295,7 @@ def retime(
 
     root_id = stage.GetRootLayer().identifier
     check_stage(stage, root_id or "stage")
-    tm = target_motion(stage, target, view=view, sketch_view=sketch.view, point=point)
+    tm = target_motion(stage, target, view=view, sketch_view=sketch.view, point=point, joint=joint)
     warnings: list[str] = list(tm.warnings)
     v, path = tm.view, tm.path
     tcps = stage.GetTimeCodesPerSecond()
@@ -316,6 +318,7 @@ def retime(
         "shot": root_id,
         "target": path.prim,
         **({"point": int(point)} if point is not None else {}),
+        **({"joint": tm.target.joint} if tm.target.joint is not None else {}),
         "group": list(attrs.roots),
         "view": v.spec(),
         "method": timing.method,

@@ -39,6 +39,7 @@ class Target:
     attribute: str | None = None
     channel: int | None = None
     point: int | None = None
+    joint: str | None = None  # a joint of a Skeleton target (usdretime.usd.skel)
 
     @property
     def name(self) -> str:
@@ -48,14 +49,18 @@ class Target:
         return f"{self.prim}.{self.attribute}" + ("" if self.channel is None else f"[{self.channel}]")
 
 
-def parse_target(text: str, point: int | None = None) -> Target:
-    """``PRIM``, ``PRIM.ATTR`` or ``PRIM.ATTR[i]``; ``point`` (a vertex index) only goes with a prim."""
+def parse_target(text: str, point: int | None = None, joint: str | None = None) -> Target:
+    """``PRIM``, ``PRIM.ATTR`` or ``PRIM.ATTR[i]``; ``point`` (a vertex index) or ``joint`` only goes with a prim."""
     from pxr import Sdf
 
     if point is not None and point < 0:
         raise UsageError(f"--point {point}: a vertex index is 0 or more")
+    if joint is not None and point is not None:
+        raise UsageError(f"--joint {joint} and --point {point}: act out a joint of a Skeleton or a vertex of a mesh, not both")
     if not isinstance(text, str) or "." not in text.rsplit("/", 1)[-1]:
-        return Target(text, point=point)
+        return Target(text, point=point, joint=joint)
+    if joint is not None:
+        raise UsageError(f"--joint goes with a Skeleton target, not the attribute {text}")
     m = CHANNEL.match(text)
     base, channel = (m.group("attr"), int(m.group("i"))) if m else (text, None)
     if not Sdf.Path.IsValidPathString(base) or not base.startswith("/") or not Sdf.Path(base).IsPropertyPath():
@@ -184,13 +189,13 @@ class TargetMotion:
 
 
 def target_motion(
-    stage: Any, target: str, *, view: Any = None, sketch_view: Any = None, point: int | None = None
+    stage: Any, target: str, *, view: Any = None, sketch_view: Any = None, point: int | None = None, joint: str | None = None
 ) -> TargetMotion:
     """Resolve ``target`` (see :func:`parse_target`) and its view: ``view`` as asked, else the sketch's, else front.
 
     An attribute is always acted out in its own ``value`` view; asking for another is an error.
     """
-    spec = parse_target(target, point)
+    spec = parse_target(target, point, joint)
     if spec.attribute is not None:
         if view is not None and not (isinstance(view, str) and view == VALUE):
             raise UsageError(
@@ -206,6 +211,12 @@ def target_motion(
     if isinstance(view, str) and view == VALUE:
         raise UsageError(f"--view {VALUE} is for attribute targets (PRIM.ATTR); {spec.name} is a prim: use front, side, top, 3d or a camera")
     v = resolve_view(stage, view)
+    from usdretime.usd.skel import skel_motion  # pxr at its top, like the pxr imports deferred here
+
+    skel = skel_motion(stage, spec, v)
+    if skel is not None:
+        path, spec, said = skel
+        return TargetMotion(spec, path, v, tuple(warnings) + said)
     path = point_path(stage, spec.prim, spec.point) if spec.point is not None else motion_path(stage, spec.prim)
     return TargetMotion(spec, path, v, tuple(warnings))
 
