@@ -434,8 +434,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from usdretime.sketch import read_sketch
     from usdretime.usd.stage import open_stage
 
-    if args.shot not in shots.names():
-        raise UsageError(f"unknown built-in shot {args.shot!r}; choose one of {', '.join(shots.names())}")
+    if args.shot not in shots.all_names():
+        raise UsageError(f"unknown built-in shot {args.shot!r}; choose one of {', '.join(shots.all_names())}")
     d = Path(args.directory)
     if d.exists() and not d.is_dir():
         raise UsageError(f"{d}: exists and is not a folder")

@@ -13,12 +13,15 @@ from importlib import resources
 from pathlib import Path
 from types import ModuleType
 
-from usdretime.shots import ball, character, lyrics, walk
+from usdretime.shots import ball, character, lyrics, skinned, walk
 from usdretime.shots._info import ShotInfo
 
-__all__ = ["SHOTS", "ShotInfo", "build", "build_shot", "names", "sketch_path"]
+__all__ = ["CHARACTERS", "SHOTS", "ShotInfo", "all_names", "build", "build_shot", "names", "sketch_path"]
 
 SHOTS: dict[str, ModuleType] = {"ball": ball, "lyrics": lyrics, "walk": walk, "character": character}
+CHARACTERS: dict[str, ModuleType] = {"skinned": skinned}
+"""UsdSkel characters, acted out at a joint (their module's JOINT). Kept apart from SHOTS, whose accuracy and
+matching numbers are frozen for the issue-12 refactor (tests/core/data/suite_numbers.json)."""
 
 
 def names() -> list[str]:
@@ -26,11 +29,16 @@ def names() -> list[str]:
     return list(SHOTS)
 
 
+def all_names() -> list[str]:
+    """Every built-in shot the demo and the generator know: SHOTS, then CHARACTERS."""
+    return list(SHOTS) + list(CHARACTERS)
+
+
 def _module(name: str) -> ModuleType:
     try:
-        return SHOTS[name]
+        return SHOTS[name] if name in SHOTS else CHARACTERS[name]
     except KeyError:
-        raise KeyError(f"no built-in shot {name!r}; choose one of {', '.join(SHOTS)}") from None
+        raise KeyError(f"no built-in shot {name!r}; choose one of {', '.join(all_names())}") from None
 
 
 def sketch_path(name: str) -> Path:

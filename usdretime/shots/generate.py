@@ -42,16 +42,21 @@ def _rounded(sk: Sketch) -> Sketch:
 def performance(name: str) -> Sketch:
     """A fresh performance of the built-in shot ``name``'s intended timing."""
     from usdretime.usd.motion import motion_path
-    from usdretime.shots import SHOTS, build_shot
+    from usdretime.shots import _module, build_shot
     from usdretime.usd.stage import open_stage
     from usdretime.synth import perform
     from usdretime.usd.views import resolve_view
 
-    module = SHOTS[name]
+    module = _module(name)
     with tempfile.TemporaryDirectory(prefix=f"usdretime-{name}-") as tmp:
         info = build_shot(name, tmp)
         stage = open_stage(info.file)
-        path = motion_path(stage, info.target)
+        if hasattr(module, "JOINT"):  # a UsdSkel character: acted out at its joint (usdretime.usd.skel)
+            from usdretime.usd.skel import joint_path
+
+            path = joint_path(stage, info.target, module.JOINT)
+        else:
+            path = motion_path(stage, info.target)
         view = resolve_view(stage, info.view)
         xy = view.project(path.positions)
         tcps = stage.GetTimeCodesPerSecond()
@@ -72,14 +77,14 @@ def sketch_text(name: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from usdretime.shots import names, sketch_path
+    from usdretime.shots import all_names, sketch_path
 
     ap = argparse.ArgumentParser(prog=COMMAND, description=__doc__.splitlines()[0])
     ap.add_argument("names", nargs="*", help="shots to regenerate (default: all)")
     ap.add_argument("--check", action="store_true", help="compare with the shipped files, write nothing")
     ap.add_argument("--out", type=Path, help="write into this folder instead of the package")
     args = ap.parse_args(argv)
-    wanted = args.names or names()
+    wanted = args.names or all_names()
     stale = []
     for name in wanted:
         text = sketch_text(name)
