@@ -30,7 +30,7 @@ MESH = "/Skinned/Body"
 BLEND_SHAPE = "Breathe"
 VIEW = "side"
 JOINTS = ("Hips", "Hips/Spine", "Hips/Spine/Head", "LeftFoot", "RightFoot")
-BREATH_STEP = 6.0  # frames between the blend shape's keys (not on any joint key)
+BREATH_STEP = 6.0  # frames between the blend shape's keys (every 12 frames on a joint key, between them else)
 PERFORMANCE = dict(scale=0.95, offset=(0.2, -0.35), tilt_deg=-1.2, wobble=0.0035, jitter=0.0012, seed=67)
 
 LEG_RINGS = ((0, 0.0), (0.5, 0.5), (1, 1.0))  # (fraction from hip to foot, weight of the foot)
@@ -156,7 +156,7 @@ def build(stage_path: str | Path) -> ShotInfo:
         sc.Set(Vt.Vec3hArray([Gf.Vec3h(1, 1, 1)] * len(JOINTS)), t)
     anim.CreateBlendShapesAttr([BLEND_SHAPE])
     weights = anim.CreateBlendShapeWeightsAttr()
-    for k, t in enumerate(np.arange(old[0] + 1.0, old[-1], BREATH_STEP).tolist()):
+    for k, t in enumerate(np.arange(old[0], old[-1], BREATH_STEP).tolist()):  # every other one on a joint key
         weights.Set(Vt.FloatArray([0.5 - 0.5 * np.cos(np.pi * k)]), t)  # breathe in, out, in...
 
     binding = UsdSkel.BindingAPI.Apply(root.GetPrim())

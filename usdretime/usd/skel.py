@@ -368,8 +368,11 @@ def skel_motion(stage: Any, spec: Any, view: Any) -> tuple[MotionPath, Any, tupl
                 f"target {spec.prim}: no --joint given; acting out {joint}, the joint that travels farthest in the "
                 f"{view.name} view ({far:.3g}); choose another with --joint (usdretime peaks --target {spec.prim} lists them)",
             )
-            spec = replace(spec, joint=joint)
-        return joint_path(stage, spec.prim, spec.joint), spec, said
+        else:
+            r = rig(stage, spec.prim)
+            joint = r.joints[resolve_joint(r, spec.joint)]  # as the skeleton names it: the pass records that
+        spec = replace(spec, joint=joint)
+        return joint_path(stage, spec.prim, joint), spec, said
     if spec.point is not None:
         s = skin_of(stage, spec.prim)
         if s is not None:
