@@ -75,7 +75,7 @@ def _belly_points(breath: float) -> list[tuple[float, float, float]]:
 
 
 def _antenna_spline():
-    from pxr import Ts
+    from pxr import Ts  # deferred: the shots registry loads no pxr
 
     spline = Ts.Spline("float")  # rotateZ is a float op: the spline's value type must match
     for t, v, w, m in ANTENNA:
@@ -96,7 +96,7 @@ def _antenna_spline():
 
 def build(stage_path: str | Path) -> ShotInfo:
     """Write the character shot to ``stage_path`` (usda) and describe it."""
-    from pxr import Gf, Sdf, UsdGeom, Vt
+    from pxr import Gf, Sdf, UsdGeom, Vt  # deferred with _usd below: the shots registry (names, infos, sketch paths) loads no pxr
 
     from usdretime.shots import _usd
 
@@ -145,8 +145,8 @@ def build(stage_path: str | Path) -> ShotInfo:
     _usd.static_translate(tail, (0.0, 0.6, -0.2))
     _usd.cube(stage, ROOT + "/Tail/Geom", size=(0.06, 0.06, 0.4), at=(0.0, 0.0, -0.2), color=(0.8, 0.55, 0.3))
     vis = tail.CreateVisibilityAttr()
-    for t, v in TAIL:
-        vis.Set(v, t)
+    for t, token in TAIL:
+        vis.Set(token, t)
 
     out = _usd.save(stage, stage_path)
     return ShotInfo.of(sys.modules[__name__], out, old, new, group=(ROOT,))

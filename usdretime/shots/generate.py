@@ -18,7 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
+from usdretime.shots import _module, all_names, build_shot, sketch_path
 from usdretime.sketch import Sketch, dumps_sketch, make_sketch
+from usdretime.synth import perform
+from usdretime.usd.motion import motion_path
+from usdretime.usd.stage import open_stage
+from usdretime.usd.views import resolve_view
 
 RATE = 120.0
 COMMAND = "python -m usdretime.shots.generate"
@@ -41,18 +46,12 @@ def _rounded(sk: Sketch) -> Sketch:
 
 def performance(name: str) -> Sketch:
     """A fresh performance of the built-in shot ``name``'s intended timing."""
-    from usdretime.usd.motion import motion_path
-    from usdretime.shots import _module, build_shot
-    from usdretime.usd.stage import open_stage
-    from usdretime.synth import perform
-    from usdretime.usd.views import resolve_view
-
     module = _module(name)
     with tempfile.TemporaryDirectory(prefix=f"usdretime-{name}-") as tmp:
         info = build_shot(name, tmp)
         stage = open_stage(info.file)
         if hasattr(module, "JOINT"):  # a UsdSkel character: acted out at its joint (usdretime.usd.skel)
-            from usdretime.usd.skel import joint_path
+            from usdretime.usd.skel import joint_path  # pxr at its top: loaded only for a character
 
             path = joint_path(stage, info.target, module.JOINT)
         else:
@@ -77,8 +76,6 @@ def sketch_text(name: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from usdretime.shots import all_names, sketch_path
-
     ap = argparse.ArgumentParser(prog=COMMAND, description=__doc__.splitlines()[0])
     ap.add_argument("names", nargs="*", help="shots to regenerate (default: all)")
     ap.add_argument("--check", action="store_true", help="compare with the shipped files, write nothing")
