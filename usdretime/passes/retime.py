@@ -182,6 +182,7 @@ def retime(
     point: int | None = None,
     taps: bool | None = None,
     options: Any = None,
+    joint: str | None = None,
 ) -> TimingPass:
     """Retime ``target``'s group on ``stage`` from ``sketch``; returns the pass, not yet saved.
 
@@ -193,7 +194,8 @@ def retime(
 
     ``view`` defaults to the sketch's own view, then ``front``. ``group`` defaults to the subtree
     of the target's highest animated ancestor. ``target`` may be ``PRIM.ATTR[i]`` and ``point`` a
-    vertex of it (usdretime.usd.targets); ``taps`` as in :func:`time_keys`.
+    vertex of it (usdretime.usd.targets); ``joint`` a joint of a Skeleton target (usdretime.usd.skel; default:
+    the one that travels farthest in the view); ``taps`` as in :func:`time_keys`.
     """
     from usdretime.usd.group import collect, default_group, group_warnings
     from usdretime.usd.layers import new_pass_layer, write_warped
@@ -202,7 +204,7 @@ def retime(
 
     root_id = stage.GetRootLayer().identifier
     check_stage(stage, root_id or "stage")
-    tm = target_motion(stage, target, view=view, sketch_view=sketch.view, point=point)
+    tm = target_motion(stage, target, view=view, sketch_view=sketch.view, point=point, joint=joint)
     warnings: list[str] = list(tm.warnings)
     v, path = tm.view, tm.path
     tcps = stage.GetTimeCodesPerSecond()
@@ -223,6 +225,7 @@ def retime(
         shot=root_id,
         target=path.prim,
         point=None if point is None else int(point),
+        joint=tm.target.joint,
         group=tuple(attrs.roots),
         view=v.spec(),
         method=timing.method,

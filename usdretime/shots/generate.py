@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from usdretime.shots import SHOTS, build_shot, names, sketch_path
+from usdretime.shots import _module, all_names, build_shot, sketch_path
 from usdretime.sketch import Sketch, dumps_sketch, make_sketch
 from usdretime.synth import perform
 from usdretime.usd.motion import motion_path
@@ -46,11 +46,16 @@ def _rounded(sk: Sketch) -> Sketch:
 
 def performance(name: str) -> Sketch:
     """A fresh performance of the built-in shot ``name``'s intended timing."""
-    module = SHOTS[name]
+    module = _module(name)
     with tempfile.TemporaryDirectory(prefix=f"usdretime-{name}-") as tmp:
         info = build_shot(name, tmp)
         stage = open_stage(info.file)
-        path = motion_path(stage, info.target)
+        if hasattr(module, "JOINT"):  # a UsdSkel character: acted out at its joint (usdretime.usd.skel)
+            from usdretime.usd.skel import joint_path  # pxr at its top: loaded only for a character
+
+            path = joint_path(stage, info.target, module.JOINT)
+        else:
+            path = motion_path(stage, info.target)
         view = resolve_view(stage, info.view)
         xy = view.project(path.positions)
         tcps = stage.GetTimeCodesPerSecond()
@@ -76,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--check", action="store_true", help="compare with the shipped files, write nothing")
     ap.add_argument("--out", type=Path, help="write into this folder instead of the package")
     args = ap.parse_args(argv)
-    wanted = args.names or names()
+    wanted = args.names or all_names()
     stale = []
     for name in wanted:
         text = sketch_text(name)

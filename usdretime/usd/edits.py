@@ -25,11 +25,12 @@ def edit_on_stage(
     path_edits: str | None = None,
     sketch_edits: str | None = None,
     point: int | None = None,
+    joint: str | None = None,
 ) -> Correspondence | None:
     """The CLI's edited correspondence: each curve's peaks with its edits applied (None when there are none)."""
     if not path_edits and not sketch_edits:
         return None
-    tm = target_motion(stage, target, view=view, sketch_view=sketch.view, point=point)
+    tm = target_motion(stage, target, view=view, sketch_view=sketch.view, point=point, joint=joint)
     v, path = tm.view, tm.path
     pxy = v.project(path.positions)
     sxy = smooth(sketch.t, sketch_points(sketch, v))  # the stroke's track, as the engine smooths it

@@ -215,6 +215,7 @@ class PassRecord:
     created: str = ""
     shot: str = ""
     point: int | None = None
+    joint: str | None = None  # a Skeleton target's joint, as the skeleton names it (usdretime.usd.skel)
     match_reason: str = ""
     threshold: float | None = None
     fit: bool = False
@@ -246,6 +247,8 @@ class PassRecord:
         }
         if self.point is not None:
             data["point"] = self.point
+        if self.joint is not None:
+            data["joint"] = self.joint
         if self.prototype_sources:
             data["prototype_sources"] = list(self.prototype_sources)
         if self.options is not None:
@@ -305,6 +308,7 @@ class PassRecord:
             created=f.text("created", ""),
             shot=f.text("shot", ""),
             point=None if point is None else f.whole("point"),
+            joint=f.text("joint") if f.get("joint", None) is not None else None,
             match_reason=f.text("match_reason", ""),
             threshold=f.number("threshold") if "threshold" in data else None,
             fit=f.flag("fit", False),
