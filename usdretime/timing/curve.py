@@ -61,6 +61,16 @@ def hold_runs(key_xy: np.ndarray, tol: float) -> list[tuple[int, int]]:
     return runs
 
 
+def path_holds(xy: np.ndarray, key_index: np.ndarray) -> list[tuple[int, int]]:
+    """Runs ``(i, j)`` of consecutive keys between which the dense path ``xy`` stays put (see HOLD_TOLERANCE).
+
+    Judged by the arclength of the dense path between the keys, not by the keys' own positions: two keys at
+    one place with motion between them (a loop, a full turn) are an ordinary segment, not a hold.
+    """
+    s = arclength(np.asarray(xy, dtype=np.float64))
+    return hold_runs(s[np.asarray(key_index)][:, None], hold_tolerance(xy))
+
+
 def line_fit(t: np.ndarray, values: np.ndarray) -> np.ndarray:
     """Least-squares line through (t, values) for each column: rows (slope, intercept).
 

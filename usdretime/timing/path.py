@@ -1,5 +1,5 @@
 """A motion path projected into a view, prepared once for timing: dense positions and times, the keys,
-arclength, holds, and features per threshold (found on demand, once each)."""
+arclength, holds (where the dense path stays put between keys), and features per threshold (found on demand, once each)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from usdretime.errors import PrimError
-from usdretime.timing.curve import arclength, diagonal, hold_runs, hold_tolerance, normalized
+from usdretime.timing.curve import arclength, diagonal, normalized, path_holds
 from usdretime.timing.features import Feature, features_of
 
 STILL_EXTENT = 1e-9
@@ -50,7 +50,7 @@ class ProjectedPath:
         object.__setattr__(self, "key_index", np.asarray(self.key_index, dtype=np.int64))
         object.__setattr__(self, "arclength", s)
         object.__setattr__(self, "normalized", normalized(s))
-        object.__setattr__(self, "holds", tuple(hold_runs(xy[self.key_index], hold_tolerance(xy))))
+        object.__setattr__(self, "holds", tuple(path_holds(xy, self.key_index)))
 
     def features(self, threshold: float) -> list[Feature]:
         """The path's features (``features.find_features``) at ``threshold``, found once per threshold."""

@@ -15,7 +15,7 @@ from typing import Protocol
 import numpy as np
 
 from usdretime.errors import MatchError, SketchError
-from usdretime.timing.curve import hold_runs, hold_tolerance
+from usdretime.timing.curve import path_holds
 from usdretime.timing.features import Correspondence, Feature
 from usdretime.timing.mapping import KeyTiming, strictly_increasing
 from usdretime.timing.path import ProjectedPath
@@ -94,7 +94,7 @@ def progress(path_xy: np.ndarray, times: np.ndarray, key_index: np.ndarray) -> n
     ds = np.linalg.norm(np.diff(path_xy, axis=0), axis=1)
     dt = np.diff(times)
     still = np.zeros(len(ds), dtype=bool)
-    for i, j in hold_runs(path_xy[key_index], hold_tolerance(path_xy)):
+    for i, j in path_holds(path_xy, key_index):
         still[key_index[i] : key_index[j]] = True
     moving_time = float(dt[~still].sum())
     speed = float(ds[~still].sum()) / moving_time if moving_time > 0 else 1.0
