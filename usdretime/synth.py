@@ -26,11 +26,79 @@ WOBBLE_BAND_HZ = (2.0, 4.0)  # hand wobble: slow drift of a drawing hand, not tr
 WOBBLE_PARTIALS = 5  # sinusoids per axis summed into the wobble
 WOBBLE_FULL_SPEED = 0.5  # the wobble runs at full rate once the pen moves at this fraction of its mean speed
 PRESSURE_RANGE = (0.3, 0.9)
+EASE_GRID = 4001  # samples of an ease's speed profile per eased stretch (its progress is integrated on them)
+
+RAMPS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
+    "at once": lambda x: np.ones_like(x),
+    "linear": lambda x: x,
+    "cosine": lambda x: 0.5 - 0.5 * np.cos(np.pi * x),
+    "smoothstep": lambda x: x * x * (3.0 - 2.0 * x),
+    "minimum-jerk": lambda x: x**3 * (10.0 - 15.0 * x + 6.0 * x * x),
+}
+"""How an animator's pen gathers speed from rest (x: 0 → 1 over the ramp; speed 0 → 1): the ease shapes."""
 
 
 def timing_from_keys(old_key_times: Sequence[float] | np.ndarray, new_key_times: Sequence[float] | np.ndarray) -> TimeWarp:
     """The timing that sends each old key time to its new one: the ``TimeWarp`` through those pairs."""
     return TimeWarp(np.asarray(old_key_times, dtype=np.float64), np.asarray(new_key_times, dtype=np.float64))
+
+
+@dataclass(frozen=True)
+class Ease:
+    """Slow in and slow out, as animators act: the pen's speed ramps up from zero by ``start`` (a name in
+    RAMPS) over the first ``fraction`` of the motion and down to zero by ``end`` over the last; with
+    ``every_key`` each segment between two keys eases so (the keys keep their times, the speed between
+    them changes). Applied on top of a timing (:meth:`timing`), it moves the keys to :meth:`key_times`."""
+
+    start: str = "at once"
+    end: str = "at once"
+    fraction: float = 0.25
+    every_key: bool = False
+
+    def __post_init__(self) -> None:
+        for name in (self.start, self.end):
+            if name not in RAMPS:
+                raise ValueError(f"unknown ease {name!r}: one of {', '.join(RAMPS)}")
+        if not 0.0 < self.fraction <= 0.5:
+            raise ValueError("an ease's fraction must be in (0, 0.5]")
+
+    def _progress(self) -> tuple[np.ndarray, np.ndarray]:
+        """Progress (0 → 1) through one eased stretch at its fraction of time x (both on EASE_GRID samples)."""
+        x = np.linspace(0.0, 1.0, EASE_GRID)
+        v = np.ones_like(x)
+        f = self.fraction
+        a, b = x < f, x > 1.0 - f
+        v[a] = RAMPS[self.start](x[a] / f)
+        v[b] = RAMPS[self.end]((1.0 - x[b]) / f)
+        p = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]))])
+        return x, p / p[-1]
+
+    def _knots(self, new_keys: np.ndarray) -> np.ndarray:
+        return new_keys if self.every_key else new_keys[[0, -1]]
+
+    def key_times(self, new_keys: Sequence[float] | np.ndarray) -> np.ndarray:
+        """When the eased pen really reaches each key the timing puts at ``new_keys`` (the truth to test against)."""
+        new_keys = np.asarray(new_keys, dtype=np.float64)
+        return self.real(new_keys, new_keys)
+
+    def real(self, intended: np.ndarray, new_keys: np.ndarray) -> np.ndarray:
+        """The real new time at which the pen is where the uneased timing puts it at ``intended`` (knots: ``new_keys``)."""
+        x, p = self._progress()
+        knots = self._knots(np.asarray(new_keys, dtype=np.float64))
+        intended = np.asarray(intended, dtype=np.float64)
+        seg = np.clip(np.searchsorted(knots, intended, side="right") - 1, 0, len(knots) - 2)
+        lo, hi = knots[seg], knots[seg + 1]
+        u = np.clip((intended - lo) / (hi - lo), 0.0, 1.0)
+        return lo + (hi - lo) * np.interp(u, p, x)
+
+    def timing(self, timing: Callable[[Any], Any], new_keys: Sequence[float] | np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+        """``timing`` (old → new stage time, keys at ``new_keys``) with this ease: old → the real, eased new time."""
+        keys = np.asarray(new_keys, dtype=np.float64)
+
+        def eased(times: np.ndarray) -> np.ndarray:
+            return self.real(_timing_at(timing, np.atleast_1d(np.asarray(times, dtype=np.float64))), keys)
+
+        return eased
 
 
 def _timing_at(timing: Callable[[Any], Any], times: np.ndarray) -> np.ndarray:
@@ -139,6 +207,7 @@ def perform(
     lead_in: float = 0.0,
     lead_out: float = 0.0,
     start: float | None = None,
+    ease: Ease | None = None,
     view: Any = None,
     info: Mapping[str, Any] | None = None,
 ) -> Sketch:
@@ -148,12 +217,18 @@ def perform(
     diagonal (path diagonal × ``scale``): wobble is smooth 2–4 Hz drift of the stroke (it slows with
     the pen and stops while the pen rests, so holds stay dwells), jitter white sensor noise.
     ``start`` is the sketch time at which the pen begins to move (default ``lead_in``, so the
-    recording starts at 0 s). ``info`` is merged into the provenance the sketch records.
+    recording starts at 0 s). ``ease`` slows the pen in and out (see :class:`Ease`; the keys are then
+    reached at ``ease.key_times(new key times)``). ``info`` is merged into the provenance the sketch records.
     """
     if not rate > 0:
         raise ValueError("rate must be positive")
     if lead_in < 0 or lead_out < 0:
         raise ValueError("lead_in and lead_out must not be negative")
+    if ease is not None:
+        knots = getattr(timing, "new", None)
+        if knots is None:
+            knots = _timing_at(timing, np.asarray(times, dtype=np.float64).reshape(-1)[[0, -1]])
+        timing = ease.timing(timing, knots)
     p = pen(times, xy, timing, tcps=tcps)
     rng = np.random.default_rng(seed)
     dt = 1.0 / float(rate)
@@ -208,6 +283,8 @@ def perform(
         "timing": _describe_timing(timing, p.times, p.new),
         "path": {"samples": int(p.times.shape[0]), "old_start": float(p.times[0]), "old_end": float(p.times[-1])},
     }
+    if ease is not None:
+        provenance["parameters"]["ease"] = {"start": ease.start, "end": ease.end, "fraction": ease.fraction, "every_key": ease.every_key}
     provenance.update(dict(info or {}))
     return make_sketch(
         stamps,
