@@ -52,3 +52,40 @@ def test_two_keys_at_one_place_with_a_full_turn_between_are_a_segment_not_a_hold
     tp = retime(st, "/World/Top", sk, view="top", point=0)
     assert tp.timing.holds == ()
     assert np.max(np.abs(tp.new_key_times - known)) < 1.0, (tp.new_key_times, known)
+
+
+# --- item 9: a shot with no authored time range ------------------------------------------------
+
+
+def _bouncer_without_a_range(path) -> tuple[np.ndarray, np.ndarray]:
+    """A ball bouncing across keys 0..115 in a file that authors no startTimeCode/endTimeCode; its key times."""
+    from pxr import Gf, Usd, UsdGeom
+
+    stage = Usd.Stage.CreateNew(str(path))
+    stage.SetTimeCodesPerSecond(TCPS)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    op = UsdGeom.Xform.Define(stage, "/World/Ball").AddTranslateOp()
+    keys = np.array([0.0, 15.0, 30.0, 48.0, 62.0, 80.0, 97.0, 115.0])
+    for i, t in enumerate(keys):
+        op.Set(Gf.Vec3d(float(i), 3.0 if i % 2 else 0.0, 0.0), float(t))
+    stage.GetRootLayer().Save()
+    assert not stage.HasAuthoredTimeCodeRange()
+    return keys
+
+
+def test_a_root_over_a_shot_with_no_time_range_spans_the_retimed_keys(tmp_path) -> None:
+    from pxr import Sdf, Usd
+
+    shot = tmp_path / "norange.usda"
+    keys = _bouncer_without_a_range(shot)
+    stage = Usd.Stage.Open(str(shot))
+    tm = target_motion(stage, "/World/Ball", view="front")
+    known, timing = _mild(keys)
+    sk = perform(tm.path.times, tm.view.project(tm.path.positions), timing, tcps=TCPS, seed=4, wobble=0.003, jitter=0.001)
+    tp = retime(stage, "/World/Ball", sk, view="front")
+    assert np.max(np.abs(tp.new_key_times - known)) < 1.0, (tp.new_key_times, known)
+    tp.save(tmp_path / "norange.pass.usda", root=tmp_path / "norange.retimed.usda", shot=shot)
+    root = Sdf.Layer.FindOrOpen(str(tmp_path / "norange.retimed.usda"))
+    assert (root.startTimeCode, root.endTimeCode) == (tp.new_key_times[0], tp.new_key_times[-1])
+    assert tp.record.old_range == (0.0, 115.0)
+    assert abs(root.endTimeCode - known[-1]) < 1.0

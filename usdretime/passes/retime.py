@@ -157,6 +157,19 @@ class TimingPass:
         return pass_path, root_path
 
 
+def shot_range(stage: Any, key_times: np.ndarray, sampled: Sequence[Any] = ()) -> tuple[float, float]:
+    """The shot's own start and end time codes, or, when it authors none, the hull of the target's keys and
+    the group's time samples: a root must span the retimed keys, not 0..0."""
+    if stage.HasAuthoredTimeCodeRange():
+        return float(stage.GetStartTimeCode()), float(stage.GetEndTimeCode())
+    lo, hi = float(np.min(key_times)), float(np.max(key_times))
+    for attr in sampled:
+        times = attr.GetTimeSamples()
+        if times:
+            lo, hi = min(lo, float(times[0])), max(hi, float(times[-1]))
+    return lo, hi
+
+
 def _sketch_record(sketch: Sketch) -> dict[str, Any]:
     cols = {c: getattr(sketch, c) for c in sketch.columns()}
     rec: dict[str, Any] = {"columns": list(cols)}
@@ -218,8 +231,8 @@ def retime(
         warnings.extend(group_warnings(stage, tm.target.prim, roots))
     attrs = collect(stage, roots, instances=instances)
     meta = shot_metadata(stage)
-    start = float(timing.warp(stage.GetStartTimeCode()))
-    end = float(timing.warp(stage.GetEndTimeCode()))
+    old_range = shot_range(stage, timing.old_key_times, attrs.sampled)
+    start, end = (float(timing.warp(x)) for x in old_range)
     record = PassRecord(
         created=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         shot=root_id,
@@ -237,7 +250,7 @@ def retime(
         old_keys=timing.old_key_times,
         new_keys=timing.new_key_times,
         moved=int(np.sum(np.abs(timing.new_key_times - timing.old_key_times) > MOVED_FRAMES)),
-        old_range=(float(stage.GetStartTimeCode()), float(stage.GetEndTimeCode())),
+        old_range=old_range,
         new_range=(start, end),
         sketch=_sketch_record(sketch),
         # written at the prototype's source, not under the group (--instances prototype)
