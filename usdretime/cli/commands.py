@@ -10,7 +10,7 @@ from typing import Any
 
 from usdretime.errors import UsageError, WriteError
 from usdretime.io.atomic import is_usd_error, reason
-from usdretime.usd.group import INSTANCE_CHOICES
+from usdretime.usd.instances import INSTANCE_CHOICES
 
 THRESHOLD_HELP = (
     "noise threshold for peaks, as a fraction of each curve's own bounding-box diagonal "
@@ -55,8 +55,7 @@ TARGET_HELP = "the prim whose motion was acted out, or PRIM.ATTR / PRIM.ATTR[i] 
 
 def add_match_options(p: argparse.ArgumentParser) -> None:
     """Options shared by every command that matches a sketch to a path."""
-    from usdretime.timing.features import DEFAULT_THRESHOLD
-    from usdretime.timing.engine import METHODS
+    from usdretime.timing.choices import DEFAULT_THRESHOLD, METHODS  # no numpy: the parser is built for --help too
 
     p.add_argument(
         "--view",

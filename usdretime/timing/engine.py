@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from usdretime.errors import MatchError, UsageError
+from usdretime.timing.choices import METHODS as METHODS  # defined where the CLI reads it without numpy
 from usdretime.timing.curve import diagonal
 from usdretime.timing.features import DEFAULT_THRESHOLD, Correspondence
 from usdretime.timing.mapping import Corners, KeyTiming, feature_times, map_keys, to_stage_times
@@ -18,10 +19,6 @@ from usdretime.timing.path import ProjectedPath, check_moves
 from usdretime.timing.stroke import Stroke
 from usdretime.timing.taps import tap_timing
 from usdretime.timing.warp import TimeWarp
-
-METHODS = ("auto", "peaks", "dp")
-"""Matchers: ``auto`` (dp when the features disagree, the sketch overruns or a peak drifts; otherwise both combined,
-recorded as ``peaks+dp``), ``peaks``, ``dp``."""
 
 
 @dataclass(frozen=True)

@@ -12,13 +12,12 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
-from scipy.signal import find_peaks, peak_prominences
 
 from usdretime.errors import MatchError
+from usdretime.timing.choices import DEFAULT_THRESHOLD as DEFAULT_THRESHOLD  # defined where the CLI reads it without numpy
 from usdretime.timing.curve import arclength, diagonal, normalized
+from usdretime.timing.signal import find_peaks, peak_prominences  # numpy: scipy.signal costs ~2 s to import
 
-DEFAULT_THRESHOLD = 0.04
-"""Default noise threshold (fraction of each curve's bounding-box diagonal); chosen on the built-in shots."""
 
 MERGE_FRACTION = 0.015
 """Extrema closer than this fraction of the curve's arclength are one feature."""
@@ -84,8 +83,8 @@ def prominent_peaks(v: np.ndarray, prominence: float, k: int | None = None) -> n
     n = len(v)
     k = coarse_step(v, prominence) if k is None else k
     if k == 1:
-        return find_peaks(v, prominence=prominence)[0]
-    coarse = find_peaks(v[::k], prominence=0.5 * prominence)[0] * k
+        return find_peaks(v, prominence)
+    coarse = find_peaks(v[::k], 0.5 * prominence) * k
     if not len(coarse):
         return coarse
     lo = np.maximum(coarse - k, 0)
@@ -94,7 +93,7 @@ def prominent_peaks(v: np.ndarray, prominence: float, k: int | None = None) -> n
     cand = cand[(cand > 0) & (cand < n - 1)]
     if not len(cand):
         return cand
-    prom = peak_prominences(v, cand)[0]
+    prom = peak_prominences(v, cand)
     return cand[prom >= prominence]
 
 

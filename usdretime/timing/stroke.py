@@ -10,10 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.signal import savgol_filter
 
 from usdretime.timing.curve import arclength, diagonal, line_fit, normalized
 from usdretime.timing.features import Feature, features_of
+from usdretime.timing.signal import savgol_filter  # numpy: scipy.signal costs ~2 s to import
 
 DWELL_FLOOR = 0.05
 """The pen always counts as moving above this fraction of its own typical (75th-percentile) speed."""
@@ -130,7 +130,7 @@ def _savgol(xy: np.ndarray, window: int) -> np.ndarray:
     """``xy`` through a quadratic Savitzky–Golay filter of ``window`` samples (a copy when the window is 1)."""
     if window == 1:
         return xy.copy()
-    return savgol_filter(xy, window, 2, axis=0, mode="interp")
+    return savgol_filter(xy, window, 2, axis=0)
 
 
 def smooth(t: np.ndarray, xy: np.ndarray, seconds: float = SMOOTH_SECONDS, window: int | None = None) -> np.ndarray:

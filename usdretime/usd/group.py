@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from typing import Any, Sequence
 
 from usdretime.errors import InputError, UsageError
+from usdretime.usd.instances import INSTANCE_CHOICES as INSTANCE_CHOICES  # numpy-free there, for the CLI's parser
 from usdretime.usd.instances import plan
 from usdretime.usd.motion import is_animated
 from usdretime.usd.paths import roots_containing
@@ -29,9 +30,6 @@ class GroupAttributes:
     redirected: tuple[Any, ...] = ()  # usdretime.usd.instances.Redirect: written at the prototype's source
     notes: tuple[str, ...] = ()  # warnings about what the redirects change (every instance named)
 
-
-INSTANCE_CHOICES = ("skip", "prototype")
-"""What ``--instances`` (and ``collect``'s ``instances``) takes: skip prims inside instances, or retime their prototype's source."""
 
 def animated_ancestors(target: Any) -> list[Any]:
     """The target's ancestors (nearest first) whose own transform varies in time."""

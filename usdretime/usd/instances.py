@@ -21,6 +21,9 @@ from typing import Any, Sequence
 
 from usdretime.usd.skipped import Skipped
 
+INSTANCE_CHOICES = ("skip", "prototype")
+"""What ``--instances`` (and ``collect``'s ``instances``) takes: skip prims inside instances, or retime their prototype's source."""
+
 
 @dataclass(frozen=True, eq=False)
 class Redirect:
