@@ -80,9 +80,10 @@ def _record(args: argparse.Namespace) -> int:
     from usdretime.devices.factory import open_device
     from usdretime.sketch import write_sketch
 
+    from usdretime.io.atomic import check_output
+
     out = Path(args.output)
-    if out.exists() and not args.force:
-        raise UsageError(f"{out}: already exists; pass --force to overwrite it")
+    check_output(out, "sketch", force=args.force)  # before the device opens: a wrong name is refused at once
     mouse = args.device == "mouse"
     source = open_device(args.device, **({"pos": args.pos, "size": args.size} if mouse else {}))
     source.start()

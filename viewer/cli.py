@@ -63,6 +63,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--chart", action="store_true", help="add the timing chart below the picture")
     r.add_argument("--timeline", action="store_true", help="add the timeline strip below the picture")
     r.add_argument("-o", "--output", required=True, metavar="PNG", help="the image to write")
+    r.add_argument("--force", action="store_true", help="overwrite an existing image")
     r.set_defaults(handler=cmd_render)
 
 

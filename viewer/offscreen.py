@@ -37,7 +37,13 @@ def render_command(args: argparse.Namespace) -> int:
     from usdretime.viewer.picture import place_sketch
     from usdretime.viewer.png import write_png
 
+    from pathlib import Path
+
+    from usdretime.io.atomic import check_output
+
+    check_output(Path(args.output), "image", force=args.force)  # before the work: refuse at once
     session, sketch = open_session(args)
+    made_of = tuple(Path(layer.realPath) for layer in session.shot.stage.GetUsedLayers() if layer.realPath)
     ctx = egl_context()
     try:
         layout = Layout(args.size, chart=args.chart, timeline=args.timeline)
@@ -66,7 +72,7 @@ def render_command(args: argparse.Namespace) -> int:
         img = render_offscreen(ctx, session, camera, args.size, time=args.time, chart=args.chart,
                                timeline=args.timeline, sketch_px=sketch_px)
         try:
-            write_png(args.output, img)
+            write_png(args.output, img, force=args.force, protected=made_of)
         except OSError as e:
             raise WriteError(f"{args.output}: cannot write the image ({e.strerror or e})") from None
         print(f"wrote {args.output} ({args.size[0]}x{args.size[1]}, {ctx.info['GL_RENDERER']})")

@@ -20,17 +20,19 @@ def _chunk(kind: bytes, data: bytes) -> bytes:
     return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
 
 
-def write_png(path: str | Path, img: np.ndarray) -> Path:
-    """Write ``img`` (rows top to bottom) as an 8-bit RGB or RGBA PNG."""
+def write_png(path: str | Path, img: np.ndarray, *, force: bool = True, protected: tuple[Path, ...] = ()) -> Path:
+    """Write ``img`` (rows top to bottom) as an 8-bit RGB or RGBA PNG, atomically and under the one
+    output rule (usdretime.io.atomic.check_output: a ``.png`` name, no link out of the folder, none of
+    ``protected``); an existing file is replaced only with ``force`` (a screenshot replaces its own)."""
+    from usdretime.io.atomic import write_bytes
+
     a = np.ascontiguousarray(img, dtype=np.uint8)
     h, w, c = a.shape
     color_type = {3: 2, 4: 6}[c]
     raw = np.concatenate([np.zeros((h, 1), dtype=np.uint8), a.reshape(h, w * c)], axis=1).tobytes()  # filter 0 per row
     data = _SIGNATURE + _chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, color_type, 0, 0, 0))
     data += _chunk(b"IDAT", zlib.compress(raw, 6)) + _chunk(b"IEND", b"")
-    p = Path(path)
-    p.write_bytes(data)
-    return p
+    return write_bytes(Path(path), data, "image", force=force, protected=protected)
 
 
 def read_png(path: str | Path) -> np.ndarray:

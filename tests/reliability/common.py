@@ -51,3 +51,18 @@ def can_mount() -> str | None:
     finally:
         with contextlib.suppress(OSError):
             probe.rmdir()
+
+
+def hashes(*folders: Path) -> dict[str, str]:
+    """The sha256 of every file under ``folders`` (hidden ones too), a link as ``-> target``: 'nothing
+    changed here or outside' is equality before and after."""
+    import hashlib
+
+    out = {}
+    for folder in folders:
+        for p in sorted(Path(folder).rglob("*")):
+            if p.is_symlink():
+                out[str(p)] = "-> " + os.readlink(p)
+            elif p.is_file():
+                out[str(p)] = hashlib.sha256(p.read_bytes()).hexdigest()
+    return out

@@ -169,3 +169,112 @@ def test_refused_root_gets_no_lock_file(tmp_path: Path) -> None:
     assert_one_line_error(r, 1, "not a usdretime root")
     assert not (tmp_path / ".plain.usda.lock").exists()
 
+
+
+# ------------------------------------------------------------ one rule for every file the tool writes
+
+SUBLAYERED = "#usda 1.0\n(\n    subLayers = [@./ball.usda@]\n)\n"
+REFERENCED = '#usda 1.0\ndef Xform "World" (\n    prepend references = @./ball.usda@</World>\n)\n{\n}\n'
+PAYLOADED = '#usda 1.0\ndef Xform "World" (\n    prepend payload = @./ball.usda@</World>\n)\n{\n}\n'
+
+
+@pytest.fixture
+def built(tmp_path: Path):
+    """A work folder with the ball shot, a shot over it each way USD composes, and a folder outside it."""
+    from usdretime import shots
+
+    work, outside = tmp_path / "work", tmp_path / "outside"
+    work.mkdir()
+    outside.mkdir()
+    info, sketch = shots.build("ball", work)
+    for name, text in (("sub.usda", SUBLAYERED), ("ref.usda", REFERENCED), ("pay.usda", PAYLOADED)):
+        (work / name).write_text(text)
+    (outside / "precious.usda").write_text("#usda 1.0\n")
+    return work, outside, info, sketch
+
+
+def _same_after(built, argv, code, *needles) -> None:
+    from reliability.common import hashes
+
+    work, outside = built[0], built[1]
+    before = hashes(work, outside)
+    r = run_cli(*argv, cwd=work)
+    assert_one_line_error(r, code, *needles)
+    assert hashes(work, outside) == before
+
+
+@pytest.mark.parametrize("shot", ["sub.usda", "ref.usda", "pay.usda"])
+def test_force_never_overwrites_a_layer_the_shot_is_made_of(built, shot) -> None:
+    """`retime SHOT -o ball.usda --force` where SHOT sublayers, references or pays ball.usda: refused."""
+    work, _, info, sketch = built
+    _same_after(built, ["retime", shot, "--target", info.target, "--sketch", sketch, "-o", "ball.usda", "--force"], 1, "ball.usda", "one of your own layers")
+    argv = ["retime", shot, "--target", info.target, "--sketch", sketch, "-o", "p.usda", "--root", "ball.usda", "--force"]
+    _same_after(built, argv, 1, "ball.usda", "one of your own layers")
+
+
+def test_onto_and_bake_never_overwrite_a_layer_the_root_is_made_of(built) -> None:
+    """A root over a sublayered shot: neither `--onto -o` nor `bake -o` may name the shot's sublayer."""
+    work, _, info, sketch = built
+    r = run_cli("retime", "sub.usda", "--target", info.target, "--sketch", sketch, "-o", "r.pass-001.usda", "--root", "r.usda", cwd=work)
+    assert r.code == 0, r.err
+    _same_after(built, ["retime", "r.usda", "--onto", "--target", info.target, "--sketch", sketch, "-o", "ball.usda", "--force"], 1, "one of your own layers")
+    _same_after(built, ["bake", "r.usda", "-o", "ball.usda", "--force"], 1, "one of your own layers")
+    _same_after(built, ["bake", "r.usda", "-o", "r.pass-001.usda", "--force"], 1, "one of your own layers")
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["retime", "ball.usda", "--target", "/World/Ball", "--sketch", "{sketch}", "-o", "ball.sketch.json", "--force"], "must end in"),
+        (["render", "ball.usda", "--target", "/World/Ball", "-o", "ball.usda"], "must end in .png"),
+        (["render", "ball.usda", "--target", "/World/Ball", "-o", "ball.usda", "--force"], "must end in .png"),
+        (["record", "--device", "mouse", "-o", "ball.usda", "--force"], "must end in .json or .csv"),
+    ],
+    ids=["retime-into-sketch", "render-over-shot", "render-over-shot-force", "record-into-usd"],
+)
+def test_a_file_is_written_only_under_a_name_that_says_its_kind(built, argv, needle) -> None:
+    sketch = built[3]
+    _same_after(built, [a.format(sketch=sketch) for a in argv], 2, needle)
+
+
+def test_render_and_record_refuse_an_existing_file_without_force(built) -> None:
+    work = built[0]
+    (work / "take.json").write_text("{}")
+    (work / "pic.png").write_bytes(b"not yet a picture")
+    _same_after(built, ["record", "--device", "mouse", "-o", "take.json"], 1, "already exists", "--force")
+    _same_after(built, ["render", "ball.usda", "--target", "/World/Ball", "-o", "pic.png"], 1, "already exists", "--force")
+
+
+@pytest.mark.parametrize("cmd", ["retime", "demo"])
+def test_a_symlink_leading_out_of_the_folder_is_never_written_through(built, cmd) -> None:
+    work, outside, info, sketch = built
+    if cmd == "demo":
+        d = work / "demo"
+        d.mkdir()
+        (d / "ball.usda").symlink_to(outside / "precious.usda")
+        argv = ["demo", "demo", "--force"]
+    else:
+        (work / "out.usda").symlink_to(outside / "precious.usda")
+        argv = ["retime", "ball.usda", "--target", info.target, "--sketch", sketch, "-o", "out.usda", "--force"]
+    _same_after(built, argv, 1, "symlink", "outside")
+
+
+def test_a_symlink_inside_the_folder_is_written_at_its_target(built) -> None:
+    """The link stays a link; the file it names gets the pass, whole."""
+    from pxr import Sdf
+
+    work, _, info, sketch = built
+    (work / "real.usda").write_text("#usda 1.0\n")
+    (work / "link.usda").symlink_to("real.usda")
+    r = run_cli("retime", "ball.usda", "--target", info.target, "--sketch", sketch, "-o", "link.usda", "--force", cwd=work)
+    assert r.code == 0, r.err
+    assert (work / "link.usda").is_symlink() and os.readlink(work / "link.usda") == "real.usda"
+    assert Sdf.Layer.OpenAsAnonymous(str(work / "real.usda")).GetAttributeAtPath(info.target + ".xformOp:translate") is not None
+
+
+@pytest.mark.parametrize("kind", ["fifo", "dir"])
+def test_an_output_that_is_not_a_regular_file_is_refused(built, kind) -> None:
+    work, _, info, sketch = built
+    odd = work / "odd.usda"
+    os.mkfifo(odd) if kind == "fifo" else odd.mkdir()
+    _same_after(built, ["retime", "ball.usda", "--target", info.target, "--sketch", sketch, "-o", "odd.usda", "--force"], 1, "not a regular file")

@@ -444,6 +444,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
     out = d / f"{args.shot}.pass.usda"
     root = d / f"{args.shot}.retimed.usda"
     files = [d / f"{args.shot}.usda", d / f"{args.shot}.sketch.json", out, root]
+    from usdretime.io.atomic import check_output
+
+    for f in files:  # the one output rule (a link out of the folder, a FIFO at a name); "exists" is said below
+        check_output(f, "sketch" if f.suffix == ".json" else "usd", force=True)
     there = [str(f) for f in files if f.exists()]
     if there and not args.force:
         raise WriteError(f"{there[0]}: already exists; pass --force to rebuild the demo in {d}, or name another folder")

@@ -17,12 +17,84 @@ from __future__ import annotations
 import errno
 import os
 import re
+import stat
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Iterable
 
-from usdretime.errors import WriteError
+from usdretime.errors import UsageError, WriteError
 
 TEMP_RE = re.compile(r"^\.(?P<name>.+)\.tmp-(?P<pid>\d+)(?:\..*)?$")
+
+
+KINDS: dict[str, tuple[str, ...]] = {
+    "usd": (".usda", ".usdc", ".usd"),
+    "sketch": (".json", ".csv"),
+    "image": (".png",),
+}
+"""What each kind of output may be named: a file's extension says what is in it."""
+
+KIND_NAMES = {"usd": "a USD layer", "sketch": "a sketch", "image": "a PNG image"}
+
+
+def check_name(path: Path) -> None:
+    """Refuse a file name no filesystem or USD takes whole: a control character, undecodable bytes, too long."""
+    text = str(path)
+    if any(ord(c) < 32 or ord(c) == 127 for c in text):
+        raise UsageError(f"{text!r}: a file name with a newline or control character is refused; pick another name")
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        shown = text.encode("utf-8", "surrogateescape").decode("utf-8", "replace")
+        raise UsageError(f"{shown}: the file name is not valid UTF-8; rename it (USD reads only UTF-8 names)") from None
+    limit = 255
+    try:
+        limit = os.pathconf(path.parent if str(path.parent) else ".", "PC_NAME_MAX")
+    except (OSError, ValueError):
+        pass
+    if len(path.name.encode("utf-8")) > limit:
+        raise UsageError(f"{path.name[:40]}...: the file name is longer than {limit} bytes; pick a shorter name")
+
+
+def real_target(path: Path) -> Path:
+    """The file a write of ``path`` lands in: a symlink inside the named folder is followed to its
+    target (so the link stays a link); one leading outside that folder is refused."""
+    path = Path(path)
+    if not os.path.islink(path):
+        return path
+    folder = Path(os.path.realpath(path.parent if str(path.parent) else "."))
+    real = Path(os.path.realpath(path))
+    if real.parent != folder and folder not in real.parents:
+        raise WriteError(f"{path}: is a symlink to {real}, outside {folder}; usdretime writes only inside the folder you name")
+    return real
+
+
+def check_output(path: Path, kind: str, *, force: bool = False, protected: Iterable[Path] = ()) -> Path:
+    """The one rule for every file the tool writes; returns the real file to write.
+
+    The name must be one a filesystem takes and its extension must say ``kind`` (a sketch is never
+    written to ``x.usda``, an image never to a layer); a symlink may lead only inside the named folder;
+    an existing file must be a regular file, none of ``protected`` (the layers being read, by real
+    path), and is overwritten only with ``force``.
+    """
+    path = Path(path)
+    check_name(path)
+    if path.suffix.lower() not in KINDS[kind]:
+        raise UsageError(f"{path}: {KIND_NAMES[kind]} must end in {' or '.join(KINDS[kind])}; pick a name that says what it holds")
+    real = real_target(path)
+    reals = {os.path.realpath(p) for p in protected}
+    if os.path.realpath(real) in reals:
+        raise WriteError(f"{path}: that is one of your own layers (the stage being read is made of it); usdretime never writes them — pick another name")
+    try:
+        st = os.stat(real)
+    except FileNotFoundError:
+        return real
+    except OSError as e:
+        raise WriteError(f"{path}: cannot check the output ({reason(e)}); nothing was written") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise WriteError(f"{path}: exists and is not a regular file; usdretime writes only regular files")
+    if not force:
+        raise WriteError(f"{path}: already exists; pass --force to overwrite it, or pick another name")
+    return real
 
 
 def temp_path(path: Path, pid: int | None = None) -> Path:
@@ -148,7 +220,7 @@ def write_whole(path: Path, write: Callable[[Path], bool], what: str = "the file
     ``what`` names the content in the one-line error. The temporary, and any the writer made from
     its name (USD's ``Export`` makes its own ``<temporary>.XXXXXX``), are removed on the way out.
     """
-    path = Path(path)
+    path = real_target(Path(path))  # a link inside the folder is written at its target and stays a link
     folder = path.parent if str(path.parent) else Path(".")
     clean_orphans(folder)
     tmp = temp_path(path)
@@ -165,11 +237,16 @@ def write_whole(path: Path, write: Callable[[Path], bool], what: str = "the file
     fsync_dir(folder)
 
 
-def write_text(path: Path, text: str, *, force: bool = False) -> None:
-    """Write ``text`` to ``path`` whole or not at all; refuse an existing file unless ``force``."""
+def write_text(path: Path, text: str, *, force: bool = False, kind: str | None = None, protected: Iterable[Path] = ()) -> None:
+    """Write ``text`` to ``path`` whole or not at all; refuse an existing file unless ``force``
+    (with ``kind``, the whole rule of :func:`check_output`)."""
     path = Path(path)
-    if path.exists() and not force:
-        raise WriteError(f"{path}: already exists; pass --force to overwrite it")
+    if kind is not None:
+        path = check_output(path, kind, force=force, protected=protected)
+    else:
+        path = real_target(path)
+        if path.exists() and not force:
+            raise WriteError(f"{path}: already exists; pass --force to overwrite it")
     folder = path.parent if str(path.parent) else Path(".")
     clean_orphans(folder)
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
@@ -183,3 +260,19 @@ def write_text(path: Path, text: str, *, force: bool = False) -> None:
         _unlink_quiet([tmp])
         raise WriteError(f"{path}: cannot write ({reason(e)}); nothing was written") from None
     fsync_dir(folder)
+
+
+def write_bytes(path: Path, data: bytes, kind: str, *, force: bool = False, protected: Iterable[Path] = ()) -> Path:
+    """Write ``data`` to ``path`` whole or not at all, under :func:`check_output`'s rule; the file written."""
+    real = check_output(Path(path), kind, force=force, protected=protected)
+
+    def fill(tmp: Path) -> bool:
+        try:
+            with open(tmp, "wb") as f:
+                f.write(data)
+        except OSError as e:
+            raise WriteError(f"{path}: cannot write ({reason(e)}); nothing was written") from None
+        return True
+
+    write_whole(real, fill, KIND_NAMES[kind])
+    return real

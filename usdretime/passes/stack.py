@@ -374,6 +374,8 @@ def _push(st: Stack, tp: Any, p: Path, force: bool, base: Any | None = None) -> 
     if p.resolve() == st.root.resolve():
         raise UsageError(f"{p}: the pass and the root must be different files")
     protected = [resolve_asset(st.root, u) for u in st.user_layers] + [e.path for e in st.passes]
+    if st.passes:  # an existing root: every file its stage is made of (a new one is only its shot's)
+        protected.append(st.root)
     check_writable(p, force, protected)
     number = st.next_number
     replace(tp.record, stack=StackPlace(number, tuple(e.number for e in st.live()))).write(tp.layer)

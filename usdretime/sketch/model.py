@@ -351,7 +351,8 @@ def dumps_sketch(sketch: Sketch) -> str:
 
 
 def write_sketch(path: str | os.PathLike[str], sketch: Sketch, *, force: bool = False) -> Path:
-    """Write a sketch as JSON (or CSV for a ``.csv`` name), whole or not at all."""
+    """Write a sketch as JSON (or CSV for a ``.csv`` name), whole or not at all, under the one output
+    rule (usdretime.io.atomic.check_output: never to a ``.usd*`` or other non-sketch name)."""
     p = Path(path)
     if p.suffix.lower() == ".csv":
         buf = io.StringIO()
@@ -370,4 +371,4 @@ def atomic_write_text(path: Path, text: str, *, force: bool = False) -> None:
     (:func:`usdretime.io.atomic.write_text`, which also cleans temporaries of dead writers)."""
     from usdretime.io.atomic import write_text
 
-    write_text(Path(path), text, force=force)
+    write_text(Path(path), text, force=force, kind="sketch")

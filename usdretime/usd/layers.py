@@ -167,14 +167,38 @@ def new_pass_layer(meta: Mapping[str, Any], record: Mapping[str, Any]) -> Any:
     return layer
 
 
+def composed_of(path: str | os.PathLike[str]) -> list[Path]:
+    """Every file the stage opened from ``path`` is made of, by real path: its layer stack and every
+    layer reached through references, payloads (all loaded) and value clips (``GetUsedLayers``)."""
+    from pxr import Tf, Usd
+
+    p = Path(path)
+    if not p.is_file():
+        return [p]
+    try:
+        stage = Usd.Stage.Open(str(p), Usd.Stage.LoadAll)
+    except Tf.ErrorException:
+        return [p]
+    if stage is None:
+        return [p]
+    out = [p]
+    for layer in stage.GetUsedLayers(includeClipLayers=True):
+        real = layer.realPath
+        if real and not layer.anonymous:
+            out.append(Path(real))
+    return out
+
+
 def check_writable(path: Path, force: bool, protected: Iterable[Path] = ()) -> None:
-    """Refuse to write over an existing file without ``force``, or over any of the user's own layers."""
-    resolved = path.resolve()
+    """Refuse to write ``path`` unless the one output rule allows it (usdretime.io.atomic.check_output):
+    never a file any ``protected`` USD file's stage is made of, a symlink out of the folder, or a
+    non-USD name; an existing file only with ``force``."""
+    from usdretime.io.atomic import check_output
+
+    made_of: list[Path] = []
     for p in protected:
-        if Path(p).resolve() == resolved:
-            raise WriteError(f"{path}: that is one of your own layers; usdretime never writes them — pick another name")
-    if path.exists() and not force:
-        raise WriteError(f"{path}: already exists; pass --force to overwrite it, or pick another name")
+        made_of.extend(composed_of(p) if Path(p).suffix.lower() in (".usda", ".usdc", ".usd", ".usdz") else [Path(p)])
+    check_output(Path(path), "usd", force=force, protected=made_of)
     if not path.parent.exists():
         raise WriteError(f"{path.parent}: no such folder for the output")
     if not os.access(path.parent, os.W_OK):
