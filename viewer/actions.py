@@ -137,7 +137,8 @@ class Controller:
     def state_log(self) -> dict:
         """What the tests wait on: the session's state after an action, as plain values."""
         s, r = self.s, self.s.match.result
-        return {"target": s.selection.target, "group": list(s.selection.group), "take": s.sketch is not None,
+        return {"target": s.selection.target, "joint": s.selection.joint, "joints_px": [list(j) for j in self.joints_px()],
+                "group": list(s.selection.group), "take": s.sketch is not None,
                 "unsaved": s.unsaved, "matched": bool(r is not None and r.ok), "asking_quit": self.v.asking_quit,
                 "asking_remove": self.v.asking_remove is not None, "quit": self.v.quit, "message": s.message,
                 "view": s.view_spec if isinstance(s.view_spec, str) else "free", "undo": len(s.history.undo_stack),
@@ -473,7 +474,12 @@ class Controller:
             if self.marker_at(p) is not None:
                 self.do("remove_feature")
                 return
-        # the path of the current target, or geometry
+        # a joint of a Skeleton target, the path of the current target, or geometry
+        j = self.joint_at(p)
+        if j is not None:
+            if j != self.s.selection.joint:
+                self.edit("joint", self._pick_joint, j)
+            return
         if self.s.path is not None:
             path_px = self.project(self.s.path.positions)
             if np.min(np.hypot(*(path_px - np.asarray(p)).T)) <= PICK_RADIUS:
@@ -481,6 +487,29 @@ class Controller:
         hit = self.pick_mesh(p)
         if hit is not None:
             self.edit("target", self._pick, hit)
+
+    def joints_px(self) -> list[tuple[str, float, float]]:
+        """A Skeleton target's joints at the shown time, in window pixels (y up); empty for other targets."""
+        b = self.s.bones(self.s.playback.stage_time())
+        if b is None:
+            return []
+        px = self.project(b[1])
+        return [(n, float(x), float(y)) for n, (x, y) in zip(b[0], px)]
+
+    def joint_at(self, p: tuple[float, float]) -> str | None:
+        """The joint drawn nearest ``p`` within the pick radius (a joint lies on its bones' ends: 1.5 × the radius)."""
+        js = self.joints_px()
+        if not js:
+            return None
+        d = [float(np.hypot(x - p[0], y - p[1])) for _, x, y in js]
+        i = int(np.argmin(d))
+        return js[i][0] if d[i] <= PICK_RADIUS * 1.5 else None
+
+    def _pick_joint(self, name: str) -> None:
+        """A click near joint ``name``: it becomes the joint acted out; a take is kept (matched to its path)."""
+        self.s.set_joint(name)
+        kept = f"; the take is kept: {self.s.message}" if self.s.sketch is not None else ""
+        self.s.message = f"joint: {name} of {self.s.selection.target}{kept}"
 
     def _pick(self, hit: str) -> None:
         """Geometry ``hit`` was clicked: its keyed ancestor becomes the target; a take is kept (matched to it)."""

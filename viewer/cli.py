@@ -33,6 +33,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--target", metavar="PRIM", help="the prim whose motion is acted out (default: a built-in shot's own target)")
+    common.add_argument("--joint", metavar="JOINT",
+                        help="act out joint JOINT of a Skeleton target (as in its joints, or the last element where unique; "
+                        "default: the joint that travels farthest); a click near a drawn joint picks another")
     common.add_argument("--group", action="append", metavar="PRIM", help="retime everything under this prim (repeatable; default as in retime)")
     common.add_argument("--view", type=view_arg, metavar="V",
                         help="front, side, top, a camera prim path or {\"matrix\": [...]} (default: the shot's view, else front)")

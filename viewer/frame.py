@@ -62,6 +62,11 @@ def static_overlays(session: Any, camera: Camera, layout: Layout, sketch_px: np.
     """Path, key dots, matched features and (when shown) the timeline and chart — everything but the live stroke."""
     parts = []
     path = session.path
+    bones = bones_px(session, camera, layout)
+    if bones is not None:
+        names, px, parents = bones
+        j = session.selection.joint
+        parts.append(pic.bone_rows(px, parents, names.index(j) if j in names else None))
     if path is not None:
         path_px = project(camera, layout, path.positions)
         key_px = path_px[path.key_index]
@@ -82,6 +87,15 @@ def static_overlays(session: Any, camera: Camera, layout: Layout, sketch_px: np.
         t1 = max(pb.end, float(path.key_times[-1]))
         parts.append(pic.timeline_rows(layout.timeline_rect(), path.key_times, t.new_key_times if t is not None else None, pb.time, t0, t1))
     return g.concat(parts)
+
+
+def bones_px(session: Any, camera: Camera, layout: Layout) -> tuple[tuple[str, ...], np.ndarray, np.ndarray] | None:
+    """A Skeleton target's joints at the shown time in window pixels (names, (J, 2), parents); None for other targets."""
+    b = session.bones(session.playback.stage_time())
+    if b is None:
+        return None
+    names, pos, parents = b
+    return names, project(camera, layout, pos), parents
 
 
 def session_pressure(session: Any, n: int) -> np.ndarray | None:
@@ -149,6 +163,9 @@ def framed_camera(session: Any, camera: Camera, layout: Layout, picture: Picture
     """Frame the target's path (and ``extra`` world points); the whole scene when there is no target."""
     if session.path is not None:
         pts = session.path.positions
+        b = session.bones(time)
+        if b is not None:  # the whole skeleton stays in view, not only the joint's path
+            pts = np.concatenate([pts, b[1]])
         if extra is not None:
             pts = np.concatenate([pts, extra])
         return camera.frame(pts.min(axis=0), pts.max(axis=0), layout.aspect, margin=1.18)

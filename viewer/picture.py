@@ -24,6 +24,9 @@ OLD = (0.62, 0.64, 0.7, 1.0)
 NEW = (1.0, 0.62, 0.2, 1.0)
 PANEL = (0.06, 0.065, 0.08, 0.86)
 NOW = (1.0, 1.0, 1.0, 0.9)
+BONE = (0.85, 0.9, 1.0, 0.8)
+JOINT = (0.85, 0.9, 1.0, 1.0)
+JOINT_CHOSEN = (1.0, 0.86, 0.32, 1.0)
 
 KEY_RADIUS = 4.0
 PATH_WIDTH = 2.0
@@ -35,6 +38,18 @@ def path_rows(path_px: np.ndarray, key_px: np.ndarray, *, ghost: bool = False) -
     a = 0.35 if ghost else 1.0
     col = (*PATH[:3], PATH[3] * a)
     return g.concat([g.polyline(path_px, PATH_WIDTH, col), g.discs(key_px, KEY_RADIUS, (*KEY[:3], a))])
+
+
+def bone_rows(joints_px: np.ndarray, parents: np.ndarray, chosen: int | None) -> np.ndarray:
+    """A skeleton at one time: a line from each joint to its parent, a dot at each joint, a ring on the chosen one."""
+    if len(joints_px) == 0:
+        return g.EMPTY
+    kids = np.flatnonzero(parents >= 0)
+    parts = [g.segments(joints_px[parents[kids]], joints_px[kids], 2.5, BONE)] if len(kids) else []
+    parts.append(g.discs(joints_px, 3.5, JOINT))
+    if chosen is not None:
+        parts.append(g.rings(joints_px[chosen:chosen + 1], 6.0, 8.5, JOINT_CHOSEN))
+    return g.concat(parts)
 
 
 def stroke_rows(px: np.ndarray, pressure: np.ndarray | None = None, *, base: float = 1.5, gain: float = 5.0) -> np.ndarray:

@@ -22,7 +22,7 @@ def is_builtin(shot: str | None) -> bool:
     """Whether the SHOT argument names a built-in shot (no suffix, no such file, a known name; none means the ball)."""
     name = shot or "ball"
     p = Path(name)
-    return not (p.suffix or p.exists()) and name in shots.names()
+    return not (p.suffix or p.exists()) and name in shots.all_names()
 
 
 def resolve_shot(shot: str | None, workdir: Path | None = None) -> tuple[Path, Any]:
@@ -51,12 +51,16 @@ def open_session(args: argparse.Namespace, out_dir: Path | None = None,
     path, info = resolve_shot(args.shot, build_dir)
     shot = ShotModel.open(path)
     target = args.target or (info.target if info else None)
+    joint = getattr(args, "joint", None)
+    if joint is None and info is not None and not args.target:
+        joint = getattr(shots.CHARACTERS.get(info.name), "JOINT", None)  # a built-in character's own joint
     if target is None:
         anim = shot.animated_prims()
         if not anim:
             raise UsageError(f"{path}: nothing in the shot is keyed; give --target PRIM")
         target = anim[0]
     view = args.view or (info.view if info else "front")
-    session = Session(shot, target=target, group=args.group, view=view, method=args.match, threshold=args.threshold, out_dir=out_dir)
+    session = Session(shot, target=target, group=args.group, view=view, method=args.match, threshold=args.threshold, out_dir=out_dir,
+                      joint=joint)
     sketch = read_sketch(args.sketch) if args.sketch else None
     return session, sketch

@@ -2,6 +2,13 @@
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
 import pytest
 from pxr import Gf, Usd, UsdGeom, Vt
 
@@ -30,3 +37,60 @@ def peak_stage(with_cube: bool = True) -> Usd.Stage:
 def make_peak_stage():
     """The factory ``peak_stage`` as a fixture (test modules are imported by path, not as a package)."""
     return peak_stage
+
+
+WINDOW = (1000, 640)  # the window size the window tests open
+
+
+class Viewer:
+    """A `usdretime view` process and its event log, read as it grows."""
+
+    def __init__(self, args: list[str], log: Path, display: str) -> None:
+        self.log = log
+        self.seen = 0
+        self.events: list[dict] = []
+        env = dict(os.environ, DISPLAY=display)
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "usdretime.cli", "view", *args, "--pos", "0,0", "--size", f"{WINDOW[0]}x{WINDOW[1]}",
+             "--log", str(log)], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+
+    def wait(self, pred, what: str, timeout: float = 60.0) -> dict:
+        """The first event from here on for which ``pred`` holds (polling the log file the viewer flushes)."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if self.log.exists():
+                lines = self.log.read_text().splitlines()
+                complete = lines if self.log.read_text().endswith("\n") else lines[:-1]
+                for line in complete[len(self.events):]:
+                    self.events.append(json.loads(line))
+                for i in range(self.seen, len(self.events)):
+                    if pred(self.events[i]):
+                        self.seen = i + 1
+                        return self.events[i]
+            if self.proc.poll() is not None:
+                raise AssertionError(f"viewer exited ({self.proc.returncode}) before {what}: {self.proc.stderr.read().decode()[-2000:]}")
+            time.sleep(0.02)
+        raise AssertionError(f"no {what} from the viewer within {timeout} s")
+
+    def action(self, name: str) -> dict:
+        return self.wait(lambda e: e["event"] == "action" and e["name"] == name, f"action {name!r}")
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait(5)
+
+
+@pytest.fixture
+def viewer_window():
+    """The class ``Viewer`` (a `usdretime view` process and its --log) as a fixture; every one opened is killed after."""
+    opened: list[Viewer] = []
+
+    def start(args: list[str], log: Path, display: str) -> Viewer:
+        v = Viewer(args, log, display)
+        opened.append(v)
+        return v
+
+    yield start
+    for v in opened:
+        v.close()

@@ -27,6 +27,7 @@ class Edit:
     path_edit: tuple[Any, ...] | None
     sketch_edit: tuple[Any, ...] | None
     options: Any  # usdretime.timing.shaping.TimingOptions: range, blend, snap, ease (the CLI's)
+    joint: str | None = None  # the joint of a Skeleton target (as the skeleton names it), else None
 
     def same(self, other: Edit) -> bool:
         """Equal field by field; a take, its points and feature lists by identity (a new take is a new object)."""

@@ -31,11 +31,19 @@ class Selection:
     target: str | None = None
     group: tuple[str, ...] = ()
     group_is_default: bool = True
+    joint: str | None = None  # the joint acted out when the target is a Skeleton (None: the farthest-travelling one)
 
     def set_target(self, stage: Any, path: str) -> None:
         """Choose ``path`` as the target (it must have a motion path); the default group follows it."""
-        motion_path(stage, path)  # raises PrimError with the reason when it cannot be a target
-        self.target = str(stage.GetPrimAtPath(path).GetPath())
+        from usdretime.usd.skel import is_skeleton
+
+        prim = stage.GetPrimAtPath(path)
+        if not is_skeleton(prim):
+            motion_path(stage, path)  # raises PrimError with the reason when it cannot be a target
+        new = str(prim.GetPath())
+        if new != self.target:
+            self.joint = None  # a joint belongs to its skeleton
+        self.target = new
         if self.group_is_default or not self.group:
             self.group = tuple(default_group(stage, self.target))
             self.group_is_default = True

@@ -39,7 +39,7 @@ class Session:
 
     def __init__(self, shot: ShotModel, *, target: str | None = None, group: Sequence[str] | None = None,
                  view: str = "front", method: str | None = None, threshold: float | None = None,
-                 out_dir: Path | None = None) -> None:
+                 out_dir: Path | None = None, joint: str | None = None) -> None:
         self.shot = shot
         self.selection = Selection()
         self.capture = Capture()
@@ -53,6 +53,7 @@ class Session:
         self.take_world: Any = None  # (n, 3) world points of the take's samples, so it is drawn in the view's space
         self.options = TimingOptions()  # the CLI's --range/--blend/--snap/--ease
         self.path: Any = None  # the target's MotionPath
+        self.rig: Any = None  # usdretime.usd.skel.Rig when the target is a Skeleton (its joint is acted out)
         self.saved_revision = 0
         self.timing_revision = 0
         self.message = ""
@@ -61,12 +62,62 @@ class Session:
             self.message = f"showing {self.passes.root.name}: {len(self.passes.entries())} pass(es) over the shot"
         if target:
             self.selection.set_target(self.shot.stage, target)
+            self.selection.joint = joint
+        elif joint is not None:
+            raise PrimError(f"--joint {joint} goes with a Skeleton --target")
         if group:
             self.selection.set_group(group)
         self._refresh_path()
 
     def _refresh_path(self) -> None:
-        self.path = motion_path(self.shot.stage, self.selection.target) if self.selection.target else None
+        """The target's motion path; a Skeleton's is its joint's (the farthest-travelling one when none is chosen),
+        with the joint written as the skeleton names it, as ``retime --joint`` records it."""
+        sel = self.selection
+        self.rig = None
+        if not sel.target:
+            self.path = None
+            return
+        from usdretime.usd import skel
+
+        prim = self.shot.stage.GetPrimAtPath(sel.target)
+        if sel.joint is None and not skel.is_skeleton(prim):
+            self.path = motion_path(self.shot.stage, sel.target)
+            return
+        self.rig = skel.rig(self.shot.stage, sel.target)
+        if sel.joint is None:
+            sel.joint = skel.farthest_joint(self.shot.stage, sel.target, self.view())[0]
+        else:
+            sel.joint = self.rig.joints[skel.resolve_joint(self.rig, sel.joint)]
+        self.path = skel.joint_path(self.shot.stage, sel.target, sel.joint)
+
+    def bones(self, time: float) -> tuple[tuple[str, ...], Any, Any] | None:
+        """A Skeleton target's joints at stage ``time``: (names, (J, 3) world positions, parent index per joint, -1 for
+        a root); None when the target is no skeleton. What the viewer draws as bones and picks a joint from."""
+        if self.rig is None:
+            return None
+        import numpy as np
+
+        from usdretime.usd.skel import joint_world_positions
+
+        pos = joint_world_positions(self.rig, np.array([float(time)]))[0]
+        parents = np.asarray(self.rig.query.GetTopology().GetParentIndices(), dtype=np.int64)
+        return self.rig.joints, pos, parents
+
+    def set_joint(self, name: str) -> None:
+        """Act out another joint of the Skeleton target; a take is kept and matched to the joint's path."""
+        if self.rig is None:
+            raise PrimError(f"{self.selection.target} is no Skeleton: a joint is chosen only on a Skeleton target")
+        old = self.selection.joint
+        self.selection.joint = name
+        try:
+            self._refresh_path()
+        except UsdRetimeError:
+            self.selection.joint = old
+            self._refresh_path()
+            raise
+        if self.sketch is not None:
+            self.match.reset_edits()  # marker edits belong to the old joint's path
+            self._rematch(time.perf_counter())
 
     def group_tree(self) -> tuple[tuple[TreeRow, ...], tuple[str, ...]]:
         """``group_tree`` and the group's warnings for the panel, rebuilt only when the stage, target or group changed."""
@@ -131,7 +182,7 @@ class Session:
         sel, m = self.selection, self.match
         return Edit(self.sketch, self.take_view, self.take_world, sel.target, tuple(sel.group), sel.group_is_default,
                     m.method, m.threshold, None if m.path_edit is None else tuple(m.path_edit),
-                    None if m.sketch_edit is None else tuple(m.sketch_edit), self.options)
+                    None if m.sketch_edit is None else tuple(m.sketch_edit), self.options, sel.joint)
 
     def restore(self, e: Edit) -> None:
         """Go back to edit state ``e``: selection, options, the take and its marker edits, matched again."""
@@ -139,6 +190,7 @@ class Session:
         if e.target is not None and e.target != sel.target:
             sel.set_target(self.shot.stage, e.target)
         sel.group, sel.group_is_default = tuple(e.group), e.group_is_default
+        sel.joint = e.joint
         m.method, m.threshold, self.options = e.method, e.threshold, e.options
         self._refresh_path()
         self.sketch, self.take_view, self.take_world = e.sketch, e.take_view, e.take_world
@@ -200,7 +252,8 @@ class Session:
         corr = r.timing.correspondence if r.edited else None
         tp = retime(self.shot.stage, self.selection.target, self.sketch, group=list(self.selection.group),
                     view=self.match_view(), match=self.match.method, threshold=self.match.threshold,
-                    correspondence=corr, options=self.options if self.options.active() else None)
+                    correspondence=corr, options=self.options if self.options.active() else None,
+                    joint=self.selection.joint)
         p = self.passes.save(tp, path)
         self._show_root()
         self.saved_revision = self.timing_revision
