@@ -25,7 +25,8 @@ SHORTCUTS: tuple[tuple[str, str, str, str], ...] = (
     ("G", "", "ghost", "ghost the original timing"),
     ("LEFT", "", "step_back", "one frame back"),
     ("RIGHT", "", "step_fwd", "one frame on"),
-    ("HOME", "", "rewind", "to the start of the new timing"),
+    ("HOME", "", "rewind", "to the start of the playback range"),
+    ("END", "", "to_end", "to the end of the playback range"),
     ("1", "", "view_front", "front view"),
     ("2", "", "view_side", "side view"),
     ("3", "", "view_top", "top view"),
@@ -61,6 +62,8 @@ MOUSE_HELP = (
     ("click marker", "remove that feature"),
     ("shift-click curve", "add a feature there"),
     ("click geometry/path", "pick the target"),
+    ("click a joint", "act out that joint (a Skeleton target)"),
+    ("drag the time slider", "scrub"),
     ("ctrl+N", "mute / unmute pass N"),
 )
 PICK_RADIUS = 8.0  # pixels
@@ -146,6 +149,7 @@ class Controller:
                 "passes": [[e.number, str(e.path), e.muted] for e in s.passes.entries()],
                 "key_times": s.path.key_times.tolist() if s.path is not None else None,
                 "new_key_times": s.timing.new_key_times.tolist() if s.timing is not None else None,
+                "time": s.playback.time, "playing": s.playback.playing, "play_range": [s.playback.start, s.playback.end],
                 **self.picture_log()}
 
     def picture_log(self) -> dict:
@@ -218,6 +222,22 @@ class Controller:
 
     def a_rewind(self) -> None:
         self.s.playback.scrub(self.s.playback.start)
+
+    def a_to_end(self) -> None:
+        self.s.playback.playing = False
+        self.s.playback.scrub(self.s.playback.end)
+
+    def set_play_range(self, start: float, end: float) -> None:
+        """The time slider's start/end fields: the frames played, inside the timing's own range, start before end."""
+        pb = self.s.playback
+        lo, hi = self.s.playback_bounds()
+        start, end = min(max(float(start), lo), hi), min(max(float(end), lo), hi)
+        if end - start < 1.0:
+            self.s.message = f"the playback range needs start before end (within {lo:g}-{hi:g})"
+            return
+        pb.start, pb.end = start, end
+        pb.scrub(pb.time)
+        self.dirty()
 
     # -- views
     def _set_camera(self, cam: Camera, spec: Any) -> None:

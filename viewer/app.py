@@ -329,7 +329,9 @@ class App:
         self.gui.mouse_callback(win, x, y)
         (px, py), self._xy = self._xy, (float(x), float(self.size[1] - y))
         self.state.pointer = self._xy
-        if self._drag is not None:
+        if self._drag is not None and self._drag[0] == "scrub":
+            self._scrub(self._xy[0])
+        elif self._drag is not None:
             kind = self._drag[0]
             dx, dy = self._xy[0] - px, self._xy[1] - py
             cam = self.state.camera
@@ -355,9 +357,14 @@ class App:
             if pressed:
                 p = self._xy
                 if p[1] < self.layout().timeline_rect().h:
-                    self._scrub(p[0])
+                    if p[0] < self.layout().timeline_track().w:
+                        self._drag = ("scrub", 0, 0)  # a drag along the time slider scrubs, as in Maya or Blender
+                        self._scrub(p[0])
                 else:
                     self.ctrl.click(p, shift=bool(mods & glfw.MOD_SHIFT))
+            elif self._drag is not None and self._drag[0] == "scrub":
+                self._drag = None
+                self.log({"event": "scrub", "time": self.session.playback.time, **self.ctrl.state_log()})
             return
         if not pressed:
             if self._drag is not None:
@@ -378,17 +385,16 @@ class App:
             self.log({"event": "camera", "how": "scroll", **self.ctrl.state_log()})
 
     def _scrub(self, x: float) -> None:
-        from usdretime.viewer.frame import static_overlays  # noqa: F401
+        """Move the playhead to the frame under pixel ``x`` of the time slider (playing stops, as in Maya)."""
+        from usdretime.viewer.frame import timeline_span
+        from usdretime.viewer.picture import TIMELINE_PAD
 
         pb = self.session.playback
-        path = self.session.path
-        if path is None:
+        if self.session.path is None:
             return
-        t0, t1 = min(pb.start, float(path.key_times[0])), max(pb.end, float(path.key_times[-1]))
-        r = self.layout().timeline_rect()
-        pad = 28.0
+        t0, t1 = timeline_span(self.session)
         pb.playing = False
-        pb.scrub(t0 + (x - r.x - pad) / max(1.0, r.w - 2 * pad) * (t1 - t0))
+        pb.scrub(self.layout().timeline_track().t_at(x, t0, t1, TIMELINE_PAD))
         self.ctrl.dirty()
 
     # -- one frame

@@ -18,7 +18,8 @@ from usdretime.viewer import picture as pic
 from usdretime.viewer.camera import Camera, to_pixels
 
 CHART_HEIGHT = 190
-TIMELINE_HEIGHT = 34
+TIMELINE_HEIGHT = 58
+TIMELINE_CONTROLS = 300  # pixels at the timeline's right end: play/step buttons and the start/end fields
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,7 +48,20 @@ class Layout:
         return pic.Rect(0, TIMELINE_HEIGHT if self.timeline else 0, self.size[0], CHART_HEIGHT)
 
     def timeline_rect(self) -> pic.Rect:
+        """The whole time slider strip (the controls included)."""
         return pic.Rect(0, 0, self.size[0], TIMELINE_HEIGHT)
+
+    def timeline_track(self) -> pic.Rect:
+        """The part of the strip that is the time axis: left of the controls (a press there scrubs)."""
+        return pic.Rect(0, 0, max(120, self.size[0] - TIMELINE_CONTROLS), TIMELINE_HEIGHT)
+
+
+def timeline_span(session: Any) -> tuple[float, float]:
+    """The frames the time slider spans: the playback range and the old keys (so every key tick is on it)."""
+    pb, path = session.playback, session.path
+    if path is None:
+        return pb.start, pb.end
+    return min(pb.start, float(path.key_times[0])), max(pb.end, float(path.key_times[-1]))
 
 
 def project(camera: Camera, layout: Layout, points: np.ndarray) -> np.ndarray:
@@ -83,9 +97,15 @@ def static_overlays(session: Any, camera: Camera, layout: Layout, sketch_px: np.
     if layout.timeline and path is not None:
         pb = session.playback
         t = session.timing
-        t0 = min(pb.start, float(path.key_times[0]))
-        t1 = max(pb.end, float(path.key_times[-1]))
-        parts.append(pic.timeline_rows(layout.timeline_rect(), path.key_times, t.new_key_times if t is not None else None, pb.time, t0, t1))
+        t0, t1 = timeline_span(session)
+        full = layout.timeline_rect()
+        parts.append(g.rects(np.array([[full.x, full.y]]), np.array([[full.x + full.w, full.y + full.h]]), pic.PANEL))
+        parts.append(pic.timeline_rows(layout.timeline_track(), path.key_times, t.new_key_times if t is not None else None,
+                                       pb.time, t0, t1, (pb.start, pb.end)))
+        # what the window's controls show there, for a picture without them (render): the frame and the range
+        cx = full.x + full.w - TIMELINE_CONTROLS + 12
+        parts.append(g.text(f"frame {pb.time:.0f}", (cx, full.y + full.h * 0.68), 9.0, pic.NOW, anchor="left"))
+        parts.append(g.text(f"range {pb.start:.0f} - {pb.end:.0f}", (cx, full.y + full.h * 0.28), 8.0, pic.OLD, anchor="left"))
     return g.concat(parts)
 
 

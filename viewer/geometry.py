@@ -312,7 +312,9 @@ def segments(p0: np.ndarray, p1: np.ndarray, width: float, rgba: Color) -> np.nd
     return np.concatenate([polyline(np.array([a, b]), width, rgba) for a, b in zip(p0, p1)])
 
 
-# 3×5 bitmap digits (rows top to bottom), enough for feature numbers and frame labels
+# 3×5 bitmap glyphs (rows top to bottom): digits for feature numbers and frame labels, capitals and a few
+# signs for the timeline's and chart's labels. Hand-drawn rather than a font library: the overlays are one
+# batch of flat rectangles drawn the same by the window and by EGL offscreen, with no texture or font file.
 _FONT = {
     "0": ("111", "101", "101", "101", "111"),
     "1": ("010", "110", "010", "010", "111"),
@@ -326,11 +328,30 @@ _FONT = {
     "9": ("111", "101", "111", "001", "111"),
     "-": ("000", "000", "111", "000", "000"),
     ".": ("000", "000", "000", "000", "010"),
+    "A": ("010", "101", "111", "101", "101"), "B": ("110", "101", "110", "101", "110"),
+    "C": ("011", "100", "100", "100", "011"), "D": ("110", "101", "101", "101", "110"),
+    "E": ("111", "100", "110", "100", "111"), "F": ("111", "100", "110", "100", "100"),
+    "G": ("011", "100", "101", "101", "011"), "H": ("101", "101", "111", "101", "101"),
+    "I": ("111", "010", "010", "010", "111"), "J": ("001", "001", "001", "101", "010"),
+    "K": ("101", "101", "110", "101", "101"), "L": ("100", "100", "100", "100", "111"),
+    "M": ("101", "111", "111", "101", "101"), "N": ("110", "101", "101", "101", "101"),
+    "O": ("010", "101", "101", "101", "010"), "P": ("110", "101", "110", "100", "100"),
+    "Q": ("010", "101", "101", "110", "011"), "R": ("110", "101", "110", "101", "101"),
+    "S": ("011", "100", "010", "001", "110"), "T": ("111", "010", "010", "010", "010"),
+    "U": ("101", "101", "101", "101", "111"), "V": ("101", "101", "101", "101", "010"),
+    "W": ("101", "101", "111", "111", "101"), "X": ("101", "101", "010", "101", "101"),
+    "Y": ("101", "101", "010", "010", "010"), "Z": ("111", "001", "010", "100", "111"),
+    "/": ("001", "001", "010", "100", "100"), "(": ("010", "100", "100", "100", "010"),
+    ")": ("010", "001", "001", "001", "010"), ">": ("100", "010", "001", "010", "100"),
+    ":": ("000", "010", "000", "010", "000"), "+": ("000", "010", "111", "010", "000"),
+    "=": ("000", "111", "000", "111", "000"), "_": ("000", "000", "000", "000", "111"),
 }
 
 
 def text(s: str, at: Sequence[float], height: float, rgba: Color, anchor: str = "center") -> np.ndarray:
-    """Digits drawn as pixel blocks, ``height`` pixels tall; ``anchor`` center | left | right of ``at``."""
+    """Digits, capitals (lower case is drawn as capitals) and a few signs as pixel blocks, ``height`` pixels tall;
+    ``anchor`` center | left | right of ``at``."""
+    s = s.upper()
     cell = height / 5.0
     width = len(s) * 4 * cell - cell
     x0 = {"center": at[0] - width / 2, "left": at[0], "right": at[0] - width}[anchor]

@@ -116,8 +116,13 @@ class Rect:
     h: float
 
     def tx(self, t: np.ndarray, t0: float, t1: float, pad: float = 28.0) -> np.ndarray:
+        """Pixel x of times ``t`` on an axis from t0 (``pad`` in from the left) to t1 (``pad`` in from the right)."""
         span = (t1 - t0) or 1.0
         return self.x + pad + (np.asarray(t, dtype=np.float64) - t0) / span * (self.w - 2 * pad)
+
+    def t_at(self, x: float, t0: float, t1: float, pad: float = 28.0) -> float:
+        """The time at pixel x (``tx``'s inverse): where a press on the axis scrubs to."""
+        return t0 + (float(x) - self.x - pad) / max(1.0, self.w - 2 * pad) * (t1 - t0)
 
 
 def _ticks(xs: np.ndarray, y: float, half: float, width: float, rgba: g.Color) -> np.ndarray:
@@ -125,17 +130,63 @@ def _ticks(xs: np.ndarray, y: float, half: float, width: float, rgba: g.Color) -
     return g.rects(np.column_stack([xs - width / 2, np.full(len(xs), y - half)]), np.column_stack([xs + width / 2, np.full(len(xs), y + half)]), rgba)
 
 
-def timeline_rows(rect: Rect, old_keys: np.ndarray, new_keys: np.ndarray | None, now: float, t0: float, t1: float) -> np.ndarray:
-    """The scrub bar: old key ticks above, new ones below, and the playhead."""
+TIMELINE_PAD = 44.0  # pixels left of the timeline's first frame: the rows' labels (OLD, NEW)
+RULER = 18.0  # pixels: the frame ruler across the timeline's top
+
+
+def nice_step(span: float, pixels: float, least: float = 44.0) -> float:
+    """The frame step between numbered ticks: 1, 2, 5 × 10ⁿ, the smallest at least ``least`` pixels apart."""
+    per_frame = pixels / max(span, 1e-9)
+    for e in range(0, 9):
+        for m in (1, 2, 5):
+            step = m * 10.0 ** e
+            if step * per_frame >= least:
+                return step
+    return 10.0 ** 9
+
+
+def ruler_ticks(t0: float, t1: float, pixels: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """Numbered frames, unnumbered (minor) frames, and the numbered step, for a ruler ``pixels`` wide over t0..t1."""
+    step = nice_step(t1 - t0, pixels)
+    major = np.arange(np.ceil(t0 / step) * step, t1 + 1e-9, step)
+    per_frame = pixels / max(t1 - t0, 1e-9)
+    minor_step = 1.0 if per_frame >= 5 else (step / 5 if step >= 5 else step)
+    minor = np.arange(np.ceil(t0 / minor_step) * minor_step, t1 + 1e-9, minor_step)
+    return major, minor, step
+
+
+def timeline_rows(rect: Rect, old_keys: np.ndarray, new_keys: np.ndarray | None, now: float, t0: float, t1: float,
+                  play: tuple[float, float] | None = None) -> np.ndarray:
+    """The time slider as animators know it: a frame ruler with numbers, two labelled rows of key ticks (OLD, the
+    shot's; NEW, the take's), the playback range ``play`` brighter, and the playhead with its frame number."""
+    pad = TIMELINE_PAD
     parts = [g.rects(np.array([[rect.x, rect.y]]), np.array([[rect.x + rect.w, rect.y + rect.h]]), PANEL)]
-    mid = rect.y + rect.h / 2
-    parts.append(g.rects(np.array([[rect.tx(t0, t0, t1), mid - 0.5]]), np.array([[rect.tx(t1, t0, t1), mid + 0.5]]), (*OLD[:3], 0.5)))
-    parts.append(_ticks(rect.tx(old_keys, t0, t1), mid + rect.h * 0.22, rect.h * 0.16, 2.0, OLD))
-    if new_keys is not None:
-        parts.append(_ticks(rect.tx(new_keys, t0, t1), mid - rect.h * 0.22, rect.h * 0.16, 2.0, NEW))
-    x = float(rect.tx(now, t0, t1))
-    parts.append(g.rects(np.array([[x - 1.0, rect.y + 2]]), np.array([[x + 1.0, rect.y + rect.h - 2]]), NOW))
-    parts.append(g.text(f"{now:.0f}", (rect.x + 4, mid), 10.0, NOW, anchor="left"))
+    top = rect.y + rect.h
+    ruler_y = top - RULER
+    row_old = rect.y + (ruler_y - rect.y) * 0.68
+    row_new = rect.y + (ruler_y - rect.y) * 0.26
+    x0, x1 = float(rect.tx(t0, t0, t1, pad)), float(rect.tx(t1, t0, t1, pad))
+    if play is not None:
+        a, b = (float(rect.tx(v, t0, t1, pad)) for v in play)
+        parts.append(g.rects(np.array([[a, rect.y + 1]]), np.array([[b, ruler_y]]), (1.0, 1.0, 1.0, 0.05)))
+    parts.append(g.rects(np.array([[x0, ruler_y - 0.5]]), np.array([[x1, ruler_y + 0.5]]), (*OLD[:3], 0.6)))
+    major, minor, _ = ruler_ticks(t0, t1, x1 - x0)
+    parts.append(_ticks(rect.tx(minor, t0, t1, pad), ruler_y + 2.0, 2.0, 1.0, (*OLD[:3], 0.55)))
+    xm = rect.tx(major, t0, t1, pad)
+    parts.append(_ticks(xm, ruler_y + 3.5, 3.5, 1.0, OLD))
+    for x, f in zip(xm.tolist(), major.tolist()):
+        parts.append(g.text(f"{f:.0f}", (x + 3, top - 5.5), 7.0, OLD, anchor="left"))
+    for y, label, col, keys in ((row_old, "old", OLD, old_keys), (row_new, "new", NEW, new_keys)):
+        parts.append(g.text(label, (rect.x + 6, y), 7.0, col, anchor="left"))
+        parts.append(g.rects(np.array([[x0, y - 0.5]]), np.array([[x1, y + 0.5]]), (*col[:3], 0.25)))
+        if keys is not None:
+            parts.append(_ticks(rect.tx(keys, t0, t1, pad), y, 5.0, 2.0, col))
+    x = float(rect.tx(now, t0, t1, pad))
+    parts.append(g.rects(np.array([[x - 1.0, rect.y + 1]]), np.array([[x + 1.0, top - 1]]), NOW))
+    label = f"{now:.0f}"
+    w = len(label) * 4 * 1.6 + 6
+    parts.append(g.rects(np.array([[x + 2, top - RULER + 1]]), np.array([[x + 2 + w, top - 1]]), (0.85, 0.3, 0.25, 1.0)))
+    parts.append(g.text(label, (x + 5, top - RULER / 2), 8.0, (1, 1, 1, 1), anchor="left"))
     return g.concat(parts)
 
 

@@ -118,6 +118,7 @@ def draw(imgui: Any, c: Controller) -> None:
     imgui.text_disabled("? for the keys")
     imgui.end()
 
+    _time_controls(imgui, c, rects)
     if v.help:
         _help(imgui, c, rects)
     if v.asking_quit:
@@ -125,6 +126,35 @@ def draw(imgui: Any, c: Controller) -> None:
     if v.asking_remove is not None:
         _remove(imgui, c, rects)
     v.panels = tuple(rects)
+
+
+def _time_controls(imgui: Any, c: Controller, rects: list) -> None:
+    """The time slider's controls at its right end, as in Maya's: to start, step back, play/pause, step on, to end;
+    the playback range's start and end."""
+    from usdretime.viewer.frame import TIMELINE_CONTROLS, TIMELINE_HEIGHT
+
+    v, pb = c.v, c.s.playback
+    imgui.set_next_window_pos((v.size[0] - TIMELINE_CONTROLS, v.size[1] - TIMELINE_HEIGHT), imgui.Cond_.always)
+    imgui.set_next_window_size((TIMELINE_CONTROLS, TIMELINE_HEIGHT), imgui.Cond_.always)
+    flags = (imgui.WindowFlags_.no_decoration | imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_saved_settings
+             | imgui.WindowFlags_.no_bring_to_front_on_focus)
+    imgui.set_next_window_bg_alpha(0.0)
+    imgui.begin("time controls", None, flags)
+    _note_rect(imgui, rects)
+    for label, act in (("|<##start", "rewind"), ("<##back", "step_back"), ("pause##play" if pb.playing else "play##play", "play"),
+                       (">##fwd", "step_fwd"), (">|##end", "to_end")):
+        if imgui.small_button(label):
+            c.do(act)
+        imgui.same_line()
+    imgui.text(f"{pb.time:.1f}")
+    imgui.set_next_item_width(80)
+    ch1, start = imgui.input_float("start", pb.start, 1.0, 10.0, "%.0f")
+    imgui.same_line()
+    imgui.set_next_item_width(80)
+    ch2, end = imgui.input_float("end", pb.end, 1.0, 10.0, "%.0f")
+    if ch1 or ch2:
+        c.set_play_range(start, end)
+    imgui.end()
 
 
 def _note_rect(imgui: Any, rects: list[tuple[float, float, float, float]]) -> None:

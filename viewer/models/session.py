@@ -90,6 +90,13 @@ class Session:
             sel.joint = self.rig.joints[skel.resolve_joint(self.rig, sel.joint)]
         self.path = skel.joint_path(self.shot.stage, sel.target, sel.joint)
 
+    def playback_bounds(self) -> tuple[float, float]:
+        """The frames the preview can play: the shot's range, or the new timing's when a take matched."""
+        t = self.timing
+        if t is not None:
+            return float(min(self.shot.start, t.warp(self.shot.start))), float(max(self.shot.end, t.warp(self.shot.end)))
+        return self.shot.start, self.shot.end
+
     def bones(self, time: float) -> tuple[tuple[str, ...], Any, Any] | None:
         """A Skeleton target's joints at stage ``time``: (names, (J, 3) world positions, parent index per joint, -1 for
         a root); None when the target is no skeleton. What the viewer draws as bones and picks a joint from."""
