@@ -13,6 +13,7 @@ import numpy as np
 
 from usdretime.errors import UsdRetimeError
 from usdretime.viewer.camera import Camera, named_camera, prim_camera
+from usdretime.viewer.frame import frame_positions, spacing_times
 from usdretime.viewer.models.match import available_methods
 from usdretime.viewer.models.selection import target_for
 
@@ -50,6 +51,7 @@ SHORTCUTS: tuple[tuple[str, str, str, str], ...] = (
     ("Z", "CTRL", "undo", "undo the last edit of this session (take, markers, threshold, method, target, group); never a file"),
     ("DELETE", "CTRL", "remove_pass", "remove the newest pass from the root (asks; deletes its file only if this session wrote it)"),
     ("C", "", "chart", "show the timing chart"),
+    ("T", "", "spacing", "per-frame spacing ticks on the path: old timing (grey) and new (orange)"),
     ("SLASH", "SHIFT", "help", "this help (?)"),
     ("H", "", "help", "this help"),
     ("Q", "", "quit", "quit (asks first while a take is not saved)"),
@@ -88,6 +90,7 @@ class ViewState:
     pointer: tuple[float, float] = (0.0, 0.0)  # window pixels, y up
     panels: tuple[tuple[float, float, float, float], ...] = ()  # the panels' rects last drawn (x, y from top-left, w, h)
     shift: bool = False
+    spacing: bool = True  # per-frame spacing ticks on the path (old timing and new)
     revision: int = 0  # bumps when the cached backdrop must be redrawn
 
 
@@ -161,7 +164,14 @@ class Controller:
             for curve, feats, px in (("path", r.path_features, path_px), ("sketch", r.sketch_features, sk_px)):
                 if px is not None:
                     markers += [[curve, i, *px[min(f.index, len(px) - 1)].tolist()] for i, f in enumerate(feats)]
-        return {"path_px": None if path_px is None else path_px.tolist(),
+        spacing: dict[str, Any] = {"shown": self.v.spacing, "old": None, "new": None}
+        if self.s.path is not None:
+            old_t, new_t = spacing_times(self.s.path, self.s.timing)
+            spacing["old_times"] = old_t.tolist()
+            spacing["new_times"] = None if new_t is None else new_t.tolist()
+            spacing["old"] = self.project(frame_positions(self.s.path, old_t)).tolist()
+            spacing["new"] = None if new_t is None else self.project(frame_positions(self.s.path, new_t)).tolist()
+        return {"path_px": None if path_px is None else path_px.tolist(), "spacing": spacing,
                 "sketch_px": None if sk_px is None else sk_px.tolist(),
                 "markers": markers, "panels": [list(p) for p in self.v.panels], "size": list(self.v.size),
                 "features": None if r is None else {"path": [f.to_dict() for f in r.path_features],
@@ -464,6 +474,9 @@ class Controller:
     def a_chart(self) -> None:
         self.v.chart = not self.v.chart
         self.frame_cb()
+
+    def a_spacing(self) -> None:
+        self.v.spacing = not self.v.spacing
 
     def a_help(self) -> None:
         self.v.help = not self.v.help

@@ -71,9 +71,45 @@ def project(camera: Camera, layout: Layout, points: np.ndarray) -> np.ndarray:
     return px + np.array([x, y], dtype=np.float64)
 
 
+def frame_positions(path: Any, old_times: np.ndarray) -> np.ndarray:
+    """World positions on ``path`` at old (stage) times, interpolated along its dense samples (display only)."""
+    t = np.clip(np.asarray(old_times, dtype=np.float64), path.times[0], path.times[-1])
+    return np.column_stack([np.interp(t, path.times, path.positions[:, k]) for k in range(path.positions.shape[1])])
+
+
+def spacing_times(path: Any, timing: Any | None) -> tuple[np.ndarray, np.ndarray | None]:
+    """The old stage times of each whole frame: of the shot's timing, and of the new one (frame n of the new timing
+    shows the stage at warp⁻¹(n)). Their spacing along the path is how an animator reads an ease."""
+    k0, k1 = float(path.key_times[0]), float(path.key_times[-1])
+    old = np.arange(np.ceil(k0 - 1e-9), np.floor(k1 + 1e-9) + 1.0)
+    if timing is None:
+        return old, None
+    n0, n1 = float(timing.warp(k0)), float(timing.warp(k1))
+    new_frames = np.arange(np.ceil(n0 - 1e-9), np.floor(n1 + 1e-9) + 1.0)
+    return old, np.asarray(timing.warp.inverse()(new_frames), dtype=np.float64)
+
+
+def spacing_px(session: Any, camera: Camera, layout: Layout) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """Per-frame spacing ticks in window pixels: (old points, old tangents, new points, new tangents)."""
+    path = session.path
+    old_t, new_t = spacing_times(path, session.timing)
+
+    def at(times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        p = project(camera, layout, frame_positions(path, times))
+        d = project(camera, layout, frame_positions(path, times + 0.25)) - project(camera, layout, frame_positions(path, times - 0.25))
+        return p, d
+
+    po, do = at(old_t)
+    if new_t is None:
+        return po, do, None, None
+    pn, dn = at(new_t)
+    return po, do, pn, dn
+
+
 def static_overlays(session: Any, camera: Camera, layout: Layout, sketch_px: np.ndarray | None,
-                    path_ghost: bool = False) -> np.ndarray:
-    """Path, key dots, matched features and (when shown) the timeline and chart — everything but the live stroke."""
+                    path_ghost: bool = False, spacing: bool = True) -> np.ndarray:
+    """Path, key dots, per-frame spacing ticks, matched features and (when shown) the timeline and chart —
+    everything but the live stroke."""
     parts = []
     path = session.path
     bones = bones_px(session, camera, layout)
@@ -85,6 +121,11 @@ def static_overlays(session: Any, camera: Camera, layout: Layout, sketch_px: np.
         path_px = project(camera, layout, path.positions)
         key_px = path_px[path.key_index]
         parts.append(pic.path_rows(path_px, key_px, ghost=path_ghost))
+        if spacing:
+            po, do, pn, dn = spacing_px(session, camera, layout)
+            parts.append(pic.spacing_rows(po, do, +1, pic.OLD))
+            if pn is not None:
+                parts.append(pic.spacing_rows(pn, dn, -1, pic.NEW))
         r = session.match.result
         if r is not None and sketch_px is not None:
             if not session.capture.in_stroke:

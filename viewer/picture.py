@@ -40,6 +40,21 @@ def path_rows(path_px: np.ndarray, key_px: np.ndarray, *, ghost: bool = False) -
     return g.concat([g.polyline(path_px, PATH_WIDTH, col), g.discs(key_px, KEY_RADIUS, (*KEY[:3], a))])
 
 
+SPACING_TICK = 7.0  # pixels: a per-frame tick's length off the path
+
+
+def spacing_rows(px: np.ndarray, tangents: np.ndarray, side: int, rgba: g.Color) -> np.ndarray:
+    """A tick at each frame's point on the path, across it on ``side`` (+1 left of the motion, -1 right): the old
+    timing's ticks on one side, the new one's on the other, so an ease reads as ticks bunching up."""
+    if px is None or len(px) == 0:
+        return g.EMPTY
+    d = np.asarray(tangents, dtype=np.float64)
+    n = np.linalg.norm(d, axis=1, keepdims=True)
+    d = np.where(n > 1e-9, d / np.where(n > 1e-9, n, 1.0), np.array([[1.0, 0.0]]))
+    normal = np.column_stack([-d[:, 1], d[:, 0]]) * side
+    return g.segments(px, px + normal * SPACING_TICK, 1.5, rgba)
+
+
 def bone_rows(joints_px: np.ndarray, parents: np.ndarray, chosen: int | None) -> np.ndarray:
     """A skeleton at one time: a line from each joint to its parent, a dot at each joint, a ring on the chosen one."""
     if len(joints_px) == 0:
