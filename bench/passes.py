@@ -10,12 +10,22 @@ one ChangeBlock) against (a) the plain Usd-API loop (``attr.Get`` then ``attr.Se
 of the shot's own spec, then ``SetTimeSample`` per sample (the issue's "~1 M/s after one read"). Peak memory of a whole ``retime`` in a fresh process is
 compared with a fresh process that only opens the stage and reads every sample once.
 Targets: >= 4x faster than (a), within 1.3x of (b), peak below 2x the read-only peak.
+
+Whole processes (issue 15, item 2), in the same run: ``usdretime retime`` on the group (imports,
+open, match, write, export of the pass and root) against (a') a plain Usd-API script as a user would
+write it (open the stage, an EditContext on a new layer, ``Get`` each sample and ``Set`` it at the
+warped time, save) and (b') a bare script (open, one ``GetInfo('timeSamples')`` per attribute,
+``SetTimeSample`` at the warped time, export): wall time and peak RSS of each child (os.wait4).
+Aims: >= 4x (a'), or within 1.3x of (b') where SetTimeSample's own cost makes 4x impossible; peak
+<= 1.2x (a')'s.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -148,6 +158,82 @@ print(tp.samples, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
 """
 
 
+PROC_PLAIN = """
+import json, sys
+import numpy as np
+from pxr import Sdf, Usd
+shot, out, old, new = sys.argv[1], sys.argv[2], json.loads(sys.argv[3]), json.loads(sys.argv[4])
+stage = Usd.Stage.Open(shot)
+layer = Sdf.Layer.CreateNew(out)
+stage.GetRootLayer().subLayerPaths.insert(0, layer.identifier)
+with Usd.EditContext(stage, layer):
+    for prim in Usd.PrimRange(stage.GetPrimAtPath("/World/Crowd")):
+        for a in prim.GetAttributes():
+            times = a.GetTimeSamples()
+            if not times:
+                continue
+            values = [a.Get(t) for t in times]
+            for t, v in zip(times, values):
+                a.Set(v, float(np.interp(t, old, new)))
+layer.Save()
+"""
+
+PROC_BARE = """
+import json, sys
+import numpy as np
+from pxr import Sdf, Usd
+shot, out, old, new = sys.argv[1], sys.argv[2], json.loads(sys.argv[3]), json.loads(sys.argv[4])
+stage = Usd.Stage.Open(shot)
+src = stage.GetRootLayer()
+layer = Sdf.Layer.CreateAnonymous("bare.usdc")
+with Sdf.ChangeBlock():
+    for prim in Usd.PrimRange(stage.GetPrimAtPath("/World/Crowd")):
+        for a in prim.GetAttributes():
+            spec = src.GetAttributeAtPath(a.GetPath())
+            if not spec or not spec.HasInfo("timeSamples"):
+                continue
+            samples = spec.GetInfo("timeSamples")
+            ps = Sdf.CreatePrimInLayer(layer, a.GetPath().GetPrimPath())
+            Sdf.AttributeSpec(ps, a.GetName(), a.GetTypeName())
+            new_t = np.interp(list(samples), old, new).tolist()
+            for t, v in zip(new_t, samples.values()):
+                layer.SetTimeSample(a.GetPath(), t, v)
+layer.Export(out)
+"""
+
+PROC_OURS = "import sys; from usdretime.cli import main; sys.exit(main())"
+
+
+def process(argv: list[str]) -> tuple[float, float]:
+    """Wall seconds and peak RSS (MiB) of one fresh child process, which must succeed."""
+    t = time.perf_counter()
+    p = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _, status, usage = os.wait4(p.pid, 0)
+    wall = time.perf_counter() - t
+    err = p.stderr.read().decode() if p.stderr else ""
+    p.returncode = os.waitstatus_to_exitcode(status)
+    if p.returncode:
+        raise SystemExit(f"{argv[:3]}: exit {p.returncode}: {err[-400:]}")
+    return wall, usage.ru_maxrss / 1024
+
+
+def whole_processes(shot: Path, sketch: Path, warp, tmp: Path, runs: int) -> dict[str, tuple[float, float]]:
+    """Median wall time and peak RSS of ours, the plain script and the bare script, interleaved."""
+    old, new = json.dumps(list(map(float, warp.old))), json.dumps(list(map(float, warp.new)))
+    ours = ["--sketch", str(sketch), "-o", str(tmp / "ours.usdc"), "--force", "--quiet"]
+    cmds = {
+        "usdretime retime": [sys.executable, "-c", PROC_OURS, "retime", str(shot), "--target", "/World/Crowd", *ours],
+        "(a') plain Usd-API script": [sys.executable, "-c", PROC_PLAIN, str(shot), str(tmp / "plain.usdc"), old, new],
+        "(b') bare SetTimeSample script": [sys.executable, "-c", PROC_BARE, str(shot), str(tmp / "bare.usdc"), old, new],
+    }
+    got: dict[str, list[tuple[float, float]]] = {k: [] for k in cmds}
+    for _ in range(runs):
+        for k, argv in cmds.items():
+            (tmp / "plain.usdc").unlink(missing_ok=True)  # Sdf.Layer.CreateNew refuses an existing file
+            got[k].append(process(argv))
+    return {k: (statistics.median(w for w, _ in v), max(m for _, m in v)) for k, v in got.items()}
+
+
 def child(code: str, *args: str) -> tuple[int, int]:
     out = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, check=True).stdout.split()
     return int(out[0]), int(out[1])
@@ -159,6 +245,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--attrs", type=int, default=4, choices=range(1, 5))
     ap.add_argument("--samples", type=int, default=240)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--runs", type=int, default=3, help="whole-process runs of each script (medians)")
     args = ap.parse_args(argv)
 
     from pxr import Usd
@@ -186,6 +273,9 @@ def main(argv: list[str] | None = None) -> int:
         assert n == n_a == n_b, (n, n_a, n_b)
         n_read, peak_read = child(CHILD_READ, str(shot))
         n_ret, peak_retime = child(CHILD_RETIME, str(shot), str(sketch), str(Path(tmp) / "pass.usdc"))
+        load0 = os.getloadavg()
+        procs = whole_processes(shot, sketch, warp, Path(tmp), args.runs)
+        load1 = os.getloadavg()
     res = {
         "samples": n,
         "write_path_samples_per_s": n / ours,
@@ -198,6 +288,8 @@ def main(argv: list[str] | None = None) -> int:
         "peak_ratio": peak_retime / peak_read,
         "retime_samples": n_ret,
         "read_only_samples": n_read,
+        "whole_process": {k: {"seconds": w, "peak_rss_mb": m} for k, (w, m) in procs.items()},
+        "load": [load0[0], load1[0]],
     }
     if args.json:
         print(json.dumps(res, indent=2))
@@ -207,6 +299,16 @@ def main(argv: list[str] | None = None) -> int:
     print(f"(a) Usd-API loop  : {res['usd_loop_samples_per_s'] / 1e6:6.2f} M samples/s  ({usd:.2f} s)  -> write path is {res['speedup_vs_usd_loop']:.1f}x faster (target >= 4x)")
     print(f"(b) bare loop     : {res['bare_loop_samples_per_s'] / 1e6:6.2f} M samples/s  ({bare:.2f} s)  -> write path takes {res['ratio_vs_bare_loop']:.2f}x its time (target <= 1.3x)")
     print(f"peak RSS: whole retime {res['peak_rss_mb_retime']:.0f} MB, open+read-only {res['peak_rss_mb_read_only']:.0f} MB -> {res['peak_ratio']:.2f}x (target < 2x)")
+    ours_w, ours_m = procs["usdretime retime"]
+    plain_w, plain_m = procs["(a') plain Usd-API script"]
+    bare_w, _ = procs["(b') bare SetTimeSample script"]
+    print(f"whole processes, median of {args.runs} (load {load0[0]:.2f} -> {load1[0]:.2f}, {os.cpu_count()} cores):")
+    for k, (w, m) in procs.items():
+        print(f"  {k:32s} {w:7.2f} s  peak {m:6.0f} MiB")
+    print(
+        f"  -> retime is {plain_w / ours_w:.2f}x faster than (a') (aim >= 4x), {ours_w / bare_w:.2f}x (b')'s time "
+        f"(aim <= 1.3x), peak {ours_m / plain_m:.2f}x (a')'s (aim <= 1.2x)"
+    )
     return 0
 
 
