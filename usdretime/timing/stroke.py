@@ -13,6 +13,7 @@ import numpy as np
 
 from usdretime.timing.curve import arclength, diagonal, line_fit, normalized
 from usdretime.timing.features import Feature, features_of
+from usdretime.timing.rests import quantized_rest_mask, quantum
 from usdretime.timing.signal import savgol_filter  # numpy: scipy.signal costs ~2 s to import
 
 DWELL_FLOOR = 0.05
@@ -183,16 +184,24 @@ def resting_speed(speed: np.ndarray, noise: float, window: int, floor: float = D
     return max(floor * typical, moving_noise)
 
 
-def find_rests(t: np.ndarray, track: np.ndarray, s: np.ndarray, noise: float, window: int) -> list[Dwell]:
+def find_rests(
+    t: np.ndarray, track: np.ndarray, s: np.ndarray, noise: float, window: int, raw: np.ndarray | None = None
+) -> list[Dwell]:
     """Runs of samples where the pen on ``track`` (arclength ``s``) moves slower than its resting speed.
 
     ``noise`` is the raw stroke's jitter and ``window`` the smoothing that made ``track`` (see :func:`resting_speed`).
+    A quantized stroke (``raw`` in whole pixels, see :mod:`usdretime.timing.rests`) rests where it repeats one
+    position for longer than its local trend takes to cross a pixel, however slowly it moves elsewhere.
     Each rest's edge times are where the moving pen really left or reached it (see :func:`edge_time`).
     """
     if diagonal(track) <= 0:
         return [Dwell(0, len(t) - 1, float(t[0]), float(t[-1]), 0.0)]
-    speed = pen_speed(t, track)
-    slow = speed < resting_speed(speed, noise, window)
+    q = quantum(raw) if raw is not None else None
+    if q is not None:
+        slow = quantized_rest_mask(t, np.asarray(raw, dtype=np.float64), q)
+    else:
+        speed = pen_speed(t, track)
+        slow = speed < resting_speed(speed, noise, window)
     if not slow.any():
         return []
     edges = np.diff(np.concatenate([[0], slow.astype(np.int8), [0]]))
@@ -335,7 +344,7 @@ def prepare_stroke(t: np.ndarray, raw: np.ndarray, down: np.ndarray | None = Non
     window = _window(t, _quiet(raw, noise)) if len(t) >= MIN_SMOOTHED_SAMPLES else 1
     track = _savgol(raw, window)
     s = arclength(track)
-    rests = tuple(find_rests(t, track, s, noise, window))
+    rests = tuple(find_rests(t, track, s, noise, window, raw))
     still = still_arclength(track, rests)
     parameter = np.maximum.accumulate(track_parameter(raw, track, still)) if window > 1 else still
     a, b = moving_span(rests, len(t))
