@@ -51,6 +51,7 @@ SHORTCUTS: tuple[tuple[str, str, str, str], ...] = (
     ("Z", "CTRL", "undo", "undo the last edit of this session (take, markers, threshold, method, target, group); never a file"),
     ("DELETE", "CTRL", "remove_pass", "remove the newest pass from the root (asks; deletes its file only if this session wrote it)"),
     ("C", "", "chart", "show the timing chart"),
+    ("N", "", "snap", "snap the new key times to whole frames (the CLI's --snap 1)"),
     ("T", "", "spacing", "per-frame spacing ticks on the path: old timing (grey) and new (orange)"),
     ("SLASH", "SHIFT", "help", "this help (?)"),
     ("H", "", "help", "this help"),
@@ -91,6 +92,7 @@ class ViewState:
     panels: tuple[tuple[float, float, float, float], ...] = ()  # the panels' rects last drawn (x, y from top-left, w, h)
     shift: bool = False
     spacing: bool = True  # per-frame spacing ticks on the path (old timing and new)
+    chart_hover: int | None = None  # the key whose chart tick the pointer is over (its old → new frame is read out)
     revision: int = 0  # bumps when the cached backdrop must be redrawn
 
 
@@ -152,7 +154,7 @@ class Controller:
                 "passes": [[e.number, str(e.path), e.muted] for e in s.passes.entries()],
                 "key_times": s.path.key_times.tolist() if s.path is not None else None,
                 "new_key_times": s.timing.new_key_times.tolist() if s.timing is not None else None,
-                "time": s.playback.time, "playing": s.playback.playing, "play_range": [s.playback.start, s.playback.end],
+                "options": s.options.to_record(), "time": s.playback.time, "playing": s.playback.playing, "play_range": [s.playback.start, s.playback.end],
                 **self.picture_log()}
 
     def picture_log(self) -> dict:
@@ -474,6 +476,33 @@ class Controller:
     def a_chart(self) -> None:
         self.v.chart = not self.v.chart
         self.frame_cb()
+
+    def a_snap(self) -> None:
+        o = self.s.options
+        self._set_options(replace(o, snap=None if o.snap is not None else 1.0))
+        self.s.message = ("new keys snap to whole frames; " if o.snap is None else "new keys unsnapped; ") + self.s.message
+
+    def set_options(self, label: str, **changes: Any) -> None:
+        """The panel's timing options (the CLI's --range, --no-ripple, --blend, --snap, --ease): one undoable step."""
+        self.edit(label, self._set_options, replace(self.s.options, **changes), merge=label == "blend")
+
+    def _set_options(self, options: Any) -> None:
+        """Take ``options`` (refused with the CLI's one line when they mean nothing) and match the take again."""
+        options.check()
+        self.s.options = options
+        if self.s.sketch is not None:
+            self.s.rematch()  # a range that does not fit is the match result's message, as in the CLI
+
+    def hover_text(self) -> str | None:
+        """The read-out for the chart key under the pointer: its number, old frame and new frame."""
+        i, path, t = self.v.chart_hover, self.s.path, self.s.timing
+        if i is None or path is None or i >= len(path.key_times):
+            return None
+        old = float(path.key_times[i])
+        if t is None:
+            return f"key {i}: frame {old:g}"
+        new = float(t.new_key_times[i])
+        return f"key {i}: frame {old:g} -> {new:.2f} ({new - old:+.2f})"
 
     def a_spacing(self) -> None:
         self.v.spacing = not self.v.spacing

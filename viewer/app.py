@@ -329,6 +329,7 @@ class App:
         self.gui.mouse_callback(win, x, y)
         (px, py), self._xy = self._xy, (float(x), float(self.size[1] - y))
         self.state.pointer = self._xy
+        self._chart_hover()
         if self._drag is not None and self._drag[0] == "scrub":
             self._scrub(self._xy[0])
         elif self._drag is not None:
@@ -338,6 +339,17 @@ class App:
             self.state.camera = cam.orbit(-dx * 0.4, dy * 0.4) if kind == "orbit" else cam.pan(dx, dy, self.layout().viewport[2:])
             self.ctrl.sync_free_view()
             self.ctrl.dirty()
+
+    def _chart_hover(self) -> None:
+        """The chart key under the pointer (read out as old → new frame); a change is drawn and logged."""
+        from usdretime.viewer.picture import chart_key_at
+
+        s, lay = self.session, self.layout()
+        i = chart_key_at(lay.chart_rect(), s.path, s.timing, self._xy) if (lay.chart and s.path is not None) else None
+        if i != self.state.chart_hover:
+            self.state.chart_hover = i
+            self.ctrl.dirty()
+            self.log({"event": "hover", "key": i, "text": self.ctrl.hover_text()})
 
     def _on_button(self, win: Any, button: int, action: int, mods: int, took: bool | None = None) -> None:
         glfw = self.glfw
@@ -460,7 +472,8 @@ class App:
         key = (self.state.revision, s.playback.time, self.size, self.state.chart, s.playback.ghost)
         if key != self._backdrop_key:
             # the overlay rows are rebuilt only when something changed; meshes stay uploaded
-            self.picture.static.update(static_overlays(s, self.state.camera, lay, self.ctrl.sketch_px(), spacing=self.state.spacing))
+            self.picture.static.update(static_overlays(s, self.state.camera, lay, self.ctrl.sketch_px(), spacing=self.state.spacing,
+                                                     chart_hover=self.state.chart_hover))
             self._backdrop_key = key
         # drawing the few gprims again measured cheaper on llvmpipe than blitting a cached 1280×720 frame
         # (2 ms against 5–16 ms), so each frame draws scene + overlays straight into the window

@@ -107,7 +107,7 @@ def spacing_px(session: Any, camera: Camera, layout: Layout) -> tuple[np.ndarray
 
 
 def static_overlays(session: Any, camera: Camera, layout: Layout, sketch_px: np.ndarray | None,
-                    path_ghost: bool = False, spacing: bool = True) -> np.ndarray:
+                    path_ghost: bool = False, spacing: bool = True, chart_hover: int | None = None) -> np.ndarray:
     """Path, key dots, per-frame spacing ticks, matched features and (when shown) the timeline and chart —
     everything but the live stroke."""
     parts = []
@@ -134,7 +134,7 @@ def static_overlays(session: Any, camera: Camera, layout: Layout, sketch_px: np.
         elif sketch_px is not None and not session.capture.in_stroke:
             parts.append(pic.stroke_rows(sketch_px, session_pressure(session, len(sketch_px))))
     if layout.chart and path is not None:
-        parts.append(pic.chart_rows(layout.chart_rect(), path, session.timing))
+        parts.append(pic.chart_rows(layout.chart_rect(), path, session.timing, session.shot.tcps, chart_hover))
     if layout.timeline and path is not None:
         pb = session.playback
         t = session.timing

@@ -226,32 +226,95 @@ def _steps(t: np.ndarray, v: np.ndarray, t_edges: np.ndarray) -> tuple[np.ndarra
     return xs, ys
 
 
-def chart_rows(rect: Rect, path: Any, timing: Any | None) -> np.ndarray:
-    """The timing chart: old and new key ticks on one time axis joined by lines, and speed before/after."""
+CHART_PAD = 64.0  # pixels at each end of the chart's time axis: the rows' labels
+LEGEND = (("old timing", OLD), ("new timing", NEW))
+
+
+@dataclass(frozen=True)
+class ChartGeometry:
+    """Where the chart puts things: its time axis, the old and new key rows (what the hover read-out picks from)."""
+
+    t0: float
+    t1: float
+    x_old: np.ndarray
+    y_old: float
+    x_new: np.ndarray | None
+    y_new: float
+    base: float  # the speed axis' zero
+    top: float  # the speed axis' top (the fastest speed shown)
+
+
+def chart_geometry(rect: Rect, path: Any, timing: Any | None) -> ChartGeometry:
+    """The chart's layout for ``path`` and ``timing``: one time axis for old and new keys."""
     old = path.key_times
     new = timing.new_key_times if timing is not None else None
     t0 = float(min(old[0], new[0] if new is not None else old[0]))
     t1 = float(max(old[-1], new[-1] if new is not None else old[-1]))
+    top = rect.y + rect.h
+    return ChartGeometry(t0, t1, rect.tx(old, t0, t1, CHART_PAD), top - 24, None if new is None else rect.tx(new, t0, t1, CHART_PAD),
+                         top - 58, rect.y + 30, top - 84)
+
+
+def chart_key_at(rect: Rect, path: Any, timing: Any | None, p: tuple[float, float], radius: float = 6.0) -> int | None:
+    """The key whose old or new tick on the chart lies within ``radius`` pixels of ``p`` (y up), or None."""
+    if not (rect.x <= p[0] <= rect.x + rect.w and rect.y <= p[1] <= rect.y + rect.h):
+        return None
+    cg = chart_geometry(rect, path, timing)
+    best: tuple[float, int] | None = None
+    for xs, y in ((cg.x_old, cg.y_old), (cg.x_new, cg.y_new)):
+        if xs is None or abs(p[1] - y) > radius + 2:
+            continue
+        d = np.abs(xs - p[0])
+        i = int(np.argmin(d))
+        if d[i] <= radius and (best is None or d[i] < best[0]):
+            best = (float(d[i]), i)
+    return None if best is None else best[1]
+
+
+def chart_rows(rect: Rect, path: Any, timing: Any | None, tcps: float = 24.0, hover: int | None = None) -> np.ndarray:
+    """The timing chart, read like a graph editor: old and new key ticks on one frame axis joined by lines, the
+    speed along the path before and after (units/s) with its axis titles and scale, a legend; ``hover`` rings a key."""
+    cg = chart_geometry(rect, path, timing)
+    t0, t1, pad = cg.t0, cg.t1, CHART_PAD
     parts = [g.rects(np.array([[rect.x, rect.y]]), np.array([[rect.x + rect.w, rect.y + rect.h]]), PANEL)]
-    y_old = rect.y + rect.h - 16
-    y_new = rect.y + rect.h * 0.62
-    xo = rect.tx(old, t0, t1)
-    if new is not None:
-        xn = rect.tx(new, t0, t1)
-        parts.append(g.segments(np.column_stack([xo, np.full(len(xo), y_old - 6)]), np.column_stack([xn, np.full(len(xn), y_new + 6)]), 1.0, (1, 1, 1, 0.28)))
-        parts.append(_ticks(xn, y_new, 6, 2.0, NEW))
-    parts.append(_ticks(xo, y_old, 6, 2.0, OLD))
-    # speed along the path, as staircases sharing one scale
+    xo = cg.x_old
+    if cg.x_new is not None:
+        parts.append(g.segments(np.column_stack([xo, np.full(len(xo), cg.y_old - 6)]),
+                                np.column_stack([cg.x_new, np.full(len(cg.x_new), cg.y_new + 6)]), 1.0, (1, 1, 1, 0.28)))
+        parts.append(_ticks(cg.x_new, cg.y_new, 6, 2.0, NEW))
+    parts.append(_ticks(xo, cg.y_old, 6, 2.0, OLD))
+    parts.append(g.text("old keys", (rect.x + 6, cg.y_old), 7.0, OLD, anchor="left"))
+    parts.append(g.text("new keys", (rect.x + 6, cg.y_new), 7.0, NEW, anchor="left"))
+    if hover is not None:
+        pts = [[xo[hover], cg.y_old]] + ([[cg.x_new[hover], cg.y_new]] if cg.x_new is not None else [])
+        parts.append(g.rings(np.array(pts), 6.0, 8.0, NOW))
+    # speed along the path, as staircases sharing one scale, in world units per second
     tm, v, tn, vn = speeds(path, timing.warp if timing is not None else None)
+    v = v * tcps
+    vn = vn * tcps if vn is not None else None
     vmax = max(float(v.max()), float(vn.max()) if vn is not None else 0.0, 1e-12)
-    base, top = rect.y + 14, rect.y + rect.h * 0.48
-    edges_old = path.times
-    xs, ys = _steps(tm, v, edges_old)
-    parts.append(g.rects(np.array([[rect.x + 28, base - 0.5]]), np.array([[rect.x + rect.w - 28, base + 0.5]]), (*OLD[:3], 0.5)))
-    parts.append(g.polyline(np.column_stack([rect.tx(xs, t0, t1), base + ys / vmax * (top - base)]), 1.5, OLD))
+    base, top = cg.base, cg.top
+    x0, x1 = float(rect.tx(t0, t0, t1, pad)), float(rect.tx(t1, t0, t1, pad))
+    parts.append(g.rects(np.array([[x0, base - 0.5]]), np.array([[x1, base + 0.5]]), (*OLD[:3], 0.6)))  # frame axis
+    parts.append(g.rects(np.array([[x0 - 0.5, base]]), np.array([[x0 + 0.5, top]]), (*OLD[:3], 0.6)))  # speed axis
+    xs, ys = _steps(tm, v, path.times)
+    parts.append(g.polyline(np.column_stack([rect.tx(xs, t0, t1, pad), base + ys / vmax * (top - base)]), 1.5, OLD))
     if vn is not None:
         xs2, ys2 = _steps(tn, vn, np.asarray(timing.warp(path.times)))
-        parts.append(g.polyline(np.column_stack([rect.tx(xs2, t0, t1), base + ys2 / vmax * (top - base)]), 2.0, NEW))
-    parts.append(g.text(f"{t0:.0f}", (rect.x + 4, y_new - 14), 10.0, OLD, anchor="left"))
-    parts.append(g.text(f"{t1:.0f}", (rect.x + rect.w - 4, y_new - 14), 10.0, OLD, anchor="right"))
+        parts.append(g.polyline(np.column_stack([rect.tx(xs2, t0, t1, pad), base + ys2 / vmax * (top - base)]), 2.0, NEW))
+    # axis titles and scales: frames along the bottom, speed up the left
+    major, _, _ = ruler_ticks(t0, t1, x1 - x0)
+    xm = rect.tx(major, t0, t1, pad)
+    parts.append(_ticks(xm, base - 3, 3, 1.0, OLD))
+    for x, f in zip(xm.tolist(), major.tolist()):
+        parts.append(g.text(f"{f:.0f}", (x, base - 12), 7.0, OLD))
+    parts.append(g.text("frame", (x1, base - 22), 7.0, OLD, anchor="right"))
+    parts.append(g.text("speed (units/s)", (x0 + 6, top + 8), 7.0, OLD, anchor="left"))
+    parts.append(g.text(f"{vmax:.3g}", (x0 - 4, top), 7.0, OLD, anchor="right"))
+    parts.append(g.text("0", (x0 - 4, base), 7.0, OLD, anchor="right"))
+    # the legend, beside the speed axis' title
+    for k, (label, col) in enumerate(LEGEND):
+        lx, y = x0 + 150 + 130 * k, top + 8
+        parts.append(g.rects(np.array([[lx, y - 1.0]]), np.array([[lx + 18, y + 1.0]]), col))
+        parts.append(g.text(label, (lx + 24, y), 7.0, col, anchor="left"))
     return g.concat(parts)

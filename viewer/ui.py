@@ -62,6 +62,7 @@ def draw(imgui: Any, c: Controller) -> None:
     changed, th = imgui.slider_float("threshold [ ]", s.match.threshold, 0.005, 0.3, "%.3f")
     if changed:
         c.set_threshold(th)
+    _options(imgui, c)
     r = s.match.result
     if r is not None:
         if r.ok:
@@ -119,6 +120,9 @@ def draw(imgui: Any, c: Controller) -> None:
     imgui.end()
 
     _time_controls(imgui, c, rects)
+    hover = c.hover_text()
+    if hover is not None:
+        imgui.set_tooltip(hover)
     if v.help:
         _help(imgui, c, rects)
     if v.asking_quit:
@@ -126,6 +130,38 @@ def draw(imgui: Any, c: Controller) -> None:
     if v.asking_remove is not None:
         _remove(imgui, c, rects)
     v.panels = tuple(rects)
+
+
+def _options(imgui: Any, c: Controller) -> None:
+    """The CLI's timing options: snap to frames, a partial range (ripple or squeeze, blend), ease in-betweens."""
+    if not imgui.collapsing_header("timing options"):
+        return
+    o, path = c.s.options, c.s.path
+    ch, on = imgui.checkbox("snap to frames [N]", o.snap is not None)
+    if ch:
+        c.do("snap")
+    ch, on = imgui.checkbox("ease in-betweens (--ease)", o.ease)
+    if ch:
+        c.set_options("ease", ease=on)
+    ch, on = imgui.checkbox("only a range of keys (--range)", o.key_range is not None)
+    if ch and path is not None:
+        k = path.key_times
+        c.set_options("range", key_range=(float(k[0]), float(k[-1])) if on else None, blend=0.0 if not on else o.blend,
+                      ripple=True if not on else o.ripple)
+    if o.key_range is not None:
+        imgui.set_next_item_width(90)
+        ch1, a = imgui.input_float("from##range", o.key_range[0], 1.0, 10.0, "%.0f")
+        imgui.same_line()
+        imgui.set_next_item_width(90)
+        ch2, b = imgui.input_float("to##range", o.key_range[1], 1.0, 10.0, "%.0f")
+        if ch1 or ch2:
+            c.set_options("range", key_range=(a, b))
+        ch, on = imgui.checkbox("ripple later keys", o.ripple)
+        if ch:
+            c.set_options("ripple", ripple=on)
+        ch, bl = imgui.slider_float("blend (frames)", o.blend, 0.0, 24.0, "%.1f")
+        if ch:
+            c.set_options("blend", blend=bl)
 
 
 def _time_controls(imgui: Any, c: Controller, rects: list) -> None:

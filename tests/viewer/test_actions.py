@@ -62,3 +62,27 @@ def test_coincident_markers_share_one_label_and_a_click_picks_the_curve_under_th
     apex = c.s.match.result.path_features[1].index
     # a point on the path's apex: the path's marker 1, though the sketch's marker there may be as near
     assert c.marker_at(tuple(path_px[apex])) == ("path", 1)
+
+
+def test_the_panels_timing_options_give_retimes_timing_and_undo_and_refuse_as_the_cli_does(make_peak_stage):
+    from usdretime.passes.retime import retime
+
+    c = controller(make_peak_stage())
+    x = np.linspace(0, 2, 61)
+    sketch = make_sketch(np.linspace(0, 1, 61) ** 1.4, x, 2 - np.abs(x - 1) * 2)
+    c.s.take(sketch)
+    whole = c.s.timing.new_key_times.copy()
+    c.set_options("blend", blend=3.0)  # --blend without --range means nothing: one line, nothing changes
+    assert "--blend needs --range" in c.s.message and c.s.options.blend == 0.0
+    c.set_options("range", key_range=(11.0, 21.0))
+    c.set_options("ease", ease=True)
+    c.do("snap")
+    o = c.s.options
+    assert o.key_range == (11.0, 21.0) and o.ease and o.snap == 1.0 and c.s.timing is not None
+    tp = retime(c.s.shot.stage, "/World/Dot", sketch, view=c.s.match_view(), match=c.s.match.method,
+                threshold=c.s.match.threshold, options=o)
+    assert np.allclose(c.s.timing.new_key_times, tp.timing.new_key_times, atol=1e-9)  # what `retime --range --ease --snap 1` gives
+    assert not np.allclose(c.s.timing.new_key_times, whole)
+    for _ in range(3):
+        c.do("undo")
+    assert not c.s.options.active() and np.allclose(c.s.timing.new_key_times, whole)
