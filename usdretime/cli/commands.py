@@ -240,7 +240,9 @@ def cmd_retime(args: argparse.Namespace) -> int:
         return retime_onto(args)
     if args.output is None:
         raise UsageError("retime needs -o PASS (or --onto to stack a pass on an existing root)")
-    shot = Path(args.shot)
+    from usdretime.cli.shots import resolve_shot_arg  # a built-in shot's name is built into the current folder
+
+    shot = resolve_shot_arg(args.shot)
     out = Path(args.output)
     root = Path(args.root) if args.root else _default_root(shot, out)
     for p in (out, root):
@@ -364,7 +366,9 @@ def cmd_peaks(args: argparse.Namespace) -> int:
     from usdretime.usd.stage import open_stage
     from usdretime.usd.targets import sketch_points, target_motion
 
-    stage = open_stage(args.shot)
+    from usdretime.cli.shots import resolve_shot_arg  # a built-in shot's name is built into the current folder
+
+    stage = open_stage(resolve_shot_arg(args.shot))
     sketch = read_sketch(args.sketch) if args.sketch else None
     if args.joint is None and args.point is None:
         from usdretime.cli.skel import print_joints  # a Skeleton without --joint: list its joints

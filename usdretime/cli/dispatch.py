@@ -22,6 +22,7 @@ from usdretime.io.atomic import is_usd_error, reason
 PLUGINS = (
     "usdretime.cli.commands",  # retime, peaks, demo (the core)
     "usdretime.cli.passes",  # passes, bake
+    "usdretime.cli.shots",  # shots (and the built-in names peaks/retime take)
     "usdretime.devices.cli",  # record, devices simulate
     "usdretime.viewer.cli",  # view, render
 )
