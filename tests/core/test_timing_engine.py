@@ -19,6 +19,7 @@ import usdretime.passes.retime as retime_mod
 from usdretime.synth import perform, timing_from_keys
 from usdretime.timing.curve import arclength
 from usdretime.timing.shaping import TimingOptions
+from usdretime.timing.onset import fit_motion
 from usdretime.timing.stroke import (
     axis_jitter,
     find_rests,
@@ -28,6 +29,7 @@ from usdretime.timing.stroke import (
     smooth,
     smoothing_window,
     still_arclength,
+    with_motion_ends,
     track_parameter,
 )
 
@@ -135,8 +137,11 @@ def test_the_prepared_stroke_holds_what_the_stroke_functions_compute_on_their_ow
     s = arclength(track)
     np.testing.assert_array_equal(st.arclength, s)
     np.testing.assert_array_equal(st.normalized, s / s[-1])
-    rests = find_rests(sketch.t, track, s, jitter(raw), window)
+    motion = fit_motion(sketch.t, raw)
+    assert st.motion == motion and motion.onset.rested and motion.offset.rested
+    rests = with_motion_ends(find_rests(sketch.t, track, s, jitter(raw), window), motion, sketch.t, s)
     assert len(rests) >= 2 and st.rests == tuple(rests)  # a rest before moving and one after stopping
+    assert rests[0].t1 == motion.onset.time and rests[-1].t0 == motion.offset.time
     assert st.rest_before == rests[0] and st.rest_after == rests[-1]
     still = still_arclength(track, rests)
     np.testing.assert_array_equal(st.still, still)

@@ -95,6 +95,7 @@ class DPMatch:
     align: Similarity
     residual: float
     samples: tuple[int, int]
+    snap: float = END_SNAP  # an end left unmatched by less than this (normalized arclength) is the sketch's own end
 
     def sketch_at(self, s: np.ndarray | float) -> np.ndarray:
         """Sketch normalized arclength matched to path normalized arclength ``s`` (monotone interpolation)."""
@@ -111,9 +112,9 @@ class DPMatch:
     def extra(self) -> str | None:
         """One sentence on the sketch's unmatched ends, or None when both ends were used."""
         parts = []
-        if self.start > END_SNAP:
+        if self.start > self.snap:
             parts.append(f"starts {100 * self.start:.0f}% of its length before the path")
-        if self.end < 1.0 - END_SNAP:
+        if self.end < 1.0 - self.snap:
             parts.append(f"runs {100 * (1 - self.end):.0f}% past the path's end")
         if not parts:
             return None

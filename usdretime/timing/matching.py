@@ -20,7 +20,7 @@ arclength between features.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
@@ -70,6 +70,25 @@ class DPResult:
     seconds: np.ndarray
 
 
+END_NOISE = 4.0
+"""An end of the sketch left unmatched by dp is an overrun only beyond this many deviations of the sketch's
+own noise there (see end_tolerance)."""
+
+
+def end_tolerance(path: ProjectedPath, stroke: Stroke, m: DPMatch) -> float:
+    """How much of the sketch (normalized arclength) dp may leave unmatched at an end and still have used it all.
+
+    Where dp puts the path's ends on the sketch is uncertain by the sketch's misfit to the path after
+    alignment (dp's residual, which carries the hand's wobble) and by its sensor jitter; an unmatched end
+    within END_NOISE of those is noise, not drawing beyond the path (and at least END_SNAP).
+    """
+    length = float(stroke.span_arclength[-1])
+    if length <= 0:
+        return END_SNAP
+    misfit = m.residual * diagonal(path.positions) / max(float(path.arclength[-1]), 1e-300)
+    return max(END_SNAP, END_NOISE * (misfit + stroke.jitter / length))
+
+
 def dp_correspondence(path: ProjectedPath, stroke: Stroke, threshold: float) -> DPResult:
     """The path's features and keys with their dp-matched sketch samples and sub-sample sketch times.
 
@@ -79,6 +98,7 @@ def dp_correspondence(path: ProjectedPath, stroke: Stroke, threshold: float) -> 
     a, b = stroke.span
     part = stroke.track[a : b + 1]
     m = match_dp(path.positions, part, lengths=(path.arclength, stroke.span_arclength))
+    m = replace(m, snap=end_tolerance(path, stroke, m))
     ps = path.normalized
     by_index: dict[int, Feature] = {f.index: f for f in path.features(threshold)}
     for i in path.key_index:
@@ -90,9 +110,9 @@ def dp_correspondence(path: ProjectedPath, stroke: Stroke, threshold: float) -> 
     sp = stroke.span_normalized
     idx = a + sketch_index_at(sp, target)
     # ends the sketch does not overrun are its own ends, so map_keys trims the performer's rests there
-    if target[0] <= END_SNAP:
+    if target[0] <= m.snap:
         idx[0] = 0
-    if target[-1] >= 1.0 - END_SNAP:
+    if target[-1] >= 1.0 - m.snap:
         idx[-1] = len(stroke) - 1
     idx = np.maximum.accumulate(idx)
     ss = stroke.normalized

@@ -13,6 +13,7 @@ import numpy as np
 
 from usdretime.timing.curve import arclength, diagonal, line_fit, normalized
 from usdretime.timing.features import Feature, features_of
+from usdretime.timing.onset import Motion, fit_motion
 from usdretime.timing.rests import quantized_rest_mask, quantum
 from usdretime.timing.signal import savgol_filter  # numpy: scipy.signal costs ~2 s to import
 
@@ -274,6 +275,24 @@ def track_parameter(raw: np.ndarray, track: np.ndarray, s: np.ndarray) -> np.nda
     return s + np.einsum("ij,ij->i", raw - track, tangent)
 
 
+def with_motion_ends(rests: tuple[Dwell, ...] | list[Dwell], motion: Motion, t: np.ndarray, s: np.ndarray) -> tuple[Dwell, ...]:
+    """``rests`` with the performer's rest before moving and after stopping put where the fitted onset and
+    offset (``usdretime.timing.onset``) say, not where the pen's speed crosses a threshold: a slow start or a
+    slow stop is motion, and a rest found reaching into the motion is no end rest. Rests inside stay, and so
+    does a rest over the whole stroke (a sketch with no motion)."""
+    n = len(t)
+    if any(d.start == 0 and d.end == n - 1 for d in rests):
+        return tuple(rests)
+    first = max(motion.onset.index, 1) if motion.onset.rested else 0  # first moving sample
+    last = min(motion.offset.index, n - 2) if motion.offset.rested else n - 1
+    out = [d for d in rests if d.start >= first and d.end <= last and not (d.start == 0 or d.end == n - 1)]
+    if motion.onset.rested:
+        out.insert(0, Dwell(0, first - 1, float(t[0]), motion.onset.time, float(s[(first - 1) // 2])))
+    if motion.offset.rested:
+        out.append(Dwell(last + 1, n - 1, motion.offset.time, float(t[-1]), float(s[(last + n) // 2])))
+    return tuple(out)
+
+
 def moving_span(rests: tuple[Dwell, ...] | list[Dwell], n: int) -> tuple[int, int]:
     """First and last of ``n`` sketch samples between the performer's rest before moving and after stopping."""
     if n < MIN_SPAN_STEPS + 1:
@@ -309,6 +328,7 @@ class Stroke:
     span: tuple[int, int]
     span_arclength: np.ndarray
     span_normalized: np.ndarray
+    motion: Motion | None = None
     _features: dict[float, list[Feature]] = field(default_factory=dict, repr=False)
 
     def __len__(self) -> int:
@@ -344,7 +364,8 @@ def prepare_stroke(t: np.ndarray, raw: np.ndarray, down: np.ndarray | None = Non
     window = _window(t, _quiet(raw, noise)) if len(t) >= MIN_SMOOTHED_SAMPLES else 1
     track = _savgol(raw, window)
     s = arclength(track)
-    rests = tuple(find_rests(t, track, s, noise, window, raw))
+    motion = fit_motion(t, raw)
+    rests = with_motion_ends(find_rests(t, track, s, noise, window, raw), motion, t, s)
     still = still_arclength(track, rests)
     parameter = np.maximum.accumulate(track_parameter(raw, track, still)) if window > 1 else still
     a, b = moving_span(rests, len(t))
@@ -365,4 +386,5 @@ def prepare_stroke(t: np.ndarray, raw: np.ndarray, down: np.ndarray | None = Non
         span=(a, b),
         span_arclength=span_s,
         span_normalized=normalized(span_s),
+        motion=motion,
     )

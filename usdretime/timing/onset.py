@@ -1,0 +1,192 @@
+"""When the motion of a stroke starts and ends (its onset and offset), by fitting a model, not a speed threshold.
+
+A performer may rest before moving and after stopping, start at once or ease in, stop at once or ease
+out. A speed threshold reads a slow start as rest. Following the movement-onset literature (Botzer &
+Karniel 2009: the first phase of a bell-shaped speed profile is a power of time; Staude 2001: the onset
+is a change point of a model of the signal), the progress away from the rest position is fitted with a
+rest-then-power-law model with a second term for the ease's bend
+
+    progress(t) = 0                                   for t <= t0
+    progress(t) = A·(t - t0)**p + B·(t - t0)**(p+1)    for t >  t0      (p free: ~1 abrupt, 2–4 an ease)
+
+over the stroke's first phase, the rest position being the mean of the whole rest (every sample before
+t0), progress measured along the direction the pen leaves in. The first phase ends where the pen is
+FIRST_PHASE sensor-noise deviations from where it started: measured in noise, not in the stroke's size,
+so it stays near the onset, where a power of time describes any ease, however long the ease is. The
+offset is the same fit with time reversed. Pure numpy: least squares over a grid of t0 and p, A and B in
+closed form (scipy.optimize alone costs a second to import).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+FIRST_PHASE = 8.0
+"""The first phase ends where the pen is this many sensor-noise deviations from its first sample; measured
+on the built-in shots with cosine, smoothstep, minimum-jerk and linear eases (4: too few samples of motion
+to fit, 12 and more: the ease bends away from a power of time and the onset lands early)."""
+
+EXPONENTS = np.round(np.arange(0.75, 4.0001, 0.05), 2)
+"""The powers tried: below 1 for a start sharper than linear, up to 4 (a minimum-jerk ease); higher powers
+let a long rest pass for the start of a very soft ease."""
+
+MIN_PHASE_SAMPLES = 6
+"""Samples of motion fitted past where the first phase ends, so a fast, abrupt start still has some."""
+
+MIN_REST = 0.04
+"""A rest shorter than this (seconds) is no rest: the stroke moves from its first sample and is not trimmed."""
+
+AMBIGUOUS = 2.0
+"""Onsets whose residual exceeds the best by less than this many squared noise deviations (per coordinate)
+fit as well, and the latest of them is taken; measured as for FIRST_PHASE (0: rests read as soft eases
+and are timed, up to the whole rest; 4 and more: eases read as rest, up to a frame)."""
+
+MEDIAN_ABS_NORMAL = 0.6745
+"""The median of |N(0, 1)|: a median absolute deviation over this is a standard deviation."""
+
+
+@dataclass(frozen=True)
+class Edge:
+    """The fitted start (or end) of a stroke's motion: its time, the first sample at or after it (before it,
+    for an end), the power of the ease (``power``: ~1 abrupt, 2–4 eased) and whether a rest lies beyond it."""
+
+    time: float
+    index: int
+    power: float
+    rested: bool
+
+
+@dataclass(frozen=True)
+class Motion:
+    """Onset and offset of a stroke's motion (see the module docstring)."""
+
+    onset: Edge
+    offset: Edge
+
+
+def noise_deviation(xy: np.ndarray) -> float:
+    """The sensor noise of a stroke, one standard deviation over all its coordinates (from second differences)."""
+    if len(xy) < 4:
+        return 0.0
+    d2 = xy[2:] - 2 * xy[1:-1] + xy[:-2]
+    per_axis = np.median(np.abs(d2), axis=0) / (MEDIAN_ABS_NORMAL * np.sqrt(6.0))
+    return float(np.linalg.norm(per_axis))
+
+
+def _phase_end(xy: np.ndarray, reach: float) -> int:
+    """Last index of the first phase: MIN_PHASE_SAMPLES past where the pen first gets ``reach`` from its first sample."""
+    far = np.linalg.norm(xy - xy[0], axis=1) > reach
+    first = int(np.argmax(far)) if far.any() else len(xy) - 1
+    return min(first + MIN_PHASE_SAMPLES, len(xy) - 1)
+
+
+def _fit(tt: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Residual and A of ``y ≈ A·tt**p + B·tt**(p+1)`` (A > 0) for every p in EXPONENTS, in closed form."""
+    up = tt[None, :] ** EXPONENTS[:, None]
+    uq = up * tt[None, :]
+    s11 = np.einsum("ij,ij->i", up, up)
+    s12 = np.einsum("ij,ij->i", up, uq)
+    s22 = np.einsum("ij,ij->i", uq, uq)
+    b1, b2 = up @ y, uq @ y
+    det = s11 * s22 - s12**2
+    ok = det > 1e-12 * s11 * s22
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = np.where(ok, (s22 * b1 - s12 * b2) / det, 0.0)
+        b = np.where(ok, (s11 * b2 - s12 * b1) / det, 0.0)
+    one = ~ok | (a <= 0)  # the two-term fit does not leave the rest: the power alone, A >= 0
+    a = np.where(one, np.maximum(b1 / s11, 0.0), a)
+    b = np.where(one, 0.0, b)
+    r = up * a[:, None] + uq * b[:, None] - y
+    return np.einsum("ij,ij->i", r, r), a
+
+
+REFINE_STEPS = 16
+"""The chosen onset is refined to this fraction of the step between its two samples (candidates are midpoints)."""
+
+
+def _refine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, c: float, p: float) -> tuple[float, float]:
+    """The best onset between the two samples around candidate ``c`` (the rest the same samples), and its power."""
+    k = int(np.searchsorted(tt, c, side="right"))
+    if k == 0 or k >= len(tt) - 2:
+        return c, p
+    rest = cum[k - 1] / k
+    d = pts[-1] - rest
+    norm = float(np.linalg.norm(d))
+    if norm <= 0:
+        return c, p
+    prog = (pts - rest) @ (d / norm)
+    best = (np.inf, c, p)
+    for x in np.linspace(tt[k - 1], tt[k], REFINE_STEPS + 1)[1:-1].tolist():
+        resid, _ = _fit(tt[k:] - x, prog[k:])
+        j = int(np.argmin(resid))
+        if resid[j] < best[0]:
+            best = (float(resid[j]), x, float(EXPONENTS[j]))
+    return best[1], best[2]
+
+
+def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None) -> Edge:
+    """The onset of motion in a stroke ``(t, xy)``: rest, then progress growing as a power of time.
+
+    ``noise`` is the stroke's sensor noise (:func:`noise_deviation` by default). Each candidate onset t0
+    lies between two samples' times; the rest position is the mean of the samples up to t0, progress is
+    measured along the direction from there to the end of the first phase.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    xy = np.asarray(xy, dtype=np.float64)
+    n = len(t)
+    if n < 2 * MIN_PHASE_SAMPLES:
+        return Edge(float(t[0]) if n else 0.0, 0, 1.0, False)
+    if noise is None:
+        noise = noise_deviation(xy)
+    size = float(np.linalg.norm(xy.max(axis=0) - xy.min(axis=0)))
+    if size <= 0:
+        return Edge(float(t[0]), 0, 1.0, False)
+    # a noiseless stroke still needs a phase of some length: a thousandth of its size
+    m = _phase_end(xy, max(FIRST_PHASE * noise, 1e-3 * size)) + 1
+    tt, pts = t[:m], xy[:m]
+    dt = float(np.median(np.diff(tt)))
+    # candidate onsets: half a step before the first sample (moving from the start) to three samples before the end
+    last = max(1, m - 4)
+    cands = np.concatenate([[tt[0] - 0.5 * dt], 0.5 * (tt[:last] + tt[1 : last + 1])])
+    cum = np.cumsum(pts, axis=0)
+    fits: list[tuple[float, float, float]] = []
+    for c in cands.tolist():  # a loop over candidate onsets, each vectorized over powers and samples
+        k = int(np.searchsorted(tt, c, side="right"))  # samples 0..k-1 are the rest
+        rest = cum[k - 1] / k if k > 0 else pts[0]
+        d = pts[-1] - rest
+        norm = float(np.linalg.norm(d))
+        if norm <= 0 or m - k < 3:
+            continue
+        prog = (pts - rest) @ (d / norm)
+        resid, _ = _fit(tt[k:] - c, prog[k:])
+        j = int(np.argmin(resid))
+        fits.append((float(resid[j]) + float(prog[:k] @ prog[:k]), c, float(EXPONENTS[j])))
+    if not fits:
+        return Edge(float(t[0]), 0, 1.0, False)
+    # the latest onset the noise cannot tell from the best fit: taking a rest for a slow start costs the few
+    # samples where the ease is below the noise, taking a rest for motion costs the whole rest
+    least = min(f[0] for f in fits)
+    margin = AMBIGUOUS * noise**2 / xy.shape[1]
+    _, c, p = max((f for f in fits if f[0] <= least + margin), key=lambda f: f[1])
+    c, p = _refine(tt, pts, cum, c, p)
+    if c - float(t[0]) < MIN_REST:
+        return Edge(float(t[0]), 0, p, False)
+    index = int(np.clip(np.searchsorted(t, c, side="left"), 0, n - 1))
+    return Edge(float(c), index, p, True)
+
+
+def fit_motion(t: np.ndarray, xy: np.ndarray) -> Motion:
+    """Onset and offset of a stroke's motion; the offset is the onset of the stroke played backwards."""
+    t = np.asarray(t, dtype=np.float64)
+    xy = np.asarray(xy, dtype=np.float64)
+    n = len(t)
+    noise = noise_deviation(xy)
+    on = fit_onset(t, xy, noise)
+    back = fit_onset(-t[::-1], xy[::-1], noise)
+    # the offset's sample is the last at or before it (the onset's the first at or after it)
+    off = Edge(-back.time, n - 1 - back.index, back.power, back.rested)
+    if off.time <= on.time or off.index <= on.index:  # a stroke too short for two fits: its own ends
+        return Motion(Edge(float(t[0]), 0, 1.0, False), Edge(float(t[-1]), n - 1, 1.0, False))
+    return Motion(on, off)
