@@ -109,12 +109,18 @@ def write_warped(
     splines = [(attr, warp_spline(attr.GetSpline(), warp, str(attr.GetPath()))) for attr in splined]
     count = n_attrs = 0
     set_sample = layer.SetTimeSample
+    warped: dict[tuple[float, ...], list[float]] = {}  # a group's attributes mostly share their sample times
     with Sdf.ChangeBlock():
         for attr in sampled:
             times, values = read_samples(attr)
             _attr_spec(layer, attr)
             path = attr.GetPath()
-            new_times = _apply_warp(old, new, times)
+            key = tuple(times)
+            new_times = warped.get(key)
+            if new_times is None:
+                new_times = warped[key] = _apply_warp(old, new, times)
+                if len(warped) > 64:  # many distinct timings: stop remembering them
+                    warped.clear()
             for t, v in zip(new_times, values):
                 set_sample(path, t, v)
             count += len(times)
