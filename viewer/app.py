@@ -206,8 +206,21 @@ class App:
         sk = self.session.sketch
         extra = room_above(self.session, self.state.camera) if sk is not None and (sk.info or {}).get("device") != "viewer" else None
         self.state.camera = framed_camera(self.session, self.state.camera, self.layout(), self.picture,
-                                          self.session.playback.stage_time(), extra)
+                                          self.session.playback.stage_time(), extra, beside=self.panel_beside())
         self.ctrl.sync_free_view() if hasattr(self, "ctrl") else None
+
+    def panel_beside(self) -> float:
+        """Pixels at the window's right the main panel covers (its last drawn place; before the first frame, its
+        default place); 0 when it was moved left, off the scene, or collapsed to its title bar."""
+        from usdretime.viewer.ui import PANEL_WIDTH
+
+        panels = self.state.panels
+        if not panels:
+            return PANEL_WIDTH + 16.0
+        x, y, w, h = panels[0]
+        if h < 40 or x + w < self.size[0] * 0.6:
+            return 0.0
+        return max(0.0, self.size[0] - x)
 
     # -- callbacks: imgui first, then the viewer unless imgui wants the input
     def _install_callbacks(self) -> None:

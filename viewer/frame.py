@@ -220,8 +220,21 @@ def group_meshes(picture: Picture, roots: tuple[str, ...]) -> set[str]:
 
 
 def framed_camera(session: Any, camera: Camera, layout: Layout, picture: Picture, time: float,
-                  extra: np.ndarray | None = None) -> Camera:
-    """Frame the target's path (and ``extra`` world points); the whole scene when there is no target."""
+                  extra: np.ndarray | None = None, beside: float = 0.0) -> Camera:
+    """Frame the target's path (and ``extra`` world points); the whole scene when there is no target.
+
+    ``beside``: pixels at the viewport's right that a panel covers; the scene is framed in the space left of it.
+    """
+    x, y, w, h = layout.viewport
+    beside = float(min(max(beside, 0.0), w * 0.6))
+    if beside > 0:
+        aspect = (w - beside) / h
+        cam = _framed(session, camera, aspect, picture, time, extra)
+        return cam.pan(-beside / 2, 0.0, (w, h))
+    return _framed(session, camera, layout.aspect, picture, time, extra)
+
+
+def _framed(session: Any, camera: Camera, aspect: float, picture: Picture, time: float, extra: np.ndarray | None) -> Camera:
     if session.path is not None:
         pts = session.path.positions
         b = session.bones(time)
@@ -229,9 +242,9 @@ def framed_camera(session: Any, camera: Camera, layout: Layout, picture: Picture
             pts = np.concatenate([pts, b[1]])
         if extra is not None:
             pts = np.concatenate([pts, extra])
-        return camera.frame(pts.min(axis=0), pts.max(axis=0), layout.aspect, margin=1.18)
+        return camera.frame(pts.min(axis=0), pts.max(axis=0), aspect, margin=1.18)
     lo, hi = picture.bounds(time)
-    return camera.frame(lo, hi, layout.aspect)
+    return camera.frame(lo, hi, aspect)
 
 
 def render_offscreen(ctx: Any, session: Any, camera: Camera, size: tuple[int, int], *, time: float | None = None,

@@ -309,7 +309,14 @@ def segments(p0: np.ndarray, p1: np.ndarray, width: float, rgba: Color) -> np.nd
     p0, p1 = np.asarray(p0, dtype=np.float64).reshape(-1, 2), np.asarray(p1, dtype=np.float64).reshape(-1, 2)
     if len(p0) == 0:
         return EMPTY
-    return np.concatenate([polyline(np.array([a, b]), width, rgba) for a, b in zip(p0, p1)])
+    # one quad a segment, all at once (a polyline per segment cost ~0.6 ms each: 128 spacing ticks took 78 ms)
+    d = p1 - p0
+    n = np.linalg.norm(d, axis=1, keepdims=True)
+    d = np.where(n > 1e-12, d / np.where(n > 1e-12, n, 1.0), np.array([[1.0, 0.0]]))
+    off = np.column_stack([-d[:, 1], d[:, 0]]) * (float(width) / 2)
+    a, b, c, e = p0 + off, p0 - off, p1 - off, p1 + off
+    tri = np.stack([a, b, c, a, c, e], axis=1).reshape(-1, 2)
+    return _rows(tri, rgba)
 
 
 # 3×5 bitmap glyphs (rows top to bottom): digits for feature numbers and frame labels, capitals and a few
@@ -348,6 +355,18 @@ _FONT = {
 }
 
 
+_CELLS: dict[str, np.ndarray] = {}  # a glyph's lit cells as (column, row) pairs, worked out once
+
+
+def _cells(ch: str) -> np.ndarray:
+    got = _CELLS.get(ch)
+    if got is None:
+        glyph = _FONT.get(ch, ())
+        got = np.array([(c, r) for r, row in enumerate(glyph) for c, bit in enumerate(row) if bit == "1"], dtype=np.float64).reshape(-1, 2)
+        _CELLS[ch] = got
+    return got
+
+
 def text(s: str, at: Sequence[float], height: float, rgba: Color, anchor: str = "center") -> np.ndarray:
     """Digits, capitals (lower case is drawn as capitals) and a few signs as pixel blocks, ``height`` pixels tall;
     ``anchor`` center | left | right of ``at``."""
@@ -356,21 +375,12 @@ def text(s: str, at: Sequence[float], height: float, rgba: Color, anchor: str = 
     width = len(s) * 4 * cell - cell
     x0 = {"center": at[0] - width / 2, "left": at[0], "right": at[0] - width}[anchor]
     y_top = at[1] + height / 2
-    lo, hi = [], []
-    for k, ch in enumerate(s):
-        glyph = _FONT.get(ch)
-        if glyph is None:
-            continue
-        for r, row in enumerate(glyph):
-            for c, bit in enumerate(row):
-                if bit == "1":
-                    x = x0 + (4 * k + c) * cell
-                    y = y_top - (r + 1) * cell
-                    lo.append((x, y))
-                    hi.append((x + cell, y + cell))
-    if not lo:
+    cells = [_cells(ch) + np.array([4.0 * k, 0.0]) for k, ch in enumerate(s)]
+    cr = np.concatenate(cells) if cells else np.zeros((0, 2))
+    if len(cr) == 0:
         return EMPTY
-    return rects(np.array(lo), np.array(hi), rgba)
+    lo = np.column_stack([x0 + cr[:, 0] * cell, y_top - (cr[:, 1] + 1) * cell])
+    return rects(lo, lo + cell, rgba)
 
 
 def numbered_markers(
