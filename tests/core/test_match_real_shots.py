@@ -6,6 +6,7 @@ silently wrong (its self-check refuses what it cannot match, and fires on none o
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from support import new_stage
 
 from usdretime.passes.retime import retime
@@ -156,3 +157,143 @@ def test_a_resting_mouse_that_repeats_its_pixel_is_a_dwell_and_times_the_hold() 
     assert tp.timing.holds == ((2, 3),)
     assert not any("did not stay" in w for w in tp.warnings)
     assert np.max(np.abs(tp.new_key_times - new)) < 0.5, tp.new_key_times
+
+
+# --- item 8: never silently wrong ---------------------------------------------------------------
+
+
+def _zigzag():
+    """A ball zig-zagging across seven keys, 8 frames apart."""
+    from pxr import Gf, UsdGeom
+
+    st = new_stage(end=48.0)
+    op = UsdGeom.Xform.Define(st, "/World/Ball").AddTranslateOp()
+    keys = np.array([0.0, 8, 16, 24, 32, 40, 48])
+    for i, t in enumerate(keys):
+        op.Set(Gf.Vec3d(float(i), 3.0 if i % 2 else 0.0, 0.0), float(t))
+    return st, keys
+
+
+def _acted(st, keys, new, **kw):
+    tm = target_motion(st, "/World/Ball", view="front")
+    kw.setdefault("jitter", 0.001)
+    kw.setdefault("wobble", 0.003)
+    return perform(tm.path.times, tm.view.project(tm.path.positions), timing_from_keys(keys, new), tcps=TCPS, seed=1, **kw)
+
+
+def _refusal(st, sketch, **kw) -> str:
+    from usdretime.timing.check import DoubtfulResult
+
+    with pytest.raises(DoubtfulResult) as e:
+        retime(st, "/World/Ball", sketch, view="front", **kw)
+    msg = str(e.value)
+    assert "\n" not in msg and "--accept-doubtful" in msg
+    return msg
+
+
+def test_a_stroke_shorter_than_a_frame_is_refused_as_a_squeezed_range() -> None:
+    from usdretime.sketch import Sketch
+
+    st, keys = _zigzag()
+    good = _acted(st, keys, keys * 1.1)
+    pick = np.linspace(0, len(good.t) - 1, 6).astype(int)
+    short = Sketch(t=np.arange(6) / 240.0, x=good.x[pick], y=good.y[pick])  # the whole motion in 1/48 s
+    assert "range 48 frames became 0.5" in _refusal(st, short)
+
+
+def test_a_sketch_of_another_shape_is_refused_for_its_residual_and_its_nudged_keys() -> None:
+    from usdretime.sketch import Sketch
+
+    st, _ = _zigzag()
+    th = np.linspace(0, 2 * np.pi, 400)
+    circle = Sketch(t=np.arange(400) / 120.0, x=3 * np.cos(th), y=3 * np.sin(th))
+    msg = _refusal(st, circle)
+    assert "stays" in msg and "from it after alignment" in msg  # the residual
+    assert "keys fell on one instant and were nudged apart" in msg
+
+
+def test_an_overshoot_far_past_the_path_is_refused_by_its_residual_and_written_when_accepted() -> None:
+    from match_cases import FRONT, case
+
+    from usdretime.passes.retime import checked_time_keys
+
+    c = case("bouncing", seed=1, overshoot=0.8)  # dp's match is 19 frames off on average
+    timing, check = checked_time_keys(c.path, FRONT, c.sketch, tcps=TCPS)
+    assert [d.check for d in check.doubts] == ["residual"]
+    assert np.mean(np.abs(timing.new_key_times - c.truth)) > 5  # a doubt about a result that is wrong
+
+
+def test_dp_trimming_a_jitter_sized_overrun_where_peaks_disagrees_by_frames_is_refused_with_peaks_to_try() -> None:
+    keys = np.arange(0.0, 481.0)
+    st = _camera_dolly(keys)
+    tm = target_motion(st, "/World/Cam", view="front")
+    known, timing = _mild(keys)
+    sk = _whole_pixels(perform(
+        tm.path.times, tm.view.project(tm.path.positions), timing, tcps=TCPS, seed=5, scale=40.0, jitter=0.001,
+        lead_in=0.3, lead_out=0.3,
+    ))
+    from usdretime.timing.check import DoubtfulResult
+
+    with pytest.raises(DoubtfulResult) as e:
+        retime(st, "/World/Cam", sk, view="front")
+    assert str(e.value).count("try --match peaks") == 1
+    kept = retime(st, "/World/Cam", sk, view="front", accept_doubtful=True)
+    assert kept.check.doubtful and any("written anyway" in w for w in kept.warnings)
+    peaks = retime(st, "/World/Cam", sk, view="front", match="peaks")
+    assert not peaks.check.doubtful
+    assert np.mean(np.abs(peaks.new_key_times - known)) < np.mean(np.abs(kept.new_key_times - known))
+
+
+def test_no_check_fires_on_any_accuracy_or_matching_suite_case_or_built_in_shot(tmp_path, monkeypatch) -> None:
+    import suite_numbers as SN
+
+    import usdretime.passes.retime as R
+
+    seen = []
+    checked = R.checked_time_keys
+
+    def recording(*a, **kw):
+        timing, check = checked(*a, **kw)
+        seen.append(check)
+        return timing, check
+
+    monkeypatch.setattr(R, "checked_time_keys", recording)  # retime() checks every result
+    monkeypatch.setattr(R, "time_keys", lambda *a, **kw: recording(*a, **kw)[0])  # the suites' synthetic cases
+    groups = [
+        SN.accuracy_cases(tmp_path), SN.dp_cases(tmp_path), SN.range_cases(), SN.snap_cases(), SN.ease_cases(),
+        SN.taps_cases(), SN.three_d_cases(), SN.targets_cases(), SN.editing_cases(tmp_path),
+    ]
+    for cases in groups:
+        for name, c in cases.items():
+            for m in SN.METHODS:
+                n = len(seen)
+                try:
+                    c.run(m)
+                except Exception as e:  # a refusal the suite records (not the self-check's)
+                    assert type(e).__name__ != "DoubtfulResult", (name, m, str(e))
+                assert all(not ch.doubtful for ch in seen[n:]), (name, m, [ch.message() for ch in seen[n:]])
+    assert len(seen) >= 250  # every case and matcher was checked (294 when written)
+
+
+def test_the_cli_refuses_a_doubtful_result_in_one_line_writes_it_when_accepted_and_checks_without_writing(tmp_path) -> None:
+    from support import assert_one_line_error, run_cli
+
+    from usdretime.sketch import Sketch, write_sketch
+
+    st, _ = _zigzag()
+    shot = tmp_path / "zigzag.usda"
+    st.GetRootLayer().Export(str(shot))
+    th = np.linspace(0, 2 * np.pi, 400)
+    sketch = tmp_path / "circle.json"
+    write_sketch(sketch, Sketch(t=np.arange(400) / 120.0, x=3 * np.cos(th), y=3 * np.sin(th)))
+    out, root = tmp_path / "p.usda", tmp_path / "r.usda"
+    base = ("retime", shot, "--target", "/World/Ball", "--sketch", sketch, "--view", "front")
+    refused = run_cli(*base, "-o", out, "--root", root)
+    assert_one_line_error(refused, 1, "looks wrong", "nudged apart", "--accept-doubtful")
+    assert not out.exists() and not root.exists()
+    checked = run_cli(*base, "--check")
+    assert checked.code == 1 and "dp residual:" in checked.out and "looks wrong" in checked.out
+    assert not out.exists() and not root.exists()
+    kept = run_cli(*base, "-o", out, "--root", root, "--accept-doubtful")
+    assert kept.code == 0, kept.err
+    assert out.exists() and root.exists() and "written anyway" in kept.err

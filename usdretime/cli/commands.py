@@ -200,6 +200,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fit", action="store_true", help="keep the first and last key times; only redistribute between them")
     add_timing_options(p)
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
+    p.add_argument(
+        "--accept-doubtful",
+        action="store_true",
+        help="write a result the self-check doubts (keys nudged together, a squeezed range, much of the sketch "
+        "unmatched, a large shape residual, dp trimming a small overrun where peaks disagrees), with the doubt as a warning",
+    )
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="match and print the self-check's figures and doubts, writing nothing (exit 1 when doubtful)",
+    )
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(handler=cmd_retime)
 
@@ -236,6 +247,8 @@ def cmd_retime(args: argparse.Namespace) -> int:
     from usdretime.sketch import read_sketch
     from usdretime.usd.stage import open_stage
 
+    if args.check:
+        return check_only(args)
     if args.onto:
         return retime_onto(args)
     if args.output is None:
@@ -289,7 +302,26 @@ def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
         point=args.point,
         taps=True if args.taps else None,
         joint=args.joint,
+        accept_doubtful=args.accept_doubtful or args.check,
     )
+
+
+def check_only(args: argparse.Namespace) -> int:
+    """``retime --check``: the match and its self-check's figures, nothing written; 1 when doubtful."""
+    from usdretime.sketch import read_sketch
+    from usdretime.usd.stage import open_stage
+
+    stage = open_stage(args.shot)
+    tp = _retime_from_args(stage, read_sketch(args.sketch), args)
+    check = tp.check
+    if args.json:
+        print(json.dumps({"figures": check.figures, "doubts": [d.line() for d in check.doubts]}, indent=2))
+    else:
+        print(f"target {tp.target}, matched by {tp.timing.method}")
+        for line in check.lines():
+            print(f"  {line}")
+        print(check.message() if check.doubtful else "check: nothing looks wrong")
+    return 1 if check.doubtful else 0
 
 
 def retime_onto(args: argparse.Namespace) -> int:

@@ -26,6 +26,7 @@ from usdretime.passes import stack
 
 from usdretime.errors import SketchError, UsageError
 from usdretime.timing.engine import METHODS as METHODS  # the matchers' names, for the CLI and the viewer
+from usdretime.timing.check import DoubtfulResult, SelfCheck, check_timing
 from usdretime.timing.engine import MatchOptions, Timing, time_path
 from usdretime.timing.features import DEFAULT_THRESHOLD, Correspondence
 from usdretime.timing.path import ProjectedPath
@@ -98,6 +99,32 @@ def time_keys(
     return time_path(projected, stroke, match)
 
 
+def checked_time_keys(
+    path: MotionPath,
+    view: View,
+    sketch: Sketch,
+    *,
+    tcps: float,
+    method: str = "auto",
+    threshold: float = DEFAULT_THRESHOLD,
+    fit: bool = False,
+    correspondence: Correspondence | None = None,
+    taps: bool | None = None,
+    options: TimingOptions | None = None,
+) -> tuple[Timing, SelfCheck]:
+    """:func:`time_keys` and the timing's self-check (usdretime.timing.check): its figures and doubts.
+
+    The check matches again (dp, and peaks where dp trimmed a small overrun), so it is kept out of
+    :func:`time_keys`, which the viewer's live preview calls on every pen-up."""
+    projected = project_path(path, view, tcps)
+    stroke = sketch_stroke(sketch, view, taps=taps, correspondence=correspondence)
+    match = MatchOptions(method=method, threshold=threshold, fit=fit, taps=taps, correspondence=correspondence)
+    shaped = options is not None and options.active()
+    timing = shaped_timing(projected, stroke, match, options) if shaped else time_path(projected, stroke, match)
+    full = not shaped and correspondence is None and timing.method != "taps"
+    return timing, check_timing(projected, stroke, timing, match, full=full)
+
+
 @dataclass(frozen=True, eq=False)
 class TimingPass:
     """A computed timing pass: the in-memory layer (not yet saved) and everything that made it."""
@@ -116,6 +143,7 @@ class TimingPass:
     warnings: tuple[str, ...] = ()
     skipped: tuple[Any, ...] = ()
     record: PassRecord | None = None  # what made it, as the layer records it (usdretime.usd.record)
+    check: SelfCheck | None = None  # the result's self-check: figures and doubts (usdretime.timing.check)
 
     @property
     def warp(self) -> TimeWarp:
@@ -196,6 +224,7 @@ def retime(
     taps: bool | None = None,
     options: Any = None,
     joint: str | None = None,
+    accept_doubtful: bool = False,
 ) -> TimingPass:
     """Retime ``target``'s group on ``stage`` from ``sketch``; returns the pass, not yet saved.
 
@@ -209,6 +238,10 @@ def retime(
     of the target's highest animated ancestor. ``target`` may be ``PRIM.ATTR[i]`` and ``point`` a
     vertex of it (usdretime.usd.targets); ``joint`` a joint of a Skeleton target (usdretime.usd.skel; default:
     the one that travels farthest in the view); ``taps`` as in :func:`time_keys`.
+
+    The result checks itself (usdretime.timing.check): a doubtful one is refused with
+    :class:`~usdretime.timing.check.DoubtfulResult` (one line: what looks wrong, what to try) unless
+    ``accept_doubtful``, which keeps it with the doubt among the warnings; ``check`` on the pass holds the figures.
     """
     from usdretime.usd.group import collect, default_group, group_warnings
     from usdretime.usd.layers import new_pass_layer, write_warped
@@ -221,11 +254,15 @@ def retime(
     warnings: list[str] = list(tm.warnings)
     v, path = tm.view, tm.path
     tcps = stage.GetTimeCodesPerSecond()
-    timing = time_keys(
+    timing, self_check = checked_time_keys(
         path, v, sketch, tcps=tcps, method=match, threshold=threshold, fit=fit, correspondence=correspondence, taps=taps,
         options=options,
     )
+    if self_check.doubtful and not accept_doubtful:
+        raise DoubtfulResult(self_check)
     warnings.extend(timing.warnings)
+    if self_check.doubtful:
+        warnings.append(f"{self_check.message()} (written anyway: --accept-doubtful)")
     roots = list(group) if group else ([tm.target.prim] if tm.target.attribute else default_group(stage, tm.target.prim))
     if not tm.target.attribute:  # an attribute's value does not depend on its ancestors' motion
         warnings.extend(group_warnings(stage, tm.target.prim, roots))
@@ -284,4 +321,5 @@ def retime(
         warnings=tuple(warnings),
         skipped=attrs.skipped,
         record=record,
+        check=self_check,
     )

@@ -50,6 +50,7 @@ class Timing:
     options: dict[str, Any] = field(default_factory=dict)  # range/ripple/blend/snap/ease (usdretime.timing.shaping)
     messages: tuple[str, ...] = ()  # what the options did, for stdout (e.g. keys snap moved past a collision)
     inbetweens: np.ndarray | None = None  # --ease: old times whose values are added at their eased new times
+    nudged: tuple[int, ...] = ()  # keys that fell on one instant and were nudged apart (see mapping.strictly_increasing)
 
 
 def check_threshold(threshold: float) -> None:
@@ -99,4 +100,5 @@ def time_path(path: ProjectedPath, stroke: Stroke, options: MatchOptions) -> Tim
         warnings=tuple(notes) + tuple(timing.warnings),
         holds=timing.holds,
         reason=reason,
+        nudged=timing.nudged,
     )

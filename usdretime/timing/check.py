@@ -1,0 +1,167 @@
+"""The timing checks its own result (issue 13, item 8): never silently wrong.
+
+After matching, figures that can be computed without the answer say whether the result is to be trusted:
+keys nudged apart (the match put several on one instant), the new range squeezed to a fraction of a frame,
+dp's shape residual far above the sketch's own jitter, and dp trimming an overrun small enough for jitter
+to fake while peaks, matching the same features, places the keys frames away. Each figure beyond its
+threshold is a :class:`Doubt` naming what looks wrong and what to try; :func:`usdretime.retime` refuses a
+doubtful result unless asked to keep it. Pure numpy over the engine's own steps."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from usdretime.errors import MatchError, UsdRetimeError
+from usdretime.timing.curve import diagonal
+from usdretime.timing.engine import MatchOptions, Timing, time_path
+from usdretime.timing.matching import dp_correspondence
+from usdretime.timing.path import ProjectedPath
+from usdretime.timing.stroke import Stroke
+
+NUDGED_SHARE = 0.05
+"""Doubtful when more than this share of the keys (and more than one) fell on one instant and were nudged apart."""
+
+SQUEEZED_FRAMES = 1.0
+"""Doubtful when the new range is shorter than this many frames while the old one was longer."""
+
+UNMATCHED_SHARE = 0.5
+"""Not a doubt of its own, a figure: the share of the sketch's moving span outside the first and last key
+(the suites reach 0.34 with real 10 % early starts and overshoots, and what leaves more unmatched also
+leaves dp's residual far above the noise, which is the doubt)."""
+
+RESIDUAL_JITTERS = 20.0
+"""Doubtful when dp's shape residual exceeds this many times the sketch's jitter (both as fractions of their curve's size)."""
+
+RESIDUAL_FLOOR = 0.03
+"""... and exceeds this fraction of the path's size (a quiet sketch's jitter is nearly zero)."""
+
+DISAGREE_FRAMES = 3.0
+"""Doubtful when dp was used for a small overrun (see SMALL_OVERRUN) and peaks, matching the same features,
+places a key further from it than this many frames."""
+
+SMALL_OVERRUN = 0.06
+"""An overrun dp reports at an end of at most this fraction of the sketch is within what jitter can fake (3 %
+seen per end); the matching suites' real early starts and overshoots are 9 % and more."""
+
+
+class DoubtfulResult(MatchError):
+    """A timing its self-check doubts, refused (exit 1, nothing written): the message names every doubt."""
+
+    def __init__(self, check: "SelfCheck") -> None:
+        super().__init__(check.message() + "; or write it anyway with --accept-doubtful")
+        self.check = check
+
+
+@dataclass(frozen=True)
+class Doubt:
+    """One check beyond its threshold: what looks wrong (with its figure) and what to try."""
+
+    check: str
+    what: str
+    hint: str
+
+    def line(self) -> str:
+        return f"{self.what}; {self.hint}"
+
+
+@dataclass(frozen=True)
+class SelfCheck:
+    """The figures every check computed (name -> value) and the doubts among them."""
+
+    figures: dict[str, float] = field(default_factory=dict)
+    doubts: tuple[Doubt, ...] = ()
+
+    @property
+    def doubtful(self) -> bool:
+        return bool(self.doubts)
+
+    def message(self) -> str:
+        """The refusal's one line: every doubt, then how to write it anyway."""
+        return "the result looks wrong: " + " — ".join(d.line() for d in self.doubts)
+
+    def lines(self) -> list[str]:
+        """Each figure as ``name: value`` (for ``retime --check``)."""
+        return [f"{k}: {v:.4g}" for k, v in self.figures.items()]
+
+
+def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: MatchOptions, *, full: bool = True) -> SelfCheck:
+    """The self-check of ``timing`` (what ``time_path`` gave for ``path`` and ``stroke``).
+
+    ``full`` also runs the figures over the whole sketch (unmatched, dp's residual, peaks against dp):
+    off for taps, a given correspondence and a partial range, whose sketch is not the whole path's.
+    """
+    figures: dict[str, float] = {}
+    doubts: list[Doubt] = []
+    n = len(timing.new_key_times)
+    nudged = len(timing.nudged)
+    figures["nudged keys"] = float(nudged)
+    if nudged > 1 and nudged > NUDGED_SHARE * n:
+        doubts.append(Doubt(
+            "nudged", f"{nudged} of {n} keys fell on one instant and were nudged apart",
+            "try --match peaks or dp, or another --threshold",
+        ))
+    old_span = float(timing.old_key_times[-1] - timing.old_key_times[0])
+    new_span = float(timing.new_key_times[-1] - timing.new_key_times[0])
+    figures["new range (frames)"] = new_span
+    if old_span > SQUEEZED_FRAMES and new_span < SQUEEZED_FRAMES:
+        doubts.append(Doubt(
+            "squeezed", f"the range {old_span:g} frames became {new_span:.3g}",
+            "try --match peaks or dp, or check the target (--point, --view)",
+        ))
+    duration = float(stroke.t[-1] - stroke.t[0])
+    seconds = float(timing.key_seconds[-1] - timing.key_seconds[0])
+    if not full:
+        return SelfCheck(figures, tuple(doubts))
+    if duration > 0:  # the keys' sketch seconds lie within the sketch (with --fit the range is the old one, as asked)
+        figures["range / sketch length"] = seconds / duration
+    a, b = stroke.span
+    moving = float(stroke.t[b] - stroke.t[a])
+    if moving > 0:
+        matched = min(float(timing.key_seconds[-1]), float(stroke.t[b])) - max(float(timing.key_seconds[0]), float(stroke.t[a]))
+        unmatched = 1.0 - max(matched, 0.0) / moving
+        figures["unmatched share"] = unmatched
+    try:
+        dp = dp_correspondence(path, stroke, options.threshold)
+    except UsdRetimeError:
+        return SelfCheck(figures, tuple(doubts))
+    size = diagonal(stroke.track)
+    noise = stroke.jitter / size if size > 0 else 0.0
+    residual = float(dp.match.residual)
+    if noise > 0:
+        figures["dp residual / jitter"] = residual / noise
+    figures["dp residual"] = residual
+    if residual > RESIDUAL_FLOOR and residual > RESIDUAL_JITTERS * noise:
+        doubts.append(Doubt(
+            "residual", f"the sketch's shape stays {100 * residual:.1f}% of the path's size from it after alignment",
+            "check the target and --view, or sketch the motion again",
+        ))
+    overrun = max(float(dp.match.start), 1.0 - float(dp.match.end))
+    figures["dp overrun"] = overrun
+    reported = dp.match.extra() is not None  # an overrun beyond the end snap: dp left that part unmatched
+    if timing.method == "dp" and options.correspondence is None and reported and overrun <= SMALL_OVERRUN:
+        disagree = _disagreement(path, stroke, options)
+        if disagree is not None:
+            figures["peaks vs dp (frames)"] = disagree
+            if disagree > DISAGREE_FRAMES:
+                doubts.append(Doubt(
+                    "disagree", f"dp trimmed a {100 * overrun:.0f}% overrun jitter can fake and places a key "
+                    f"{disagree:.1f} frames from where peaks does", "try --match peaks",
+                ))
+    return SelfCheck(figures, tuple(doubts))
+
+
+def _disagreement(path: ProjectedPath, stroke: Stroke, options: MatchOptions) -> float | None:
+    """Largest |peaks − dp| key time (frames) when the features agree (peaks can match them), else None."""
+    from usdretime.timing.features import features_agree
+
+    if not features_agree(path.features(options.threshold), stroke.features(options.threshold)):
+        return None
+    try:
+        peaks = time_path(path, stroke, dataclasses.replace(options, method="peaks", taps=False))
+        dp = time_path(path, stroke, dataclasses.replace(options, method="dp", taps=False))
+    except MatchError:
+        return None
+    return float(np.max(np.abs(peaks.new_key_times - dp.new_key_times)))
