@@ -486,7 +486,7 @@ class App:
         if key != self._backdrop_key:
             # the overlay rows are rebuilt only when something changed; meshes stay uploaded
             self.picture.static.update(static_overlays(s, self.state.camera, lay, self.ctrl.sketch_px(), spacing=self.state.spacing,
-                                                     chart_hover=self.state.chart_hover))
+                                                     chart_hover=self.state.chart_hover, controls=True))
             self._backdrop_key = key
         # drawing the few gprims again measured cheaper on llvmpipe than blitting a cached 1280×720 frame
         # (2 ms against 5–16 ms), so each frame draws scene + overlays straight into the window

@@ -107,9 +107,11 @@ def spacing_px(session: Any, camera: Camera, layout: Layout) -> tuple[np.ndarray
 
 
 def static_overlays(session: Any, camera: Camera, layout: Layout, sketch_px: np.ndarray | None,
-                    path_ghost: bool = False, spacing: bool = True, chart_hover: int | None = None) -> np.ndarray:
+                    path_ghost: bool = False, spacing: bool = True, chart_hover: int | None = None,
+                    controls: bool = False) -> np.ndarray:
     """Path, key dots, per-frame spacing ticks, matched features and (when shown) the timeline and chart —
-    everything but the live stroke."""
+    everything but the live stroke. ``controls``: the window draws the time slider's controls itself (imgui), so
+    the frame and range written in their place for a picture without them (render) are left out."""
     parts = []
     path = session.path
     bones = bones_px(session, camera, layout)
@@ -143,7 +145,9 @@ def static_overlays(session: Any, camera: Camera, layout: Layout, sketch_px: np.
         parts.append(g.rects(np.array([[full.x, full.y]]), np.array([[full.x + full.w, full.y + full.h]]), pic.PANEL))
         parts.append(pic.timeline_rows(layout.timeline_track(), path.key_times, t.new_key_times if t is not None else None,
                                        pb.time, t0, t1, (pb.start, pb.end)))
+    if layout.timeline and path is not None and not controls:
         # what the window's controls show there, for a picture without them (render): the frame and the range
+        full, pb = layout.timeline_rect(), session.playback
         cx = full.x + full.w - TIMELINE_CONTROLS + 12
         parts.append(g.text(f"frame {pb.time:.0f}", (cx, full.y + full.h * 0.68), 9.0, pic.NOW, anchor="left"))
         parts.append(g.text(f"range {pb.start:.0f} - {pb.end:.0f}", (cx, full.y + full.h * 0.28), 8.0, pic.OLD, anchor="left"))
