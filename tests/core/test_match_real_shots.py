@@ -297,3 +297,47 @@ def test_the_cli_refuses_a_doubtful_result_in_one_line_writes_it_when_accepted_a
     kept = run_cli(*base, "-o", out, "--root", root, "--accept-doubtful")
     assert kept.code == 0, kept.err
     assert out.exists() and root.exists() and "written anyway" in kept.err
+
+
+# --- the other shots of the issue: a spin-only vertex and a scalar, acted with jitter ----------------
+
+
+def _act_mild(tm, seed: int):
+    known, timing = _mild(tm.path.key_times)
+    sk = perform(
+        tm.path.times, tm.view.project(tm.path.positions), timing, tcps=TCPS, seed=seed, wobble=0.003, jitter=0.001,
+        lead_in=0.3, lead_out=0.3,
+    )
+    return known, sk
+
+
+def test_a_vertex_of_a_mesh_that_only_spins_lands_on_its_acted_timing() -> None:
+    from pxr import Gf, UsdGeom, Vt
+
+    st = new_stage(end=96.0)
+    mesh = UsdGeom.Mesh.Define(st, "/World/Spin")
+    mesh.GetPointsAttr().Set(Vt.Vec3fArray([Gf.Vec3f(1, 0.5, 1), Gf.Vec3f(0, 2, 0)]))
+    op = mesh.AddRotateYOp()
+    for t, a in zip((0.0, 24.0, 48.0, 72.0, 96.0), (0.0, 70.0, 200.0, 290.0, 360.0)):
+        op.Set(a, t)
+    tm = target_motion(st, "/World/Spin", view="top", point=0)
+    known, sk = _act_mild(tm, seed=7)
+    tp = retime(st, "/World/Spin", sk, view="top", point=0)
+    assert not tp.check.doubtful
+    err = np.abs(tp.new_key_times - known)
+    # on average within half a frame (0.50 when written); its worst key 1.2 frames, left to the matcher's accuracy
+    assert np.mean(err) < 0.6 and np.max(err) < 1.5, (tp.new_key_times, known)
+
+
+def test_a_scalar_attribute_acted_with_jitter_lands_on_its_acted_timing() -> None:
+    from pxr import Sdf, UsdGeom
+
+    st = new_stage(end=96.0)
+    attr = UsdGeom.Xform.Define(st, "/World/Arm").GetPrim().CreateAttribute("xformOp:rotateX", Sdf.ValueTypeNames.Float)
+    for t, v in zip((0.0, 20.0, 44.0, 70.0, 96.0), (0.0, 45.0, -10.0, 30.0, 5.0)):
+        attr.Set(v, t)
+    tm = target_motion(st, "/World/Arm.xformOp:rotateX")
+    known, sk = _act_mild(tm, seed=8)
+    tp = retime(st, "/World/Arm.xformOp:rotateX", sk)
+    assert not tp.check.doubtful
+    assert np.max(np.abs(tp.new_key_times - known)) < 1.0, (tp.new_key_times, known)
