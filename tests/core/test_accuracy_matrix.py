@@ -1,0 +1,125 @@
+"""Accuracy by how the performance starts and ends (issue 13, item 3): slow in, slow out, rests, abrupt starts.
+
+Each built-in shot is acted out with its own intended timing by the synthetic performer
+(``usdretime.synth.perform``, seeded, with the accuracy suite's hand: wobble, jitter, 120 Hz), starting
+{at once, easing in, after a rest at once, after a rest easing in} and ending {at once, easing out,
+easing out then resting}. The eases are cosine, smoothstep and minimum-jerk ramps of speed over the first
+and last quarter (one per seed), none of them the onset estimator's own power-law family. The truth is
+when the eased pen really reaches each key (``Ease.key_times``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from support import perform_on
+
+from usdretime.errors import MatchError
+from usdretime.passes.retime import retime
+from usdretime.shots import build_shot
+from usdretime.synth import Ease
+from usdretime.usd.stage import open_stage
+
+SHOTS = ("ball", "lyrics", "walk")
+SEEDS = (1, 2, 3)
+EASES = ("cosine", "smoothstep", "minimum-jerk")  # one per seed, start and end shifted by one
+HAND = dict(scale=0.6, offset=(3.0, -1.5), tilt_deg=3.0, wobble=0.004, jitter=0.0015, rate=120.0)
+STARTS = {"moves at once": (0.0, False), "eases in": (0.0, True), "rest then at once": (0.4, False), "rest then eases in": (0.3, True)}
+ENDS = {"stops at once": (0.0, False), "eases out": (0.0, True), "eases out then rests": (0.4, True)}
+MEAN_BOUND, WORST_BOUND = 0.3, 1.0  # frames
+
+
+def _performance(shot: str, start: str, end: str, seed: int, directory):
+    """The shot's stage and target, a seeded eased performance of its intended timing, and the true key times."""
+    info = build_shot(shot, directory)
+    stage = open_stage(info.file)
+    (lead_in, ease_in), (lead_out, ease_out) = STARTS[start], ENDS[end]
+    shape_in, shape_out = EASES[seed % 3], EASES[(seed + 1) % 3]
+    ease = Ease(shape_in if ease_in else "at once", shape_out if ease_out else "at once")
+    new = np.asarray(info.new_times, dtype=np.float64)
+    sk = perform_on(stage, info.target, info.view, new, seed=seed, lead_in=lead_in, lead_out=lead_out, ease=ease, **HAND)
+    return stage, info, sk, ease.key_times(new)
+
+
+def _errors(shot: str, start: str, end: str, method: str, directory) -> np.ndarray:
+    """|new key time − true| (frames) of every key over the seeds; inf for every key of a refused performance."""
+    out = []
+    for seed in SEEDS:
+        stage, info, sk, truth = _performance(shot, start, end, seed, directory)
+        try:
+            tp = retime(stage, info.target, sk, view=info.view, match=method)
+        except MatchError:
+            out.append(np.full(len(truth), np.inf))
+            continue
+        out.append(np.abs(tp.new_key_times - truth))
+    return np.concatenate(out)
+
+
+# Cells measured short of the bound (mean, worst key in frames; "refused": the self-check refused a seed). The
+# bound is kept: each is a strict xfail, so a cell that comes within the bound fails until it is taken off here.
+# Where the shot's first or last keys are a hold (walk, lyrics), a rest before or after is one dwell with the
+# hold and is timed as part of it (about the rest's length, 0.3-0.4 s = 7-10 frames); a soft ease-out with no rest
+# after is read as a rest over its last frames (ball: the last key 2-4 frames early).
+SHORT: dict[tuple[str, str, str], tuple[float | str, float | str]] = {
+    ("ball", "moves at once", "eases out"): (0.243, 3.36),
+    ("ball", "moves at once", "eases out then rests"): (0.206, 2.24),
+    ("ball", "eases in", "eases out"): (0.248, 3.36),
+    ("ball", "eases in", "eases out then rests"): (0.195, 2.22),
+    ("ball", "rest then at once", "eases out"): (0.281, 3.89),
+    ("ball", "rest then eases in", "stops at once"): (0.832, 2.1),
+    ("ball", "rest then eases in", "eases out"): (0.56, 2.85),
+    ("ball", "rest then eases in", "eases out then rests"): (0.577, 2.92),
+    ("lyrics", "moves at once", "stops at once"): (0.199, 1.63),
+    ("lyrics", "moves at once", "eases out then rests"): (0.695, 9.6),
+    ("lyrics", "eases in", "stops at once"): ("refused", "refused"),
+    ("lyrics", "eases in", "eases out"): ("refused", "refused"),
+    ("lyrics", "eases in", "eases out then rests"): ("refused", "refused"),
+    ("lyrics", "rest then at once", "stops at once"): (0.208, 1.28),
+    ("lyrics", "rest then at once", "eases out"): (0.207, 1.25),
+    ("lyrics", "rest then at once", "eases out then rests"): (0.74, 9.76),
+    ("lyrics", "rest then eases in", "stops at once"): ("refused", "refused"),
+    ("lyrics", "rest then eases in", "eases out"): ("refused", "refused"),
+    ("lyrics", "rest then eases in", "eases out then rests"): ("refused", "refused"),
+    ("walk", "moves at once", "stops at once"): (0.237, 1.02),
+    ("walk", "moves at once", "eases out then rests"): (0.706, 9.6),
+    ("walk", "eases in", "eases out then rests"): (0.674, 9.6),
+    ("walk", "rest then at once", "stops at once"): (9.245, 10.67),
+    ("walk", "rest then at once", "eases out"): (9.091, 10.18),
+    ("walk", "rest then at once", "eases out then rests"): (9.655, 19.2),
+    ("walk", "rest then eases in", "stops at once"): (6.817, 7.96),
+    ("walk", "rest then eases in", "eases out"): (6.835, 7.83),
+    ("walk", "rest then eases in", "eases out then rests"): (7.399, 16.8),
+}
+
+CELLS = [
+    pytest.param(*c, marks=pytest.mark.xfail(strict=True, reason=f"measured short of the bound: {SHORT[c]}")) if c in SHORT else c
+    for c in ((shot, s, e) for shot in SHOTS for s in STARTS for e in ENDS)
+]
+
+
+@pytest.mark.parametrize("shot, start, end", CELLS)
+def test_every_start_and_end_style_lands_within_a_third_of_a_frame_on_average_and_a_frame_at_worst(shot: str, start: str, end: str, tmp_path) -> None:
+    err = _errors(shot, start, end, "auto", tmp_path)
+    assert err.mean() <= MEAN_BOUND and err.max() <= WORST_BOUND, (round(float(err.mean()), 3), round(float(err.max()), 2))
+
+
+# measured mean frames (auto, peaks, dp) in the cells above, short of "auto no worse": kept as strict xfails
+AUTO_SHORT = {
+    "ball": "auto 0.577, peaks 0.656, dp 0.575",
+    "lyrics": "auto and dp refused by the self-check on a seed, peaks 3.07",
+    "walk": "auto 7.399, peaks 7.358, dp 7.413 (the rest is timed with the first hold)",
+}
+
+
+@pytest.mark.parametrize("shot", [pytest.param(s, marks=pytest.mark.xfail(strict=True, reason=AUTO_SHORT[s])) if s in AUTO_SHORT else s for s in SHOTS])
+def test_auto_is_no_worse_than_the_better_of_peaks_and_dp_when_the_pen_rests_and_eases(shot: str, tmp_path) -> None:
+    start, end = "rest then eases in", "eases out then rests"
+    err = {m: float(np.mean(_errors(shot, start, end, m, tmp_path))) for m in ("auto", "peaks", "dp")}
+    assert err["auto"] <= min(err["peaks"], err["dp"]) + 1e-9, err
+
+
+def test_the_eased_performer_reaches_the_keys_late_when_it_eases_in_and_on_time_when_it_eases_at_every_key() -> None:
+    new = np.array([0.0, 6.0, 12.0, 24.0, 30.0])
+    eased_in = Ease("cosine", "at once").key_times(new)
+    assert eased_in[0] == new[0] and eased_in[-1] == new[-1] and np.all(eased_in[1:-1] > new[1:-1])
+    np.testing.assert_allclose(Ease("smoothstep", "minimum-jerk", every_key=True).key_times(new), new, atol=1e-9)

@@ -1,0 +1,54 @@
+"""Where a stroke's motion starts and ends (usdretime.timing.onset): fitted, not a speed threshold (issue 13, item 1)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from usdretime.synth import RAMPS, Ease, perform, timing_from_keys
+from usdretime.timing.onset import fit_motion
+from usdretime.timing.stroke import prepare_stroke
+
+FPS = 24.0
+KEYS = np.arange(9) * 6.0
+PATH_T = np.linspace(0.0, 48.0, 481)
+PATH_XY = np.column_stack([PATH_T / 12.0, np.abs(np.sin(PATH_T * np.pi / 12.0)) * 2.0])  # a bouncing ball's arcs
+
+
+def _sketch(shape: str, lead: float, seed: int):
+    """A seeded jittery performance easing in and out by ``shape`` with ``lead`` seconds of rest at each end."""
+    timing = timing_from_keys(KEYS, KEYS * 1.1)
+    return perform(PATH_T, PATH_XY, timing, tcps=FPS, seed=seed, jitter=0.0015, wobble=0.004, lead_in=lead, lead_out=lead, ease=Ease(shape, shape))
+
+
+@pytest.mark.parametrize("shape", list(RAMPS))
+def test_a_stroke_that_moves_from_its_first_sample_is_not_trimmed_however_slowly_it_starts(shape: str) -> None:
+    for seed in (1, 2):
+        sk = _sketch(shape, 0.0, seed)
+        m = fit_motion(sk.t, np.column_stack([sk.x, sk.y]))
+        assert not m.onset.rested and m.onset.time == sk.t[0] and m.onset.index == 0, m.onset
+
+
+# measured (frames, onset/offset over seeds 1-3): linear -0.7..-1.4/+1.1, cosine -2.5..-3.2/+2.0..+2.5, smoothstep and
+# minimum-jerk alike. After a rest, an ease that stays under the noise for a few frames fits a softer power from
+# earlier as well; the bound is kept and these are recorded as short of it (issue 13, see the lead's note).
+EASED_AFTER_REST_SHORT = pytest.mark.xfail(strict=True, reason="an ease after a rest is found 1-3 frames early on this path")
+
+
+@pytest.mark.parametrize("shape", [s if s == "at once" else pytest.param(s, marks=EASED_AFTER_REST_SHORT) for s in RAMPS])
+def test_a_rest_before_and_after_is_found_within_half_a_frame_whatever_the_ease(shape: str) -> None:
+    for seed in (1, 2, 3):
+        sk = _sketch(shape, 0.3, seed)
+        duration = float(sk.t[-1] - sk.t[0]) - 0.6
+        m = fit_motion(sk.t, np.column_stack([sk.x, sk.y]))
+        assert m.onset.rested and m.offset.rested
+        assert abs(m.onset.time - 0.3) * FPS < 0.5, (seed, m.onset)
+        assert abs(m.offset.time - (0.3 + duration)) * FPS < 0.5, (seed, m.offset)
+
+
+def test_the_prepared_strokes_end_rests_are_the_fitted_onset_and_offset() -> None:
+    sk = _sketch("cosine", 0.3, 1)
+    st = prepare_stroke(sk.t, np.column_stack([sk.x, sk.y]))
+    assert st.rest_before is not None and st.rest_before.t1 == st.motion.onset.time
+    assert st.rest_after is not None and st.rest_after.t0 == st.motion.offset.time
+    assert st.span == (st.rest_before.end, st.rest_after.start)
