@@ -120,8 +120,17 @@ def build(stage_path: str | Path) -> ShotInfo:
         points.Set(Vt.Vec3fArray([Gf.Vec3f(*p) for p in _belly_points(1.0 if i % 2 else 0.0)]), t)
     belly.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(-0.15, 0.8, 0.13), Gf.Vec3f(0.15, 1.1, 0.18)]))
 
+    # the look only, nothing keyed (the hand's path and every keyed attribute stay as they were): legs under the
+    # trunk, a neck up to the head, the other arm hanging, and a shoulder and upper arm towards the waving hand
+    for side, x in (("L", -0.13), ("R", 0.13)):
+        _usd.cube(stage, ROOT + f"/Body/Leg{side}", size=(0.16, 0.55, 0.18), at=(x, 0.28, 0.0), color=(0.3, 0.38, 0.62))
+        _usd.cube(stage, ROOT + f"/Body/Foot{side}", size=(0.2, 0.08, 0.3), at=(x, 0.04, 0.05), color=(0.85, 0.85, 0.8))
+    _usd.cube(stage, ROOT + "/Body/Neck", size=(0.12, 0.16, 0.12), at=(0.0, 1.5, 0.0), color=(0.95, 0.75, 0.6))
+    _usd.cube(stage, ROOT + "/Body/OtherArm", size=(0.12, 0.6, 0.12), at=(-0.33, 1.12, 0.0), color=(0.8, 0.55, 0.3))
     arm = UsdGeom.Xform.Define(stage, ROOT + "/Arm")
     _usd.static_translate(arm, SHOULDER)
+    _usd.sphere(stage, ROOT + "/Arm/Shoulder", radius=0.09, color=(0.8, 0.55, 0.3))
+    _usd.cube(stage, ROOT + "/Arm/Upper", size=(0.22, 0.1, 0.1), at=(0.1, 0.0, 0.0), color=(0.8, 0.55, 0.3))
     hand = UsdGeom.Xform.Define(stage, TARGET)
     _usd.keyed_translate(hand, old, np.column_stack([np.array(HAND), np.zeros(len(HAND))]))
     _usd.sphere(stage, TARGET + "/Geom", radius=0.08, color=(0.95, 0.75, 0.6))
