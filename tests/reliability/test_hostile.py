@@ -122,3 +122,153 @@ def test_a_shot_that_pretends_to_be_a_root_writes_only_beside_itself(tmp_path: P
     assert r.code == 0, r.err
     assert (root.parent / "root.pass-007.usda").exists()
     assert list(other.iterdir()) == []
+
+
+# ------------------------------------------------------------ a FIFO, device or folder is never opened
+
+HANG = 60  # seconds: a command that opened a FIFO would block forever; this bounds the test, not the speed
+
+
+def _odd(path: Path, kind: str) -> None:
+    import os
+
+    if path.exists() or path.is_symlink():
+        path.unlink()
+    if kind == "fifo":
+        os.mkfifo(path)
+    elif kind == "device":
+        path.symlink_to("/dev/zero")
+    else:
+        path.mkdir()
+
+
+@pytest.mark.parametrize("kind", ["fifo", "device", "dir"])
+def test_a_sublayer_that_is_not_a_file_is_refused_unopened(shot, tmp_path: Path, kind) -> None:
+    from reliability.common import hashes
+
+    root, sketch, info = shot
+    _odd(tmp_path / "odd.usda", kind)
+    (tmp_path / "over.usda").write_text(f"#usda 1.0\n(\n    subLayers = [@./odd.usda@, @./{Path(info.file).name}@]\n)\n")
+    before = hashes(tmp_path)
+    r = run_cli("retime", tmp_path / "over.usda", "--target", info.target, "--sketch", sketch, "-o", tmp_path / "o.usda", timeout=HANG)
+    assert_one_line_error(r, 1, "odd.usda", "not a regular file")
+    assert hashes(tmp_path) == before
+
+
+@pytest.mark.parametrize("kind", ["fifo", "device", "dir"])
+def test_a_pass_that_is_not_a_file_is_listed_and_refused_unopened(shot, kind) -> None:
+    root, sketch, info = shot
+    _odd(root.parent / "root.pass-001.usda", kind)
+    r = run_cli("passes", root, timeout=HANG)
+    assert r.code == 0, r.err
+    assert "not a regular file" in r.out
+    r = run_cli("passes", root, "--json", timeout=HANG)
+    assert json.loads(r.out)["passes"][0]["problem"].startswith("not a regular file")
+    r = run_cli("passes", root, "mute", "1", timeout=HANG)
+    assert r.code == 0, r.err
+    r = run_cli("retime", root, "--onto", "--target", info.target, "--sketch", sketch, timeout=HANG)
+    assert r.code == 0 or "not a regular file" in r.err, r.err  # muted now: the stage no longer names it
+    assert "Traceback" not in r.err
+
+
+@pytest.mark.parametrize("kind", ["fifo", "device", "dir"])
+def test_a_root_or_sketch_that_is_not_a_file_is_refused_unopened(shot, tmp_path: Path, kind) -> None:
+    root, sketch, info = shot
+    _odd(tmp_path / "odd.usda", kind)
+    assert_one_line_error(run_cli("passes", tmp_path / "odd.usda", timeout=HANG), 1, "odd.usda")
+    _odd(tmp_path / "odd.json", kind)
+    r = run_cli("retime", info.file, "--target", info.target, "--sketch", tmp_path / "odd.json", "-o", tmp_path / "o.usda", timeout=HANG)
+    assert_one_line_error(r, 1, "odd.json", "not a file")
+
+
+# ------------------------------------------------------------ a command that succeeded says so
+
+
+@pytest.mark.parametrize("stdout", ["closed", "full"])
+def test_a_finished_write_exits_0_when_stdout_is_closed_or_full(shot, tmp_path: Path, stdout) -> None:
+    """`retime ... >&-` and `> /dev/full`: the pass and root are written whole, exit 0, at most one line
+    on stderr saying the files are whole; nothing printed lands in a file the command opened."""
+    import os
+    import subprocess
+    import sys
+
+    root, sketch, info = shot
+    out = open(os.devnull if stdout == "closed" else "/dev/full", "w")
+    argv = [sys.executable, "-m", "usdretime.cli", "retime", info.file, "--target", info.target, "--sketch", str(sketch),
+            "-o", str(tmp_path / "n.pass.usda"), "--root", str(tmp_path / "n.usda")]
+    if stdout == "closed":
+        p = subprocess.run(argv, stderr=subprocess.PIPE, text=True, timeout=120, close_fds=True, stdout=None,
+                           preexec_fn=lambda: os.close(1))
+    else:
+        p = subprocess.run(argv, stdout=out, stderr=subprocess.PIPE, text=True, timeout=120)
+    out.close()
+    assert p.returncode == 0, p.stderr
+    lines = [line for line in p.stderr.splitlines() if line.strip()]
+    assert len(lines) <= 1 and "Traceback" not in p.stderr, p.stderr
+    if stdout == "full":
+        assert "whole" in lines[0]
+    from usdretime.passes import stack
+
+    assert [e.number for e in stack.load(tmp_path / "n.usda").passes] == [1]
+    for f in tmp_path.glob(".n*"):  # the lock beside the root would have taken fd 1 and the report with it
+        assert b"pass:" not in f.read_bytes() and b"root:" not in f.read_bytes(), f
+
+
+@pytest.mark.parametrize(
+    "arg, needle, code",
+    [
+        ("a" * 300 + ".usda", "file name too long", 1),
+        ("nl\nx.usda", "newline", 2),
+    ],
+    ids=["300-char-shot", "newline-shot"],
+)
+def test_a_hostile_shot_name_is_one_line(shot, arg, needle, code) -> None:
+    root, sketch, info = shot
+    r = run_cli("retime", arg, "--target", info.target, "--sketch", sketch, "-o", root.parent / "o.usda")
+    assert r.code in (1, 2) and "Traceback" not in r.err, r.err
+    assert len([line for line in r.err.splitlines() if line.strip()]) == 1, r.err
+
+
+@pytest.mark.parametrize(
+    "out, needle, code",
+    [
+        ("a" * 300 + ".usda", "longer than", 2),
+        ("nl\nx.usda", "newline", 2),
+        (b"x\xff.usda", "not valid utf-8", 2),
+    ],
+    ids=["300-char", "newline", "not-utf8"],
+)
+def test_a_hostile_output_name_is_refused_in_one_line_and_nothing_is_written(shot, out, needle, code) -> None:
+    import os
+
+    from reliability.common import hashes
+
+    root, sketch, info = shot
+    before = hashes(root.parent)
+    name = os.fsdecode(out) if isinstance(out, bytes) else out
+    r = run_cli("retime", info.file, "--target", info.target, "--sketch", sketch, "-o", os.path.join(root.parent, name))
+    assert_one_line_error(r, code, needle)
+    assert hashes(root.parent) == before
+
+
+def test_a_prim_path_that_is_not_utf8_is_one_line(shot) -> None:
+    import os
+
+    root, sketch, info = shot
+    r = run_cli("retime", info.file, "--target", os.fsdecode(b"/World/\xff"), "--sketch", sketch, "-o", root.parent / "o.usda")
+    assert_one_line_error(r, 2, "not valid utf-8")
+
+
+def test_a_50000_deep_view_is_one_short_line(shot) -> None:
+    root, sketch, info = shot
+    r = run_cli("retime", info.file, "--target", info.target, "--sketch", sketch, "-o", root.parent / "o.usda",
+                "--view", "[" * 50000 + "]" * 50000)
+    assert r.code in (1, 2) and "Traceback" not in r.err, r.err
+    assert len(r.err) < 600, len(r.err)
+
+
+def test_an_unknown_pass_number_is_named_in_one_short_line(shot) -> None:
+    root, _, _ = shot
+    r = run_cli("passes", root, "mute", "99999")
+    assert_one_line_error(r, 1, "no pass 99999", "passes: 1")
+    assert len(r.err) < 300

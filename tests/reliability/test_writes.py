@@ -278,3 +278,92 @@ def test_an_output_that_is_not_a_regular_file_is_refused(built, kind) -> None:
     odd = work / "odd.usda"
     os.mkfifo(odd) if kind == "fifo" else odd.mkdir()
     _same_after(built, ["retime", "ball.usda", "--target", info.target, "--sketch", sketch, "-o", "odd.usda", "--force"], 1, "not a regular file")
+
+
+# ------------------------------------------------------------ identity by the real file
+
+
+def test_onto_through_a_symlink_takes_the_real_roots_lock(shot) -> None:
+    """A writer holding the root's lock refuses one coming through a link to it; after it, the link
+    stays a link and the pass lands beside the real root."""
+    from reliability.common import hashes
+
+    root, sketch, target = shot
+    link = root.parent / "alias.usda"
+    link.symlink_to(root.name)
+    fd = _hold(root)
+    try:
+        before = hashes(root.parent)
+        r = run_cli("retime", link, "--onto", "--target", target, "--sketch", sketch)
+        assert_one_line_error(r, 1, "another usdretime (pid 4242) is writing")
+        assert hashes(root.parent) == before
+    finally:
+        os.close(fd)
+    r = run_cli("retime", link, "--onto", "--target", target, "--sketch", sketch)
+    assert r.code == 0, r.err
+    assert link.is_symlink() and os.readlink(link) == root.name
+    from usdretime.passes import stack
+
+    assert [p.number for p in stack.load(root).passes] == [1, 2]
+    assert (root.parent / "root.pass-002.usda").is_file()
+
+
+def _other_root(folder: Path, sketch: Path) -> Path:
+    """Root B in ``folder`` over its own ball shot, with pass 2 written at ``theirs.usda``."""
+    from usdretime import shots
+
+    info, _ = shots.build("ball", folder)
+    r = run_cli("retime", info.file, "--target", info.target, "--sketch", sketch, "-o", folder / "B.pass-001.usda", "--root", folder / "B.usda")
+    assert r.code == 0, r.err
+    r = run_cli("retime", folder / "B.usda", "--onto", "--target", info.target, "--sketch", sketch, "-o", folder / "theirs.usda")
+    assert r.code == 0, r.err
+    return folder / "theirs.usda"
+
+
+def test_a_stale_journal_never_rolls_back_another_roots_pass(shot, tmp_path: Path) -> None:
+    """Root A's journal (a run killed mid-write) names pass 2 at a file later made pass 2 of root B:
+    the next `passes A mute` deletes nothing, as that file's own record names root B."""
+    from reliability.common import hashes
+    from usdretime.passes import lock
+
+    root, sketch, _ = shot
+    theirs = _other_root(tmp_path / "b", sketch)
+    lock.pending_path(root).write_text(json.dumps({"pid": 999999, "pass": str(theirs), "number": 2}))
+    before = hashes(theirs.parent)
+    r = run_cli("passes", root, "mute", "1")
+    assert r.code == 0, r.err
+    assert hashes(theirs.parent) == before
+
+
+def test_a_journal_that_names_another_root_is_ignored(shot, tmp_path: Path) -> None:
+    import shutil
+
+    from usdretime.passes import lock, stack
+
+    root, _, _ = shot
+    orphan = root.parent / "root.pass-002.usda"
+    shutil.copyfile(root.parent / "root.pass-001.usda", orphan)
+    other = str(tmp_path / "other.usda")
+    lock.pending_path(root).write_text(json.dumps({"pid": 999999, "root": other, "pass": str(orphan), "number": 1}))
+    with lock.root_lock(root):
+        pass
+    assert orphan.exists() and not lock.pending_path(root).exists()
+    assert [p.number for p in stack.load(root).passes] == [1]
+
+
+def test_remove_delete_refuses_another_roots_pass_before_changing_anything(shot, tmp_path: Path) -> None:
+    """The root's record says pass 2 is a file whose own record is pass 2 of another root: refused, and
+    the root is unchanged (not rewritten then refused)."""
+    from reliability.common import hashes
+
+    root, sketch, target = shot
+    r = run_cli("retime", root, "--onto", "--target", target, "--sketch", sketch)
+    assert r.code == 0, r.err
+    theirs = _other_root(tmp_path / "b", sketch)
+    b = theirs.parent
+    (root.parent / "root.pass-002.usda").unlink()
+    (root.parent / "root.pass-002.usda").symlink_to(theirs)
+    before = hashes(root.parent, b)
+    r = run_cli("passes", root, "remove", "2", "--delete")
+    assert_one_line_error(r, 1, "not deleted", "unchanged")
+    assert hashes(root.parent, b) == before

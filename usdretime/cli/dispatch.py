@@ -14,7 +14,7 @@ import os
 import re
 import sys
 import tempfile
-from typing import Iterator, NoReturn, Sequence
+from typing import Any, Iterator, NoReturn, Sequence
 
 from usdretime.errors import UsdRetimeError
 from usdretime.io.atomic import is_usd_error, reason
@@ -109,17 +109,88 @@ def _usd_diagnostics(enabled: bool) -> Iterator[list[str]]:
 _USD_PREFIX = re.compile(r"^(Warning|Coding Error|Runtime Error|Error|Status): in \S+ at line \d+ of \S+ -- ")
 
 
+def _hold_std_fds() -> None:
+    """Put /dev/null on a closed fd 0, 1 or 2 (``usdretime ... >&-``): otherwise the next file the command
+    opens (a lock, a layer) would take that number, and what is printed would land in it."""
+    for fd in (0, 1, 2):
+        try:
+            os.fstat(fd)
+        except OSError:
+            new = os.open(os.devnull, os.O_RDWR)
+            if new != fd:
+                os.dup2(new, fd)
+                os.close(new)
+    if sys.stdout is None:
+        sys.stdout = open(1, "w", closefd=False)
+
+
+class _Stdout:
+    """stdout that never makes a finished command fail: a write that fails (stdout closed or on a full
+    device) is noted and the rest of the output dropped, so the work goes on and ends with its own status;
+    a reader that went away (EPIPE) still stops the command, as ``| head`` expects."""
+
+    def __init__(self, stream: Any) -> None:
+        self._stream = stream
+        self.failed: OSError | None = None
+
+    def write(self, text: str) -> int:
+        if self.failed is None:
+            try:
+                return self._stream.write(text)
+            except BrokenPipeError:
+                raise
+            except OSError as e:
+                self.failed = e
+        return len(text)
+
+    def flush(self) -> None:
+        if self.failed is None:
+            try:
+                self._stream.flush()
+            except BrokenPipeError:
+                raise
+            except OSError as e:
+                self.failed = e
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)
+
+
+def _short(text: str, limit: int = 400) -> str:
+    """One line of at most ``limit`` characters (a 100 KB argument echoed back is no message), as UTF-8
+    that any terminal can print (undecodable bytes in a name are shown as U+FFFD)."""
+    text = text.encode("utf-8", "surrogateescape").decode("utf-8", "replace").replace("\n", "\\n")
+    return text if len(text) <= limit else f"{text[: limit - 40]}… ({len(text):,} characters)"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status (0 ok, 1 cannot do it, 2 usage)."""
+    _hold_std_fds()
     parser = build_parser()
     args = parser.parse_args(argv)
+    out = sys.stdout = _Stdout(sys.stdout)
     try:
         with _usd_diagnostics(args.command in QUIET_USD) as usd:
             code = int(args.handler(args) or 0)
         sys.stdout.flush()  # here, not at exit, so a reader that went away is caught below
     except UsdRetimeError as e:
-        print(f"usdretime {args.command}: error: {e}", file=sys.stderr)
+        print(f"usdretime {args.command}: error: {_short(str(e))}", file=sys.stderr)
         return e.exit_code
+    except UnicodeError:
+        # an argument (a prim path, a name) carries bytes that are not UTF-8: USD and the files take only UTF-8
+        print(f"usdretime {args.command}: error: an argument is not valid UTF-8 text; retype it (file names, prim paths "
+              "and views must be UTF-8)", file=sys.stderr)
+        return 2
+    except RecursionError:
+        print(f"usdretime {args.command}: error: an argument or file is nested too deeply to read", file=sys.stderr)
+        return 2
+    except OSError as e:
+        if isinstance(e, BrokenPipeError):
+            raise
+        # a name the OS refuses (ENAMETOOLONG, ELOOP...) met where a path is only looked at
+        name = _short(os.fsdecode(e.filename), 80) if e.filename is not None else "a path"
+        print(f"usdretime {args.command}: error: {name}: {reason(e)}; check the path", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print(f"usdretime {args.command}: interrupted; nothing was written", file=sys.stderr)
         return 130
@@ -136,6 +207,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         hint = "nothing was written" if why in ("the disk is full", "read-only file system") else "if a file is corrupt, re-export it"
         print(f"usdretime {args.command}: error: USD failed ({why}); {hint}", file=sys.stderr)
         return 1
+    finally:
+        sys.stdout = out._stream
+        if out.failed is not None:
+            with contextlib.suppress(OSError):  # the same device again: nothing more is printed there
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    if out.failed is not None:
+        print(f"usdretime {args.command}: done, but its output could not be written to stdout ({reason(out.failed)}); "
+              "any files it wrote are whole", file=sys.stderr)
     for w in usd:
         print(f"warning: USD: {w}", file=sys.stderr)
     return code

@@ -97,6 +97,15 @@ def check_output(path: Path, kind: str, *, force: bool = False, protected: Itera
     return real
 
 
+def is_regular(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` is a regular file (following links), found by ``stat`` alone: a FIFO, a device
+    or a folder is never opened for reading, as opening a FIFO blocks until a writer comes."""
+    try:
+        return stat.S_ISREG(os.stat(path).st_mode)
+    except (OSError, ValueError):
+        return False
+
+
 def temp_path(path: Path, pid: int | None = None) -> Path:
     """The temporary a write of ``path`` goes through: ``.<name>.tmp-<pid><suffix>`` beside it."""
     return path.with_name(f".{path.name}.tmp-{os.getpid() if pid is None else pid}{path.suffix}")

@@ -35,14 +35,21 @@ PID_BYTES = 32  # the most of the lock file read back as the holder's pid
 _held: dict[str, list[Any]] = {}  # lock file (real path) -> [fd, depth]
 
 
+def real(root: str | os.PathLike[str]) -> Path:
+    """The root's real file: a symlink to it and the file itself are one root, with one lock and journal."""
+    return Path(os.path.realpath(root))
+
+
 def lock_path(root: Path) -> Path:
-    """The lock file beside ``root``: ``.<root name>.lock``."""
-    return root.parent / f".{root.name}.lock"
+    """The lock file beside the real ``root``: ``.<root name>.lock``."""
+    r = real(root)
+    return r.parent / f".{r.name}.lock"
 
 
 def pending_path(root: Path) -> Path:
-    """The journal beside ``root`` naming a pass being added: ``.<root name>.pending``."""
-    return root.parent / f".{root.name}.pending"
+    """The journal beside the real ``root`` naming a pass being added: ``.<root name>.pending``."""
+    r = real(root)
+    return r.parent / f".{r.name}.pending"
 
 
 def _holder(fd: int) -> str:
@@ -138,18 +145,19 @@ def _named_by_root(root: Path) -> set[str] | None:
     return {os.path.realpath(root.parent / n) for n in names if n}
 
 
-def _pass_number(path: Path) -> int | None:
-    """The stack number a pass file records (None when it is not a usdretime pass, or not a stacked one)."""
+def _is_pass_of(path: Path, root: Path, number: int) -> bool:
+    """Whether the file's own record says it is pass ``number`` of ``root`` (False when it is not a
+    usdretime pass, not a stacked one, or another root's)."""
     try:
         rec = PassRecord.read(path, fresh=True)
     except RecordError:
-        return None
-    return rec.stack.number if rec is not None and rec.stack is not None else None
+        return False
+    return rec is not None and rec.stack is not None and rec.stack.names(root, number)
 
 
 def begin(root: Path, pass_path: Path, number: int) -> None:
     """Record that ``pass_path`` (pass ``number``) is about to be written for ``root``."""
-    doc = {"pid": os.getpid(), "pass": os.path.realpath(pass_path), "number": int(number)}
+    doc = {"pid": os.getpid(), "root": str(real(root)), "pass": os.path.realpath(pass_path), "number": int(number)}
     try:
         write_text(pending_path(root), json.dumps(doc) + "\n", force=True)
     except WriteError as e:
@@ -166,6 +174,7 @@ def commit(root: Path) -> None:
 def recover(root: Path) -> list[str]:
     """Under the lock: roll back a pass a killed run wrote but never committed, and delete dead
     writers' temporaries beside the root. Returns what was done (for tests and reports)."""
+    root = real(root)
     done = [f"removed temporary {p.name}" for p in clean_orphans(root.parent)]
     jp = pending_path(root)
     if not jp.exists():
@@ -174,14 +183,16 @@ def recover(root: Path) -> list[str]:
         doc = json.loads(jp.read_text(encoding="utf-8"))
         target = Path(str(doc["pass"]))
         number = int(doc["number"])
-    except (OSError, ValueError, KeyError, TypeError):
+        if str(doc.get("root", root)) != str(root):
+            raise ValueError("another root's journal")  # copied or renamed beside this root: not ours to act on
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
         doc, target, number = None, None, None
     if target is not None:
         try:
             named: set[str] | None = _named_by_root(root) or set()
         except _Unknown:
             named = None  # a damaged root record: which passes it names is unknown, so none is rolled back
-        if named is not None and os.path.realpath(target) not in named and target.is_file() and _pass_number(target) == number:
+        if named is not None and os.path.realpath(target) not in named and target.is_file() and _is_pass_of(target, root, number):
             # a complete pass the root never named: the run that wrote it died before committing
             with contextlib.suppress(OSError):
                 target.unlink()

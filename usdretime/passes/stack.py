@@ -42,6 +42,7 @@ from typing import Any, Mapping, Sequence
 from pxr import Sdf, Tf
 
 from usdretime.errors import InputError, ShotError, UsageError, WriteError
+from usdretime.io.atomic import is_regular
 from usdretime.passes import lock
 from usdretime.usd.export import write_layer
 from usdretime.usd.layers import check_writable, new_root_layer
@@ -90,12 +91,27 @@ class Stack:
         for p in self.passes:
             if p.number == number:
                 return p
-        have = ", ".join(str(p.number) for p in self.passes) or "none"
+        have = _number_ranges([p.number for p in self.passes]) or "none"
         raise InputError(f"{self.root}: no pass {number} in this root (passes: {have}); see 'usdretime passes {self.root}'")
 
     def sublayers(self) -> list[str]:
         """``subLayers`` as the root must hold them: live passes newest first, then the user's layers."""
         return [p.file for p in sorted(self.live(), key=lambda p: -p.number)] + list(self.user_layers)
+
+
+def _number_ranges(numbers: Sequence[int], most: int = 8) -> str:
+    """Pass numbers as runs (``1-3, 7, 9-9999``), at most ``most`` runs shown: a root of 10,000 passes
+    is named in a line, not 50 KB."""
+    runs: list[list[int]] = []
+    for n in sorted(numbers):
+        if runs and n == runs[-1][1] + 1:
+            runs[-1][1] = n
+        else:
+            runs.append([n, n])
+    shown = [f"{a}" if a == b else f"{a}-{b}" for a, b in runs]
+    if len(shown) > most:
+        shown = shown[: most - 2] + [f"… {len(shown) - most + 1} more run(s) …", shown[-1]]
+    return ", ".join(shown)
 
 
 @dataclass(frozen=True)
@@ -167,6 +183,8 @@ def pass_record(path: Path) -> PassRecord | None:
 def _open_root(root: Path) -> Any:
     if not root.exists():
         raise ShotError(f"{root}: no such root layer")
+    if not is_regular(root):
+        raise ShotError(f"{root}: not a regular file (a FIFO, device or folder); give a root .usda written by usdretime")
     try:
         layer = Sdf.Layer.OpenAsAnonymous(str(root))
     except Tf.ErrorException:
@@ -178,7 +196,10 @@ def _open_root(root: Path) -> Any:
 
 def _shot_range_of(root: Path, user_layers: Sequence[str]) -> tuple[float, float]:
     for asset in user_layers:
-        layer = Sdf.Layer.FindOrOpen(str(resolve_asset(root, asset)))
+        path = resolve_asset(root, asset)
+        if not is_regular(path):
+            continue
+        layer = Sdf.Layer.FindOrOpen(str(path))
         if layer is not None and layer.HasStartTimeCode():
             return float(layer.startTimeCode), float(layer.endTimeCode)
     return 0.0, 0.0
@@ -212,8 +233,11 @@ def _from_layer(root: Path, layer: Any) -> Stack:
 
 
 def load(root: str | os.PathLike[str]) -> Stack:
-    """Read the root at ``root`` (fresh from disk) into a :class:`Stack`."""
+    """Read the root at ``root`` (fresh from disk) into a :class:`Stack`; a symlink is read as the file it
+    names, so its passes are written, and its asset paths anchored, beside the real root."""
     r = Path(root)
+    if r.is_symlink() and is_regular(r):  # anything else is refused below by the name given
+        r = lock.real(r)
     return _from_layer(r, _open_root(r))
 
 
@@ -228,6 +252,8 @@ def is_root(path: str | os.PathLike[str]) -> bool:
 
 def pass_attributes(path: Path) -> frozenset[str]:
     """Every attribute path in a pass layer that holds time samples or a spline (what the pass retimes)."""
+    if not is_regular(path):
+        return frozenset()
     layer = Sdf.Layer.FindOrOpen(str(path))
     out: set[str] = set()
 
@@ -275,11 +301,42 @@ def _damaged_info(p: PassEntry, err: RecordError) -> PassInfo:
     )
 
 
+def _strongest_hiders(live: Sequence[PassInfo]) -> tuple[dict[int, list[Shadow]], dict[int, list[int]]]:
+    """Which later live pass hides each earlier one, and on what: for every attribute only the strongest
+    later pass that has it (the one whose value wins), so the work and the listing grow with the number
+    of attributes, not with pairs of passes (10,000 passes over one group list 9,999 lines, not 50 million).
+
+    One sweep from the strongest pass down: an attribute already owned by a stronger pass is hidden by
+    that owner; else this pass becomes its owner. Returns (hider -> its Shadows, hidden -> its hiders).
+    """
+    owner: dict[str, int] = {}
+    hidden: dict[int, dict[int, list[str]]] = {}  # earlier -> hider -> attributes
+    for info in sorted(live, key=lambda i: -i.number):
+        for a in info.attributes:
+            hider = owner.setdefault(a, info.number)
+            if hider != info.number:
+                hidden.setdefault(info.number, {}).setdefault(hider, []).append(a)
+    groups_of = {i.number: i.group for i in live}
+    shadows: dict[int, list[Shadow]] = {}
+    by: dict[int, list[int]] = {}
+    for earlier in sorted(hidden):
+        for hider, attrs in sorted(hidden[earlier].items()):
+            group = groups_of[earlier]
+            groups = sorted({g for a in attrs for g in roots_containing(a, group)}) or sorted(group)
+            shadows.setdefault(hider, []).append(Shadow(earlier, tuple(groups), len(attrs)))
+            by.setdefault(earlier, []).append(hider)
+    return shadows, by
+
+
 def describe(st: Stack) -> tuple[PassInfo, ...]:
     """Every pass with what made it and which earlier live passes it shadows, oldest first."""
     infos: list[PassInfo] = []
     for p in st.passes:
         exists = p.path.exists()
+        if exists and not is_regular(p.path):  # never opened: a FIFO would block the listing
+            infos.append(PassInfo(p.number, _clean(p.file), p.path, p.muted, True, target="?", group=("?",), view="?",
+                                  method="?", created="?", problem="not a regular file (a FIFO, device or folder)"))
+            continue
         try:
             rec = pass_record(p.path) if exists else None
         except RecordError as e:
@@ -289,19 +346,7 @@ def describe(st: Stack) -> tuple[PassInfo, ...]:
             infos.append(PassInfo(p.number, p.file, p.path, p.muted, exists))
             continue
         infos.append(_pass_info(p, rec))
-    live = [i for i in infos if not i.muted and i.exists]
-    shadows: dict[int, list[Shadow]] = {}
-    by: dict[int, list[int]] = {}
-    for later in live:
-        for earlier in live:
-            if earlier.number >= later.number:
-                continue
-            both = later.attributes & earlier.attributes
-            if not both:
-                continue
-            groups = sorted({g for a in both for g in roots_containing(a, earlier.group)}) or sorted(earlier.group)
-            shadows.setdefault(later.number, []).append(Shadow(earlier.number, tuple(groups), len(both)))
-            by.setdefault(earlier.number, []).append(later.number)
+    shadows, by = _strongest_hiders([i for i in infos if not i.muted and i.exists])
     return tuple(replace(i, shadows=tuple(shadows.get(i.number, ())), shadowed_by=tuple(by.get(i.number, ()))) for i in infos)
 
 
@@ -378,7 +423,8 @@ def _push(st: Stack, tp: Any, p: Path, force: bool, base: Any | None = None) -> 
         protected.append(st.root)
     check_writable(p, force, protected)
     number = st.next_number
-    replace(tp.record, stack=StackPlace(number, tuple(e.number for e in st.live()))).write(tp.layer)
+    place = StackPlace(number, tuple(e.number for e in st.live()), os.path.realpath(st.root))  # the pass names its root
+    replace(tp.record, stack=place).write(tp.layer)
     entry = PassEntry(number, relative_asset_path(p, st.root.parent), p.resolve())
     with lock.adding(st.root, p, number):  # journalled: a kill between the two writes is rolled back
         write_layer(tp.layer, p)  # the pass first: the root never names a missing file
@@ -452,14 +498,18 @@ def remove(root: str | os.PathLike[str], number: int, *, delete: bool = False) -
 def _remove_locked(root: str | os.PathLike[str], number: int, delete: bool) -> PassEntry:
     st = load(root)
     e = st.get(number)
-    _save(replace(st, passes=tuple(p for p in st.passes if p.number != number)))
-    if delete and e.path.exists():
+    if delete and e.path.exists():  # checked before anything changes: a refused delete leaves the root as it was
         try:
             rec = pass_record(e.path)
         except RecordError:
             rec = None  # a damaged record is not pass ``number``'s: its file stays
-        if rec is None or rec.stack is None or rec.stack.number != number:
-            raise WriteError(f"{e.path}: pass {number} is out of the root, but that file does not carry pass {number}'s record, so it was not deleted")
+        if rec is None or rec.stack is None or not rec.stack.names(st.root, number):
+            raise WriteError(
+                f"{e.path}: that file's own record is not pass {number} of {st.root}, so it was not deleted "
+                "and the root is unchanged; remove the pass without --delete"
+            )
+    _save(replace(st, passes=tuple(p for p in st.passes if p.number != number)))
+    if delete and e.path.exists():
         try:
             e.path.unlink()
         except OSError as err:

@@ -66,14 +66,21 @@ def to_vt(value: Any) -> Any:
 
 def from_vt(value: Any) -> Any:
     """The inverse of :func:`to_vt`: a record read back as plain Python (lists, dicts, numbers, strings)."""
-    if isinstance(value, Mapping):
+    kind = type(value)
+    if kind is dict or (kind not in _PLAIN and isinstance(value, Mapping)):
         keys = list(value.keys())
         if keys and all(k.isdigit() for k in keys):
             return [from_vt(value[k]) for k in sorted(keys, key=int)]
         return {k: from_vt(v) for k, v in value.items()}
-    if hasattr(value, "__len__") and not isinstance(value, (str, bytes)) and type(value).__module__.startswith("pxr"):
-        return [from_vt(v) for v in value]
+    if kind.__module__.startswith("pxr") and hasattr(value, "__len__"):
+        items = list(value)
+        # a Vt array of numbers or strings is already plain: one list, not a call per element (a pass's
+        # sketch columns hold thousands; `passes` on 10,000 passes reads them all)
+        return items if all(type(v) in _PLAIN for v in items) else [from_vt(v) for v in items]
     return value
+
+
+_PLAIN = frozenset((float, int, str, bool))
 
 
 def layer_record(layer: Any) -> dict[str, Any] | None:
@@ -90,6 +97,10 @@ def file_record(path: str | os.PathLike[str], *, fresh: bool = False) -> dict[st
     """
     from pxr import Sdf, Tf  # deferred: see to_vt
 
+    from usdretime.io.atomic import is_regular
+
+    if not is_regular(path):  # a FIFO would block the open; a device or folder is no layer
+        return None
     try:
         layer = Sdf.Layer.OpenAsAnonymous(str(path)) if fresh else Sdf.Layer.FindOrOpen(str(path))
     except Tf.ErrorException:
@@ -187,10 +198,16 @@ class _Fields:
 
 @dataclass(frozen=True)
 class StackPlace:
-    """Where a pass sits in its root: its number, and the live passes it was retimed onto."""
+    """Where a pass sits in its root: its number, the live passes it was retimed onto, and the root's
+    real path (empty in passes written before it was kept: then only the number identifies it)."""
 
     number: int
     onto: tuple[int, ...] = ()
+    root: str = field(default="", compare=False)  # whose pass it is, not where it sits
+
+    def names(self, root: str | os.PathLike[str], number: int) -> bool:
+        """Whether this is pass ``number`` of the root at ``root`` (compared by real path)."""
+        return self.number == number and (not self.root or self.root == os.path.realpath(root))
 
 
 @dataclass(frozen=True, eq=False)
@@ -255,6 +272,8 @@ class PassRecord:
             data["options"] = dict(self.options)
         if self.stack is not None:
             data["stack"] = {"number": self.stack.number, "onto": list(self.stack.onto)}
+            if self.stack.root:
+                data["stack"]["root"] = self.stack.root
         return data
 
     def write(self, layer: Any) -> None:
@@ -292,7 +311,10 @@ class PassRecord:
             onto = f.get("stack.onto", [])
             if not isinstance(onto, list) or not all(isinstance(n, int) and not isinstance(n, bool) for n in onto):
                 raise f.bad("stack.onto", f"is {_shown(onto)}, not a list of pass numbers")
-            stack = StackPlace(f.whole("stack.number", low=1, high=MAX_PASSES), tuple(onto))
+            owner = f.get("stack.root", "")
+            if not isinstance(owner, str) or any(c in owner for c in "\0\n\r"):
+                raise f.bad("stack.root", f"is {_shown(owner)}, not a root's path")
+            stack = StackPlace(f.whole("stack.number", low=1, high=MAX_PASSES), tuple(onto), owner)
         options = f.mapping("options", None) if f.get("options", None) is not None else None
         return cls(
             target=f.text("target"),

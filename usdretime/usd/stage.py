@@ -31,12 +31,45 @@ def open_stage(path: str | os.PathLike[str]) -> Any:
         raise ShotError(f"{p}: not a readable USD file ({_first_line(e)})") from None
     if layer is None:
         raise ShotError(f"{p}: not a readable USD file")
+    held = check_layer_files(layer)  # noqa: F841 - holds the layers open until the stage has them
     try:
         stage = Usd.Stage.Open(layer)
     except Tf.ErrorException as e:
         raise ShotError(f"{p}: cannot compose the stage ({_first_line(e)})") from None
     check_stage(stage, str(p))
     return stage
+
+
+def check_layer_files(layer: Any) -> list[Any]:
+    """Refuse, before USD opens it, any layer this one reaches (sublayers, references, payloads, and so on
+    down) that is not a regular file: a FIFO would block the open forever, a device or folder is no
+    layer. Returns the layers opened on the way (hold them: the stage then finds them open)."""
+    from pxr import Sdf, Tf
+
+    from usdretime.io.atomic import is_regular
+
+    seen: set[str] = set()
+    todo, held = [layer], []
+    while todo:
+        current = todo.pop()
+        for asset in sorted(current.GetCompositionAssetDependencies()):
+            path = current.ComputeAbsolutePath(asset)
+            if not path or path in seen or "[" in path:  # a package's inner layer is read with its package
+                continue
+            seen.add(path)
+            if not os.path.lexists(path):
+                continue  # USD names a missing layer itself
+            if not is_regular(path):
+                raise ShotError(f"{current.identifier}: names {asset}, which is not a regular file (a FIFO, device or folder); "
+                                "usdretime does not open it — point the layer at a USD file")
+            try:
+                sub = Sdf.Layer.FindOrOpen(path)
+            except Tf.ErrorException:
+                continue  # composition reports it as USD always does
+            if sub is not None:
+                held.append(sub)
+                todo.append(sub)
+    return held
 
 
 def check_stage(stage: Any, source: str) -> None:
