@@ -184,9 +184,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except RecursionError:
         print(f"usdretime {args.command}: error: an argument or file is nested too deeply to read", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # the reader of our output went away (`usdretime demo | head`): files are whole (writes are
+        # atomic); stop quietly, and point stdout at /dev/null so the flush at exit cannot raise again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except OSError as e:
-        if isinstance(e, BrokenPipeError):
-            raise
         # a name the OS refuses (ENAMETOOLONG, ELOOP...) met where a path is only looked at
         name = _short(os.fsdecode(e.filename), 80) if e.filename is not None else "a path"
         print(f"usdretime {args.command}: error: {name}: {reason(e)}; check the path", file=sys.stderr)
@@ -194,11 +197,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"usdretime {args.command}: interrupted; nothing was written", file=sys.stderr)
         return 130
-    except BrokenPipeError:
-        # the reader of our output went away (`usdretime demo | head`): files are whole (writes are
-        # atomic); stop quietly, and point stdout at /dev/null so the flush at exit cannot raise again
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 1
     except Exception as e:
         if not is_usd_error(e):
             raise
