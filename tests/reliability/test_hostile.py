@@ -272,3 +272,16 @@ def test_an_unknown_pass_number_is_named_in_one_short_line(shot) -> None:
     r = run_cli("passes", root, "mute", "99999")
     assert_one_line_error(r, 1, "no pass 99999", "passes: 1")
     assert len(r.err) < 300
+
+
+def test_passes_lists_only_the_strongest_later_pass_hiding_each_group(shot) -> None:
+    """Three passes on the ball's group: pass 3 hides 1 and 2; pass 2 hides nothing that shows (3 wins
+    there), so the listing grows with the passes, not with their pairs."""
+    root, sketch, info = shot
+    for _ in range(2):
+        r = run_cli("retime", root, "--onto", "--target", info.target, "--sketch", sketch)
+        assert r.code == 0, r.err
+    ps = {p["number"]: p for p in json.loads(run_cli("passes", root, "--json").out)["passes"]}
+    assert [s["pass"] for s in ps[3]["shadows"]] == [1, 2]
+    assert ps[2]["shadows"] == [] and ps[1]["shadows"] == []
+    assert ps[1]["shadowed_by"] == [3] and ps[2]["shadowed_by"] == [3] and ps[3]["shadowed_by"] == []
