@@ -59,13 +59,21 @@ def build_root(folder: Path, n: int) -> Path:
     return root
 
 
-def timed(*argv: str) -> float:
+REPEAT = 3
+
+
+def timed1(*argv: str) -> float:
+    """One wall-clock run of ``usdretime ARGV``."""
     t0 = time.perf_counter()
     r = subprocess.run([sys.executable, "-m", "usdretime.cli", *argv], capture_output=True, text=True)
-    dt = time.perf_counter() - t0
     if r.returncode != 0:
         raise SystemExit(f"{' '.join(argv)}: exit {r.returncode}: {r.stderr.strip()}")
-    return dt
+    return time.perf_counter() - t0
+
+
+def timed(*argv: str) -> float:
+    """The fastest of ``REPEAT`` wall-clock runs of ``usdretime ARGV`` (a shared machine's load only adds)."""
+    return min(timed1(*argv) for _ in range(REPEAT))
 
 
 def exponent(ns: list[int], ts: list[float]) -> float:
@@ -76,7 +84,9 @@ def exponent(ns: list[int], ts: list[float]) -> float:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--counts", default="100,1000,10000", help="pass counts, comma-separated")
+    ap.add_argument("--repeat", type=int, default=REPEAT, help="runs per measurement; the fastest is kept")
     args = ap.parse_args()
+    globals()["REPEAT"] = max(1, args.repeat)
     counts = [int(c) for c in args.counts.split(",")]
     work = Path(tempfile.mkdtemp(prefix="usdretime-passes-scale-"))
     rows = {"list": [], "json": [], "mute": []}
@@ -89,7 +99,8 @@ def main() -> int:
             built = time.perf_counter() - t0
             rows["list"].append(timed("passes", str(root)))
             rows["json"].append(timed("passes", str(root), "--json"))
-            rows["mute"].append(timed("passes", str(root), "mute", "1"))
+            rows["mute"].append(min(min(timed1("passes", str(root), "mute", "1"), timed1("passes", str(root), "unmute", "1"))
+                                    for _ in range(REPEAT)))  # alternated: each run changes the root
             print(f"{n:>6} passes (built in {built:.1f} s): list {rows['list'][-1]:.2f} s, --json {rows['json'][-1]:.2f} s, "
                   f"mute {rows['mute'][-1]:.2f} s   load {os.getloadavg()[0]:.2f}", flush=True)
     finally:
