@@ -54,15 +54,16 @@ def test_a_skeleton_target_draws_its_bones_at_the_current_time_and_a_click_near_
                 break
         moved = np.array([j[1:] for j in e["joints_px"]]) - np.array([j[1:] for j in ready["joints_px"]])
         assert np.abs(moved).max() > 1.0  # the bones are drawn at the time shown, not at rest
+        before = e  # the foot's path as drawn just before the click
         head = next(j for j in e["joints_px"] if j[0] == "Hips/Spine/Head")
         _xdo("mousemove", str(int(round(head[1] + 3))), str(int(round(WIN[1] - head[2] - 2))), "click", "1")
         e = v.action("joint")
         assert e["joint"] == "Hips/Spine/Head" and e["target"] == info.target
         assert e["key_times"] == pytest.approx(_joint_keys(info.file, info.target, "Head"))
-        assert e["path_px"] != ready["path_px"]  # the head's path is drawn now, not the foot's
+        assert not np.allclose(e["path_px"], before["path_px"], atol=1.0)  # the head's path is drawn now, not the foot's
         _xdo("key", "ctrl+z")
         e = v.action("undo")
-        assert e["joint"] == "LeftFoot" and np.allclose(e["path_px"], ready["path_px"], atol=1e-6)
+        assert e["joint"] == "LeftFoot" and e["key_times"] == pytest.approx(_joint_keys(info.file, info.target, "LeftFoot"))
     finally:
         v.close()
 

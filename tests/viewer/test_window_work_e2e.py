@@ -170,6 +170,19 @@ def test_a_press_that_lands_on_the_panel_with_the_pointer_changes_no_marker(disp
         while not e["panels"] or e["panels"][0][3] < 100:  # its first frames size it
             _xdo("key", "g")
             e = v.action("ghost")
+        # the scene is framed beside the panel: drag the panel by its title bar over the path's markers
+        px, py = e["panels"][0][:2]
+        _xdo("mousemove", str(int(px + 60)), str(int(py + 8)))
+        _xdo("mousedown", "1")
+        _xdo("mousemove", str(int(px + 60 - 400)), str(int(py + 8 + 150)))
+        _xdo("mousemove", str(int(px + 60 - 500)), str(int(py + 8 + 200)))
+        _xdo("mouseup", "1")
+        _xdo("mousemove", "20", "20")
+        _xdo("key", "g")
+        e = v.action("ghost")
+        while e["panels"][0][0] > px - 400:  # its next frames move it
+            _xdo("key", "g")
+            e = v.action("ghost")
         hidden = [m for m in e["markers"] if _inside(e["panels"], m[2], m[3], WIN[1])]
         assert hidden, ("no marker under the panel to protect", e["markers"], e["panels"])
         curve, number, x, y = hidden[-1]
