@@ -12,6 +12,7 @@ from typing import Any, Callable
 import numpy as np
 
 from usdretime.errors import UsdRetimeError
+from usdretime.timing.check import DoubtfulResult
 from usdretime.viewer.camera import Camera, named_camera, prim_camera
 from usdretime.viewer.frame import frame_positions, spacing_times
 from usdretime.viewer.models.match import available_methods
@@ -110,6 +111,7 @@ class Controller:
         self.cameras = [str(p.GetPath()) for p in session.shot.stage.Traverse() if p.GetTypeName() == "Camera"]
         self.log: Callable[[dict], None] = lambda e: None
         self.logging = False  # whether actions log the state after them (the window's --log)
+        self.doubt_asked: int | None = None  # the timing revision whose doubtful save was shown once (S again writes it)
 
     def dirty(self) -> None:
         self.v.revision += 1
@@ -434,7 +436,16 @@ class Controller:
 
     # -- passes
     def a_save(self) -> None:
-        p = self.s.save()
+        """S: save the take as a pass; a timing the self-check doubts shows why, and S again writes it anyway."""
+        accept = self.doubt_asked == self.s.timing_revision
+        try:
+            p = self.s.save(accept_doubtful=accept)
+        except DoubtfulResult as e:
+            self.doubt_asked = self.s.timing_revision
+            self.s.message = f"{e} — press S again to write it anyway"
+            self.log({"event": "doubtful", "reason": str(e)})
+            return
+        self.doubt_asked = None
         self.log({"event": "save", "pass": str(p)})
         self.v.asking_quit = False
 

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from usdretime.timing.check import DoubtfulResult
 from usdretime.viewer.camera import from_pixels
 from usdretime.viewer.models.capture import stroke_to_sketch
 from usdretime.viewer.session_open import is_builtin, open_session
@@ -676,8 +677,12 @@ class App:
                         print(f"usdretime view: the take does not match: {s.match.result.error}", file=sys.stderr)
                         status = 1
                     else:
-                        p = s.save(Path(self.args.save_on_pen_up))
-                        print(f"saved {p} on {s.passes.root}")
+                        try:
+                            p = s.save(Path(self.args.save_on_pen_up))
+                            print(f"saved {p} on {s.passes.root}")
+                        except DoubtfulResult as e:  # refused as retime refuses it: one line, nothing written
+                            print(f"usdretime view: {e}", file=sys.stderr)
+                            status = 1
                     self.state.quit = True
             if self.args.frames and frames >= self.args.frames:
                 break

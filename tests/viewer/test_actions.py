@@ -86,3 +86,31 @@ def test_the_panels_timing_options_give_retimes_timing_and_undo_and_refuse_as_th
     for _ in range(3):
         c.do("undo")
     assert not c.s.options.active() and np.allclose(c.s.timing.new_key_times, whole)
+
+
+def test_s_on_a_doubtful_take_shows_why_writes_nothing_and_s_again_writes_it(tmp_path):
+    """retime's self-check doubts a circle acted for a zig-zag: S says why and writes nothing; S again writes it."""
+    from pxr import Gf, Usd, UsdGeom
+
+    from usdretime.viewer.models import ShotModel as Shot
+
+    shot = tmp_path / "zigzag.usda"
+    st = Usd.Stage.CreateNew(str(shot))
+    st.SetTimeCodesPerSecond(24.0)
+    st.SetStartTimeCode(0.0)
+    st.SetEndTimeCode(48.0)
+    op = UsdGeom.Xform.Define(st, "/World/Ball").AddTranslateOp()
+    for i, t in enumerate([0.0, 8, 16, 24, 32, 40, 48]):
+        op.Set(Gf.Vec3d(float(i), 3.0 if i % 2 else 0.0, 0.0), float(t))
+    st.Save()
+    s = Session(Shot.open(shot), target="/World/Ball")
+    c = Controller(s, ViewState(named_camera("front"), (800, 600)), project=lambda p: p[:, :2] * 100)
+    th = np.linspace(0, 2 * np.pi, 400)
+    s.take(make_sketch(np.arange(400) / 120.0, 3 * np.cos(th), 3 * np.sin(th)))
+    assert s.timing is not None  # the preview plays it: only writing is refused
+    before = sorted(p.name for p in tmp_path.iterdir())
+    c.do("save")
+    assert "press S again to write it anyway" in s.message and "nudged apart" in s.message
+    assert sorted(p.name for p in tmp_path.iterdir()) == before and s.unsaved
+    c.do("save")
+    assert not s.unsaved and s.passes.root.exists() and any(p.name.endswith(".pass.usda") or ".pass" in p.name for p in tmp_path.iterdir())

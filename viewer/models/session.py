@@ -247,11 +247,13 @@ class Session:
             self.message = r.error or "no match"
         return PenUpReport(r, time.perf_counter() - t0)
 
-    def save(self, path: Path | None = None) -> Path:
+    def save(self, path: Path | None = None, *, accept_doubtful: bool = False) -> Path:
         """Write the current timing as a pass on top of the root, then show the root.
 
         The pass is ``retime``'s on the stage shown (the root, when it has passes: ``retime --onto``);
         the match's correspondence is handed over only when the markers were edited (the CLI's --path-peaks).
+        A timing retime's self-check doubts raises its DoubtfulResult unless ``accept_doubtful`` (the CLI's
+        ``--accept-doubtful``): the viewer shows the reason and asks before writing it.
         """
         if self.timing is None or self.sketch is None:
             raise MatchError("there is no timing to save: act out the motion first")
@@ -260,7 +262,7 @@ class Session:
         tp = retime(self.shot.stage, self.selection.target, self.sketch, group=list(self.selection.group),
                     view=self.match_view(), match=self.match.method, threshold=self.match.threshold,
                     correspondence=corr, options=self.options if self.options.active() else None,
-                    joint=self.selection.joint)
+                    joint=self.selection.joint, accept_doubtful=accept_doubtful)
         p = self.passes.save(tp, path)
         self._show_root()
         self.saved_revision = self.timing_revision
