@@ -73,17 +73,12 @@ def _pair(sep: str) -> Any:
 
 
 def _record(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
     from usdretime.devices.record import record_stroke
     from usdretime.devices.samples import stroke_sketch
     from usdretime.devices.factory import open_device
-    from usdretime.sketch import write_sketch
+    from usdretime.sketch import check_sketch_output, write_sketch
 
-    from usdretime.io.atomic import check_output
-
-    out = Path(args.output)
-    check_output(out, "sketch", force=args.force)  # before the device opens: a wrong name is refused at once
+    out = check_sketch_output(args.output, force=args.force)  # before the device opens: a wrong name is refused at once
     mouse = args.device == "mouse"
     source = open_device(args.device, **({"pos": args.pos, "size": args.size} if mouse else {}))
     source.start()

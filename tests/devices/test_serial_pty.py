@@ -225,7 +225,7 @@ def test_loop_url_echo_is_not_an_answer(tmp_path: Path) -> None:
 
 
 def test_unknown_protocol_is_a_usage_error(tmp_path: Path) -> None:
-    run = run_cli("record", "--device", "serial:/dev/x,protocol=foo", "-o", tmp_path / "r")
+    run = run_cli("record", "--device", "serial:/dev/x,protocol=foo", "-o", tmp_path / "r.json")  # a name the output rule takes, so the protocol is what is refused
     assert_one_line_error(run, 2, "foo", "isdv4, wacom4, summa")
 
 

@@ -18,6 +18,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from usdretime.errors import SketchError
+from usdretime.io.atomic import check_output, write_text
 
 FORMAT = "usdretime.sketch"
 VERSION = 1
@@ -366,9 +367,16 @@ def write_sketch(path: str | os.PathLike[str], sketch: Sketch, *, force: bool = 
     return p
 
 
+def check_sketch_output(path: str | os.PathLike[str], *, force: bool = False) -> Path:
+    """Refuse, before anything is recorded, a name :func:`write_sketch` would refuse (the one output rule:
+    a sketch's extension, no link out of the folder, no existing file without ``force``); the devices call
+    this so a wrong ``-o`` is said before the device opens (they use the sketch layer, not io)."""
+    p = Path(path)
+    check_output(p, "sketch", force=force)
+    return p
+
+
 def atomic_write_text(path: Path, text: str, *, force: bool = False) -> None:
     """Write ``text`` to ``path`` through a temporary file and a rename, so it appears whole or not at all
     (:func:`usdretime.io.atomic.write_text`, which also cleans temporaries of dead writers)."""
-    from usdretime.io.atomic import write_text
-
     write_text(Path(path), text, force=force, kind="sketch")
