@@ -20,7 +20,7 @@ from support import run_cli
 
 GOLDENS = Path(__file__).parent / "goldens"
 PASS = GOLDENS / "hop.pass.usda"
-PLACEHOLDERS = {("usdretime", "created"): "<created>", ("usdretime", "shot"): "<shot>"}
+PLACEHOLDERS = {("usdretime", "created"): "<created>", ("usdretime", "shot"): "<shot>", ("usdretime", "stack", "root"): "<root>"}
 ATTR = "/Hop/Ball.xformOp:translate"
 
 
