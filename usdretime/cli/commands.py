@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import sys
 from pathlib import Path
 from typing import Any
 
 from usdretime.errors import UsageError, WriteError
-from usdretime.io.atomic import is_usd_error, reason
+from usdretime.io.atomic import check_output, is_usd_error, reason
 from usdretime.usd.instances import INSTANCE_CHOICES
 
 THRESHOLD_HELP = (
@@ -144,8 +145,8 @@ def add_timing_options(p: argparse.ArgumentParser) -> None:
 
 def timing_options(args: argparse.Namespace) -> Any:
     """The ``TimingOptions`` the command line asks for (range parsed and checked here)."""
-    from usdretime.timing.partial import parse_range
-    from usdretime.timing.shaping import TimingOptions
+    from usdretime.timing.partial import parse_range  # deferred: loads numpy, which --help must not
+    from usdretime.timing.shaping import TimingOptions  # deferred: loads numpy, which --help must not
 
     opts = TimingOptions(
         key_range=parse_range(args.key_range) if args.key_range is not None else None,
@@ -244,8 +245,8 @@ def _default_root(shot: Path, pass_path: Path) -> Path:
 
 
 def cmd_retime(args: argparse.Namespace) -> int:
-    from usdretime.sketch import read_sketch
-    from usdretime.usd.stage import open_stage
+    from usdretime.sketch import read_sketch  # deferred: loads numpy, which --help must not
+    from usdretime.usd.stage import open_stage  # deferred: loads pxr, which --help must not
 
     if args.check:
         return check_only(args)
@@ -273,9 +274,9 @@ def cmd_retime(args: argparse.Namespace) -> int:
 
 def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
     """``retime`` with the options both ``retime`` forms share."""
-    from usdretime.usd.layers import progress_bar
-    from usdretime.passes.retime import retime
-    from usdretime.usd.edits import edit_on_stage
+    from usdretime.usd.layers import progress_bar  # deferred: loads pxr, which --help must not
+    from usdretime.passes.retime import retime  # deferred: loads pxr, which --help must not
+    from usdretime.usd.edits import edit_on_stage  # deferred: loads pxr, which --help must not
 
     if args.taps and (args.path_peaks or args.sketch_peaks):
         raise UsageError("--taps times the path's own features; leave out --path-peaks/--sketch-peaks (or change --threshold)")
@@ -308,8 +309,8 @@ def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
 
 def check_only(args: argparse.Namespace) -> int:
     """``retime --check``: the match and its self-check's figures, nothing written; 1 when doubtful."""
-    from usdretime.sketch import read_sketch
-    from usdretime.usd.stage import open_stage
+    from usdretime.sketch import read_sketch  # deferred: loads numpy, which --help must not
+    from usdretime.usd.stage import open_stage  # deferred: loads pxr, which --help must not
 
     stage = open_stage(args.shot)
     tp = _retime_from_args(stage, read_sketch(args.sketch), args)
@@ -326,10 +327,10 @@ def check_only(args: argparse.Namespace) -> int:
 
 def retime_onto(args: argparse.Namespace) -> int:
     """``retime ROOT --onto``: a pass computed from the composed root, stacked as its strongest."""
-    from usdretime.passes import stack
-    from usdretime.passes.lock import root_lock
-    from usdretime.sketch import read_sketch
-    from usdretime.usd.stage import open_stage
+    from usdretime.passes import stack  # deferred: loads pxr, which --help must not
+    from usdretime.passes.lock import root_lock  # deferred: loads pxr, which --help must not
+    from usdretime.sketch import read_sketch  # deferred: loads numpy, which --help must not
+    from usdretime.usd.stage import open_stage  # deferred: loads pxr, which --help must not
 
     if args.root:
         raise UsageError("--root has no meaning with --onto: the new pass is stacked on ROOT itself")
@@ -390,13 +391,13 @@ def report(tp: Any, out: Path, root: Path | None, *, as_json: bool = False) -> N
 
 
 def cmd_peaks(args: argparse.Namespace) -> int:
-    from usdretime.timing.features import find_features, features_agree
-    from usdretime.timing.path import check_moves
-    from usdretime.timing.stroke import smooth
-    from usdretime.passes.retime import project_path
-    from usdretime.sketch import read_sketch
-    from usdretime.usd.stage import open_stage
-    from usdretime.usd.targets import sketch_points, target_motion
+    from usdretime.timing.features import find_features, features_agree  # deferred: loads numpy, which --help must not
+    from usdretime.timing.path import check_moves  # deferred: loads numpy, which --help must not
+    from usdretime.timing.stroke import smooth  # deferred: loads numpy, which --help must not
+    from usdretime.passes.retime import project_path  # deferred: loads pxr, which --help must not
+    from usdretime.sketch import read_sketch  # deferred: loads numpy, which --help must not
+    from usdretime.usd.stage import open_stage  # deferred: loads pxr, which --help must not
+    from usdretime.usd.targets import sketch_points, target_motion  # deferred: loads pxr, which --help must not
 
     from usdretime.cli.shots import resolve_shot_arg  # a built-in shot's name is built into the current folder
 
@@ -440,12 +441,11 @@ def cmd_peaks(args: argparse.Namespace) -> int:
 def _build_demo(args: argparse.Namespace, d: Path, files: list[Path], out: Path, root: Path) -> tuple[Any, Any, Path, Any]:
     """Write the demo's files; on a failure (a full disk, a read-only folder) take back what this run
     made — the folder if it made it, else the files that were not there — and say it in one line."""
-    import shutil
 
-    from usdretime import shots
-    from usdretime.passes.retime import retime
-    from usdretime.sketch import read_sketch
-    from usdretime.usd.stage import open_stage
+    from usdretime import shots  # deferred: the registry loads numpy, which --help must not
+    from usdretime.passes.retime import retime  # deferred: loads pxr, which --help must not
+    from usdretime.sketch import read_sketch  # deferred: loads numpy, which --help must not
+    from usdretime.usd.stage import open_stage  # deferred: loads pxr, which --help must not
 
     made_dir = not d.exists()
     fresh = [f for f in files if not f.exists()]
@@ -470,7 +470,7 @@ def _build_demo(args: argparse.Namespace, d: Path, files: list[Path], out: Path,
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from usdretime import shots
+    from usdretime import shots  # deferred: the registry loads numpy, which --help must not
 
     if args.shot not in shots.all_names():
         raise UsageError(f"unknown built-in shot {args.shot!r}; choose one of {', '.join(shots.all_names())}")
@@ -480,7 +480,6 @@ def cmd_demo(args: argparse.Namespace) -> int:
     out = d / f"{args.shot}.pass.usda"
     root = d / f"{args.shot}.retimed.usda"
     files = [d / f"{args.shot}.usda", d / f"{args.shot}.sketch.json", out, root]
-    from usdretime.io.atomic import check_output
 
     for f in files:  # the one output rule (a link out of the folder, a FIFO at a name); "exists" is said below
         check_output(f, "sketch" if f.suffix == ".json" else "usd", force=True)

@@ -16,6 +16,7 @@ import sys
 import tempfile
 from typing import Any, Iterator, NoReturn, Sequence
 
+from usdretime import __version__
 from usdretime.errors import UsdRetimeError
 from usdretime.io.atomic import is_usd_error, reason
 
@@ -55,7 +56,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _version() -> str:
-    from usdretime import __version__
 
     return f"usdretime {__version__}"
 

@@ -7,13 +7,16 @@ into the current folder (a ``<name>.usda`` already there is used again, so passe
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
+
+from usdretime.errors import ShotError
 
 
 def is_builtin_name(shot: str) -> bool:
     """Whether SHOT names a built-in shot rather than a file (no suffix, no such file, a known name)."""
-    from usdretime import shots  # pxr-free (the registry): --help stays light
+    from usdretime import shots  # deferred: the registry loads numpy, which --help must not
 
     p = Path(shot)
     return not (p.suffix or p.exists()) and shot in shots.all_names()
@@ -22,12 +25,11 @@ def is_builtin_name(shot: str) -> bool:
 def resolve_shot_arg(shot: str, directory: Path | None = None) -> Path:
     """The shot file SHOT means: itself, or a built-in shot built into ``directory`` (default the current folder),
     said on stderr so the user knows which file was read."""
-    from usdretime import shots
+    from usdretime import shots  # deferred: the registry loads numpy, which --help must not
 
     if not is_builtin_name(shot):
         p = Path(shot)
         if not (p.suffix or p.exists()):
-            from usdretime.errors import ShotError
 
             raise ShotError(f"{shot}: no such USD file, nor a built-in shot (those are {', '.join(shots.all_names())}; "
                             "usdretime shots lists them)")
@@ -53,9 +55,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_shots(args: argparse.Namespace) -> int:
-    import json
 
-    from usdretime import shots
+    from usdretime import shots  # deferred: the registry loads numpy, which --help must not
 
     rows = []
     for name in shots.all_names():

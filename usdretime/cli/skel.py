@@ -10,8 +10,8 @@ from typing import Any
 def print_joints(stage: Any, args: argparse.Namespace, sketch_view: Any) -> bool:
     """Print the Skeleton target's joints with their travel in the view (``--json`` as JSON); False when the
     target is no Skeleton (``peaks`` goes on as before)."""
-    from usdretime.usd.skel import farthest_joint, is_skeleton, joint_travel, rig
-    from usdretime.usd.views import VALUE, resolve_view
+    from usdretime.usd.skel import farthest_joint, is_skeleton, joint_travel, rig  # deferred: loads pxr, which --help must not
+    from usdretime.usd.views import VALUE, resolve_view  # deferred: loads pxr, which --help must not
 
     if not isinstance(args.target, str) or "." in args.target.rsplit("/", 1)[-1]:
         return False

@@ -42,6 +42,10 @@ from usdretime.usd.record import PassRecord
 from usdretime.sketch import Sketch
 from usdretime.usd.views import View
 from usdretime.timing.warp import TimeWarp
+from usdretime.usd.group import collect, default_group, group_warnings
+from usdretime.usd.layers import new_pass_layer, write_warped
+from usdretime.usd.stage import check_stage, shot_metadata
+from usdretime.usd.targets import target_motion
 
 MOVED_FRAMES = 1e-9  # a key whose new time differs from its old by more than this counts as moved
 
@@ -243,10 +247,6 @@ def retime(
     :class:`~usdretime.timing.check.DoubtfulResult` (one line: what looks wrong, what to try) unless
     ``accept_doubtful``, which keeps it with the doubt among the warnings; ``check`` on the pass holds the figures.
     """
-    from usdretime.usd.group import collect, default_group, group_warnings
-    from usdretime.usd.layers import new_pass_layer, write_warped
-    from usdretime.usd.stage import check_stage, shot_metadata
-    from usdretime.usd.targets import target_motion
 
     root_id = stage.GetRootLayer().identifier
     check_stage(stage, root_id or "stage")

@@ -67,7 +67,7 @@ def build(stage_path: str | Path) -> ShotInfo:
     """Write the bouncing-ball shot to ``stage_path`` (usda) and describe it."""
     from pxr import UsdGeom  # deferred with _usd below: the shots registry (names, infos, sketch paths) loads no pxr
 
-    from usdretime.shots import _usd
+    from usdretime.shots import _usd  # deferred: pxr, loaded only to build (the shots registry loads none)
 
     old, positions, _ = keys()
     stage = _usd.new_stage(__doc__.strip(), default_prim="/World", start=old[0], end=old[-1])

@@ -98,7 +98,7 @@ def build(stage_path: str | Path) -> ShotInfo:
     """Write the character shot to ``stage_path`` (usda) and describe it."""
     from pxr import Gf, Sdf, UsdGeom, Vt  # deferred with _usd below: the shots registry (names, infos, sketch paths) loads no pxr
 
-    from usdretime.shots import _usd
+    from usdretime.shots import _usd  # deferred: pxr, loaded only to build (the shots registry loads none)
 
     old, new = intended()
     stage = _usd.new_stage(__doc__.strip(), default_prim=ROOT, start=old[0], end=END)

@@ -38,7 +38,7 @@ LEG_RINGS = ((0, 0.0), (0.5, 0.5), (1, 1.0))  # (fraction from hip to foot, weig
 
 def intended() -> tuple[np.ndarray, np.ndarray]:
     """Old key times (the walk's every 4 frames plus the right foot's mid-swing apexes) and their limping new ones."""
-    from usdretime.synth import timing_from_keys
+    from usdretime.synth import timing_from_keys  # deferred: loaded only to build (the shots registry stays light)
 
     left_old, left_new = walk.intended()
     _, holds = walk.left_foot()
@@ -124,9 +124,9 @@ def body(bind: dict[str, np.ndarray]) -> tuple[list, list[list[int]], list[int],
 
 def build(stage_path: str | Path) -> ShotInfo:
     """Write the skinned walk to ``stage_path`` (usda) and describe it."""
-    from pxr import Gf, Sdf, UsdGeom, UsdSkel, Vt
+    from pxr import Gf, Sdf, UsdGeom, UsdSkel, Vt  # deferred: pxr, loaded only to build (the shots registry loads none)
 
-    from usdretime.shots import _usd
+    from usdretime.shots import _usd  # deferred: pxr, loaded only to build (the shots registry loads none)
 
     old, new = intended()
     p = poses(old)
@@ -184,7 +184,7 @@ def build(stage_path: str | Path) -> ShotInfo:
 
 def package(usda: str | Path, usdz: str | Path) -> Path:
     """The shot as a usdz package (``UsdUtils.CreateNewUsdzPackage``), as characters are shipped."""
-    from pxr import Sdf, UsdUtils
+    from pxr import Sdf, UsdUtils  # deferred: pxr, loaded only to build (the shots registry loads none)
 
     if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(str(usda)), str(usdz)):
         raise OSError(f"{usdz}: could not write the usdz package")

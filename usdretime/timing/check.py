@@ -20,6 +20,7 @@ from usdretime.timing.engine import MatchOptions, Timing, time_path
 from usdretime.timing.matching import dp_correspondence
 from usdretime.timing.path import ProjectedPath
 from usdretime.timing.stroke import Stroke
+from usdretime.timing.features import features_agree
 
 NUDGED_SHARE = 0.05
 """Doubtful when more than this share of the keys (and more than one) fell on one instant and were nudged apart."""
@@ -155,7 +156,6 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
 
 def _disagreement(path: ProjectedPath, stroke: Stroke, options: MatchOptions) -> float | None:
     """Largest |peaks − dp| key time (frames) when the features agree (peaks can match them), else None."""
-    from usdretime.timing.features import features_agree
 
     if not features_agree(path.features(options.threshold), stroke.features(options.threshold)):
         return None

@@ -10,13 +10,14 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from pxr import Sdf, Tf
+
 from usdretime.errors import WriteError
 from usdretime.io.atomic import reason, write_whole
 
 
 def write_layer(layer: Any, path: str | Path) -> None:
     """Export the in-memory ``Sdf.Layer`` to ``path`` atomically, then refresh a cached copy of that file."""
-    from pxr import Sdf, Tf  # deferred: usd.retime imports this module and the CLI loads that for --help
 
     dest = Path(path)
 

@@ -9,6 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Sequence
 
+from pxr import Usd
+
 from usdretime.errors import InputError, UsageError
 from usdretime.usd.instances import INSTANCE_CHOICES as INSTANCE_CHOICES  # numpy-free there, for the CLI's parser
 from usdretime.usd.instances import plan
@@ -16,6 +18,8 @@ from usdretime.usd.motion import is_animated
 from usdretime.usd.paths import roots_containing
 from usdretime.usd.skipped import Skipped
 from usdretime.usd.stage import get_prim
+from usdretime.usd.skel import character_group
+from usdretime.usd.skel import shared_animation_notes
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,7 +50,6 @@ def default_group(stage: Any, target_path: str) -> list[str]:
     """The subtree of the target's highest animated ancestor, or the target itself; for a Skeleton or a
     skinned prim, the character (usdretime.usd.skel.character_group)."""
     target = get_prim(stage, target_path, "target")
-    from usdretime.usd.skel import character_group  # pxr at its top, like the pxr imports deferred here
 
     character = character_group(stage, target_path, lambda p: (animated_ancestors(p) or [p])[-1])
     if character is not None:  # a Skeleton or a skinned prim: the whole character and its bound animation
@@ -93,7 +96,6 @@ def collect(stage: Any, roots: Sequence[str], *, instances: str = "skip") -> Gro
     when it is in the root's own layer stack (``redirected``, with ``notes`` naming every instance
     that changes); otherwise refused, one ``skipped`` entry per source (usdretime.usd.instances).
     """
-    from pxr import Usd
 
     if instances not in INSTANCE_CHOICES:
         raise UsageError(f"--instances {instances!r}: choose one of {', '.join(INSTANCE_CHOICES)}")
@@ -143,7 +145,6 @@ def collect(stage: Any, roots: Sequence[str], *, instances: str = "skip") -> Gro
             f"group {', '.join(roots_t)}: nothing in it can be retimed (no time samples or splines){why}; "
             "choose a --group that holds the animation"
         )
-    from usdretime.usd.skel import shared_animation_notes
 
     notes += shared_animation_notes(stage, sampled)  # a SkelAnimation several skeletons share: every one named
     return GroupAttributes(roots_t, tuple(sampled), tuple(splined), tuple(skipped), total, redirected, notes)

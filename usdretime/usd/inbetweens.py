@@ -10,6 +10,8 @@ from typing import Any, Iterable
 
 import numpy as np
 
+from pxr import Sdf, Usd
+
 from usdretime.timing.warp import TimeWarp
 
 SAME_TIME = 1e-9
@@ -24,7 +26,6 @@ def _gap(t: np.ndarray, sorted_times: np.ndarray) -> np.ndarray:
 
 def add_inbetweens(layer: Any, sampled: Iterable[Any], warp: TimeWarp, old_times: np.ndarray) -> int:
     """Write each attribute's composed value at every in-between old time ``u`` (inside its own samples) at ``warp(u)``; how many."""
-    from pxr import Sdf, Usd  # deferred: usd.retime imports this module and the CLI loads that for --help
 
     u_all = np.asarray(old_times, dtype=np.float64)
     if not len(u_all):

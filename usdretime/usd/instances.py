@@ -92,7 +92,7 @@ def _instances_of_sources(stage: Any, root_stack: Any) -> dict[str, list[tuple[s
 
 def plan(stage: Any, proxies: Sequence[tuple[Any, bool, int]]) -> Plan:
     """What to write for ``proxies`` (``(attr, is_spline, samples)`` on instance proxies)."""
-    from pxr import Pcp
+    from pxr import Pcp  # deferred: --help imports this module for INSTANCE_CHOICES and must load no pxr
 
     arcs = (Pcp.ArcTypeReference, Pcp.ArcTypePayload, Pcp.ArcTypeInherit, Pcp.ArcTypeSpecialize)
     # group by source prim (the prim the instance's arc targets): one line per prototype source

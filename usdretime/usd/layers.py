@@ -16,15 +16,18 @@ from typing import Any, Callable, Iterable, Mapping
 
 import numpy as np
 
+from pxr import Sdf, Tf, Usd
+
 from usdretime.errors import WriteError
 from usdretime.usd.record import set_record
 from usdretime.usd.splines import warp_spline
 from usdretime.usd.stage import apply_metadata
 from usdretime.timing.warp import TimeWarp
+from usdretime.io.atomic import check_output
+import sys
 
 def composed_samples(attr: Any) -> tuple[list[float], list[Any]]:
     """An attribute's composed time samples and values through ``attr.Get`` (value clips need this)."""
-    from pxr import Sdf
 
     times = attr.GetTimeSamples()
     values = []
@@ -37,7 +40,6 @@ def composed_samples(attr: Any) -> tuple[list[float], list[Any]]:
 def sample_source(attr: Any) -> tuple[Any, Any] | None:
     """The one spec whose ``timeSamples`` the attribute's value resolves to, and its layer offset to
     the stage; None when the samples do not come from one spec (value clips) or no samples win."""
-    from pxr import Usd
 
     if attr.GetResolveInfo().GetSource() != Usd.ResolveInfoSourceTimeSamples:
         return None
@@ -71,7 +73,6 @@ def read_samples(attr: Any) -> tuple[list[float], list[Any]]:
 
 def _attr_spec(layer: Any, attr: Any, path: Any = None) -> Any:
     """The attribute's spec in ``layer`` (at ``path``, default the attribute's own), made if missing."""
-    from pxr import Sdf
 
     path = attr.GetPath() if path is None else path
     spec = layer.GetAttributeAtPath(path)
@@ -103,7 +104,6 @@ def write_warped(
     ``redirects`` (usdretime.usd.instances.Redirect) are instance-proxy attributes written at their
     prototype's source path instead, at source time ``offset⁻¹(W(t))``.
     """
-    from pxr import Sdf
 
     old, new = warp.old, warp.new
     splines = [(attr, warp_spline(attr.GetSpline(), warp, str(attr.GetPath()))) for attr in splined]
@@ -165,7 +165,6 @@ def _apply_warp(old: np.ndarray, new: np.ndarray, times: list[float]) -> list[fl
 
 def new_pass_layer(meta: Mapping[str, Any], record: Mapping[str, Any]) -> Any:
     """An anonymous layer with the shot's metadata and the pass's record in ``customLayerData``."""
-    from pxr import Sdf
 
     layer = Sdf.Layer.CreateAnonymous("usdretime-pass.usda")
     apply_metadata(layer, dict(meta))
@@ -176,7 +175,6 @@ def new_pass_layer(meta: Mapping[str, Any], record: Mapping[str, Any]) -> Any:
 def composed_of(path: str | os.PathLike[str]) -> list[Path]:
     """Every file the stage opened from ``path`` is made of, by real path: its layer stack and every
     layer reached through references, payloads (all loaded) and value clips (``GetUsedLayers``)."""
-    from pxr import Tf, Usd
 
     p = Path(path)
     if not p.is_file():
@@ -199,7 +197,6 @@ def check_writable(path: Path, force: bool, protected: Iterable[Path] = ()) -> N
     """Refuse to write ``path`` unless the one output rule allows it (usdretime.io.atomic.check_output):
     never a file any ``protected`` USD file's stage is made of, a symlink out of the folder, or a
     non-USD name; an existing file only with ``force``."""
-    from usdretime.io.atomic import check_output
 
     made_of: list[Path] = []
     for p in protected:
@@ -215,7 +212,6 @@ def check_writable(path: Path, force: bool, protected: Iterable[Path] = ()) -> N
 
 def new_root_layer(meta: Mapping[str, Any], sublayers: list[str], start: float, end: float) -> Any:
     """An anonymous root layer stacking ``sublayers`` (strongest first) with the retimed range."""
-    from pxr import Sdf
 
     root = Sdf.Layer.CreateAnonymous("usdretime-root.usda")
     apply_metadata(root, dict(meta))
@@ -232,7 +228,6 @@ BAR_CELLS = 25  # characters in the progress bar (4 % each)
 def progress_bar(label: str = "writing", *, quiet: bool = False, stream: Any = None, minimum: int = PROGRESS_MIN) -> Callable[[int], Progress | None]:
     """A factory ``(total) -> tick or None`` drawing a bar on stderr for passes over ``minimum``
     samples; None when ``quiet``, the pass is small, or the stream is not a terminal."""
-    import sys
 
     out = stream if stream is not None else sys.stderr
 

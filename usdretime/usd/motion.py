@@ -12,7 +12,10 @@ from typing import Any
 
 import numpy as np
 
+from pxr import Usd, UsdGeom
+
 from usdretime.errors import PrimError
+from usdretime.usd.stage import get_prim
 
 MAX_DENSE = 40_000  # cap on dense samples; subdivisions per key interval shrink for long shots
 
@@ -36,7 +39,6 @@ class MotionPath:
 
 def xform_attributes(prim: Any) -> list[Any]:
     """The xformOp attributes that move ``prim`` in world space: its own and its ancestors'."""
-    from pxr import UsdGeom
 
     attrs: list[Any] = []
     p = prim
@@ -60,7 +62,6 @@ def spline_knot_times(attr: Any) -> list[float]:
 
 def key_times_of(attrs: list[Any]) -> np.ndarray:
     """Union of time samples and spline knots of ``attrs``, sorted (stage time)."""
-    from pxr import Usd
 
     times = set(Usd.Attribute.GetUnionedTimeSamples(attrs)) if attrs else set()
     for a in attrs:
@@ -70,7 +71,6 @@ def key_times_of(attrs: list[Any]) -> np.ndarray:
 
 def is_animated(prim: Any) -> bool:
     """Whether the prim's own xformOps vary in time."""
-    from pxr import UsdGeom
 
     xf = UsdGeom.Xformable(prim)
     if not xf:
@@ -80,7 +80,6 @@ def is_animated(prim: Any) -> bool:
 
 def world_positions(stage: Any, prim: Any, times: np.ndarray) -> np.ndarray:
     """World translation of ``prim`` at each stage time (n, 3), reusing one XformCache."""
-    from pxr import UsdGeom
 
     cache = UsdGeom.XformCache()
     out = np.empty((len(times), 3), dtype=np.float64)
@@ -106,9 +105,7 @@ def dense_times(key_times: np.ndarray, subdivisions: int) -> tuple[np.ndarray, n
 
 def motion_path(stage: Any, prim_path: str, *, subdivisions: int = 8) -> MotionPath:
     """The world-space motion path of the prim at ``prim_path``; errors when it has no animation."""
-    from pxr import UsdGeom
 
-    from usdretime.usd.stage import get_prim
 
     prim = get_prim(stage, prim_path, "target")
     if not prim.IsA(UsdGeom.Xformable):

@@ -22,9 +22,12 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from pxr import Sdf, Tf, Vt
+
 from usdretime.errors import ShotError, UsageError
 from usdretime.timing.warp import TimeWarp
 from usdretime.usd.paths import resolve_asset
+from usdretime.io.atomic import is_regular
 
 RECORD_KEY = "usdretime"  # the customLayerData key every usdretime record sits under
 PASS_VERSION = 1  # the pass record's layout; a record with a higher version is refused, not misread
@@ -43,7 +46,6 @@ class RecordError(ShotError):
 
 def to_vt(value: Any) -> Any:
     """Convert plain Python data to what ``customLayerData`` can hold (typed arrays, nested dicts)."""
-    from pxr import Vt  # deferred: usd.retime imports this module and the CLI loads that for --help
 
     if isinstance(value, Mapping):
         return {str(k): to_vt(v) for k, v in value.items() if v is not None}
@@ -95,9 +97,7 @@ def file_record(path: str | os.PathLike[str], *, fresh: bool = False) -> dict[st
     ``fresh`` reads the file as it is on disk now, bypassing any copy already open in this process:
     recovery after a killed writer must judge the bytes, not a cached layer.
     """
-    from pxr import Sdf, Tf  # deferred: see to_vt
 
-    from usdretime.io.atomic import is_regular
 
     if not is_regular(path):  # a FIFO would block the open; a device or folder is no layer
         return None

@@ -22,11 +22,13 @@ from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
-from pxr import Usd, UsdGeom, UsdSkel
+
+from pxr import Usd, UsdGeom, UsdSkel, Vt
 
 from usdretime.errors import PrimError, UsageError
 from usdretime.usd.motion import MotionPath, dense_times, key_times_of, xform_attributes
 from usdretime.usd.stage import get_prim
+from dataclasses import replace
 
 JOINTS_LISTED = 200  # a refusal lists at most this many joints (a one-line message stays readable)
 
@@ -241,7 +243,6 @@ def skin_key_times(s: Skin) -> np.ndarray:
 def skinned_points(s: Skin, times: np.ndarray) -> np.ndarray:
     """World positions (n, P, 3) of the skinned prim's points: blend shapes, then skinning (as UsdSkel
     orders them, e.g. in ``UsdSkelBakeSkinning``), then the skeleton's local-to-world."""
-    from pxr import Vt
 
     pts_attr = UsdGeom.PointBased(s.prim).GetPointsAttr()
     anim_q = s.rig.query.GetAnimQuery()
@@ -357,7 +358,6 @@ def skel_motion(stage: Any, spec: Any, view: Any) -> tuple[MotionPath, Any, tupl
     """The path of a Skeleton target (``spec.joint``, else the joint that travels farthest in ``view``) or of a
     skinned vertex (``spec.point`` on a skinned prim), the target with its joint filled in, and what to tell the
     user; None when the target is neither (usdretime.usd.targets.target_motion goes on as before)."""
-    from dataclasses import replace
 
     prim = get_prim(stage, spec.prim, "target")
     if spec.joint is not None or is_skeleton(prim):

@@ -13,19 +13,19 @@ from typing import Any
 
 import numpy as np
 
+from pxr import Ts
+
 from usdretime.errors import InputError
 from usdretime.timing.warp import TimeWarp
 
 
 def _is_held(extrapolation: Any) -> bool:
-    from pxr import Ts
 
     return extrapolation.mode in (Ts.ExtrapHeld, Ts.ExtrapValueBlock)
 
 
 def _pinned(extrapolation: Any, original: Any, edge: float, side: float) -> Any:
     """``extrapolation`` with a Linear mode replaced by Sloped at the slope it had (warp slope 1 outside)."""
-    from pxr import Ts
 
     if extrapolation.mode != Ts.ExtrapLinear:
         return extrapolation
@@ -36,7 +36,6 @@ def _pinned(extrapolation: Any, original: Any, edge: float, side: float) -> Any:
 
 def warp_spline(spline: Any, warp: TimeWarp, where: str = "spline") -> Any:
     """A new spline whose value at ``warp(t)`` equals ``spline``'s value at ``t`` for every t."""
-    from pxr import Ts
 
     if spline.IsEmpty() or warp.is_identity(0.0):
         return Ts.Spline(spline)

@@ -7,14 +7,16 @@ import os
 from pathlib import Path
 from typing import Any
 
+from pxr import Sdf, Tf, Usd, UsdGeom
+
 from usdretime.errors import PrimError, ShotError, UsageError
+from usdretime.io.atomic import is_regular
 
 LAYER_METADATA = ("timeCodesPerSecond", "framesPerSecond", "upAxis", "metersPerUnit", "defaultPrim")
 
 
 def open_stage(path: str | os.PathLike[str]) -> Any:
     """Open a USD file as a stage for reading; the user's layers are never saved by this tool."""
-    from pxr import Sdf, Tf, Usd
 
     p = Path(path)
     if not p.exists():
@@ -44,9 +46,7 @@ def check_layer_files(layer: Any) -> list[Any]:
     """Refuse, before USD opens it, any layer this one reaches (sublayers, references, payloads, and so on
     down) that is not a regular file: a FIFO would block the open forever, a device or folder is no
     layer. Returns the layers opened on the way (hold them: the stage then finds them open)."""
-    from pxr import Sdf, Tf
 
-    from usdretime.io.atomic import is_regular
 
     seen: set[str] = set()
     todo, held = [layer], []
@@ -90,7 +90,6 @@ def _first_line(e: BaseException) -> str:
 
 def get_prim(stage: Any, path: str, what: str = "prim") -> Any:
     """The prim at ``path``, or a clear error for bad syntax or a path that names nothing."""
-    from pxr import Sdf
 
     if not isinstance(path, str) or not Sdf.Path.IsValidPathString(path) or not path.startswith("/"):
         raise UsageError(f"{what} {path!r} is not an absolute prim path (like /World/Ball)")
@@ -110,7 +109,6 @@ def _stage_name(stage: Any) -> str:
 
 def shot_metadata(stage: Any) -> dict[str, Any]:
     """The root layer's metadata that every layer the tool writes must copy (DESIGN.md)."""
-    from pxr import UsdGeom
 
     root = stage.GetRootLayer()
     meta: dict[str, Any] = {

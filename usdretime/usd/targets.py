@@ -19,9 +19,14 @@ from typing import Any
 
 import numpy as np
 
+from pxr import Sdf, UsdGeom
+
 from usdretime.errors import PrimError, UsageError
 from usdretime.usd.motion import MotionPath, dense_times, key_times_of, motion_path, xform_attributes
 from usdretime.usd.views import VALUE, View, resolve_view, value_view
+from usdretime.usd.stage import get_prim
+from usdretime.usd.skel import skel_motion
+from usdretime.errors import SketchError
 
 VALUE_ASPECT = 2.0
 """Width / height of an attribute's synthetic path (time across, value up), like a curve editor's graph."""
@@ -51,7 +56,6 @@ class Target:
 
 def parse_target(text: str, point: int | None = None, joint: str | None = None) -> Target:
     """``PRIM``, ``PRIM.ATTR`` or ``PRIM.ATTR[i]``; ``point`` (a vertex index) or ``joint`` only goes with a prim."""
-    from pxr import Sdf
 
     if point is not None and point < 0:
         raise UsageError(f"--point {point}: a vertex index is 0 or more")
@@ -73,9 +77,7 @@ def parse_target(text: str, point: int | None = None, joint: str | None = None) 
 
 def point_path(stage: Any, prim_path: str, index: int, *, subdivisions: int = 8) -> MotionPath:
     """The world path of vertex ``index`` of a PointBased prim: its transform and its points, both maybe animated."""
-    from pxr import UsdGeom
 
-    from usdretime.usd.stage import get_prim
 
     prim = get_prim(stage, prim_path, "target")
     if not prim.IsA(UsdGeom.PointBased):
@@ -127,7 +129,6 @@ def _vertex(pts_attr: Any, index: int, times: np.ndarray, prim_path: str) -> np.
 
 def attribute_values(stage: Any, target: Target, times: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The attribute's key times (samples and spline knots) and its value at ``times`` (default: at the keys)."""
-    from usdretime.usd.stage import get_prim
 
     prim = get_prim(stage, target.prim, "target")
     attr = prim.GetAttribute(target.attribute)
@@ -211,7 +212,6 @@ def target_motion(
     if isinstance(view, str) and view == VALUE:
         raise UsageError(f"--view {VALUE} is for attribute targets (PRIM.ATTR); {spec.name} is a prim: use front, side, top, 3d or a camera")
     v = resolve_view(stage, view)
-    from usdretime.usd.skel import skel_motion  # pxr at its top, like the pxr imports deferred here
 
     skel = skel_motion(stage, spec, v)
     if skel is not None:
@@ -223,7 +223,6 @@ def target_motion(
 
 def sketch_points(sketch: Any, view: View) -> np.ndarray:
     """The sketch's samples in the view's dimensions: (x, y), or (x, y, z) for the 3d view (which needs z)."""
-    from usdretime.errors import SketchError
 
     if view.dims == 3:
         if sketch.z is None:

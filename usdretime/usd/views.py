@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from pxr import Gf, Sdf, Usd, UsdGeom
+
 from usdretime.errors import PrimError, UsageError
 
 NAMED = ("front", "side", "top")
@@ -110,7 +112,6 @@ def matrix_view(values: Any, name: str = "matrix") -> View:
 
 def camera_view(stage: Any, path: str, time: float | None = None) -> View:
     """The view through a ``UsdGeom.Camera`` prim at ``time`` (default: the stage's start)."""
-    from pxr import Gf, Sdf, Usd, UsdGeom
 
     if not Sdf.Path.IsValidPathString(path):
         raise UsageError(f"view {path!r} is not a valid prim path")
@@ -149,6 +150,5 @@ def resolve_view(stage: Any, spec: Any, time: float | None = None) -> View:
         return three_d_view()
     if spec == VALUE:
         return value_view()
-    from pxr import UsdGeom
 
     return named_view(spec, str(UsdGeom.GetStageUpAxis(stage)))
