@@ -216,8 +216,13 @@ def test_removing_all_passes_gives_the_shots_own_timing_and_keeps_files_unless_d
     root = d / "walk.root.usda"
     assert run_cli("passes", root, "remove", "3").code == 0
     assert (d / "walk.root.pass-003.usda").exists()
-    assert run_cli("passes", root, "remove", "2", "--delete").code == 0
-    assert not (d / "walk.root.pass-002.usda").exists()
+    # a copied folder's passes name the root they were made on (their real path), so --delete refuses here
+    # and changes nothing: a pass is deleted only by the root it belongs to (issue 14)
+    r = run_cli("passes", root, "remove", "2", "--delete")
+    assert r.code == 1 and "so it was not deleted and the root is unchanged" in r.err, r.err
+    assert (d / "walk.root.pass-002.usda").exists()
+    assert run_cli("passes", root, "remove", "2").code == 0
+    assert (d / "walk.root.pass-002.usda").exists()
     assert run_cli("passes", root, "remove", "1").code == 0
     assert _samples(root, LEFT + TRANSLATE) == three["own"][LEFT]
     assert _samples(root, RIGHT + TRANSLATE) == three["own"][RIGHT]
@@ -246,7 +251,7 @@ def test_stack_api_undo_removes_the_newest_pass(three: dict, tmp_path: Path) -> 
 @pytest.mark.parametrize(
     "args, code, needles",
     [
-        (("passes", "{root}", "mute", "9"), 1, ("no pass 9", "passes: 1, 2, 3")),
+        (("passes", "{root}", "mute", "9"), 1, ("no pass 9", "passes: 1-3")),
         (("passes", "{root}", "mute"), 2, ("needs the pass number",)),
         (("passes", "{root}", "list", "2"), 2, ("only goes with",)),
         (("passes", "{root}", "unmute", "2", "--delete"), 2, ("--delete only goes with remove",)),
@@ -255,7 +260,8 @@ def test_stack_api_undo_removes_the_newest_pass(three: dict, tmp_path: Path) -> 
         (("retime", "{root}", "--onto", "--root", "{dir}/x.usda", "--target", LEFT, "--sketch", "{dir}/a1.json"), 2, ("--root has no meaning",)),
         (("retime", "{shot}", "--target", LEFT, "--sketch", "{dir}/a1.json"), 2, ("needs -o PASS",)),
         (("retime", "{shot}", "--onto", "--target", LEFT, "--sketch", "{dir}/a1.json"), 1, ("not a usdretime root",)),
-        (("retime", "{root}", "--onto", "-o", "{shot}", "--target", LEFT, "--sketch", "{dir}/a1.json"), 1, ("one of your own layers",)),
+        (("retime", "{root}", "--onto", "-o", "{shot}", "--target", LEFT, "--sketch", "{dir}/a1.json", "--accept-doubtful"), 1,
+         ("one of your own layers",)),  # accepted, so what is refused is the output (the sketch is another group's)
         (("bake", "{root}", "-o", "{dir}/walk.pass-a.usda"), 1, ("one of your own layers",)),
     ],
 )

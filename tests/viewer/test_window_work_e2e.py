@@ -53,8 +53,9 @@ class Viewer:
         end = time.monotonic() + timeout
         while time.monotonic() < end:
             if self.log.exists():
-                lines = self.log.read_text().splitlines()
-                complete = lines if self.log.read_text().endswith("\n") else lines[:-1]
+                text = self.log.read_text()  # read once: a line the viewer is still writing is not yet an event
+                lines = text.splitlines()
+                complete = lines if text.endswith("\n") else lines[:-1]
                 for line in complete[len(self.events):]:
                     self.events.append(json.loads(line))
                 for i in range(self.seen, len(self.events)):
