@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import shutil
 import subprocess
+import time
 
 import numpy as np
 import pytest
@@ -37,7 +38,9 @@ def test_the_path_is_framed_beside_the_panel_and_f_frames_it_there_again(display
     _xdo("mousemove", "200", "300")
     _xdo("key", "g")
     e = v.action("ghost")
+    deadline = time.monotonic() + 60  # bounded: a panel that never sizes fails the test, not the run
     while not e["panels"] or e["panels"][0][3] < 100:  # the panel's first frames size it
+        assert time.monotonic() < deadline, ("the panel never sized", e["panels"])
         _xdo("key", "g")
         e = v.action("ghost")
     panel_x = e["panels"][0][0]

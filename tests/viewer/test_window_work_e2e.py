@@ -36,46 +36,6 @@ def _xdo(*args: str) -> None:
     subprocess.run(["xdotool", *args], check=True, timeout=5)
 
 
-class Viewer:
-    """A `usdretime view` process and its event log, read as it grows."""
-
-    def __init__(self, args: list[str], log: Path, display: str) -> None:
-        self.log = log
-        self.seen = 0
-        self.events: list[dict] = []
-        env = dict(os.environ, DISPLAY=display)
-        self.proc = subprocess.Popen(
-            [sys.executable, "-m", "usdretime.cli", "view", *args, "--pos", "0,0", "--size", f"{WIN[0]}x{WIN[1]}",
-             "--log", str(log)], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-
-    def wait(self, pred, what: str, timeout: float = 60.0) -> dict:
-        """The first event from here on for which ``pred`` holds (polling the log file the viewer flushes)."""
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            if self.log.exists():
-                text = self.log.read_text()  # read once: a line the viewer is still writing is not yet an event
-                lines = text.splitlines()
-                complete = lines if text.endswith("\n") else lines[:-1]
-                for line in complete[len(self.events):]:
-                    self.events.append(json.loads(line))
-                for i in range(self.seen, len(self.events)):
-                    if pred(self.events[i]):
-                        self.seen = i + 1
-                        return self.events[i]
-            if self.proc.poll() is not None:
-                raise AssertionError(f"viewer exited ({self.proc.returncode}) before {what}: {self.proc.stderr.read().decode()[-2000:]}")
-            time.sleep(0.02)
-        raise AssertionError(f"no {what} from the viewer within {timeout} s")
-
-    def action(self, name: str) -> dict:
-        return self.wait(lambda e: e["event"] == "action" and e["name"] == name, f"action {name!r}")
-
-    def close(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.kill()
-            self.proc.wait(5)
-
-
 def _keys(root: Path, prim: str) -> list[float]:
     stage = Usd.Stage.Open(str(root))
     return list(stage.GetPrimAtPath(prim).GetAttribute("xformOp:translate").GetTimeSamples())
@@ -98,14 +58,14 @@ def _ball_with_a_cli_pass(tmp_path: Path):
     return info, tmp_path / "second.json"
 
 
-def test_ctrl_z_keeps_a_cli_pass_a_take_survives_view_changes_q_asks_and_s_stacks_as_retime_onto(display, xdotool, tmp_path):
+def test_ctrl_z_keeps_a_cli_pass_a_take_survives_view_changes_q_asks_and_s_stacks_as_retime_onto(viewer_window, display, xdotool, tmp_path):
     info, second = _ball_with_a_cli_pass(tmp_path)
     cli_pass, root = tmp_path / "ball.pass.usda", tmp_path / "ball.retimed.usda"
     onto = tmp_path / "onto"  # the same files, for `retime --onto` to stack the same take on
     onto.mkdir()
     for f in ("ball.usda", "ball.pass.usda", "ball.retimed.usda", "second.json"):
         shutil.copy(tmp_path / f, onto / f)
-    v = Viewer([str(info.file), "--sketch", str(second)], tmp_path / "viewer.jsonl", display)
+    v = viewer_window([str(info.file), "--sketch", str(second)], tmp_path / "viewer.jsonl", display)
     try:
         ready = v.wait(lambda e: e["event"] == "ready", "ready")
         assert [p[0] for p in ready["passes"]] == [1]
@@ -160,30 +120,34 @@ def _inside(rects, x, y_up, h) -> bool:
     return any(rx <= x <= rx + rw and ry <= y <= ry + rh for rx, ry, rw, rh in rects)
 
 
-def test_a_press_that_lands_on_the_panel_with_the_pointer_changes_no_marker(display, xdotool, tmp_path):
+def test_a_press_that_lands_on_the_panel_with_the_pointer_changes_no_marker(viewer_window, display, xdotool, tmp_path):
     info, sketch_file = shots.build("ball", tmp_path)
-    v = Viewer([str(info.file), "--sketch", str(sketch_file)], tmp_path / "viewer.jsonl", display)
+    v = viewer_window([str(info.file), "--sketch", str(sketch_file)], tmp_path / "viewer.jsonl", display)
     try:
         v.wait(lambda e: e["event"] == "ready", "ready")
         _xdo("mousemove", "200", "300")
         _xdo("key", "g")  # any action: its log line carries the panels' rects as last drawn
         e = v.action("ghost")
+        deadline = time.monotonic() + 60  # every loop here is bounded: a viewer that never gets there fails, not hangs
         while not e["panels"] or e["panels"][0][3] < 100:  # its first frames size it
+            assert time.monotonic() < deadline, ("the panel never sized", e["panels"])
             _xdo("key", "g")
             e = v.action("ghost")
         # the scene is framed beside the panel: drag the panel by its title bar over the path's markers
         px, py = e["panels"][0][:2]
-        _xdo("mousemove", str(int(px + 60)), str(int(py + 8)))
-        _xdo("mousedown", "1")
-        _xdo("mousemove", str(int(px + 60 - 400)), str(int(py + 8 + 150)))
-        _xdo("mousemove", str(int(px + 60 - 500)), str(int(py + 8 + 200)))
-        _xdo("mouseup", "1")
-        _xdo("mousemove", "20", "20")
-        _xdo("key", "g")
-        e = v.action("ghost")
-        while e["panels"][0][0] > px - 400:  # its next frames move it
-            _xdo("key", "g")
-            e = v.action("ghost")
+        while e["panels"][0][0] > px - 400:  # a drag a busy viewer dropped is made again
+            assert time.monotonic() < deadline, ("the panel did not follow its drag", px, e["panels"])
+            _xdo("mousemove", str(int(px + 60)), str(int(py + 8)))
+            _xdo("mousedown", "1")
+            for dx, dy in ((-100, 40), (-200, 80), (-300, 120), (-400, 150), (-500, 200)):
+                _xdo("mousemove", str(int(px + 60 + dx)), str(int(py + 8 + dy)))
+                _xdo("key", "g")  # a frame between each step, so imgui sees the drag as a drag
+                v.action("ghost")
+            _xdo("mouseup", "1")
+            _xdo("mousemove", "20", "20")
+            for _ in range(3):  # its next frames move it
+                _xdo("key", "g")
+                e = v.action("ghost")
         hidden = [m for m in e["markers"] if _inside(e["panels"], m[2], m[3], WIN[1])]
         assert hidden, ("no marker under the panel to protect", e["markers"], e["panels"])
         curve, number, x, y = hidden[-1]
@@ -206,9 +170,9 @@ def _similarity(a: np.ndarray, b: np.ndarray) -> tuple[float, np.ndarray]:
     return s, cb - s * ca
 
 
-def test_a_take_drawn_in_the_window_moves_with_the_path_when_the_camera_zooms_and_the_chart_opens(display, xdotool, tmp_path):
+def test_a_take_drawn_in_the_window_moves_with_the_path_when_the_camera_zooms_and_the_chart_opens(viewer_window, display, xdotool, tmp_path):
     info, _ = shots.build("ball", tmp_path)
-    v = Viewer([str(info.file), "--arm"], tmp_path / "viewer.jsonl", display)
+    v = viewer_window([str(info.file), "--arm"], tmp_path / "viewer.jsonl", display)
     try:
         v.wait(lambda e: e["event"] == "ready", "ready")
         _xdo("mousemove", "120", "420")
@@ -237,12 +201,12 @@ def test_a_take_drawn_in_the_window_moves_with_the_path_when_the_camera_zooms_an
 
 
 @pytest.mark.parametrize("method", ["auto", "dp", "peaks"])
-def test_the_numbered_markers_are_the_features_usdretime_peaks_prints(display, xdotool, tmp_path, capsys, method):
+def test_the_numbered_markers_are_the_features_usdretime_peaks_prints(viewer_window, display, xdotool, tmp_path, capsys, method):
     info, sketch_file = shots.build("ball", tmp_path)
     capsys.readouterr()
     assert cli_main(["peaks", str(info.file), "--target", info.target, "--sketch", str(sketch_file), "--json"]) == 0
     peaks = json.loads(capsys.readouterr().out)
-    v = Viewer([str(info.file), "--sketch", str(sketch_file), "--match", method], tmp_path / "viewer.jsonl", display)
+    v = viewer_window([str(info.file), "--sketch", str(sketch_file), "--match", method], tmp_path / "viewer.jsonl", display)
     try:
         v.wait(lambda e: e["event"] == "ready", "ready")
         _xdo("mousemove", "200", "300")
