@@ -37,6 +37,23 @@ def import_glfw() -> Any:
     return glfw
 
 
+def init_glfw(glfw: Any) -> str | None:
+    """``glfw.init()`` without pyGLFW's warning on stderr; None when it started, else GLFW's own reason.
+
+    A failed start is reported by the caller in one line; pyGLFW would also print a Python warning with a
+    source path beside it, so its reporting is off for the call and GLFW's description is read back instead.
+    """
+    before = glfw.ERROR_REPORTING
+    glfw.ERROR_REPORTING = "ignore"
+    try:
+        if glfw.init():
+            return None
+        _code, text = glfw.get_error()
+    finally:
+        glfw.ERROR_REPORTING = before
+    return (text or b"no reason given").decode("utf-8", "replace") if isinstance(text, bytes) else str(text or "no reason given")
+
+
 TITLE = "usdretime record: press, draw, release"
 
 
@@ -70,8 +87,10 @@ class PointerSource(QueueSource):
         glfw = import_glfw()
 
         if self._own:
-            if not glfw.init():
-                raise DeviceError("mouse: cannot open a window (GLFW found no display; is DISPLAY set?)")
+            failed = init_glfw(glfw)
+            if failed is not None:
+                raise DeviceError(f"mouse: cannot open a window ({failed}); "
+                                  "run it where there is a display, or record with --device tablet or --device serial:PORT")
             glfw.window_hint(glfw.CLIENT_API, glfw.NO_API)  # nothing is drawn: no GL context needed
             glfw.window_hint(glfw.FOCUSED, glfw.TRUE)
             self.window = glfw.create_window(self._size[0], self._size[1], self._title, None, None)

@@ -93,6 +93,7 @@ class App:
         from imgui_bundle.python_backends.glfw_backend import GlfwRenderer
 
         from usdretime.errors import UsdRetimeError
+        from usdretime.devices.pointer import init_glfw
         from usdretime.viewer.actions import Controller, ViewState
         from usdretime.viewer.camera import named_camera, prim_camera
         from usdretime.viewer.frame import Picture
@@ -101,8 +102,9 @@ class App:
 
         glfw = self.glfw = load_glfw()
         self.imgui = imgui
-        if not glfw.init():
-            raise UsdRetimeError("cannot open a window: GLFW could not start (is there a display? set DISPLAY or use 'usdretime render')")
+        failed = init_glfw(glfw)
+        if failed is not None:
+            raise UsdRetimeError(f"cannot open a window: {failed} (run it where there is a display, or use 'usdretime render' for a picture)")
         glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
         glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
         glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)

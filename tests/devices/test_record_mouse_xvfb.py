@@ -78,3 +78,12 @@ def test_record_mouse_writes_the_driven_stroke_with_its_send_times(display: str,
     # all processes), none more than SANITY after its send
     assert np.all(stamps >= pre), np.flatnonzero(stamps < pre)[:5]
     assert (stamps - sends).max() <= SANITY, f"a stamp {(stamps - sends).max() * 1e3:.1f} ms after its send"
+
+
+@pytest.mark.parametrize("command", [["record", "--device", "mouse", "-o", "s.json"], ["view", "ball"]])
+def test_without_a_display_mouse_record_and_view_say_so_in_one_line(command: list[str], tmp_path: Path) -> None:
+    from support import assert_one_line_error, run_cli
+
+    run = run_cli(*command, cwd=tmp_path, env={"DISPLAY": "", "WAYLAND_DISPLAY": ""})
+    assert_one_line_error(run, 1, "cannot open a window", "display")  # GLFW's reason, no pyGLFW warning beside it
+    assert not (tmp_path / "s.json").exists()
