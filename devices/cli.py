@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Any
+from typing import Any, Callable, Sequence
 
 from usdretime.errors import DeviceError, UsageError
 
@@ -73,6 +73,14 @@ def _pair(sep: str) -> Any:
 
 
 def _record(args: argparse.Namespace) -> int:
+    return record_command(args)
+
+
+def record_command(args: argparse.Namespace, window: Any = None, on_tick: Callable[[Sequence[Any]], None] | None = None) -> int:
+    """``usdretime record``; ``window``: a GLFW window the mouse records in (the viewer's ink window), else its own.
+
+    ``on_tick(samples)`` sees the stroke so far after each drain (see ``record_stroke``).
+    """
     from usdretime.devices.record import record_stroke
     from usdretime.devices.samples import stroke_sketch
     from usdretime.devices.factory import open_device
@@ -80,7 +88,8 @@ def _record(args: argparse.Namespace) -> int:
 
     out = check_sketch_output(args.output, force=args.force)  # before the device opens: a wrong name is refused at once
     mouse = args.device == "mouse"
-    source = open_device(args.device, **({"pos": args.pos, "size": args.size} if mouse else {}))
+    where = {"window": window} if window is not None else {"pos": args.pos, "size": args.size}
+    source = open_device(args.device, **(where if mouse else {}))
     source.start()
     if mouse:
         from usdretime.devices.samples import realtime_priority
@@ -91,7 +100,7 @@ def _record(args: argparse.Namespace) -> int:
               file=sys.stderr, flush=True)
         realtime_priority()  # best effort: the loop blocks in wait_events_timeout almost always
     try:
-        rec = record_stroke(source, wait=args.wait, longest=args.longest)
+        rec = record_stroke(source, wait=args.wait, longest=args.longest, on_tick=on_tick)
     finally:
         source.stop()
     info = {"device": args.device, **source.info, "skipped_bytes": rec.skipped}

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Callable, Sequence
 
 from usdretime.devices.samples import PenSample, StrokeRecorder
 from usdretime.devices.source import QueueSource
@@ -26,10 +27,13 @@ class Recording:
         return (len(self.stroke) - 1) / (self.stroke[-1].t - self.stroke[0].t)
 
 
-def record_stroke(source: QueueSource, *, wait: float = 30.0, longest: float = 120.0, tick: float = 0.002) -> Recording:
+def record_stroke(source: QueueSource, *, wait: float = 30.0, longest: float = 120.0, tick: float = 0.002,
+                  on_tick: Callable[[Sequence[PenSample]], None] | None = None) -> Recording:
     """Drain ``source`` until one stroke ends; ``wait``: seconds to wait for pen-down; ``longest``: for pen-up.
 
     A device lost mid-stroke ends the stroke with every sample received so far (``lost`` says why).
+    ``on_tick(samples)`` is called after each drain with the stroke so far (the record window draws its ink);
+    a DeviceError it raises (the window was closed) ends the recording as a lost device does.
     """
     rec = StrokeRecorder()
     start = time.monotonic()
@@ -39,6 +43,11 @@ def record_stroke(source: QueueSource, *, wait: float = 30.0, longest: float = 1
         done = rec.add(source.drain())
         if done:
             return Recording(done[0], None, source.skipped)
+        if on_tick is not None:
+            try:
+                on_tick(rec.live)
+            except DeviceError as e:
+                return Recording(rec.finish() or (), e, source.skipped)
         if source.error is not None:
             rec.add(source.drain())  # everything queued before the loss
             return Recording(rec.finish() or (), source.error, source.skipped)

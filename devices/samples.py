@@ -77,6 +77,11 @@ class StrokeRecorder:
     def current(self) -> tuple[PenSample, ...]:
         return tuple(self._current)
 
+    @property
+    def live(self) -> Sequence[PenSample]:
+        """The stroke in progress without a copy (for drawing it as it grows; do not change it)."""
+        return self._current
+
     def add(self, samples: Iterable[PenSample]) -> list[tuple[PenSample, ...]]:
         """Take samples in time order; return the strokes they completed (also kept in ``strokes``)."""
         done: list[tuple[PenSample, ...]] = []

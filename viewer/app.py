@@ -674,7 +674,12 @@ class App:
             if self._pending_preview is not None:
                 self.log({"event": "preview", "latency": time.monotonic() - self._pending_preview, "ok": s.timing is not None})
                 self._pending_preview = None
-                if self.args.save_on_pen_up:
+                if getattr(self.args, "record_to", None) is not None:  # `record --shot`: the take is the sketch
+                    from usdretime.viewer.record_window import write_recording
+
+                    status = write_recording(self.args, s)
+                    self.state.quit = True
+                elif self.args.save_on_pen_up:
                     if s.timing is None:
                         print(f"usdretime view: the take does not match: {s.match.result.error}", file=sys.stderr)
                         status = 1
@@ -722,8 +727,10 @@ def run(args: argparse.Namespace) -> int:
     builtin = is_builtin(args.shot)  # before it is built: then a file of that name exists
     # a built-in shot is built where the user can see it: --out, else the current folder
     session, sketch = open_session(args, out, build_dir=out or Path.cwd())
+    recording = getattr(args, "record_to", None) is not None
     if builtin:
-        print(f"the built-in shot {args.shot or 'ball'} is {session.shot.file}; passes go to {session.passes.root}")
+        print(f"the built-in shot {args.shot or 'ball'} is {session.shot.file}"
+              + ("" if recording else f"; passes go to {session.passes.root}"))
     if sketch is not None:
         session.take(sketch)
     app = App(session, args)

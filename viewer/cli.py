@@ -58,6 +58,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     v.add_argument("--log", metavar="FILE", help="write one JSON line per event (pen, match, save, frame times) to FILE")
     v.set_defaults(handler=cmd_view)
 
+    _record_with_a_window(sub, v)
+
     r = sub.add_parser("render", parents=[common], help="draw the viewer's picture offscreen (EGL) into a PNG",
                        description="Draw the shot, the target's motion path and key dots, and with --sketch the matched "
                        "features and the new timing, into a PNG without a window.")
@@ -68,6 +70,55 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("-o", "--output", required=True, metavar="PNG", help="the image to write")
     r.add_argument("--force", action="store_true", help="overwrite an existing image")
     r.set_defaults(handler=cmd_render)
+
+
+def _record_with_a_window(sub: argparse._SubParsersAction, view_parser: argparse.ArgumentParser) -> None:
+    """``record`` (the devices' command) gets a window that shows the ink, and ``--shot`` to trace a path."""
+    rec = sub.choices.get("record")
+    if rec is None:
+        return
+    rec.add_argument("--shot", metavar="SHOT",
+                     help="record in the viewer with SHOT's target path drawn to trace (a USD file or a built-in name); "
+                     "the first stroke is written; --wait and --longest do not apply")
+    rec.add_argument("--target", metavar="PRIM", help="with --shot: the prim whose path is drawn (default: the shot's)")
+    rec.add_argument("--joint", metavar="JOINT", help="with --shot: the joint of a Skeleton target")
+    devices_record = rec.get_default("handler")
+
+    def cmd_record(args: argparse.Namespace) -> int:
+        from usdretime.errors import UsageError
+
+        if args.shot is None and (args.target or args.joint):
+            raise UsageError("--target and --joint need --shot (the shot whose path is traced)")
+        if args.shot is not None:
+            return record_on_shot(args, view_parser)
+        if args.device == "mouse":
+            from usdretime.viewer.record_window import record_in_ink_window  # deferred: GLFW and GL
+
+            return record_in_ink_window(args)
+        return devices_record(args)
+
+    rec.set_defaults(handler=cmd_record)
+
+
+def record_on_shot(args: argparse.Namespace, view_parser: argparse.ArgumentParser) -> int:
+    """``record --shot SHOT``: the viewer, armed, with the target's path to trace; the first stroke is the sketch."""
+    from usdretime.errors import UsdRetimeError
+    from usdretime.sketch import check_sketch_output
+    from usdretime.viewer.app import run  # deferred: GLFW, GL and pxr
+
+    out = check_sketch_output(args.output, force=args.force)
+    argv = [args.shot, "--device", args.device, "--arm", "--size", f"{args.size[0]}x{args.size[1]}"]
+    for flag, value in (("--target", args.target), ("--joint", args.joint), ("--view", args.view)):
+        if value is not None:
+            argv += [flag, value]
+    if args.pos is not None:
+        argv += ["--pos", f"{args.pos[0]},{args.pos[1]}"]
+    ns = view_parser.parse_args(argv)
+    ns.record_to, ns.force = out, args.force
+    status = run(ns)
+    if status == 0 and not out.exists():
+        raise UsdRetimeError(f"nothing recorded: the window was closed before a stroke; {out} was not written")
+    return status
 
 
 def cmd_render(args: argparse.Namespace) -> int:

@@ -51,7 +51,8 @@ def test_record_mouse_writes_the_driven_stroke_with_its_send_times(display: str,
         assert (wx, wy, w, h) == (*POS, *SIZE)
         log = tmp_path / "sent.txt"
         n = 300
-        driver = subprocess.run([sys.executable, str(DRIVER), str(wx + 40), str(wy + 200), str(n), "0.004", str(log)],
+        snap = tmp_path / "screen"
+        driver = subprocess.run([sys.executable, str(DRIVER), str(wx + 40), str(wy + 200), str(n), "0.004", str(log), str(snap)],
                                 env=env, timeout=60)
         assert driver.returncode == 0
         stdout, stderr = proc.communicate(timeout=30)
@@ -78,6 +79,28 @@ def test_record_mouse_writes_the_driven_stroke_with_its_send_times(display: str,
     # all processes), none more than SANITY after its send
     assert np.all(stamps >= pre), np.flatnonzero(stamps < pre)[:5]
     assert (stamps - sends).max() <= SANITY, f"a stamp {(stamps - sends).max() * 1e3:.1f} ms after its send"
+    _assert_the_window_showed_the_ink(snap, (wx, wy, w, h), [(x, y) for _, x, y, _ in held])
+
+
+def _assert_the_window_showed_the_ink(snap: Path, window: tuple[int, int, int, int], stroke: list[tuple[int, int]]) -> None:
+    """Before the press the window is bare paper; with the button held, ink lies on the stroke and nowhere else."""
+    from usdretime.viewer.record_window import GROUND
+
+    wx, wy, w, h = window
+    before = np.load(snap.with_name(snap.name + ".before.npy"))[wy:wy + h, wx:wx + w].astype(int)
+    held = np.load(snap.with_name(snap.name + ".held.npy"))[wy:wy + h, wx:wx + w].astype(int)
+    paper = np.round(np.array(GROUND[:3]) * 255).astype(int)
+    assert np.abs(before - paper).max() <= 2, "the window is not bare paper before the stroke"
+    dark = np.abs(held - paper).sum(axis=2) > 120
+    xs, ys = np.array(stroke).T  # window pixels, y down (as the screen is)
+    assert dark[ys, xs].mean() >= 0.95, f"{(~dark[ys, xs]).sum()} of {len(xs)} stroke positions show no ink"
+    on = np.argwhere(dark)  # (row, col) of every inked pixel
+    near = np.zeros(dark.shape, dtype=bool)
+    for dy in range(-3, 4):
+        for dx in range(-3, 4):
+            near[np.clip(ys + dy, 0, h - 1), np.clip(xs + dx, 0, w - 1)] = True
+    stray = [tuple(rc) for rc in on if not near[rc[0], rc[1]]]
+    assert not stray, f"{len(stray)} inked pixels away from the stroke: {stray[:5]}"
 
 
 @pytest.mark.parametrize("command", [["record", "--device", "mouse", "-o", "s.json"], ["view", "ball"]])
