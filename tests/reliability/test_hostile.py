@@ -156,6 +156,29 @@ def test_a_sublayer_that_is_not_a_file_is_refused_unopened(shot, tmp_path: Path,
 
 
 @pytest.mark.parametrize("kind", ["fifo", "device", "dir"])
+def test_a_value_clip_that_is_not_a_file_is_refused_unopened(shot, tmp_path: Path, kind) -> None:
+    """Clips are no composition arc: USD opens them only when a value is read, where a FIFO hung the read."""
+    from reliability.common import hashes
+
+    root, sketch, info = shot
+    _odd(tmp_path / "clip.usda", kind)
+    over = (f"#usda 1.0\n(\n    subLayers = [@./{Path(info.file).name}@]\n)\n"
+            f'over "{info.target.strip("/").split("/")[0]}"\n{{\n'
+            + "".join(f'    over "{name}"\n    {{\n' for name in info.target.strip("/").split("/")[1:-1])
+            + f'    over "{info.target.rsplit("/", 1)[1]}" (\n        clips = {{\n            dictionary default = {{\n'
+            '                asset[] assetPaths = [@./clip.usda@]\n                string primPath = "/Clip"\n'
+            '                double2[] active = [(1, 0)]\n                double2[] times = [(1, 1), (48, 48)]\n'
+            "            }\n        }\n    )\n    {\n    }\n"
+            + "".join("    }\n" for _ in info.target.strip("/").split("/")[1:-1]) + "}\n")
+    (tmp_path / "over.usda").write_text(over)
+    before = hashes(tmp_path)
+    for argv in (["peaks", tmp_path / "over.usda", "--target", info.target],
+                 ["retime", tmp_path / "over.usda", "--target", info.target, "--sketch", sketch, "-o", tmp_path / "o.usda"]):
+        assert_one_line_error(run_cli(*argv, timeout=HANG), 1, "clip.usda", "not a regular file")
+    assert hashes(tmp_path) == before
+
+
+@pytest.mark.parametrize("kind", ["fifo", "device", "dir"])
 def test_a_pass_that_is_not_a_file_is_listed_and_refused_unopened(shot, kind) -> None:
     root, sketch, info = shot
     _odd(root.parent / "root.pass-001.usda", kind)

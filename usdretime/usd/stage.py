@@ -7,7 +7,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from pxr import Sdf, Tf, Usd, UsdGeom
+from pxr import Sdf, Tf, Usd, UsdGeom, UsdUtils
 
 from usdretime.errors import PrimError, ShotError, UsageError
 from usdretime.io.atomic import is_regular
@@ -52,6 +52,7 @@ def check_layer_files(layer: Any) -> list[Any]:
     todo, held = [layer], []
     while todo:
         current = todo.pop()
+        _check_clip_files(current)
         for asset in sorted(current.GetCompositionAssetDependencies()):
             path = current.ComputeAbsolutePath(asset)
             if not path or path in seen or "[" in path:  # a package's inner layer is read with its package
@@ -70,6 +71,29 @@ def check_layer_files(layer: Any) -> list[Any]:
                 held.append(sub)
                 todo.append(sub)
     return held
+
+
+def _check_clip_files(layer: Any) -> None:
+    """Refuse a value clip (or any other layer-typed asset this layer names) that is not a regular file.
+
+    Clips are no composition arcs, so ``GetCompositionAssetDependencies`` does not list them, and USD opens
+    them only when a value is read: a FIFO there hung ``peaks`` and ``retime`` mid-read. UsdUtils lists every
+    asset path the layer's specs hold (clips included) without opening any; only layer formats are checked.
+    """
+    if layer.anonymous or not layer.realPath:
+        return
+    try:
+        _subs, assets, _payloads = UsdUtils.ExtractExternalReferences(layer.identifier)
+    except Tf.ErrorException:
+        return  # the layer's own errors are USD's to report
+    for asset in sorted(set(assets)):
+        path = layer.ComputeAbsolutePath(asset)
+        ext = os.path.splitext(path)[1][1:]
+        if not path or "[" in path or not ext or Sdf.FileFormat.FindByExtension(ext) is None:
+            continue
+        if os.path.lexists(path) and not is_regular(path):
+            raise ShotError(f"{layer.identifier}: names {asset}, which is not a regular file (a FIFO, device or folder); "
+                            "usdretime does not open it — point the clip or layer at a USD file")
 
 
 def check_stage(stage: Any, source: str) -> None:
