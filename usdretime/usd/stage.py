@@ -82,6 +82,8 @@ def _check_clip_files(layer: Any) -> None:
     """
     if layer.anonymous or not layer.realPath:
         return
+    if layer.GetFileFormat().formatId == "usda" and not _text_names_clips(layer.realPath):
+        return  # a text layer with no clip in it: skip the walk (it reads every value; 0.26 s on 200,000 samples)
     try:
         _subs, assets, _payloads = UsdUtils.ExtractExternalReferences(layer.identifier)
     except Tf.ErrorException:
@@ -94,6 +96,17 @@ def _check_clip_files(layer: Any) -> None:
         if os.path.lexists(path) and not is_regular(path):
             raise ShotError(f"{layer.identifier}: names {asset}, which is not a regular file (a FIFO, device or folder); "
                             "usdretime does not open it — point the clip or layer at a USD file")
+
+
+def _text_names_clips(path: str) -> bool:
+    """Whether a text layer's bytes hold the word clip (``clips``, ``clipSets``): the walk is needed only then."""
+    import mmap
+
+    try:
+        with open(path, "rb") as f, mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as m:
+            return m.find(b"clip") >= 0
+    except (OSError, ValueError):  # an empty file cannot be mapped; anything unreadable: check it the long way
+        return True
 
 
 def check_stage(stage: Any, source: str) -> None:
