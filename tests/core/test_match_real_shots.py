@@ -244,6 +244,7 @@ def test_dp_trimming_a_jitter_sized_overrun_where_peaks_disagrees_by_frames_is_r
     assert np.mean(np.abs(peaks.new_key_times - known)) < np.mean(np.abs(kept.new_key_times - known))
 
 
+@pytest.mark.slow  # every suite case: 12-17 s; the full run has it, the inner loop does not
 def test_no_check_fires_on_any_accuracy_or_matching_suite_case_or_built_in_shot(tmp_path, monkeypatch) -> None:
     import suite_numbers as SN
 

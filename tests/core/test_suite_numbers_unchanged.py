@@ -12,6 +12,8 @@ import math
 from pathlib import Path
 from typing import Any
 
+import pytest
+
 from suite_numbers import compute
 
 BEFORE = Path(__file__).parent / "data" / "suite_numbers.json"
@@ -68,6 +70,7 @@ def table(rows: list[tuple[str, str, str, Any, Any]], limit: int = 80) -> str:
     return "\n".join(lines)
 
 
+@pytest.mark.slow  # every suite case: 12-17 s; the full run has it, the inner loop does not
 def test_the_accuracy_and_matching_suites_give_the_numbers_they_gave_before_the_refactor() -> None:
     before = json.loads(BEFORE.read_text())["suites"]
     diffs = differences(before, compute())

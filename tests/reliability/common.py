@@ -20,6 +20,19 @@ RACES = budget("USDRETIME_RACES", 50)
 FUZZ = budget("USDRETIME_FUZZ_EXAMPLES", 60)
 
 
+def shot_with_root(d: Path):
+    """The ball built in ``d`` and a root holding pass 1, made by the real CLI (in this process: the
+    command is the same ``main``; a subprocess per test cost a second of interpreter start each)."""
+    from usdretime import shots
+    from usdretime.cli import main as cli_main
+
+    info, sketch = shots.build("ball", d)
+    code = cli_main(["retime", str(info.file), "--target", info.target, "--sketch", str(sketch),
+                     "-o", str(d / "root.pass-001.usda"), "--root", str(d / "root.usda")])
+    assert code == 0
+    return d / "root.usda", sketch, info
+
+
 def harness(*args: str, timeout: float = 900) -> subprocess.CompletedProcess:
     """Run ``harness.py`` (the forking fault harness) in its own interpreter."""
     return subprocess.run([sys.executable, str(HERE / "harness.py"), *args], capture_output=True, text=True, timeout=timeout)

@@ -12,12 +12,9 @@ from support import assert_one_line_error, run_cli
 
 @pytest.fixture
 def shot(tmp_path: Path):
-    from usdretime import shots
+    from reliability.common import shot_with_root
 
-    info, sketch = shots.build("ball", tmp_path)
-    r = run_cli("retime", info.file, "--target", info.target, "--sketch", sketch, "-o", tmp_path / "root.pass-001.usda", "--root", tmp_path / "root.usda")
-    assert r.code == 0, r.err
-    return tmp_path / "root.usda", sketch, info
+    return shot_with_root(tmp_path)
 
 
 def _edit_record(path: Path, fn) -> None:

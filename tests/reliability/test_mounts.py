@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from support import assert_one_line_error, need, run_cli
 
-from reliability.common import can_mount, files_state
+from reliability.common import can_mount, files_state, shot_with_root
 
 
 def _sh(*argv: str) -> None:
@@ -23,15 +23,6 @@ def _sh(*argv: str) -> None:
 def mountable() -> None:
     why = can_mount()
     need(why is None, why or "")
-
-
-def _shot_with_root(d: Path):
-    from usdretime import shots
-
-    info, sketch = shots.build("ball", d)
-    r = run_cli("retime", info.file, "--target", info.target, "--sketch", sketch, "-o", d / "root.pass-001.usda", "--root", d / "root.usda")
-    assert r.code == 0, r.err
-    return d / "root.usda", sketch, info
 
 
 def _fill(d: Path) -> None:
@@ -58,7 +49,7 @@ def full_disk(mountable, tmp_path: Path):
     d.mkdir()
     _sh("mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(d))
     try:
-        root, sketch, info = _shot_with_root(d)
+        root, sketch, info = shot_with_root(d)
         _fill(d)
         yield d, root, sketch, info
     finally:
@@ -71,7 +62,7 @@ def read_only(mountable, tmp_path: Path):
     ro = tmp_path / "ro"
     src.mkdir()
     ro.mkdir()
-    root, sketch, info = _shot_with_root(src)
+    root, sketch, info = shot_with_root(src)
     _sh("mount", "--bind", str(src), str(ro))
     try:
         _sh("mount", "-o", "remount,ro,bind", str(ro))

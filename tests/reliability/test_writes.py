@@ -11,18 +11,14 @@ from pathlib import Path
 import pytest
 from support import assert_one_line_error, run_cli
 
-from reliability.common import KILLS, RACES, harness
+from reliability.common import KILLS, RACES, harness, shot_with_root
 
 
 @pytest.fixture
 def shot(tmp_path: Path):
     """The ball shot with a root holding pass 1 (made through the CLI)."""
-    from usdretime import shots
-
-    info, sketch = shots.build("ball", tmp_path)
-    r = run_cli("retime", info.file, "--target", info.target, "--sketch", sketch, "-o", tmp_path / "root.pass-001.usda", "--root", tmp_path / "root.usda")
-    assert r.code == 0, r.err
-    return tmp_path / "root.usda", sketch, info.target
+    root, sketch, info = shot_with_root(tmp_path)
+    return root, sketch, info.target
 
 
 @pytest.mark.slow
