@@ -82,24 +82,56 @@ def _phase_end(xy: np.ndarray, reach: float) -> int:
     return min(first + MIN_PHASE_SAMPLES, len(xy) - 1)
 
 
-def _fit(tt: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Residual and A of ``y ≈ A·tt**p + B·tt**(p+1)`` (A > 0) for every p in EXPONENTS, in closed form."""
-    up = tt[None, :] ** EXPONENTS[:, None]
-    uq = up * tt[None, :]
-    s11 = np.einsum("ij,ij->i", up, up)
-    s12 = np.einsum("ij,ij->i", up, uq)
-    s22 = np.einsum("ij,ij->i", uq, uq)
-    b1, b2 = up @ y, uq @ y
+EXPONENT_STEP = 0.05
+"""EXPONENTS is a uniform grid with this step: tt**p for each p is one power and then one product per step."""
+
+BLOCK = 1_000_000
+"""Candidate onsets are fitted in blocks of about this many (candidate, power, sample) cells (8 MB each array)."""
+
+
+def _powers(tau: np.ndarray) -> np.ndarray:
+    """``tau**p`` for every p in EXPONENTS, shape (C, P, m), for rows ``tau`` (C, m) >= 0.
+
+    One ``**`` for the first power, then a product by ``tau**EXPONENT_STEP`` per step of the grid: ``**``
+    for every power cost 36 ms per stroke end of the built-in lyrics, the products 3 ms (they drift from
+    ``**`` by about 1e-14 relative, far below any residual compared).
+    """
+    out = np.empty((tau.shape[0], len(EXPONENTS), tau.shape[1]))
+    out[:, 0] = tau ** EXPONENTS[0]
+    step = tau**EXPONENT_STEP
+    for j in range(1, len(EXPONENTS)):
+        np.multiply(out[:, j - 1], step, out=out[:, j])
+    return out
+
+
+def _fit_many(tau: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Residual and A of ``y ≈ A·tau**p + B·tau**(p+1)`` (A > 0), shape (C, P), for each row of ``tau``, ``y``
+    (C, m) and every p in EXPONENTS, in closed form. A row's samples with ``tau`` = 0 and ``y`` = 0 take no part
+    (the rest before its onset), so rows of different onsets fit in one array."""
+    up = _powers(tau)
+    uq = up * tau[:, None, :]
+    s11 = np.einsum("cpm,cpm->cp", up, up)
+    s12 = np.einsum("cpm,cpm->cp", up, uq)
+    s22 = np.einsum("cpm,cpm->cp", uq, uq)
+    b1, b2 = np.einsum("cpm,cm->cp", up, y), np.einsum("cpm,cm->cp", uq, y)
     det = s11 * s22 - s12**2
     ok = det > 1e-12 * s11 * s22
     with np.errstate(divide="ignore", invalid="ignore"):
         a = np.where(ok, (s22 * b1 - s12 * b2) / det, 0.0)
         b = np.where(ok, (s11 * b2 - s12 * b1) / det, 0.0)
-    one = ~ok | (a <= 0)  # the two-term fit does not leave the rest: the power alone, A >= 0
-    a = np.where(one, np.maximum(b1 / s11, 0.0), a)
+        one = ~ok | (a <= 0)  # the two-term fit does not leave the rest: the power alone, A >= 0
+        a = np.where(one, np.maximum(np.where(s11 > 0, b1 / s11, 0.0), 0.0), a)
     b = np.where(one, 0.0, b)
-    r = up * a[:, None] + uq * b[:, None] - y
-    return np.einsum("ij,ij->i", r, r), a
+    # at the least-squares optimum the residual is |y|² − a·b1 − b·b2 (with a clipped to 0 it is |y|²):
+    # no (C, P, m) array of residuals is formed
+    yy = np.einsum("cm,cm->c", y, y)[:, None]
+    return np.maximum(yy - a * b1 - b * b2, 0.0), a
+
+
+def _fit(tt: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Residual and A of ``y ≈ A·tt**p + B·tt**(p+1)`` (A > 0) for every p in EXPONENTS (one row of ``_fit_many``)."""
+    resid, a = _fit_many(np.asarray(tt, dtype=np.float64)[None, :], np.asarray(y, dtype=np.float64)[None, :])
+    return resid[0], a[0]
 
 
 REFINE_STEPS = 16
@@ -117,13 +149,38 @@ def _refine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, c: float, p: float
     if norm <= 0:
         return c, p
     prog = (pts - rest) @ (d / norm)
-    best = (np.inf, c, p)
-    for x in np.linspace(tt[k - 1], tt[k], REFINE_STEPS + 1)[1:-1].tolist():
-        resid, _ = _fit(tt[k:] - x, prog[k:])
-        j = int(np.argmin(resid))
-        if resid[j] < best[0]:
-            best = (float(resid[j]), x, float(EXPONENTS[j]))
-    return best[1], best[2]
+    xs = np.linspace(tt[k - 1], tt[k], REFINE_STEPS + 1)[1:-1]
+    resid, _ = _fit_many(tt[None, k:] - xs[:, None], np.broadcast_to(prog[k:], (len(xs), len(tt) - k)))
+    i, j = np.unravel_index(int(np.argmin(resid)), resid.shape)  # the first of equal fits, as a loop over xs would keep
+    return float(xs[i]), float(EXPONENTS[j])
+
+
+def _fit_candidates(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.ndarray) -> list[tuple[float, float, float]]:
+    """(residual, onset, power) of the best power for each candidate onset that leaves its rest.
+
+    For candidate c, samples 0..k-1 are the rest (their mean the rest position, their squared progress part of
+    the residual) and progress is measured from there towards the phase's last sample. The candidates are
+    fitted together in blocks (one array per block, not a numpy call per candidate and power).
+    """
+    m = len(tt)
+    ks = np.searchsorted(tt, cands, side="right")
+    rest = np.where((ks > 0)[:, None], cum[np.maximum(ks - 1, 0)] / np.maximum(ks, 1)[:, None], pts[0])
+    d = pts[-1] - rest
+    norm = np.linalg.norm(d, axis=1)
+    keep = (norm > 0) & (m - ks >= 3)
+    cands, ks, rest, u = cands[keep], ks[keep], rest[keep], d[keep] / norm[keep, None]
+    fits: list[tuple[float, float, float]] = []
+    per = max(1, BLOCK // (len(EXPONENTS) * m))
+    for lo in range(0, len(cands), per):
+        c, k = cands[lo : lo + per], ks[lo : lo + per]
+        prog = np.einsum("cmk,ck->cm", pts[None, :, :] - rest[lo : lo + per, None, :], u[lo : lo + per])
+        moving = np.arange(m)[None, :] >= k[:, None]
+        tau = np.where(moving, tt[None, :] - c[:, None], 0.0)
+        resid, _ = _fit_many(tau, np.where(moving, prog, 0.0))
+        j = np.argmin(resid, axis=1)
+        total = resid[np.arange(len(c)), j] + np.einsum("cm,cm->c", np.where(moving, 0.0, prog), np.where(moving, 0.0, prog))
+        fits.extend(zip(total.tolist(), c.tolist(), EXPONENTS[j].tolist()))
+    return fits
 
 
 def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None) -> Edge:
@@ -151,18 +208,7 @@ def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None) -> Edge
     last = max(1, m - 4)
     cands = np.concatenate([[tt[0] - 0.5 * dt], 0.5 * (tt[:last] + tt[1 : last + 1])])
     cum = np.cumsum(pts, axis=0)
-    fits: list[tuple[float, float, float]] = []
-    for c in cands.tolist():  # a loop over candidate onsets, each vectorized over powers and samples
-        k = int(np.searchsorted(tt, c, side="right"))  # samples 0..k-1 are the rest
-        rest = cum[k - 1] / k if k > 0 else pts[0]
-        d = pts[-1] - rest
-        norm = float(np.linalg.norm(d))
-        if norm <= 0 or m - k < 3:
-            continue
-        prog = (pts - rest) @ (d / norm)
-        resid, _ = _fit(tt[k:] - c, prog[k:])
-        j = int(np.argmin(resid))
-        fits.append((float(resid[j]) + float(prog[:k] @ prog[:k]), c, float(EXPONENTS[j])))
+    fits = _fit_candidates(tt, pts, cum, cands)
     if not fits:
         return Edge(float(t[0]), 0, 1.0, False)
     # the latest onset the noise cannot tell from the best fit: taking a rest for a slow start costs the few
