@@ -89,6 +89,10 @@ BLOCK = 1_000_000
 """Candidate onsets are fitted in blocks of about this many (candidate, power, sample) cells (8 MB each array)."""
 
 
+BLOCK_ONSETS = 24
+"""At most this many candidate onsets per block (see ``_fit_candidates``)."""
+
+
 def _powers(tau: np.ndarray) -> np.ndarray:
     """``tau**p`` for every p in EXPONENTS, shape (C, P, m), for rows ``tau`` (C, m) >= 0.
 
@@ -170,15 +174,19 @@ def _fit_candidates(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.
     keep = (norm > 0) & (m - ks >= 3)
     cands, ks, rest, u = cands[keep], ks[keep], rest[keep], d[keep] / norm[keep, None]
     fits: list[tuple[float, float, float]] = []
-    per = max(1, BLOCK // (len(EXPONENTS) * m))
+    # small blocks of neighbouring onsets: each block's arrays start at its earliest onset's first moving
+    # sample, so the rest before it is not carried as zeros (on a 2 s rest that halved the work)
+    per = max(1, min(BLOCK_ONSETS, BLOCK // (len(EXPONENTS) * m)))
     for lo in range(0, len(cands), per):
         c, k = cands[lo : lo + per], ks[lo : lo + per]
         prog = np.einsum("cmk,ck->cm", pts[None, :, :] - rest[lo : lo + per, None, :], u[lo : lo + per])
         moving = np.arange(m)[None, :] >= k[:, None]
-        tau = np.where(moving, tt[None, :] - c[:, None], 0.0)
-        resid, _ = _fit_many(tau, np.where(moving, prog, 0.0))
+        still = np.where(moving, 0.0, prog)
+        k0 = int(k.min())
+        tau = np.where(moving, tt[None, :] - c[:, None], 0.0)[:, k0:]
+        resid, _ = _fit_many(tau, np.where(moving, prog, 0.0)[:, k0:])
         j = np.argmin(resid, axis=1)
-        total = resid[np.arange(len(c)), j] + np.einsum("cm,cm->c", np.where(moving, 0.0, prog), np.where(moving, 0.0, prog))
+        total = resid[np.arange(len(c)), j] + np.einsum("cm,cm->c", still, still)
         fits.extend(zip(total.tolist(), c.tolist(), EXPONENTS[j].tolist()))
     return fits
 
