@@ -23,6 +23,7 @@ import numpy as np
 from usdretime.timing.check import DoubtfulResult
 from usdretime.viewer.camera import from_pixels
 from usdretime.viewer.models.capture import stroke_to_sketch
+from usdretime.viewer.models.match import warm_up
 from usdretime.viewer.session_open import is_builtin, open_session
 
 STROKE_FRAME = 1 / 60  # frame period while a stroke is drawn; between frames the loop only polls
@@ -156,6 +157,7 @@ class App:
         self._any_event = True  # any handler ran since the last frame (imgui may show it)
         self._drawn_capture = -1  # the capture revision the last frame showed
         self._last_draw = 0.0
+        self._frames_drawn = 0
         self.strokes = StrokeFrames()
         self.frame_target()
         if args.arm:
@@ -537,6 +539,9 @@ class App:
         self._ui_event = self._any_event = False
         self._drawn_capture = s.capture.revision
         self._last_draw = time.perf_counter()
+        self._frames_drawn += 1
+        if self._frames_drawn == 2:  # the first frame is on screen: pay now what the first take would
+            warm_up()
         return tail
 
     def _gui(self) -> None:

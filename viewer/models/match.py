@@ -33,6 +33,17 @@ class MatchResult:
         return self.timing is not None
 
 
+def warm_up() -> None:
+    """Pay, once the first frame is up, what the first take would pay on top of any other: numpy.ma, which
+    np.median imports on its first call (19 ms), and a first run of the start/end fit on a small stroke."""
+    import numpy.ma  # noqa: F401
+
+    from usdretime.timing.onset import fit_motion
+
+    t = np.linspace(0.0, 1.0, 120)
+    fit_motion(t, np.column_stack([np.clip(t - 0.2, 0.0, None) ** 2, np.zeros_like(t)]))
+
+
 def available_methods() -> tuple[str, ...]:
     """The matching methods the core offers (``usdretime.passes.retime.METHODS``); a new MatchModel uses the first."""
     return tuple(METHODS)
