@@ -27,7 +27,6 @@ import json
 import os
 import re
 import selectors
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -36,27 +35,11 @@ from pathlib import Path
 
 import numpy as np
 
+from display import private_xvfb  # bench/ is on sys.path when a bench script runs
+
 ROOT = Path(__file__).resolve().parents[1]
 DRIVER = ROOT / "tests" / "devices" / "xtest_driver.py"
 N, INTERVAL = 300, 0.004  # the tests' stroke: 300 moves 4 ms apart
-
-
-def _xvfb() -> subprocess.Popen | None:
-    """A private Xvfb when DISPLAY is unset (as tests/conftest.py does; a bench script cannot import the tests' conftest)."""
-    if os.environ.get("DISPLAY") or not shutil.which("Xvfb"):
-        return None
-    for n in range(150, 200):
-        if os.path.exists(f"/tmp/.X11-unix/X{n}") or os.path.exists(f"/tmp/.X{n}-lock"):
-            continue
-        p = subprocess.Popen(["Xvfb", f":{n}", "-screen", "0", "1600x1000x24", "-nolisten", "tcp", "+extension", "GLX"],
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        for _ in range(100):
-            if os.path.exists(f"/tmp/.X11-unix/X{n}"):
-                os.environ["DISPLAY"] = f":{n}"
-                return p
-            time.sleep(0.05)
-        p.kill()
-    return None
 
 
 def _sent(log: Path, wx: int, wy: int) -> list[tuple[float, int, int, float]]:
@@ -243,7 +226,7 @@ def main() -> None:
     chosen = a.paths or paths
     if set(chosen) - set(paths):
         ap.error(f"unknown path {sorted(set(chosen) - set(paths))[0]!r}: choose from {', '.join(paths)}")
-    xvfb = _xvfb() if set(chosen) - {"serial"} else None
+    xvfb = private_xvfb() if set(chosen) - {"serial"} else None
     rows = []
     try:
         with tempfile.TemporaryDirectory() as d:

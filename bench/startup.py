@@ -5,7 +5,9 @@
 Medians of fresh processes, all measured in this run and interleaved so a change in the machine's
 load hits every row alike: ``usdretime --help``, a usage error (``retime --bogus``) and ``retime`` of
 the built-in ball, each against the floor a Python tool on USD cannot beat, ``python -c "import
-pxr.Usd, numpy"``. Aims: --help and the usage error <= 1.0x the floor, retime <= 1.5x.
+pxr.Usd, numpy"``. Aims: --help and the usage error <= 1.0x the floor, retime <= 1.5x; and the viewer
+opening the ball and showing its first frame (``view --frames 1``, under Xvfb, started here when DISPLAY
+is unset) <= 2x retime (issue 15, item 5).
 The load average (os.getloadavg) is printed beside the figures.
 
 Every row runs twice: as the environment is (with PYTHONDONTWRITEBYTECODE set, an editable install
@@ -25,7 +27,10 @@ import tempfile
 import time
 from pathlib import Path
 
+from display import private_xvfb  # bench/ is on sys.path when a bench script runs
+
 AIMS = {"--help": 1.0, "usage error": 1.0, "retime (ball)": 1.5}
+VIEW_AIM = 2.0  # the viewer's first frame, against retime (ball) in the same environment
 
 
 def cli(*args: str) -> list[str]:
@@ -53,6 +58,7 @@ def main() -> int:
 
         info, sketch = shots.build("ball", d)
         out = d / "ball.pass.usda"
+        xv = private_xvfb()
         rows = {
             "floor (pxr+numpy)": ([sys.executable, "-c", "import pxr.Usd, numpy"], (0,)),
             "--help": (cli("--help"), (0,)),
@@ -62,6 +68,8 @@ def main() -> int:
                 (0,),
             ),
         }
+        if os.environ.get("DISPLAY"):
+            rows["view (ball), first frame"] = (cli("view", str(d / "ball.usda"), "--target", info.target, "--frames", "1"), (0,))
         as_is = dict(os.environ)
         installed = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
         installed["PYTHONPYCACHEPREFIX"] = str(d / "pycache")
@@ -76,6 +84,8 @@ def main() -> int:
                 for name, (cmd, ok) in rows.items():
                     times[e, name].append(wall(cmd, ok, env))
         load1 = os.getloadavg()
+        if xv is not None:
+            xv.terminate()
     print(f"startup, whole processes, median of {a.runs} (load {load0[0]:.2f} -> {load1[0]:.2f}, {os.cpu_count()} cores)")
     print(f"{'':36s} {'median s':>9s} {'min s':>7s} {'x floor':>8s} {'aim':>6s}")
     for e in envs:
@@ -90,6 +100,11 @@ def main() -> int:
             aim = AIMS.get(name)
             mark = "" if aim is None else ("ok" if m / floor <= aim else "OVER")
             label = f"{e}{e_note}: {name}" if name.startswith("floor") else f"  {name}"
+            if name.startswith("view"):
+                r = m / statistics.median(times[e, "retime (ball)"])
+                print(f"{label:36s} {m:9.3f} {min(v):7.3f} {m / floor:8.2f} {f'<={VIEW_AIM}x retime':>6s} "
+                      f"{r:.2f}x retime {'ok' if r <= VIEW_AIM else 'OVER'}")
+                continue
             print(f"{label:36s} {m:9.3f} {min(v):7.3f} {m / floor:8.2f} {'' if aim is None else f'<={aim}':>6s} {mark}")
     return 0
 

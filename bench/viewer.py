@@ -16,31 +16,15 @@ from __future__ import annotations
 
 import argparse
 import os
-import shutil
-import subprocess
 import sys
 import tempfile
 import time
 
 import numpy as np
 
+from display import private_xvfb  # bench/ is on sys.path when a bench script runs
+
 SIZE = (1280, 720)
-
-
-def _xvfb() -> subprocess.Popen | None:
-    if os.environ.get("DISPLAY") or not shutil.which("Xvfb"):
-        return None
-    for n in range(150, 200):
-        if os.path.exists(f"/tmp/.X11-unix/X{n}"):
-            continue
-        p = subprocess.Popen(["Xvfb", f":{n}", "-screen", "0", "1600x1000x24", "-nolisten", "tcp"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        for _ in range(100):
-            if os.path.exists(f"/tmp/.X11-unix/X{n}"):
-                os.environ["DISPLAY"] = f":{n}"
-                return p
-            time.sleep(0.05)
-        p.kill()
-    return None
 
 
 def _args(**kw) -> argparse.Namespace:
@@ -129,7 +113,7 @@ def bench_shot(name: str, workdir: str) -> dict:
 
 
 def main() -> int:
-    xv = _xvfb()
+    xv = private_xvfb()
     try:
         from usdretime import shots
 
