@@ -270,3 +270,26 @@ def test_undo_and_redo_walk_the_session_edits_and_a_new_target_keeps_the_take(ma
     assert s.redo() and s.match.threshold == th * 2
     step("method", lambda: setattr(s.match, "method", "peaks"))
     assert h.redo_stack == []  # a new edit after an undo clears redo
+
+
+def test_the_pass_listing_is_kept_until_the_root_or_a_pass_file_changes_on_disk(tmp_path):
+    from usdretime import shots
+    from usdretime.cli import main as cli_main
+    from usdretime.viewer.models.passes import PassesModel
+
+    info, sketch = shots.build("ball", tmp_path)
+    root = tmp_path / "ball.retimed.usda"
+    assert cli_main(["retime", str(info.file), "--target", info.target, "--sketch", str(sketch),
+                     "-o", str(tmp_path / "ball.retimed.pass-001.usda"), "--root", str(root)]) == 0
+    model = PassesModel(root)
+    first = model.entries()
+    assert [e.number for e in first] == [1]
+    assert model.entries() is first  # nothing changed: the same listing, not a new read of every record
+    # a command beside the viewer stacks a second pass: the next ask shows it
+    assert cli_main(["retime", str(root), "--onto", "--target", info.target, "--sketch", str(sketch)]) == 0
+    second = model.entries()
+    assert [e.number for e in second] == [1, 2] and not any(e.muted for e in second)
+    assert cli_main(["passes", str(root), "mute", "2"]) == 0
+    assert [e.muted for e in model.entries()] == [False, True]
+    (tmp_path / "ball.retimed.pass-001.usda").unlink()  # a listed pass file goes away: the listing says so
+    assert [e.exists for e in model.entries()] == [False, True]

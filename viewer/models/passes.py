@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
@@ -10,6 +11,15 @@ from pxr import Sdf, Usd
 
 from usdretime.errors import UsdRetimeError
 from usdretime.passes import stack
+
+
+def _stat(path: Path) -> tuple[int, int, int] | None:
+    """What says a file changed, without reading it: (mtime ns, size, inode), or None when it is not there."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return st.st_mtime_ns, st.st_size, st.st_ino
 
 
 class PassesModel:
@@ -28,14 +38,25 @@ class PassesModel:
             self.root = Path(base) / f"{shot_file.stem if shot_file else 'shot'}.retimed.usda"
         self.revision = 0  # bumps on every change, so a panel knows to re-read
         self.written: set[Path] = set()  # the pass files this session wrote: the only ones it may delete
+        self._entries: tuple[Any, ...] = ()
+        self._entries_stamp: Any = None
 
     @property
     def exists(self) -> bool:
         return self.root.exists()
 
     def entries(self) -> tuple[Any, ...]:
-        """``stack.PassInfo`` for each pass, oldest first (empty before the first save)."""
-        return stack.describe(stack.load(self.root)) if self.exists else ()
+        """``stack.PassInfo`` for each pass, oldest first (empty before the first save).
+
+        The panel asks every frame it draws; reading the root and each pass's record costs about 10 ms for two
+        passes, so the listing is kept until this model changes it or the root or a listed pass file changes
+        on disk (a ``usdretime`` command run beside the viewer shows at the next frame).
+        """
+        stamp = (self.revision, _stat(self.root), tuple(_stat(e.path) for e in self._entries))
+        if stamp != self._entries_stamp:
+            self._entries = stack.describe(stack.load(self.root)) if self.exists else ()
+            self._entries_stamp = (self.revision, _stat(self.root), tuple(_stat(e.path) for e in self._entries))
+        return self._entries
 
     def save(self, tp: Any, path: Path | None = None) -> Path:
         """Write the timing pass and stack it as the root's strongest (the root is made on the first save)."""
