@@ -52,3 +52,29 @@ def test_the_prepared_strokes_end_rests_are_the_fitted_onset_and_offset() -> Non
     assert st.rest_before is not None and st.rest_before.t1 == st.motion.onset.time
     assert st.rest_after is not None and st.rest_after.t0 == st.motion.offset.time
     assert st.span == (st.rest_before.end, st.rest_after.start)
+
+
+def test_peaks_prints_the_start_and_end_retime_uses_after_a_rest_before_and_after(tmp_path, capsys) -> None:
+    """`usdretime peaks` shows the sketch's start and end where the pen leaves its rest and reaches the last one
+    (the times the path's start and end are mapped to), not the first and last samples (issue 13 item 5)."""
+    import json
+
+    from support import perform_on
+
+    from usdretime import shots
+    from usdretime.cli import main as cli_main
+    from usdretime.sketch import write_sketch
+    from usdretime.usd.stage import open_stage
+
+    info = shots.build_shot("ball", tmp_path)
+    stage = open_stage(info.file)
+    sk = perform_on(stage, info.target, info.view, np.asarray(info.new_times, dtype=np.float64), seed=4, lead_in=0.4, lead_out=0.5,
+                    scale=0.6, offset=(3.0, -1.5), tilt_deg=3.0, wobble=0.004, jitter=0.0015, rate=120.0)
+    write_sketch(tmp_path / "rested.json", sk)
+    capsys.readouterr()
+    assert cli_main(["peaks", str(info.file), "--target", info.target, "--sketch", str(tmp_path / "rested.json"), "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)["sketch"]
+    first, last = float(sk.t[0]), float(sk.t[-1])
+    frame = 1 / 24
+    assert rows[0]["kind"] == "start" and abs(rows[0]["time"] - (first + 0.4)) < frame / 2
+    assert rows[-1]["kind"] == "end" and abs(rows[-1]["time"] - (last - 0.5)) < frame / 2

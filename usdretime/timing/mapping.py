@@ -153,10 +153,10 @@ def map_keys(path: ProjectedPath, stroke: Stroke, correspondence: Correspondence
     lead_in, lead_out = stroke.rest_before, stroke.rest_after
     if lead_in is not None and sf[0] == 0:
         sf[0] = lead_in.end
-        t_first = lead_in.t1
+        t_first = stroke.moving_times[0]
     if lead_out is not None and sf[-1] == len(t) - 1:
         sf[-1] = max(lead_out.start, sf[-2] if len(sf) > 1 else 0)
-        t_last = lead_out.t0
+        t_last = stroke.moving_times[1]
     sf = np.maximum.accumulate(sf)
 
     key_s = sp[key_index]

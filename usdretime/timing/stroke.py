@@ -349,6 +349,13 @@ class Stroke:
         """The performer's rest after stopping (a rest at the last sample), or None."""
         return self.rests[-1] if self.rests and self.rests[-1].end == len(self.t) - 1 else None
 
+    @property
+    def moving_times(self) -> tuple[float, float]:
+        """When the motion starts and ends: where the pen leaves its rest before (else the first sample) and
+        reaches its rest after (else the last): the sketch times the path's start and end are mapped to."""
+        before, after = self.rest_before, self.rest_after
+        return (before.t1 if before is not None else float(self.t[0]), after.t0 if after is not None else float(self.t[-1]))
+
     def features(self, threshold: float) -> list[Feature]:
         """The track's features (``features.find_features``) at ``threshold``, found once per threshold."""
         if threshold not in self._features:
