@@ -64,3 +64,27 @@ def test_find_peaks_on_a_million_samples_matches_scipy() -> None:
 def test_savgol_refuses_an_even_window() -> None:
     with pytest.raises(ValueError, match="odd"):
         signal.savgol_filter(np.zeros((10, 2)), 4, 2)
+
+
+def test_median_and_percentile_give_numpys_values_to_the_bit_without_importing_numpy_ma() -> None:
+    import subprocess
+    import sys
+
+    from usdretime.timing.order import median, percentile
+
+    rng = np.random.default_rng(11)
+    for n in (1, 2, 3, 4, 7, 10, 101, 1000):
+        x = rng.normal(size=(n, 3)) * 10 ** rng.uniform(-6, 6)
+        assert median(x[:, 0]) == np.median(x[:, 0])
+        assert np.array_equal(median(x, axis=0), np.median(x, axis=0))
+        assert median(x) == np.median(x)
+        for q in (0.0, 10.0, 25.0, 50.0, 62.5, 90.0, 99.0, 100.0):
+            assert percentile(x[:, 1], q) == np.percentile(x[:, 1], q), (n, q)
+    # the point of them: a retime's timing never makes numpy import numpy.ma
+    code = ("import sys, numpy as np\n"
+            "from usdretime.timing.stroke import prepare_stroke\n"
+            "t = np.linspace(0, 2, 240); xy = np.column_stack([np.sin(3 * t), np.cos(2 * t)])\n"
+            "prepare_stroke(t, xy + 1e-3 * np.random.default_rng(1).normal(size=xy.shape))\n"
+            "print('numpy.ma' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from usdretime.timing.order import median  # np.median's value without the numpy.ma import
 from usdretime.timing.curve import line_fit, rising
 from usdretime.timing.features import Correspondence, Feature
 from usdretime.timing.path import ProjectedPath
@@ -68,7 +69,7 @@ def feature_times(stroke: Stroke, features: list[Feature] | tuple[Feature, ...])
     sigma = np.full(len(features), np.inf)
     noise = stroke.axis_jitter
     n = len(t)
-    dt = float(np.median(np.diff(t))) if n > 1 else 0.0
+    dt = float(median(np.diff(t))) if n > 1 else 0.0
     width = max(3, int(round(EXTREMUM_FIT / dt))) if dt > 0 else 3
     for k, f in enumerate(features):
         kind = next((x for x in f.kinds if x[0] in "xyz" and x[1] == "-"), None)

@@ -25,6 +25,7 @@ from typing import Sequence
 
 import numpy as np
 
+from usdretime.timing.order import median  # np.median's value without the numpy.ma import
 from usdretime.errors import MatchError
 from usdretime.timing.curve import diagonal, rising
 from usdretime.timing.dp import DPMatch, match_dp
@@ -184,7 +185,7 @@ class Combined:
     def typical(sigma: np.ndarray) -> str:
         """The median of the finite errors, in milliseconds, for the reason line."""
         ok = sigma[np.isfinite(sigma)]
-        return f"{1000 * float(np.median(ok)):.1f} ms" if len(ok) else "∞"
+        return f"{1000 * float(median(ok)):.1f} ms" if len(ok) else "∞"
 
 
 def combine(path: ProjectedPath, stroke: Stroke, peaks: Correspondence, dp: DPResult) -> Combined:

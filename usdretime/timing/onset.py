@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from usdretime.timing.order import median  # np.median's value without the numpy.ma import
+
 FIRST_PHASE = 8.0
 """The first phase ends where the pen is this many sensor-noise deviations from its first sample; measured
 on the built-in shots with cosine, smoothstep, minimum-jerk and linear eases (4: too few samples of motion
@@ -71,7 +73,7 @@ def noise_deviation(xy: np.ndarray) -> float:
     if len(xy) < 4:
         return 0.0
     d2 = xy[2:] - 2 * xy[1:-1] + xy[:-2]
-    per_axis = np.median(np.abs(d2), axis=0) / (MEDIAN_ABS_NORMAL * np.sqrt(6.0))
+    per_axis = median(np.abs(d2), axis=0) / (MEDIAN_ABS_NORMAL * np.sqrt(6.0))
     return float(np.linalg.norm(per_axis))
 
 
@@ -211,7 +213,7 @@ def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None) -> Edge
     # a noiseless stroke still needs a phase of some length: a thousandth of its size
     m = _phase_end(xy, max(FIRST_PHASE * noise, 1e-3 * size)) + 1
     tt, pts = t[:m], xy[:m]
-    dt = float(np.median(np.diff(tt)))
+    dt = float(median(np.diff(tt)))
     # candidate onsets: half a step before the first sample (moving from the start) to three samples before the end
     last = max(1, m - 4)
     cands = np.concatenate([[tt[0] - 0.5 * dt], 0.5 * (tt[:last] + tt[1 : last + 1])])

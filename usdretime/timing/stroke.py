@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from usdretime.timing.order import median, percentile  # np.median's value without the numpy.ma import
 from usdretime.timing.curve import arclength, diagonal, line_fit, normalized
 from usdretime.timing.features import Feature, features_of
 from usdretime.timing.onset import Motion, fit_motion
@@ -81,7 +82,7 @@ def jitter(xy: np.ndarray) -> float:
     if len(xy) < 4:
         return 0.0
     d2 = np.linalg.norm(xy[2:] - 2 * xy[1:-1] + xy[:-2], axis=1)
-    return float(np.median(d2) / np.sqrt(6.0))
+    return float(median(d2) / np.sqrt(6.0))
 
 
 def axis_jitter(xy: np.ndarray) -> np.ndarray:
@@ -90,14 +91,14 @@ def axis_jitter(xy: np.ndarray) -> np.ndarray:
     if len(xy) < 4:
         return np.zeros(np.asarray(xy).shape[1])
     d2 = xy[2:] - 2 * xy[1:-1] + xy[:-2]
-    return np.median(np.abs(d2), axis=0) / (MEDIAN_ABS_NORMAL * np.sqrt(6.0))
+    return median(np.abs(d2), axis=0) / (MEDIAN_ABS_NORMAL * np.sqrt(6.0))
 
 
 def _quiet(xy: np.ndarray, noise: float) -> bool:
     """Whether jitter ``noise`` is too small beside the stroke's median step to be worth smoothing away."""
     if len(xy) < 4:
         return True
-    step = float(np.median(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
+    step = float(median(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
     return noise < QUIET_JITTER * step
 
 
@@ -111,7 +112,7 @@ def _window(t: np.ndarray, quiet: bool, seconds: float = SMOOTH_SECONDS) -> int:
     n = len(t)
     if n < MIN_SMOOTHED_SAMPLES or seconds <= 0 or quiet:
         return 1  # nothing to remove: the raw samples are the best track there is
-    dt = float(np.median(np.diff(t)))
+    dt = float(median(np.diff(t)))
     window = max(MIN_SMOOTH_WINDOW, int(round(seconds / dt)) | 1) if dt > 0 else MIN_SMOOTH_WINDOW
     return 1 if window >= n else window
 
@@ -152,7 +153,7 @@ def pen_speed(t: np.ndarray, xy: np.ndarray, window: float = SPEED_WINDOW) -> np
     the window (up to an apex and down again) does not read as resting.
     """
     n = len(t)
-    dt = float(np.median(np.diff(t))) if n > 1 else 0.0
+    dt = float(median(np.diff(t))) if n > 1 else 0.0
     # at most n: a median spacing of 1e-46 s (found by fuzzing) must not overflow the window's reach
     reach = max(1, int(min(float(n), np.ceil(window / dt)))) if dt > 0 else 1
     far_fwd = np.zeros(n)
@@ -181,7 +182,7 @@ def resting_speed(speed: np.ndarray, noise: float, window: int, floor: float = D
     """
     moving_noise = DWELL_NOISE * noise * np.sqrt(DWELL_CALIBRATION_WINDOW / max(window, DWELL_CALIBRATION_WINDOW)) / SPEED_WINDOW
     moving = speed[np.isfinite(speed)]
-    typical = float(np.percentile(moving, TYPICAL_SPEED_PERCENTILE)) if len(moving) else 0.0
+    typical = float(percentile(moving, TYPICAL_SPEED_PERCENTILE)) if len(moving) else 0.0
     return max(floor * typical, moving_noise)
 
 
@@ -210,7 +211,7 @@ def find_rests(
     ends = np.flatnonzero(edges == -1) - 1
     out = []
     for a, b in zip(starts.tolist(), ends.tolist()):
-        rest = np.median(track[a : b + 1], axis=0)
+        rest = median(track[a : b + 1], axis=0)
         t0 = edge_time(t, track, rest, a, -1) if a > 0 else float(t[a])
         t1 = edge_time(t, track, rest, b, +1) if b < len(t) - 1 else float(t[b])
         if t1 <= t0:

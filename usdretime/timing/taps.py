@@ -14,6 +14,7 @@ from typing import Protocol
 
 import numpy as np
 
+from usdretime.timing.order import median  # np.median's value without the numpy.ma import
 from usdretime.errors import MatchError, SketchError
 from usdretime.timing.curve import path_holds
 from usdretime.timing.features import Correspondence, Feature
@@ -64,7 +65,7 @@ def find_taps(t: np.ndarray, down: np.ndarray) -> Taps:
     edges = np.diff(np.concatenate([[0], d.astype(np.int8), [0]]))
     starts = np.flatnonzero(edges == 1)
     ends = np.flatnonzero(edges == -1) - 1
-    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    dt = float(median(np.diff(t))) if len(t) > 1 else 0.0
     secs = t[starts].copy()
     for k, a in enumerate(starts.tolist()):
         if a > 0 and t[a] - t[a - 1] <= 2.0 * dt:

@@ -7,7 +7,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from pxr import Sdf, Tf, Usd, UsdGeom, UsdUtils
+from pxr import Sdf, Tf, Usd, UsdGeom
 
 from usdretime.errors import PrimError, ShotError, UsageError
 from usdretime.io.atomic import is_regular
@@ -84,6 +84,8 @@ def _check_clip_files(layer: Any) -> None:
         return
     if layer.GetFileFormat().formatId == "usda" and not _text_names_clips(layer.realPath):
         return  # a text layer with no clip in it: skip the walk (it reads every value; 0.26 s on 200,000 samples)
+    from pxr import UsdUtils  # here: 50-95 ms to import, and most shots never need it
+
     try:
         _subs, assets, _payloads = UsdUtils.ExtractExternalReferences(layer.identifier)
     except Tf.ErrorException:

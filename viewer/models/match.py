@@ -34,10 +34,8 @@ class MatchResult:
 
 
 def warm_up() -> None:
-    """Pay, once the first frame is up, what the first take would pay on top of any other: numpy.ma, which
-    np.median imports on its first call (19 ms), and a first run of the start/end fit on a small stroke."""
-    import numpy.ma  # noqa: F401
-
+    """Pay, once the first frame is up, what the first take would pay on top of any other: a first run of the
+    start/end fit on a small stroke (its arrays' first allocation and numpy's first calls)."""
     from usdretime.timing.onset import fit_motion
 
     t = np.linspace(0.0, 1.0, 120)
