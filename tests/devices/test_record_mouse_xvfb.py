@@ -102,11 +102,3 @@ def _assert_the_window_showed_the_ink(snap: Path, window: tuple[int, int, int, i
     stray = [tuple(rc) for rc in on if not near[rc[0], rc[1]]]
     assert not stray, f"{len(stray)} inked pixels away from the stroke: {stray[:5]}"
 
-
-@pytest.mark.parametrize("command", [["record", "--device", "mouse", "-o", "s.json"], ["view", "ball"]])
-def test_without_a_display_mouse_record_and_view_say_so_in_one_line(command: list[str], tmp_path: Path) -> None:
-    from support import assert_one_line_error, run_cli
-
-    run = run_cli(*command, cwd=tmp_path, env={"DISPLAY": "", "WAYLAND_DISPLAY": ""})
-    assert_one_line_error(run, 1, "cannot open a window", "display")  # GLFW's reason, no pyGLFW warning beside it
-    assert not (tmp_path / "s.json").exists()

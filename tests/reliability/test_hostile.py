@@ -201,6 +201,16 @@ def test_a_root_or_sketch_that_is_not_a_file_is_refused_unopened(shot, tmp_path:
     assert_one_line_error(r, 1, "odd.json", "not a file")
 
 
+# ------------------------------------------------------------ no display
+
+
+@pytest.mark.parametrize("command", [["record", "--device", "mouse", "-o", "s.json"], ["view", "ball"]])
+def test_without_a_display_mouse_record_and_view_say_so_in_one_line(command: list[str], tmp_path: Path) -> None:
+    run = run_cli(*command, cwd=tmp_path, env={"DISPLAY": "", "WAYLAND_DISPLAY": ""})
+    assert_one_line_error(run, 1, "cannot open a window", "display")  # GLFW's reason, no pyGLFW warning beside it
+    assert not (tmp_path / "s.json").exists()
+
+
 # ------------------------------------------------------------ a command that succeeded says so
 
 
