@@ -201,6 +201,27 @@ def test_a_root_or_sketch_that_is_not_a_file_is_refused_unopened(shot, tmp_path:
     assert_one_line_error(r, 1, "odd.json", "not a file")
 
 
+def test_a_crate_with_a_prim_spec_usd_cannot_read_is_one_line_not_an_abort(shot, tmp_path: Path) -> None:
+    """One byte of the ball's usdc changed makes a prim spec USD cannot hand out; USD's own asset listing
+    (GetCompositionAssetDependencies, UsdUtils) then aborted the process (SIGABRT, exit 134) before any
+    line was said. Found by the usdc fuzz at 1,000 cases."""
+    from pxr import Sdf
+
+    from reliability.common import hashes
+
+    root, sketch, info = shot
+    crate = tmp_path / "damaged.usdc"
+    Sdf.Layer.FindOrOpen(str(info.file)).Export(str(crate))
+    b = bytearray(crate.read_bytes())
+    b[97] = 215
+    crate.write_bytes(bytes(b))
+    before = hashes(tmp_path)
+    for argv in (["peaks", crate, "--target", info.target],
+                 ["retime", crate, "--target", info.target, "--sketch", sketch, "-o", tmp_path / "o.usda"]):
+        assert_one_line_error(run_cli(*argv, timeout=HANG), 1, "damaged.usdc", "damaged")
+    assert hashes(tmp_path) == before
+
+
 # ------------------------------------------------------------ no display
 
 

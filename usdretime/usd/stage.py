@@ -43,17 +43,15 @@ def open_stage(path: str | os.PathLike[str]) -> Any:
 
 
 def check_layer_files(layer: Any) -> list[Any]:
-    """Refuse, before USD opens it, any layer this one reaches (sublayers, references, payloads, and so on
-    down) that is not a regular file: a FIFO would block the open forever, a device or folder is no
-    layer. Returns the layers opened on the way (hold them: the stage then finds them open)."""
-
-
+    """Refuse, before USD opens it, any layer this one reaches (sublayers, references, payloads, value clips,
+    and so on down) that is not a regular file: a FIFO would block the open forever, a device or folder is
+    no layer. Returns the layers opened on the way (hold them: the stage then finds them open)."""
     seen: set[str] = set()
     todo, held = [layer], []
     while todo:
         current = todo.pop()
-        _check_clip_files(current)
-        for asset in sorted(current.GetCompositionAssetDependencies()):
+        arcs, clips = _named_layers(current)
+        for asset, opens in [(a, True) for a in arcs] + [(c, False) for c in clips]:
             path = current.ComputeAbsolutePath(asset)
             if not path or path in seen or "[" in path:  # a package's inner layer is read with its package
                 continue
@@ -62,7 +60,9 @@ def check_layer_files(layer: Any) -> list[Any]:
                 continue  # USD names a missing layer itself
             if not is_regular(path):
                 raise ShotError(f"{current.identifier}: names {asset}, which is not a regular file (a FIFO, device or folder); "
-                                "usdretime does not open it — point the layer at a USD file")
+                                "usdretime does not open it — point the layer or clip at a USD file")
+            if not opens:
+                continue  # a clip is opened by USD when its values are read, not here
             try:
                 sub = Sdf.Layer.FindOrOpen(path)
             except Tf.ErrorException:
@@ -73,31 +73,53 @@ def check_layer_files(layer: Any) -> list[Any]:
     return held
 
 
-def _check_clip_files(layer: Any) -> None:
-    """Refuse a value clip (or any other layer-typed asset this layer names) that is not a regular file.
+def _named_layers(layer: Any) -> tuple[list[str], list[str]]:
+    """The asset paths of the layers ``layer`` composes (sublayers, references, payloads) and of its value clips.
 
-    Clips are no composition arcs, so ``GetCompositionAssetDependencies`` does not list them, and USD opens
-    them only when a value is read: a FIFO there hung ``peaks`` and ``retime`` mid-read. UsdUtils lists every
-    asset path the layer's specs hold (clips included) without opening any; only layer formats are checked.
+    Clips are no composition arc: ``GetCompositionAssetDependencies`` does not list them, and USD opens them
+    only when a value is read, where a FIFO hung ``peaks`` and ``retime``; UsdUtils lists them (it reads every
+    value, so a text layer whose bytes never say clip is spared it). A binary layer is first walked through
+    Python handles: on a damaged crate with an invalid prim spec both of USD's calls dereference it and abort
+    the whole process (found by the usdc fuzz at 1,000 cases), where a Python handle to it is only None.
     """
     if layer.anonymous or not layer.realPath:
-        return
-    if layer.GetFileFormat().formatId == "usda" and not _text_names_clips(layer.realPath):
-        return  # a text layer with no clip in it: skip the walk (it reads every value; 0.26 s on 200,000 samples)
+        return sorted(layer.GetCompositionAssetDependencies()), []
+    text = layer.GetFileFormat().formatId == "usda"
+    if not text and _has_invalid_prim_spec(layer):
+        raise ShotError(f"{layer.identifier}: the file is damaged (a prim spec USD cannot read); "
+                        "export it again from the application that wrote it")
+    arcs = sorted(layer.GetCompositionAssetDependencies())
+    if text and not _text_names_clips(layer.realPath):
+        return arcs, []
     from pxr import UsdUtils  # here: 50-95 ms to import, and most shots never need it
 
     try:
         _subs, assets, _payloads = UsdUtils.ExtractExternalReferences(layer.identifier)
     except Tf.ErrorException:
-        return  # the layer's own errors are USD's to report
-    for asset in sorted(set(assets)):
-        path = layer.ComputeAbsolutePath(asset)
-        ext = os.path.splitext(path)[1][1:]
-        if not path or "[" in path or not ext or Sdf.FileFormat.FindByExtension(ext) is None:
-            continue
-        if os.path.lexists(path) and not is_regular(path):
-            raise ShotError(f"{layer.identifier}: names {asset}, which is not a regular file (a FIFO, device or folder); "
-                            "usdretime does not open it — point the clip or layer at a USD file")
+        return arcs, []  # the layer's own errors are USD's to report
+    return arcs, sorted(a for a in set(assets) - set(arcs) if _is_layer_name(a))
+
+
+def _is_layer_name(asset: str) -> bool:
+    """Whether an asset path names a layer (its extension is a USD file format's), not a texture or the like."""
+    ext = os.path.splitext(asset)[1][1:]
+    return bool(ext) and Sdf.FileFormat.FindByExtension(ext) is not None
+
+
+def _has_invalid_prim_spec(layer: Any) -> bool:
+    """Whether any prim spec of ``layer`` (variants included) is one USD cannot hand out: 0.19 s on 20,000 prims."""
+    todo = [layer.pseudoRoot]
+    while todo:
+        spec = todo.pop()
+        if spec is None:
+            return True
+        for child in spec.nameChildren:
+            if child is None:
+                return True
+            todo.append(child)
+            if child.variantSets:
+                todo += [v.primSpec for vset in child.variantSets.values() for v in vset.variants.values()]
+    return False
 
 
 def _text_names_clips(path: str) -> bool:
