@@ -54,6 +54,12 @@ def init_glfw(glfw: Any) -> str | None:
     return (text or b"no reason given").decode("utf-8", "replace") if isinstance(text, bytes) else str(text or "no reason given")
 
 
+def no_window(reason: str) -> DeviceError:
+    """The one line for a mouse recording that cannot open its window (GLFW's ``reason``), and what to do instead."""
+    return DeviceError(f"mouse: cannot open a window ({reason}); "
+                       "run it where there is a display, or record with --device tablet or --device serial:PORT")
+
+
 TITLE = "usdretime record: press, draw, release"
 
 
@@ -89,8 +95,7 @@ class PointerSource(QueueSource):
         if self._own:
             failed = init_glfw(glfw)
             if failed is not None:
-                raise DeviceError(f"mouse: cannot open a window ({failed}); "
-                                  "run it where there is a display, or record with --device tablet or --device serial:PORT")
+                raise no_window(failed)
             glfw.window_hint(glfw.CLIENT_API, glfw.NO_API)  # nothing is drawn: no GL context needed
             glfw.window_hint(glfw.FOCUSED, glfw.TRUE)
             self.window = glfw.create_window(self._size[0], self._size[1], self._title, None, None)

@@ -30,14 +30,13 @@ class InkWindow:
     def __init__(self, title: str, size: tuple[int, int], pos: tuple[int, int] | None) -> None:
         import moderngl
 
-        from usdretime.devices.pointer import import_glfw, init_glfw
+        from usdretime.devices.pointer import import_glfw, init_glfw, no_window
         from usdretime.viewer.render import OverlayBuffer
 
         glfw = self.glfw = import_glfw()
         failed = init_glfw(glfw)
         if failed is not None:
-            raise DeviceError(f"mouse: cannot open a window ({failed}); "
-                              "run it where there is a display, or record with --device tablet or --device serial:PORT")
+            raise no_window(failed)
         glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
         glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
         glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)

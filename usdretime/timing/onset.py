@@ -30,7 +30,10 @@ FIRST_PHASE = 8.0
 on the built-in shots with cosine, smoothstep, minimum-jerk and linear eases (4: too few samples of motion
 to fit, 12 and more: the ease bends away from a power of time and the onset lands early)."""
 
-EXPONENTS = np.round(np.arange(0.75, 4.0001, 0.05), 2)
+EXPONENT_STEP = 0.05
+"""The step of EXPONENTS: a uniform grid, so tt**p for each p is one power and then one product per step."""
+
+EXPONENTS = np.round(np.arange(0.75, 4.0001, EXPONENT_STEP), 2)
 """The powers tried: below 1 for a start sharper than linear, up to 4 (a minimum-jerk ease); higher powers
 let a long rest pass for the start of a very soft ease."""
 
@@ -84,9 +87,6 @@ def _phase_end(xy: np.ndarray, reach: float) -> int:
     return min(first + MIN_PHASE_SAMPLES, len(xy) - 1)
 
 
-EXPONENT_STEP = 0.05
-"""EXPONENTS is a uniform grid with this step: tt**p for each p is one power and then one product per step."""
-
 BLOCK = 1_000_000
 """Candidate onsets are fitted in blocks of about this many (candidate, power, sample) cells (8 MB each array)."""
 
@@ -132,12 +132,6 @@ def _fit_many(tau: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     # no (C, P, m) array of residuals is formed
     yy = np.einsum("cm,cm->c", y, y)[:, None]
     return np.maximum(yy - a * b1 - b * b2, 0.0), a
-
-
-def _fit(tt: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Residual and A of ``y ≈ A·tt**p + B·tt**(p+1)`` (A > 0) for every p in EXPONENTS (one row of ``_fit_many``)."""
-    resid, a = _fit_many(np.asarray(tt, dtype=np.float64)[None, :], np.asarray(y, dtype=np.float64)[None, :])
-    return resid[0], a[0]
 
 
 REFINE_STEPS = 16

@@ -52,11 +52,14 @@ class PassesModel:
         passes, so the listing is kept until this model changes it or the root or a listed pass file changes
         on disk (a ``usdretime`` command run beside the viewer shows at the next frame).
         """
-        stamp = (self.revision, _stat(self.root), tuple(_stat(e.path) for e in self._entries))
-        if stamp != self._entries_stamp:
+        if self._stamp() != self._entries_stamp:
             self._entries = stack.describe(stack.load(self.root)) if self.exists else ()
-            self._entries_stamp = (self.revision, _stat(self.root), tuple(_stat(e.path) for e in self._entries))
+            self._entries_stamp = self._stamp()
         return self._entries
+
+    def _stamp(self) -> tuple[Any, ...]:
+        """What the kept listing was read from: this model's edits, the root's and each listed pass file's stat."""
+        return self.revision, _stat(self.root), tuple(_stat(e.path) for e in self._entries)
 
     def save(self, tp: Any, path: Path | None = None) -> Path:
         """Write the timing pass and stack it as the root's strongest (the root is made on the first save)."""
