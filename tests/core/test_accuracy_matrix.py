@@ -6,6 +6,11 @@ Each built-in shot is acted out with its own intended timing by the synthetic pe
 easing out then resting}. The eases are cosine, smoothstep and minimum-jerk ramps of speed over the first
 and last quarter (one per seed), none of them the onset estimator's own power-law family. The truth is
 when the eased pen really reaches each key (``Ease.key_times``).
+
+Where the shot's first (or last) keys are a hold (the walk, the lyrics), a rest before (after) the performance
+is one stillness with the hold: nothing the pen does tells where the rest ends and the hold begins, and the
+tool times the whole stillness as the hold (README, "Where the motion starts and ends"). The truth there is
+the hold lengthened by the rest, the keys after it moved by the rest's length; every other key keeps its eased time.
 """
 
 from __future__ import annotations
@@ -18,9 +23,10 @@ from usdretime.errors import MatchError
 from usdretime.passes.retime import retime
 from usdretime.shots import build_shot
 from usdretime.synth import Ease
+from usdretime.usd.motion import motion_path
 from usdretime.usd.stage import open_stage
 
-SHOTS = ("ball", "lyrics", "walk")
+SHOTS = ("ball", "character", "lyrics", "walk")
 SEEDS = (1, 2, 3)
 EASES = ("cosine", "smoothstep", "minimum-jerk")  # one per seed, start and end shifted by one
 HAND = dict(scale=0.6, offset=(3.0, -1.5), tilt_deg=3.0, wobble=0.004, jitter=0.0015, rate=120.0)
@@ -38,7 +44,32 @@ def _performance(shot: str, start: str, end: str, seed: int, directory):
     ease = Ease(shape_in if ease_in else "at once", shape_out if ease_out else "at once")
     new = np.asarray(info.new_times, dtype=np.float64)
     sk = perform_on(stage, info.target, info.view, new, seed=seed, lead_in=lead_in, lead_out=lead_out, ease=ease, **HAND)
-    return stage, info, sk, ease.key_times(new)
+    truth = ease.key_times(new)
+    fps = stage.GetTimeCodesPerSecond()
+    return stage, info, sk, _rest_into_end_holds(truth, motion_path(stage, info.target), lead_in * fps, lead_out * fps)
+
+
+def _end_hold(key_positions: np.ndarray, first: bool) -> int:
+    """How many keys after the first (before the last) sit where it does: 0 when the shot starts (ends) moving.
+
+    The shots' holds are keys at one position with the path still between (none of these shots loops between
+    two keys at one place)."""
+    pos = key_positions if first else key_positions[::-1]
+    same = np.linalg.norm(pos - pos[0], axis=1) <= 1e-9 * max(float(np.ptp(key_positions, axis=0).max()), 1.0)
+    return int(np.argmin(same)) - 1 if not same.all() else len(pos) - 1
+
+
+def _rest_into_end_holds(truth: np.ndarray, path, lead_in: float, lead_out: float) -> np.ndarray:
+    """The true key times (frames) when a rest beside an end hold is one stillness with it (see the module docstring)."""
+    out, old = truth.copy(), np.asarray(path.key_times, dtype=np.float64)
+    j = _end_hold(path.key_positions, first=True)
+    if j and lead_in:
+        out[j + 1 :] += lead_in
+        out[: j + 1] = out[0] + (old[: j + 1] - old[0]) / (old[j] - old[0]) * (out[j] + lead_in - out[0])
+    i = len(out) - 1 - _end_hold(path.key_positions, first=False)
+    if i < len(out) - 1 and lead_out:
+        out[i:] = out[i] + (old[i:] - old[i]) / (old[-1] - old[i]) * (out[-1] + lead_out - out[i])
+    return out
 
 
 def _errors(shot: str, start: str, end: str, method: str, directory) -> np.ndarray:
@@ -57,38 +88,33 @@ def _errors(shot: str, start: str, end: str, method: str, directory) -> np.ndarr
 
 # Cells measured short of the bound (mean, worst key in frames; "refused": the self-check refused a seed). The
 # bound is kept: each is a strict xfail, so a cell that comes within the bound fails until it is taken off here.
-# Where the shot's first or last keys are a hold (walk, lyrics), a rest before or after is one dwell with the
-# hold and is timed as part of it (about the rest's length, 0.3-0.4 s = 7-10 frames); a soft ease-out with no rest
-# after is read as a rest over its last frames (ball: the last key 2-4 frames early).
+# What is left is the edge of an ease the noise hides: a soft ease-out with no rest after reads as a rest over its
+# last frames (ball: the last key 2-4 frames early), an ease after a rest is found 1-3 frames early (ball, and
+# the lyrics, whose first hold is a rest before an ease), an ease-out before a rest a frame late (character); and
+# dp's placement of the keys between features on the lyrics' straight runs (the worst key 1.3-1.6 frames).
 SHORT: dict[tuple[str, str, str], tuple[float | str, float | str]] = {
-    ("ball", "moves at once", "eases out"): (0.243, 3.36),
-    ("ball", "moves at once", "eases out then rests"): (0.206, 2.24),
-    ("ball", "eases in", "eases out"): (0.248, 3.36),
-    ("ball", "eases in", "eases out then rests"): (0.195, 2.22),
-    ("ball", "rest then at once", "eases out"): (0.281, 3.89),
-    ("ball", "rest then eases in", "stops at once"): (0.832, 2.1),
-    ("ball", "rest then eases in", "eases out"): (0.56, 2.85),
-    ("ball", "rest then eases in", "eases out then rests"): (0.577, 2.92),
+    ("ball", "moves at once", "eases out"): (0.260, 3.36),
+    ("ball", "moves at once", "eases out then rests"): (0.221, 2.24),
+    ("ball", "eases in", "eases out"): (0.247, 3.36),
+    ("ball", "eases in", "eases out then rests"): (0.204, 1.66),
+    ("ball", "rest then at once", "eases out"): (0.247, 3.28),
+    ("ball", "rest then eases in", "stops at once"): (0.893, 2.28),
+    ("ball", "rest then eases in", "eases out"): (0.627, 2.85),
+    ("ball", "rest then eases in", "eases out then rests"): (0.630, 2.52),
+    ("character", "moves at once", "eases out then rests"): (0.108, 1.41),
+    ("character", "eases in", "eases out then rests"): (0.090, 1.41),
     ("lyrics", "moves at once", "stops at once"): (0.199, 1.63),
-    ("lyrics", "moves at once", "eases out then rests"): (0.695, 9.6),
     ("lyrics", "eases in", "stops at once"): ("refused", "refused"),
-    ("lyrics", "eases in", "eases out"): ("refused", "refused"),
-    ("lyrics", "eases in", "eases out then rests"): ("refused", "refused"),
+    ("lyrics", "eases in", "eases out"): (0.963, 1.93),
+    ("lyrics", "eases in", "eases out then rests"): (0.963, 1.93),
     ("lyrics", "rest then at once", "stops at once"): (0.208, 1.28),
     ("lyrics", "rest then at once", "eases out"): (0.207, 1.25),
-    ("lyrics", "rest then at once", "eases out then rests"): (0.74, 9.76),
+    ("lyrics", "rest then at once", "eases out then rests"): (0.207, 1.25),
     ("lyrics", "rest then eases in", "stops at once"): ("refused", "refused"),
     ("lyrics", "rest then eases in", "eases out"): ("refused", "refused"),
     ("lyrics", "rest then eases in", "eases out then rests"): ("refused", "refused"),
     ("walk", "moves at once", "stops at once"): (0.237, 1.02),
-    ("walk", "moves at once", "eases out then rests"): (0.706, 9.6),
-    ("walk", "eases in", "eases out then rests"): (0.674, 9.6),
-    ("walk", "rest then at once", "stops at once"): (9.245, 10.67),
-    ("walk", "rest then at once", "eases out"): (9.091, 10.18),
-    ("walk", "rest then at once", "eases out then rests"): (9.655, 19.2),
-    ("walk", "rest then eases in", "stops at once"): (6.817, 7.96),
-    ("walk", "rest then eases in", "eases out"): (6.835, 7.83),
-    ("walk", "rest then eases in", "eases out then rests"): (7.399, 16.8),
+    ("walk", "rest then at once", "stops at once"): (0.235, 1.07),
 }
 
 CELLS = [
@@ -105,9 +131,8 @@ def test_every_start_and_end_style_lands_within_a_third_of_a_frame_on_average_an
 
 # measured mean frames (auto, peaks, dp) in the cells above, short of "auto no worse": kept as strict xfails
 AUTO_SHORT = {
-    "ball": "auto 0.577, peaks 0.656, dp 0.575",
-    "lyrics": "auto and dp refused by the self-check on a seed, peaks 3.07",
-    "walk": "auto 7.399, peaks 7.358, dp 7.413 (the rest is timed with the first hold)",
+    "ball": "auto 0.630, peaks 0.707, dp 0.628",
+    "lyrics": "auto and dp refused by the self-check on a seed, peaks 2.12",
 }
 
 

@@ -78,3 +78,19 @@ def test_peaks_prints_the_start_and_end_retime_uses_after_a_rest_before_and_afte
     frame = 1 / 24
     assert rows[0]["kind"] == "start" and abs(rows[0]["time"] - (first + 0.4)) < frame / 2
     assert rows[-1]["kind"] == "end" and abs(rows[-1]["time"] - (last - 0.5)) < frame / 2
+
+
+
+def test_a_stroke_easing_from_a_jittered_first_sample_loses_under_a_frame_on_average() -> None:
+    # a t² ease from the first sample at 120 Hz with white jitter, that first sample three deviations behind: the
+    # rest level is fitted with the motion, not taken from the first sample alone (whose jitter then shifted
+    # every residual after it, and a rest of a frame or two fitted better: 1.35 frames trimmed over these seeds)
+    t = np.arange(120) / 120.0
+    sigma, way = 0.002, np.array([1.0, 0.3]) / np.hypot(1.0, 0.3)
+    trimmed = []
+    for seed in range(20):
+        rng = np.random.default_rng(seed)
+        xy = np.outer(0.4 * t**2, np.array([1.0, 0.3])) + sigma * rng.standard_normal((120, 2))
+        xy[0] -= 3.0 * sigma * way
+        trimmed.append((fit_motion(t, xy).onset.time - t[0]) * FPS)
+    assert np.mean(trimmed) < 1.0, np.round(trimmed, 2)

@@ -6,11 +6,13 @@ Karniel 2009: the first phase of a bell-shaped speed profile is a power of time;
 is a change point of a model of the signal), the progress away from the rest position is fitted with a
 rest-then-power-law model with a second term for the ease's bend
 
-    progress(t) = 0                                   for t <= t0
-    progress(t) = A·(t - t0)**p + B·(t - t0)**(p+1)    for t >  t0      (p free: ~1 abrupt, 2–4 an ease)
+    progress(t) = C                                       for t <= t0
+    progress(t) = C + A·(t - t0)**p + B·(t - t0)**(p+1)    for t >  t0      (p free: ~1 abrupt, 2–4 an ease)
 
-over the stroke's first phase, the rest position being the mean of the whole rest (every sample before
-t0), progress measured along the direction the pen leaves in. The first phase ends where the pen is
+over the stroke's first phase, progress measured from the mean of the whole rest (every sample before t0)
+along the direction the pen leaves in, the rest level C fitted with the motion (a stroke that moves from its
+first sample has no rest to average: taking its first sample as the rest put that sample's jitter into
+every residual after it). The first phase ends where the pen is
 FIRST_PHASE sensor-noise deviations from where it started: measured in noise, not in the stroke's size,
 so it stays near the onset, where a power of time describes any ease, however long the ease is. The
 offset is the same fit with time reversed. Pure numpy: least squares over a grid of t0 and p, A and B in
@@ -110,28 +112,46 @@ def _powers(tau: np.ndarray) -> np.ndarray:
     return out
 
 
-def _fit_many(tau: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Residual and A of ``y ≈ A·tau**p + B·tau**(p+1)`` (A > 0), shape (C, P), for each row of ``tau``, ``y``
-    (C, m) and every p in EXPONENTS, in closed form. A row's samples with ``tau`` = 0 and ``y`` = 0 take no part
-    (the rest before its onset), so rows of different onsets fit in one array."""
+def _fit_many(tau: np.ndarray, y: np.ndarray, n_rest: np.ndarray, rest_ss: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Residual and A of ``y ≈ C + A·tau**p + B·tau**(p+1)`` (A > 0), shape (C, P), for each row of ``tau``, ``y``
+    (C, m) and every p in EXPONENTS, in closed form, with ``n_rest`` rest samples at level C (their progress's
+    sum 0 and sum of squares ``rest_ss``, per row) before the onset. The rest level C is fitted with the motion,
+    not taken from the rest alone: a stroke that moves from its first sample has no rest to average, and its first
+    sample's own jitter would shift every residual after it. A row's samples with ``tau`` = 0 and ``y`` = 0 take
+    no part (they are counted in ``n_rest``), so rows of different onsets fit in one array."""
     up = _powers(tau)
     uq = up * tau[:, None, :]
+    moving = (tau > 0).sum(axis=1).astype(np.float64)
+    s00 = (n_rest + moving)[:, None] * np.ones(up.shape[1])
+    s01, s02 = up.sum(axis=2), uq.sum(axis=2)
     s11 = np.einsum("cpm,cpm->cp", up, up)
     s12 = np.einsum("cpm,cpm->cp", up, uq)
     s22 = np.einsum("cpm,cpm->cp", uq, uq)
+    b0 = np.broadcast_to(y.sum(axis=1)[:, None], s11.shape)
     b1, b2 = np.einsum("cpm,cm->cp", up, y), np.einsum("cpm,cm->cp", uq, y)
-    det = s11 * s22 - s12**2
-    ok = det > 1e-12 * s11 * s22
+    yy = (np.einsum("cm,cm->c", y, y) + rest_ss)[:, None]
+    # three terms by Cramer's rule (small systems, one per row and power: a batched solve would raise on the
+    # singular ones instead of marking them)
+    m00, m01, m02 = s11 * s22 - s12 * s12, s02 * s12 - s01 * s22, s01 * s12 - s02 * s11
+    m11, m12, m22 = s00 * s22 - s02 * s02, s01 * s02 - s00 * s12, s00 * s11 - s01 * s01
+    det = s00 * m00 + s01 * m01 + s02 * m02
+    ok = det > 1e-12 * s00 * s11 * s22
     with np.errstate(divide="ignore", invalid="ignore"):
-        a = np.where(ok, (s22 * b1 - s12 * b2) / det, 0.0)
-        b = np.where(ok, (s11 * b2 - s12 * b1) / det, 0.0)
+        c = np.where(ok, (m00 * b0 + m01 * b1 + m02 * b2) / det, 0.0)
+        a = np.where(ok, (m01 * b0 + m11 * b1 + m12 * b2) / det, 0.0)
+        b = np.where(ok, (m02 * b0 + m12 * b1 + m22 * b2) / det, 0.0)
         one = ~ok | (a <= 0)  # the two-term fit does not leave the rest: the power alone, A >= 0
-        a = np.where(one, np.maximum(np.where(s11 > 0, b1 / s11, 0.0), 0.0), a)
-    b = np.where(one, 0.0, b)
-    # at the least-squares optimum the residual is |y|² − a·b1 − b·b2 (with a clipped to 0 it is |y|²):
-    # no (C, P, m) array of residuals is formed
-    yy = np.einsum("cm,cm->c", y, y)[:, None]
-    return np.maximum(yy - a * b1 - b * b2, 0.0), a
+        det2 = s00 * s11 - s01 * s01
+        ok2 = det2 > 1e-12 * s00 * s11
+        a1 = np.where(ok2, (s00 * b1 - s01 * b0) / det2, 0.0)
+        c1 = np.where(ok2, (s11 * b0 - s01 * b1) / det2, 0.0)
+        flat = ~ok2 | (a1 <= 0)  # not even the power leaves it: the rest level alone
+        a1 = np.where(flat, 0.0, a1)
+        c1 = np.where(flat, b0 / s00, c1)
+    a, b, c = np.where(one, a1, a), np.where(one, 0.0, b), np.where(one, c1, c)
+    # at the least-squares optimum the residual is |y|² − θ·(b0, b1, b2): no (C, P, m) array of residuals is formed
+    resid = np.maximum(yy - c * b0 - a * b1 - b * b2, 0.0)
+    return resid, a
 
 
 REFINE_STEPS = 16
@@ -150,7 +170,13 @@ def _refine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, c: float, p: float
         return c, p
     prog = (pts - rest) @ (d / norm)
     xs = np.linspace(tt[k - 1], tt[k], REFINE_STEPS + 1)[1:-1]
-    resid, _ = _fit_many(tt[None, k:] - xs[:, None], np.broadcast_to(prog[k:], (len(xs), len(tt) - k)))
+    rows = np.ones(len(xs))
+    resid, _ = _fit_many(
+        tt[None, k:] - xs[:, None],
+        np.broadcast_to(prog[k:], (len(xs), len(tt) - k)),
+        k * rows,
+        float(prog[:k] @ prog[:k]) * rows,
+    )
     i, j = np.unravel_index(int(np.argmin(resid)), resid.shape)  # the first of equal fits, as a loop over xs would keep
     return float(xs[i]), float(EXPONENTS[j])
 
@@ -180,9 +206,9 @@ def _fit_candidates(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.
         still = np.where(moving, 0.0, prog)
         k0 = int(k.min())
         tau = np.where(moving, tt[None, :] - c[:, None], 0.0)[:, k0:]
-        resid, _ = _fit_many(tau, np.where(moving, prog, 0.0)[:, k0:])
+        resid, _ = _fit_many(tau, np.where(moving, prog, 0.0)[:, k0:], k.astype(np.float64), np.einsum("cm,cm->c", still, still))
         j = np.argmin(resid, axis=1)
-        total = resid[np.arange(len(c)), j] + np.einsum("cm,cm->c", still, still)
+        total = resid[np.arange(len(c)), j]
         fits.extend(zip(total.tolist(), c.tolist(), EXPONENTS[j].tolist()))
     return fits
 
