@@ -88,18 +88,16 @@ def _errors(shot: str, start: str, end: str, method: str, directory) -> np.ndarr
 
 # Cells measured short of the bound (mean, worst key in frames; "refused": the self-check refused a seed). The
 # bound is kept: each is a strict xfail, so a cell that comes within the bound fails until it is taken off here.
-# What is left is the edge of an ease the noise hides: a soft ease-out with no rest after reads as a rest over its
-# last frames (ball: the last key 2-4 frames early), an ease after a rest is found 1-3 frames early (ball, and
-# the lyrics, whose first hold is a rest before an ease), an ease-out before a rest a frame late (character); and
+# What is left is the edge of an ease the noise hides: an ease after a rest is found 1-3 frames early (ball, and the
+# lyrics, whose first hold is a rest before an ease), an ease-out before a rest 1.2-2.5 frames off (ball, character),
+# one seed's soft ease-out with no rest after read as a rest over its last frames (ball, eases in: 3.4 frames); and
 # dp's placement of the keys between features on the lyrics' straight runs (the worst key 1.3-1.6 frames).
 SHORT: dict[tuple[str, str, str], tuple[float | str, float | str]] = {
-    ("ball", "moves at once", "eases out"): (0.260, 3.36),
     ("ball", "moves at once", "eases out then rests"): (0.221, 2.24),
-    ("ball", "eases in", "eases out"): (0.247, 3.36),
+    ("ball", "eases in", "eases out"): (0.205, 3.36),
     ("ball", "eases in", "eases out then rests"): (0.204, 1.66),
-    ("ball", "rest then at once", "eases out"): (0.247, 3.28),
     ("ball", "rest then eases in", "stops at once"): (0.893, 2.28),
-    ("ball", "rest then eases in", "eases out"): (0.627, 2.85),
+    ("ball", "rest then eases in", "eases out"): (0.603, 2.33),
     ("ball", "rest then eases in", "eases out then rests"): (0.630, 2.52),
     ("character", "moves at once", "eases out then rests"): (0.108, 1.41),
     ("character", "eases in", "eases out then rests"): (0.090, 1.41),

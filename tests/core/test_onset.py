@@ -29,6 +29,19 @@ def test_a_stroke_that_moves_from_its_first_sample_is_not_trimmed_however_slowly
         assert not m.onset.rested and m.onset.time == sk.t[0] and m.onset.index == 0, m.onset
 
 
+@pytest.mark.parametrize("shape", list(RAMPS))
+def test_a_stroke_that_moves_to_its_last_sample_is_not_trimmed_however_softly_it_stops(shape: str) -> None:
+    # the last frames of a soft ease-out (over the last half, twice the accuracy suite's jitter) stay within a jitter
+    # deviation of the last pose: where the noise cannot tell them from a rest, the stroke moves to its last sample
+    # (taking the earliest end the noise allowed trimmed 5 of these 15 strokes by 1.1-1.4 frames)
+    for seed in (1, 2, 3):
+        timing = timing_from_keys(KEYS, KEYS * 1.1)
+        ease = Ease("at once", shape, fraction=0.5)
+        sk = perform(PATH_T, PATH_XY, timing, tcps=FPS, seed=seed, jitter=0.003, wobble=0.004, ease=ease)
+        m = fit_motion(sk.t, np.column_stack([sk.x, sk.y]))
+        assert not m.offset.rested and m.offset.time == sk.t[-1] and m.offset.index == len(sk.t) - 1, (seed, m.offset)
+
+
 # measured (frames, onset/offset over seeds 1-3): linear -0.7..-1.4/+1.1, cosine -2.5..-3.2/+2.0..+2.5, smoothstep and
 # minimum-jerk alike. After a rest, an ease that stays under the noise for a few frames fits a softer power from
 # earlier as well; the bound is kept and these are recorded as short of it (issue 13, see the lead's note).
@@ -68,8 +81,21 @@ def test_peaks_prints_the_start_and_end_retime_uses_after_a_rest_before_and_afte
 
     info = shots.build_shot("ball", tmp_path)
     stage = open_stage(info.file)
-    sk = perform_on(stage, info.target, info.view, np.asarray(info.new_times, dtype=np.float64), seed=4, lead_in=0.4, lead_out=0.5,
-                    scale=0.6, offset=(3.0, -1.5), tilt_deg=3.0, wobble=0.004, jitter=0.0015, rate=120.0)
+    sk = perform_on(
+        stage,
+        info.target,
+        info.view,
+        np.asarray(info.new_times, dtype=np.float64),
+        seed=4,
+        lead_in=0.4,
+        lead_out=0.5,
+        scale=0.6,
+        offset=(3.0, -1.5),
+        tilt_deg=3.0,
+        wobble=0.004,
+        jitter=0.0015,
+        rate=120.0,
+    )
     write_sketch(tmp_path / "rested.json", sk)
     capsys.readouterr()
     assert cli_main(["peaks", str(info.file), "--target", info.target, "--sketch", str(tmp_path / "rested.json"), "--json"]) == 0
@@ -78,7 +104,6 @@ def test_peaks_prints_the_start_and_end_retime_uses_after_a_rest_before_and_afte
     frame = 1 / 24
     assert rows[0]["kind"] == "start" and abs(rows[0]["time"] - (first + 0.4)) < frame / 2
     assert rows[-1]["kind"] == "end" and abs(rows[-1]["time"] - (last - 0.5)) < frame / 2
-
 
 
 def test_a_stroke_easing_from_a_jittered_first_sample_loses_under_a_frame_on_average() -> None:

@@ -213,12 +213,14 @@ def _fit_candidates(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.
     return fits
 
 
-def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None) -> Edge:
+def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None, *, to_last: bool = False) -> Edge:
     """The onset of motion in a stroke ``(t, xy)``: rest, then progress growing as a power of time.
 
     ``noise`` is the stroke's sensor noise (:func:`noise_deviation` by default). Each candidate onset t0
     lies between two samples' times; the rest position is the mean of the samples up to t0, progress is
-    measured along the direction from there to the end of the first phase.
+    measured along the direction from there to the end of the first phase. Of the onsets the noise cannot
+    tell apart, the latest is taken; with ``to_last`` (the offset, fitted on the stroke played backwards)
+    moving from the first sample is taken where it is one of them (see :func:`fit_motion`).
     """
     t = np.asarray(t, dtype=np.float64)
     xy = np.asarray(xy, dtype=np.float64)
@@ -245,6 +247,8 @@ def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None) -> Edge
     # samples where the ease is below the noise, taking a rest for motion costs the whole rest
     least = min(f[0] for f in fits)
     margin = AMBIGUOUS * noise**2 / xy.shape[1]
+    if to_last and fits[0][1] == cands[0] and fits[0][0] <= least + margin:
+        return Edge(float(t[0]), 0, fits[0][2], False)  # moving to the stroke's last sample fits as well as any rest
     _, c, p = max((f for f in fits if f[0] <= least + margin), key=lambda f: f[1])
     c, p = _refine(tt, pts, cum, c, p)
     if c - float(t[0]) < MIN_REST:
@@ -254,13 +258,20 @@ def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None) -> Edge
 
 
 def fit_motion(t: np.ndarray, xy: np.ndarray) -> Motion:
-    """Onset and offset of a stroke's motion; the offset is the onset of the stroke played backwards."""
+    """Onset and offset of a stroke's motion; the offset is the onset of the stroke played backwards.
+
+    Where the noise cannot tell a rest after the motion from the end of an ease-out, the ease is taken
+    (the stroke moves to its last sample): the last frames of a soft ease-out stay within a jitter deviation
+    of the last pose (a minimum-jerk ease on the built-in ball: 2.4–3.2 frames), and over the accuracy
+    matrix that never took a real rest for motion. At the start the later onset is kept: the same rule read
+    a 0.3 s rest before an ease on the ball's curved first arc as part of the ease (0.9 frame mean to 2.6).
+    """
     t = np.asarray(t, dtype=np.float64)
     xy = np.asarray(xy, dtype=np.float64)
     n = len(t)
     noise = noise_deviation(xy)
     on = fit_onset(t, xy, noise)
-    back = fit_onset(-t[::-1], xy[::-1], noise)
+    back = fit_onset(-t[::-1], xy[::-1], noise, to_last=True)
     # the offset's sample is the last at or before it (the onset's the first at or after it)
     off = Edge(-back.time, n - 1 - back.index, back.power, back.rested)
     if off.time <= on.time or off.index <= on.index:  # a stroke too short for two fits: its own ends
