@@ -91,23 +91,19 @@ def _errors(shot: str, start: str, end: str, method: str, directory) -> np.ndarr
 # What is left is the edge of an ease the noise hides: an ease after a rest is found 1-3 frames early (ball, and the
 # lyrics, whose first hold is a rest before an ease), an ease-out before a rest 1.2-2.5 frames off (ball, character),
 # one seed's soft ease-out with no rest after read as a rest over its last frames (ball, eases in: 3.4 frames); and
-# dp's placement of the keys between features on the lyrics' straight runs (the worst key 1.3-1.6 frames).
+# the walk's last key a frame off when it stops at once.
 SHORT: dict[tuple[str, str, str], tuple[float | str, float | str]] = {
     ("ball", "moves at once", "eases out then rests"): (0.221, 2.24),
     ("ball", "eases in", "eases out"): (0.205, 3.36),
     ("ball", "eases in", "eases out then rests"): (0.204, 1.66),
-    ("ball", "rest then eases in", "stops at once"): (0.893, 2.28),
+    ("ball", "rest then eases in", "stops at once"): (0.890, 2.28),
     ("ball", "rest then eases in", "eases out"): (0.603, 2.33),
     ("ball", "rest then eases in", "eases out then rests"): (0.630, 2.52),
     ("character", "moves at once", "eases out then rests"): (0.108, 1.41),
-    ("character", "eases in", "eases out then rests"): (0.090, 1.41),
-    ("lyrics", "moves at once", "stops at once"): (0.199, 1.63),
+    ("character", "eases in", "eases out then rests"): (0.088, 1.41),
     ("lyrics", "eases in", "stops at once"): ("refused", "refused"),
-    ("lyrics", "eases in", "eases out"): (0.963, 1.93),
-    ("lyrics", "eases in", "eases out then rests"): (0.963, 1.93),
-    ("lyrics", "rest then at once", "stops at once"): (0.208, 1.28),
-    ("lyrics", "rest then at once", "eases out"): (0.207, 1.25),
-    ("lyrics", "rest then at once", "eases out then rests"): (0.207, 1.25),
+    ("lyrics", "eases in", "eases out"): (0.957, 1.93),
+    ("lyrics", "eases in", "eases out then rests"): (0.957, 1.93),
     ("lyrics", "rest then eases in", "stops at once"): ("refused", "refused"),
     ("lyrics", "rest then eases in", "eases out"): ("refused", "refused"),
     ("lyrics", "rest then eases in", "eases out then rests"): ("refused", "refused"),

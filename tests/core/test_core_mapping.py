@@ -106,8 +106,7 @@ def test_the_performers_rest_before_and_after_the_stroke_is_not_timing() -> None
     key_xy = np.array([[0, 0], [1, 2], [2, 0], [3, 2], [4, 0.0]])
     path = path_from_keys(key_times, key_xy)
     new = np.array([0.0, 4.0, 14.0, 18.0, 30.0])
-    sk = perform(path.times, FRONT.project(path.positions), timing_from_keys(key_times, new), tcps=TCPS,
-                 lead_in=0.6, lead_out=0.8, wobble=0.003, seed=5)
+    sk = perform(path.times, FRONT.project(path.positions), timing_from_keys(key_times, new), tcps=TCPS, lead_in=0.6, lead_out=0.8, wobble=0.003, seed=5)
     t = time_keys(path, FRONT, sk, tcps=TCPS, method="peaks")
     assert np.max(np.abs(t.new_key_times - new)) < 0.4
 
@@ -135,3 +134,22 @@ def test_fit_keeps_the_first_and_last_key_times() -> None:
     assert t.new_key_times[0] == 3.0 and t.new_key_times[-1] == pytest.approx(21.0)
     expected = 3.0 + (new - 3.0) / (40.0 - 3.0) * 18.0
     assert np.allclose(t.new_key_times, expected, atol=0.2)
+
+
+def test_an_extremum_no_corner_fits_keeps_its_sample_time_with_the_spread_of_its_flat_top() -> None:
+    # y rises, stays at its top for a while, then falls: the lines either side do not meet at a turn, so the
+    # feature keeps its sample time, and its uncertainty is the flat top's width (within the fit's reach) as a
+    # uniform spread, which auto's combination weighs against dp's time instead of taking dp's whatever its error
+    from usdretime.timing.features import Feature
+    from usdretime.timing.mapping import EXTREMUM_FIT, feature_times
+    from usdretime.timing.stroke import prepare_stroke
+
+    t = np.arange(0.0, 1.5, 1.0 / 120.0)
+    y = np.minimum(np.minimum(4.0 * t, 2.0), 2.0 - 4.0 * np.maximum(t - 0.8, 0.0))  # at its top from 0.5 s to 0.8 s
+    stroke = prepare_stroke(t, np.column_stack([t, y]))
+    top = int(np.argmax(y))  # the first sample of the flat top: the side after it is still, no turn
+    got = feature_times(stroke, [Feature(0, ("start",), 0.0), Feature(top, ("y-max",), 0.5), Feature(len(t) - 1, ("end",), 1.0)])
+    assert got.seconds[1] == t[top]
+    # the flat top as far as the fit reaches (its samples and the ones smoothing may have moved), a uniform spread
+    reach = stroke.shift + max(3, round(EXTREMUM_FIT * 120.0))
+    assert got.sigma[1] == pytest.approx(reach / 120.0 / np.sqrt(12.0), rel=1e-9)

@@ -61,7 +61,8 @@ def feature_times(stroke: Stroke, features: list[Feature] | tuple[Feature, ...])
     smoothing may have moved (``stroke.shift``) on either side of the feature's index are left out,
     as the extremum lies somewhere among them. Each fitted time also gets its standard error: the
     sketch's jitter carried through both line fits to where they meet — large where the turn is
-    shallow (the lines meet at a glancing angle).
+    shallow (the lines meet at a glancing angle). An extremum the lines do not meet at (a flat top, or one
+    side still) keeps its sample time, uncertain over the samples within the jitter of its extreme value.
     """
     t, raw_xy, skip = stroke.t, stroke.raw, stroke.shift
     secs = np.array([t[f.index] for f in features], dtype=np.float64)
@@ -87,7 +88,9 @@ def feature_times(stroke: Stroke, features: list[Feature] | tuple[Feature, ...])
         m1, b1 = sign * fl[0, axis], sign * fl[1, axis]
         m2, b2 = sign * fr[0, axis], sign * fr[1, axis]
         if not (m1 > 0 > m2):
-            continue  # not a turn on this scale: keep the sample time
+            # not a turn on this scale: the sample time, uncertain over the samples within the jitter of the extremum
+            sigma[k] = _flat_spread(t, sign * raw_xy[:, axis], i, skip + width, float(noise[axis]))
+            continue
         te = float(np.clip((b2 - b1) / (m1 - m2), t[max(i - skip - 1, 0)], t[min(i + skip + 1, n - 1)]))
         secs[k] = te
         pts[k] = 0.5 * ((fl[0] * te + fl[1]) + (fr[0] * te + fr[1]))
@@ -95,6 +98,15 @@ def feature_times(stroke: Stroke, features: list[Feature] | tuple[Feature, ...])
         spread = sum(1.0 / len(tt) + (te - tt.mean()) ** 2 / float(np.sum((tt - tt.mean()) ** 2)) for tt in (t[left], t[right]))
         sigma[k] = float(noise[axis]) * np.sqrt(spread) / (m1 - m2)
     return Corners(secs, pts, skip, sigma)
+
+
+def _flat_spread(t: np.ndarray, v: np.ndarray, i: int, reach: int, noise: float) -> float:
+    """Standard deviation of where an extremum lies (seconds) when no corner fits: the samples near ``i`` within two
+    jitter deviations of the largest ``v`` there, taken as equally likely (a uniform spread over their times)."""
+    lo, hi = max(i - reach, 0), min(i + reach + 1, len(t))
+    near = v[lo:hi]
+    top = t[lo:hi][near >= near.max() - 2.0 * noise]
+    return max(float(top.max() - top.min()), float(median(np.diff(t)))) / np.sqrt(12.0)
 
 
 def with_corners(t: np.ndarray, track: np.ndarray, s: np.ndarray, corners: Corners) -> tuple[np.ndarray, np.ndarray]:
@@ -198,9 +210,7 @@ def map_keys(path: ProjectedPath, stroke: Stroke, correspondence: Correspondence
         else:
             t0 = t1 = anchor
         if t1 <= t0:
-            warnings.append(
-                f"hold at keys {i}..{j}: the pen did not stay at that point; the hold keeps no length"
-            )
+            warnings.append(f"hold at keys {i}..{j}: the pen did not stay at that point; the hold keeps no length")
         old = np.asarray(path.key_times)[i : j + 1].astype(np.float64)
         frac = (old - old[0]) / (old[-1] - old[0])
         seconds[i : j + 1] = t0 + frac * (t1 - t0)
@@ -224,9 +234,7 @@ def strictly_increasing(seconds: np.ndarray, t: np.ndarray) -> tuple[np.ndarray,
     return out, tuple(nudged)
 
 
-def to_stage_times(
-    seconds: np.ndarray, old_keys: np.ndarray, tcps: float, *, fit: bool = False
-) -> np.ndarray:
+def to_stage_times(seconds: np.ndarray, old_keys: np.ndarray, tcps: float, *, fit: bool = False) -> np.ndarray:
     """Sketch seconds → stage time codes: the first key keeps its time; ``fit`` also keeps the last."""
     rel = seconds - seconds[0]
     if fit:
