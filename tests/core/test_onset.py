@@ -119,3 +119,29 @@ def test_a_stroke_easing_from_a_jittered_first_sample_loses_under_a_frame_on_ave
         xy[0] -= 3.0 * sigma * way
         trimmed.append((fit_motion(t, xy).onset.time - t[0]) * FPS)
     assert np.mean(trimmed) < 1.0, np.round(trimmed, 2)
+
+
+def test_fitting_the_candidate_onsets_coarse_to_fine_finds_what_fitting_every_one_finds(monkeypatch) -> None:
+    # the coarse-to-fine search is a speed-up only: on strokes with rests of 0 to 2 s, every ease and two jitters,
+    # the onset and offset are the same edges, to the bit, as fitting every candidate onset
+    import usdretime.timing.onset as onset
+
+    strokes = []
+    for i, (shape, lead) in enumerate((s, lead) for s in RAMPS for lead in (0.0, 0.15, 0.6, 2.0)):
+        sk = perform(
+            PATH_T,
+            PATH_XY,
+            timing_from_keys(KEYS, KEYS * 1.1),
+            tcps=FPS,
+            seed=i,
+            jitter=0.0015 * (1 + i % 2),
+            wobble=0.004,
+            lead_in=lead,
+            lead_out=0.7 * lead,
+            ease=Ease(shape, list(RAMPS)[-1 - i % len(RAMPS)]),
+        )
+        strokes.append((np.asarray(sk.t), np.column_stack([sk.x, sk.y])))
+    coarse = [fit_motion(t, xy) for t, xy in strokes]
+    monkeypatch.setattr(onset, "_fit_coarse_to_fine", lambda tt, pts, cum, cands, margin: onset._fit_candidates(tt, pts, cum, cands))
+    assert [fit_motion(t, xy) for t, xy in strokes] == coarse
+    assert sum(m.onset.rested for m in coarse) >= 10  # rests were found, not only strokes that move at once
