@@ -2,8 +2,8 @@
 
 One GLFW in the process: ``imgui_bundle`` is imported first, which points the ``glfw`` package at
 imgui-bundle's own libglfw (the one its native module links), so both use one library and one
-GLFW state. PyOpenGL (imgui's backend) checks ``glGetError`` after its calls, so the loop reads
-``ctx.error`` (clearing it) after moderngl's work and before imgui draws.
+GLFW state. ImGui is drawn through moderngl (``viewer/imgui_gl.py``), not through imgui-bundle's
+own backend, whose PyOpenGL import alone took 0.3–0.7 s of the viewer's start.
 """
 
 from __future__ import annotations
@@ -91,13 +91,13 @@ class App:
     def __init__(self, session: Any, args: argparse.Namespace) -> None:
         import moderngl
         from imgui_bundle import imgui
-        from imgui_bundle.python_backends.glfw_backend import GlfwRenderer
 
         from usdretime.errors import UsdRetimeError
         from usdretime.devices.pointer import init_glfw
         from usdretime.viewer.actions import Controller, ViewState
         from usdretime.viewer.camera import named_camera, prim_camera
         from usdretime.viewer.frame import Picture
+        from usdretime.viewer.imgui_gl import ImguiGlfw
         from usdretime.viewer.input import open_input
         from usdretime.viewer.pacing import StrokeFrames
 
@@ -127,7 +127,7 @@ class App:
         self.ctx = moderngl.create_context()
         imgui.create_context()
         imgui.get_io().set_ini_filename(None)  # no imgui.ini written beside the user's files
-        self.gui = GlfwRenderer(self.win, attach_callbacks=False)
+        self.gui = ImguiGlfw(self.win, self.ctx, glfw, imgui)
         self.session = session
         self.args = args
         self.log = EventLog(args.log)
