@@ -471,7 +471,6 @@ class App:
             self._live_rev = -1  # the live buffer holds a tail now: a whole frame uploads the stroke again
             self.ctx.screen.use()
             self.picture.live.draw(self.size)
-            _ = self.ctx.error
         self.strokes.drew_tail(k + len(px))
 
     def _draw(self) -> None:
@@ -508,7 +507,6 @@ class App:
                 self.picture.live.update(pic.stroke_rows(px, pr))
                 self._live_rev = s.capture.revision
             self.picture.live.draw(self.size)
-        _ = ctx.error  # clear what moderngl left (its reads and blits) before PyOpenGL's checked calls
 
     def frame_wanted(self) -> bool:
         """Whether this turn of the loop draws: something changed since the last frame, or the idle redraw is due.
@@ -709,7 +707,6 @@ class App:
         raw = self.ctx.screen.read(viewport=(0, 0, *self.size), components=3, alignment=1)
         img = np.frombuffer(raw, dtype=np.uint8).reshape(self.size[1], self.size[0], 3)[::-1]
         write_png(path, img)
-        _ = self.ctx.error  # the screen read can leave an error flag; PyOpenGL would raise on it next
 
     def _release_gl(self) -> None:
         """Free the GL objects (on the thread whose context is current), once."""

@@ -27,7 +27,7 @@ def back_buffer_kept(ctx: Any, swap: Callable[[], None]) -> bool:
         ctx.screen.clear(c[0] / 255, c[1] / 255, c[2] / 255, 1.0, viewport=(0, 0, 1, 1))
         swap()
     got = tuple(ctx.screen.read(viewport=(0, 0, 1, 1), components=3, alignment=1))
-    _ = ctx.error  # a screen read can leave an error flag behind (imgui's PyOpenGL checks it)
+    _ = ctx.error  # moderngl's read of the window's framebuffer leaves GL_INVALID_OPERATION set (Mesa): the probe leaves no flag behind
     return got == PROBE_B
 
 
