@@ -2,8 +2,8 @@
 
 One GLFW in the process: ``imgui_bundle`` is imported first, which points the ``glfw`` package at
 imgui-bundle's own libglfw (the one its native module links), so both use one library and one
-GLFW state. PyOpenGL (imgui's backend) checks ``glGetError`` after its calls, so the loop reads
-``ctx.error`` (clearing it) after moderngl's work and before imgui draws.
+GLFW state. ImGui is drawn through moderngl (``viewer/imgui_gl.py``), not through imgui-bundle's
+own backend, whose PyOpenGL import alone took 0.3–0.7 s of the viewer's start.
 """
 
 from __future__ import annotations
@@ -91,13 +91,13 @@ class App:
     def __init__(self, session: Any, args: argparse.Namespace) -> None:
         import moderngl
         from imgui_bundle import imgui
-        from imgui_bundle.python_backends.glfw_backend import GlfwRenderer
 
         from usdretime.errors import UsdRetimeError
         from usdretime.devices.pointer import init_glfw
         from usdretime.viewer.actions import Controller, ViewState
         from usdretime.viewer.camera import named_camera, prim_camera
         from usdretime.viewer.frame import Picture
+        from usdretime.viewer.imgui_gl import ImguiGlfw
         from usdretime.viewer.input import open_input
         from usdretime.viewer.pacing import StrokeFrames
 
@@ -127,7 +127,7 @@ class App:
         self.ctx = moderngl.create_context()
         imgui.create_context()
         imgui.get_io().set_ini_filename(None)  # no imgui.ini written beside the user's files
-        self.gui = GlfwRenderer(self.win, attach_callbacks=False)
+        self.gui = ImguiGlfw(self.win, self.ctx, glfw, imgui)
         self.session = session
         self.args = args
         self.log = EventLog(args.log)
@@ -471,7 +471,6 @@ class App:
             self._live_rev = -1  # the live buffer holds a tail now: a whole frame uploads the stroke again
             self.ctx.screen.use()
             self.picture.live.draw(self.size)
-            _ = self.ctx.error
         self.strokes.drew_tail(k + len(px))
 
     def _draw(self) -> None:
@@ -508,7 +507,6 @@ class App:
                 self.picture.live.update(pic.stroke_rows(px, pr))
                 self._live_rev = s.capture.revision
             self.picture.live.draw(self.size)
-        _ = ctx.error  # clear what moderngl left (its reads and blits) before PyOpenGL's checked calls
 
     def frame_wanted(self) -> bool:
         """Whether this turn of the loop draws: something changed since the last frame, or the idle redraw is due.
@@ -709,7 +707,6 @@ class App:
         raw = self.ctx.screen.read(viewport=(0, 0, *self.size), components=3, alignment=1)
         img = np.frombuffer(raw, dtype=np.uint8).reshape(self.size[1], self.size[0], 3)[::-1]
         write_png(path, img)
-        _ = self.ctx.error  # the screen read can leave an error flag; PyOpenGL would raise on it next
 
     def _release_gl(self) -> None:
         """Free the GL objects (on the thread whose context is current), once."""
