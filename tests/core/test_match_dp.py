@@ -137,6 +137,25 @@ def test_similarity_fit_recovers_a_known_turn_scale_and_shift() -> None:
     np.testing.assert_allclose(sim(src), dst, atol=1e-9)
 
 
+
+def test_the_planar_similarity_fit_is_umeyamas_svd_solution_on_random_pairs() -> None:
+    # the 2D closed form against the SVD it stands in for (numpy's, with Umeyama's reflection sign), on noisy,
+    # scaled, turned and mirrored pairs
+    rng = np.random.default_rng(5)
+    for i in range(300):
+        src = rng.standard_normal((int(rng.integers(3, 80)), 2))
+        a = rng.uniform(-np.pi, np.pi)
+        dst = rng.uniform(0.1, 10.0) * src @ np.array([[np.cos(a), np.sin(a)], [-np.sin(a), np.cos(a)]]) + rng.standard_normal(2)
+        dst = dst + rng.uniform(0.0, 3.0) * rng.standard_normal(dst.shape)
+        if i % 5 == 0:
+            dst = dst * [1.0, -1.0]
+        sa, da = src - src.mean(axis=0), dst - dst.mean(axis=0)
+        u, sig, vt = np.linalg.svd(da.T @ sa / len(sa))
+        d = np.array([1.0, np.sign(np.linalg.det(u) * np.linalg.det(vt))])
+        sim = fit_similarity(src, dst)
+        np.testing.assert_allclose(sim.rotation, u @ np.diag(d) @ vt, atol=1e-12)
+        assert sim.scale == pytest.approx(max(float(sig @ d) / float(np.mean(np.sum(sa * sa, axis=1))), 1e-6), rel=1e-12)
+
 def test_a_mirrored_sketch_is_not_fitted_by_a_reflection() -> None:
     src = np.random.default_rng(1).standard_normal((40, 2))
     sim = fit_similarity(src, src * [-1.0, 1.0])

@@ -138,7 +138,17 @@ def fit_similarity(src: np.ndarray, dst: np.ndarray) -> Similarity:
     mu_s, mu_d = src.mean(axis=0), dst.mean(axis=0)
     a, b = src - mu_s, dst - mu_d
     var = float(np.sum(a * a)) / len(a)
-    u, sig, vt = np.linalg.svd(b.T @ a / len(a))
+    cov = b.T @ a / len(a)
+    if cov.shape == (2, 2):
+        # in the plane Umeyama's SVD has a closed form: the best proper rotation's angle and its trace (the SVD's
+        # sum of singular values with the reflection sign), equal to it within 1e-14; np.linalg's SVD and two
+        # determinants made a call 175 µs instead of 95, and dp's alignment makes 42 calls a pen-up
+        c, s = cov[0, 0] + cov[1, 1], cov[1, 0] - cov[0, 1]
+        norm = float(np.hypot(c, s))
+        rot = np.array([[c, -s], [s, c]]) / norm if norm > 0 else np.eye(2)
+        scale = max(norm / var if var > 0 else 1.0, 1e-6)
+        return Similarity(rot, scale, mu_d - scale * mu_s @ rot.T)
+    u, sig, vt = np.linalg.svd(cov)
     d = np.ones(len(sig))
     if np.linalg.det(u) * np.linalg.det(vt) < 0:
         d[-1] = -1.0  # the best proper rotation: a mirrored sketch is not a performance of this path
