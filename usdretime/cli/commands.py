@@ -391,9 +391,9 @@ def report(tp: Any, out: Path, root: Path | None, *, as_json: bool = False) -> N
 
 
 def cmd_peaks(args: argparse.Namespace) -> int:
-    from usdretime.timing.features import find_features, features_agree  # deferred: loads numpy, which --help must not
+    from usdretime.timing.features import features_agree  # deferred: loads numpy, which --help must not
     from usdretime.timing.path import check_moves  # deferred: loads numpy, which --help must not
-    from usdretime.timing.stroke import prepare_stroke, smooth  # deferred: loads numpy, which --help must not
+    from usdretime.timing.stroke import prepare_stroke  # deferred: loads numpy, which --help must not
     from usdretime.passes.retime import project_path  # deferred: loads pxr, which --help must not
     from usdretime.sketch import read_sketch  # deferred: loads numpy, which --help must not
     from usdretime.usd.stage import open_stage  # deferred: loads pxr, which --help must not
@@ -418,11 +418,11 @@ def cmd_peaks(args: argparse.Namespace) -> int:
     rows = {"path": [dict(f.to_dict(), time=float(path.times[f.index])) for f in pf]}
     sf = None
     if sketch is not None:
-        raw = sketch_points(sketch, view)
-        sf = find_features(smooth(sketch.t, raw), args.threshold)
+        stroke = prepare_stroke(sketch.t, sketch_points(sketch, view), sketch.down)  # smoothed once, as retime does
+        sf = stroke.features(args.threshold)
         rows["sketch"] = [dict(f.to_dict(), time=float(sketch.t[f.index])) for f in sf]
         # start and end where retime puts them: where the pen leaves its rest and reaches the last one
-        rows["sketch"][0]["time"], rows["sketch"][-1]["time"] = prepare_stroke(sketch.t, raw, sketch.down).moving_times
+        rows["sketch"][0]["time"], rows["sketch"][-1]["time"] = stroke.moving_times
     agree = features_agree(pf, sf) if sf is not None else None
     if args.json:
         print(json.dumps({"target": path.prim, "view": view.spec(), "threshold": args.threshold, **rows, "match": agree}, indent=2))

@@ -89,14 +89,15 @@ def time_keys(
     correspondence: Correspondence | None = None,
     taps: bool | None = None,
     options: TimingOptions | None = None,
+    prepared: tuple[ProjectedPath, Stroke] | None = None,
 ) -> Timing:
     """Match the sketch to the path in ``view`` and give every key its new stage time (no USD writes).
 
     ``taps``: True reads the sketch as taps (usdretime.timing.taps), False never, None when it looks like taps;
     ``options``: range, snap and ease (usdretime.timing.shaping). The path is projected and the stroke
-    prepared once here; the engine (usdretime.timing.engine) does the rest."""
-    projected = project_path(path, view, tcps)
-    stroke = sketch_stroke(sketch, view, taps=taps, correspondence=correspondence)
+    prepared once here (or given as ``prepared``, by :func:`project_path` and :func:`sketch_stroke`, when the
+    caller has used them already); the engine (usdretime.timing.engine) does the rest."""
+    projected, stroke = prepared or (project_path(path, view, tcps), sketch_stroke(sketch, view, taps=taps, correspondence=correspondence))
     match = MatchOptions(method=method, threshold=threshold, fit=fit, taps=taps, correspondence=correspondence)
     if options is not None and options.active():
         return shaped_timing(projected, stroke, match, options)

@@ -11,9 +11,9 @@ import numpy as np
 
 from usdretime.errors import UsdRetimeError
 from usdretime.timing.editing import add_feature, edited_correspondence, remove_feature
-from usdretime.timing.features import DEFAULT_THRESHOLD, find_features
+from usdretime.timing.features import DEFAULT_THRESHOLD
 from usdretime.timing.stroke import smooth
-from usdretime.passes.retime import METHODS, time_keys
+from usdretime.passes.retime import METHODS, project_path, sketch_stroke, time_keys
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,14 +67,21 @@ class MatchModel:
     def compute(self, path: Any, view: Any, sketch: Any, tcps: float, options: Any = None) -> MatchResult:
         """Match ``sketch`` to ``path`` in ``view``; a mismatch is a result that says what differs, not an exception."""
         t0 = time.perf_counter()
-        path_xy, sk_xy = self.curves(path, view, sketch)
-        pf = self.path_edit if self.path_edit is not None else find_features(path_xy, self.threshold)
-        sf = self.sketch_edit if self.sketch_edit is not None else find_features(sk_xy, self.threshold)
         edited = self.path_edit is not None or self.sketch_edit is not None
+        pf: Sequence[Any] = self.path_edit or ()
+        sf: Sequence[Any] = self.sketch_edit or ()
         try:
+            # the path projected and the stroke prepared (smoothed, its features found) once, for the markers and the
+            # match alike: the features are the ones `usdretime peaks` prints and the engine matches
+            projected = project_path(path, view, tcps)
+            pf = self.path_edit if self.path_edit is not None else projected.features(self.threshold)
+            stroke = sketch_stroke(sketch, view)
+            sf = self.sketch_edit if self.sketch_edit is not None else stroke.features(self.threshold)
             corr = edited_correspondence(pf, sf) if edited else None  # the CLI's --path-peaks/--sketch-peaks way
+            if corr is not None:
+                stroke = sketch_stroke(sketch, view, correspondence=corr)
             timing = time_keys(path, view, sketch, tcps=tcps, method=self.method, threshold=self.threshold, correspondence=corr,
-                               options=options if options is not None and options.active() else None)
+                               options=options if options is not None and options.active() else None, prepared=(projected, stroke))
         except UsdRetimeError as e:
             self.result = MatchResult(None, tuple(pf), tuple(sf), str(e), _advice(pf, sf), edited, time.perf_counter() - t0)
             return self.result
