@@ -199,3 +199,23 @@ def test_a_looping_spline_in_the_group_is_one_clear_error(tmp_path: Path) -> Non
     r = run_cli("retime", shot, "--target", "/Rig", "--sketch", sketch, "-o", tmp_path / "p.usda")
     assert_one_line_error(r, 1, "/Rig/Arm.xformOp:translateX", "loops", "bake the loops")
     assert not (tmp_path / "p.usda").exists()
+
+
+@pytest.mark.parametrize("ext", [".usda", ".usdc"])
+def test_a_pass_writes_the_bytes_a_text_layer_holding_it_writes(tmp_path: Path, ext: str) -> None:
+    """The pass is built in a crate (binary) layer in memory, to save memory; what it writes, splines
+    and samples, .usda or .usdc, is byte for byte what the same content in a text layer writes."""
+    from pxr import Sdf, Usd
+
+    from usdretime.passes.retime import retime
+
+    shot = tmp_path / "rig.usda"
+    _rig(shot)
+    stage = Usd.Stage.Open(str(shot))
+    tp = retime(stage, "/Rig", perform_on(stage, "/Rig", "front", WARP.new, rate=240.0))
+    assert tp.layer.GetAttributeAtPath("/Rig/Arm.rig:weight").GetInfo("spline")
+    text = Sdf.Layer.CreateAnonymous("text.usda")
+    text.TransferContent(tp.layer)
+    tp.save(tmp_path / f"pass{ext}")
+    assert text.Export(str(tmp_path / f"text{ext}"))
+    assert (tmp_path / f"pass{ext}").read_bytes() == (tmp_path / f"text{ext}").read_bytes()

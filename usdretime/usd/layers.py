@@ -3,8 +3,9 @@
 The records they carry are :mod:`usdretime.usd.record`'s; saving a layer to disk is
 :func:`usdretime.usd.export.write_layer`.
 
-The pass is built in memory (an anonymous ``Sdf.Layer``) with one ``Sdf.ChangeBlock`` around all
-the writes, after one read of each attribute's samples. It copies the shot's layer metadata;
+The pass is built in memory (an anonymous ``Sdf.Layer`` holding crate data, see
+:func:`new_pass_layer`) with one ``Sdf.ChangeBlock`` around all the writes, after one read of each
+attribute's samples. It copies the shot's layer metadata;
 without ``timeCodesPerSecond`` USD would silently rescale its samples under the shot.
 """
 
@@ -164,9 +165,15 @@ def _apply_warp(old: np.ndarray, new: np.ndarray, times: list[float]) -> list[fl
 
 
 def new_pass_layer(meta: Mapping[str, Any], record: Mapping[str, Any]) -> Any:
-    """An anonymous layer with the shot's metadata and the pass's record in ``customLayerData``."""
+    """An anonymous layer with the shot's metadata and the pass's record in ``customLayerData``.
 
-    layer = Sdf.Layer.CreateAnonymous("usdretime-pass.usda")
+    Its data is USD's binary (crate) kind, whatever the file it is saved to: a crate layer holds its
+    samples in less memory than a text one (55 vs 89 MiB for 960,000 samples) and its export to a
+    .usdc needs no conversion, which took a second copy at the peak (bench/passes.py, 348 -> 290 MiB);
+    the bytes written, .usda or .usdc, are the same either way.
+    """
+
+    layer = Sdf.Layer.CreateAnonymous("usdretime-pass.usdc")
     apply_metadata(layer, dict(meta))
     set_record(layer, record)
     return layer
