@@ -353,16 +353,21 @@ def describe(st: Stack) -> tuple[PassInfo, ...]:
 # ---------------------------------------------------------------------------------------- writing
 
 
-def _live_range(st: Stack) -> tuple[float, float]:
-    """The hull of the live passes' retimed ranges, or the shot's own range when none is live."""
-    ranges = [rec.new_range for rec in (pass_record(p.path) for p in st.live()) if rec is not None]
+def _live_range(st: Stack, written: Mapping[Path, PassRecord] | None = None) -> tuple[float, float]:
+    """The hull of the live passes' retimed ranges, or the shot's own range when none is live.
+
+    ``written`` holds the records of passes just written from memory, by path: reading one back would
+    parse the whole file again (a 59 MB .usda pass of 960,000 samples: 1.2 s and 150 MiB at the peak)."""
+    known = written or {}
+    ranges = [rec.new_range for rec in (known.get(p.path) or pass_record(p.path) for p in st.live()) if rec is not None]
     if not ranges:
         return st.shot_range
     return min(r[0] for r in ranges), max(r[1] for r in ranges)
 
 
-def _root_layer(st: Stack, base: Any) -> Any:
-    """``base`` (the root as read, or a new layer) with the stack's sublayers, record and range."""
+def _root_layer(st: Stack, base: Any, written: Mapping[Path, PassRecord] | None = None) -> Any:
+    """``base`` (the root as read, or a new layer) with the stack's sublayers, record and range
+    (``written``: as in :func:`_live_range`)."""
     missing = [p for p in st.live() if not p.path.exists()]
     if missing:  # the root must never name a missing pass
         m = missing[0]
@@ -372,7 +377,7 @@ def _root_layer(st: Stack, base: Any) -> Any:
     base.subLayerPaths = subs
     for i, s in enumerate(subs):
         base.subLayerOffsets[i] = offsets.get(s, Sdf.LayerOffset())
-    start, end = _live_range(st)
+    start, end = _live_range(st, written)
     base.startTimeCode = float(start)
     base.endTimeCode = float(end)
     entries = tuple(StackEntry(p.number, p.file, p.muted) for p in st.passes)
@@ -380,9 +385,9 @@ def _root_layer(st: Stack, base: Any) -> Any:
     return base
 
 
-def _save(st: Stack, base: Any | None = None) -> Stack:
+def _save(st: Stack, base: Any | None = None, written: Mapping[Path, PassRecord] | None = None) -> Stack:
     layer = base if base is not None else _open_root(st.root)
-    write_layer(_root_layer(st, layer), st.root)
+    write_layer(_root_layer(st, layer, written), st.root)
     return st
 
 
@@ -424,11 +429,12 @@ def _push(st: Stack, tp: Any, p: Path, force: bool, base: Any | None = None) -> 
     check_writable(p, force, protected)
     number = st.next_number
     place = StackPlace(number, tuple(e.number for e in st.live()), os.path.realpath(st.root))  # the pass names its root
-    replace(tp.record, stack=place).write(tp.layer)
+    record = replace(tp.record, stack=place)
+    record.write(tp.layer)
     entry = PassEntry(number, relative_asset_path(p, st.root.parent), p.resolve())
     with lock.adding(st.root, p, number):  # journalled: a kill between the two writes is rolled back
         write_layer(tp.layer, p)  # the pass first: the root never names a missing file
-        _save(replace(st, passes=st.passes + (entry,), next_number=number + 1), base)
+        _save(replace(st, passes=st.passes + (entry,), next_number=number + 1), base, {entry.path: record})
     return entry
 
 
