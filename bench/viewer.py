@@ -86,7 +86,8 @@ def bench_shot(name: str, workdir: str) -> dict:
         for tail in (False, True):
             app.ctrl.do("arm")
             for _ in range(5):  # warm up: first frames compile shaders and fill buffers
-                app.frame(); app.glfw.swap_buffers(app.win)
+                app.frame()
+                app.glfw.swap_buffers(app.win)
             runs[tail] = _stroke(app, px, t_rel, kept=tail and kept)
             if not tail:  # end this stroke without a take: the second replay starts from the same picture
                 app.session.capture.disarm()
@@ -118,11 +119,13 @@ def main() -> int:
         from usdretime import shots
 
         rows = []
+        load_before = os.getloadavg()[0]
         with tempfile.TemporaryDirectory() as d:
-            for name in shots.names():
+            for name in shots.all_names():  # the UsdSkel character too
                 # one shot per process would be cleaner for GLFW; one process keeps the bench short
                 rows.append(bench_shot(name, d))
-        print(f"renderer: {rows[0]['renderer']}   window {SIZE[0]}x{SIZE[1]}   display {os.environ.get('DISPLAY')}")
+        print(f"renderer: {rows[0]['renderer']}   window {SIZE[0]}x{SIZE[1]}   display {os.environ.get('DISPLAY')}   "
+              f"load (1 min, {os.cpu_count()} cores) {load_before:.2f} -> {os.getloadavg()[0]:.2f}")
         print("stroke frames: 'whole' draws every frame whole (the baseline); 'window' is the window's own frame, "
               "which draws only the stroke's new segments when the back buffer survives a swap")
         print(f"{'shot':<10} {'samples':>7} {'meshes':>6} {'frames':>6} {'whole med/p95 ms':>17} {'window med/p95 ms':>18} "
