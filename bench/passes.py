@@ -119,7 +119,7 @@ def time_bare_loop(shot: Path, warp) -> tuple[float, int]:
     stage = Usd.Stage.Open(str(shot))
     attrs = _attrs(stage)
     src = stage.GetRootLayer()
-    layer = Sdf.Layer.CreateAnonymous("bare.usda")
+    layer = Sdf.Layer.CreateAnonymous("bare.usdc")  # the kind of layer the write path fills (usd.layers.new_pass_layer)
     n = 0
     t0 = time.perf_counter()
     with Sdf.ChangeBlock():
