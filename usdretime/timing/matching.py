@@ -94,8 +94,14 @@ def dp_correspondence(path: ProjectedPath, stroke: Stroke, threshold: float) -> 
     """The path's features and keys with their dp-matched sketch samples and sub-sample sketch times.
 
     Only the stroke's moving span is matched by shape (a resting hand drifts, and that drift is not
-    drawing); each sketch feature's time is when the pen reaches the matched arclength.
+    drawing); each sketch feature's time is when the pen reaches the matched arclength. Computed once per
+    stroke, path and threshold (``Stroke.matched``).
     """
+    result: DPResult = stroke.matched("dp", path, threshold, lambda: _dp_correspondence(path, stroke, threshold))
+    return result
+
+
+def _dp_correspondence(path: ProjectedPath, stroke: Stroke, threshold: float) -> DPResult:
     a, b = stroke.span
     part = stroke.track[a : b + 1]
     m = match_dp(path.positions, part, lengths=(path.arclength, stroke.span_arclength))

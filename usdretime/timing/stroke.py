@@ -7,7 +7,9 @@ mapping read them from the :class:`Stroke` instead of deriving them again from l
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -331,6 +333,7 @@ class Stroke:
     span_normalized: np.ndarray
     motion: Motion | None = None
     _features: dict[float, list[Feature]] = field(default_factory=dict, repr=False)
+    _matches: dict[tuple[str, float], tuple[Any, Any]] = field(default_factory=dict, repr=False)
 
     def __len__(self) -> int:
         return len(self.t)
@@ -356,6 +359,15 @@ class Stroke:
         reaches its rest after (else the last): the sketch times the path's start and end are mapped to."""
         before, after = self.rest_before, self.rest_after
         return (before.t1 if before is not None else float(self.t[0]), after.t0 if after is not None else float(self.t[-1]))
+
+    def matched(self, kind: str, path: Any, threshold: float, compute: Callable[[], Any]) -> Any:
+        """``compute()``'s match of this stroke to ``path`` at ``threshold``, computed once per path and threshold:
+        auto's choice, the self-check and its peaks-against-dp figure each ask for dp's match of the same pair."""
+        known = self._matches.get((kind, threshold))
+        if known is None or known[0] is not path:
+            known = (path, compute())
+            self._matches[(kind, threshold)] = known
+        return known[1]
 
     def features(self, threshold: float) -> list[Feature]:
         """The track's features (``features.find_features``) at ``threshold``, found once per threshold."""
