@@ -89,7 +89,7 @@ def feature_times(stroke: Stroke, features: list[Feature] | tuple[Feature, ...])
         m2, b2 = sign * fr[0, axis], sign * fr[1, axis]
         if not (m1 > 0 > m2):
             # not a turn on this scale: the sample time, uncertain over the samples within the jitter of the extremum
-            sigma[k] = _flat_spread(t, sign * raw_xy[:, axis], i, skip + width, float(noise[axis]))
+            sigma[k] = _flat_spread(t, sign * raw_xy[:, axis], i, skip + width, float(noise[axis]), dt)
             continue
         te = float(np.clip((b2 - b1) / (m1 - m2), t[max(i - skip - 1, 0)], t[min(i + skip + 1, n - 1)]))
         secs[k] = te
@@ -100,13 +100,14 @@ def feature_times(stroke: Stroke, features: list[Feature] | tuple[Feature, ...])
     return Corners(secs, pts, skip, sigma)
 
 
-def _flat_spread(t: np.ndarray, v: np.ndarray, i: int, reach: int, noise: float) -> float:
+def _flat_spread(t: np.ndarray, v: np.ndarray, i: int, reach: int, noise: float, dt: float) -> float:
     """Standard deviation of where an extremum lies (seconds) when no corner fits: the samples near ``i`` within two
-    jitter deviations of the largest ``v`` there, taken as equally likely (a uniform spread over their times)."""
+    jitter deviations of the largest ``v`` there, taken as equally likely (a uniform spread over their times, at
+    least one sample step ``dt``)."""
     lo, hi = max(i - reach, 0), min(i + reach + 1, len(t))
     near = v[lo:hi]
     top = t[lo:hi][near >= near.max() - 2.0 * noise]
-    return max(float(top.max() - top.min()), float(median(np.diff(t)))) / np.sqrt(12.0)
+    return max(float(top.max() - top.min()), dt) / np.sqrt(12.0)
 
 
 def with_corners(t: np.ndarray, track: np.ndarray, s: np.ndarray, corners: Corners) -> tuple[np.ndarray, np.ndarray]:

@@ -227,7 +227,7 @@ def _fit_coarse_to_fine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands:
     k = len(cands)
     if k <= 16 * STRIDE:  # few candidates: one pass costs less than two
         return _fit_candidates(tt, pts, cum, cands)
-    first = np.unique(np.concatenate([[0], np.arange(0, k, STRIDE), np.arange(k - 2 * STRIDE, k)]))
+    first = np.unique(np.concatenate([np.arange(0, k, STRIDE), np.arange(k - 2 * STRIDE, k)]))  # the first is 0
     got = _fit_candidates(tt, pts, cum, cands[first])
     by_c = {f[1]: f for f in got}
     if not by_c:
