@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -22,11 +23,17 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
-def modules_at_exit(*argv: str) -> tuple[int, set[str], str]:
-    """Run the CLI's ``main`` in a fresh interpreter; its exit status, the top-level packages loaded by then, stderr."""
+def all_modules_at_exit(*argv: str) -> tuple[int, set[str], str]:
+    """Run the CLI's ``main`` in a fresh interpreter; its exit status, every module loaded by then, stderr."""
     p = subprocess.run([sys.executable, "-c", PROBE, *argv], capture_output=True, text=True, timeout=120)
     line = next(x for x in p.stdout.splitlines() if x.startswith("MODULES "))
-    return p.returncode, {m.split(".")[0] for m in line.split()[1:]}, p.stderr
+    return p.returncode, set(line.split()[1:]), p.stderr
+
+
+def modules_at_exit(*argv: str) -> tuple[int, set[str], str]:
+    """Like all_modules_at_exit, but only the top-level packages."""
+    code, mods, err = all_modules_at_exit(*argv)
+    return code, {m.split(".")[0] for m in mods}, err
 
 
 @pytest.mark.parametrize(
@@ -73,3 +80,47 @@ def test_retime_loads_no_scipy() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True).stdout
     assert out.split()[-4:] == ["RC", "0", "False", "True"]
+
+
+# What a plain retime (a shot file, no skeleton, no --range/--snap/--path-peaks) has no use for: each is
+# loaded only when asked for, and together they were ~30 ms of every retime's start (issue 15, item 1).
+UNUSED_BY_A_PLAIN_RETIME = {
+    "pxr.UsdSkel",  # only for a prim that can be part of a character (usdretime.usd.skel_types)
+    "usdretime.usd.skel",
+    "usdretime.shots",  # only when SHOT is a built-in shot's name, not a file
+    "usdretime.timing.partial",  # --range, --blend
+    "usdretime.timing.snap",  # --snap
+    "usdretime.timing.editing",  # --path-peaks, --sketch-peaks
+}
+
+
+def test_a_plain_retime_of_a_shot_file_loads_no_skeleton_shot_registry_range_snap_or_edit_code(tmp_path: Path) -> None:
+    from usdretime import shots
+
+    info, sketch = shots.build("ball", tmp_path)
+    out = tmp_path / "ball.pass.usda"
+    code, mods, err = all_modules_at_exit(
+        "retime", str(info.file), "--target", info.target, "--sketch", str(sketch), "-o", str(out), "--quiet"
+    )
+    assert code == 0, err
+    assert out.is_file()
+    assert "pxr.UsdGeom" in mods and "usdretime.timing.engine" in mods  # the probe sees the retime's own modules
+    assert mods & UNUSED_BY_A_PLAIN_RETIME == set()
+
+
+def test_a_retime_with_a_range_and_a_snap_loads_their_code_and_a_character_its_skeleton(tmp_path: Path) -> None:
+    from usdretime import shots
+
+    info, sketch = shots.build("ball", tmp_path)
+    code, mods, err = all_modules_at_exit(
+        "retime", str(info.file), "--target", info.target, "--sketch", str(sketch), "-o", str(tmp_path / "p.usda"),
+        "--range", "1:61", "--snap", "1", "--quiet",
+    )
+    assert code == 0, err
+    assert {"usdretime.timing.partial", "usdretime.timing.snap"} <= mods
+    info, sketch = shots.build("skinned", tmp_path)
+    code, mods, err = all_modules_at_exit(
+        "retime", str(info.file), "--target", info.target, "--sketch", str(sketch), "-o", str(tmp_path / "s.usda"), "--quiet"
+    )
+    assert code == 0, err
+    assert {"pxr.UsdSkel", "usdretime.usd.skel"} <= mods

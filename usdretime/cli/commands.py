@@ -145,11 +145,15 @@ def add_timing_options(p: argparse.ArgumentParser) -> None:
 
 def timing_options(args: argparse.Namespace) -> Any:
     """The ``TimingOptions`` the command line asks for (range parsed and checked here)."""
-    from usdretime.timing.partial import parse_range  # deferred: loads numpy, which --help must not
     from usdretime.timing.shaping import TimingOptions  # deferred: loads numpy, which --help must not
 
+    key_range = None
+    if args.key_range is not None:
+        from usdretime.timing.partial import parse_range  # deferred: a partial retime's code, only for --range
+
+        key_range = parse_range(args.key_range)
     opts = TimingOptions(
-        key_range=parse_range(args.key_range) if args.key_range is not None else None,
+        key_range=key_range,
         ripple=args.ripple,
         blend=args.blend,
         snap=args.snap,

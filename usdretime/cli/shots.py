@@ -16,24 +16,27 @@ from usdretime.errors import ShotError
 
 def is_builtin_name(shot: str) -> bool:
     """Whether SHOT names a built-in shot rather than a file (no suffix, no such file, a known name)."""
+    p = Path(shot)
+    if p.suffix or p.exists():  # a file: the registry (~10 ms of shot modules at every retime) is not loaded
+        return False
     from usdretime import shots  # deferred: the registry loads numpy, which --help must not
 
-    p = Path(shot)
-    return not (p.suffix or p.exists()) and shot in shots.all_names()
+    return shot in shots.all_names()
 
 
 def resolve_shot_arg(shot: str, directory: Path | None = None) -> Path:
     """The shot file SHOT means: itself, or a built-in shot built into ``directory`` (default the current folder),
     said on stderr so the user knows which file was read."""
-    from usdretime import shots  # deferred: the registry loads numpy, which --help must not
-
     if not is_builtin_name(shot):
         p = Path(shot)
         if not (p.suffix or p.exists()):
+            from usdretime import shots  # deferred: only to name the built-in shots in the error
 
             raise ShotError(f"{shot}: no such USD file, nor a built-in shot (those are {', '.join(shots.all_names())}; "
                             "usdretime shots lists them)")
         return p
+
+    from usdretime import shots  # deferred: the registry loads numpy, which --help must not
 
     d = directory or Path.cwd()
     built = d / f"{shot}.usda"

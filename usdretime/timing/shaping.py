@@ -17,9 +17,7 @@ import numpy as np
 from usdretime.errors import UsageError
 from usdretime.timing.ease import reparam
 from usdretime.timing.engine import MatchOptions, Timing, time_path
-from usdretime.timing.partial import blend, check_blend, keys_in_range, shift_path_features, sub_path
 from usdretime.timing.path import ProjectedPath
-from usdretime.timing.snap import check_step, snap_warp
 from usdretime.timing.stroke import Stroke
 
 
@@ -43,6 +41,8 @@ class TimingOptions:
         if self.key_range is None and self.blend:
             raise UsageError("--blend needs --range: it blends a partial retime into the timing on either side")
         if self.snap is not None:
+            from usdretime.timing.snap import check_step  # deferred, as in shaped_timing
+
             check_step(self.snap)
 
     def to_record(self) -> dict[str, Any]:
@@ -59,6 +59,10 @@ class TimingOptions:
 def shaped_timing(path: ProjectedPath, stroke: Stroke, match: MatchOptions, options: TimingOptions) -> Timing:
     """:func:`~usdretime.timing.engine.time_path` with ``options`` applied; the keys outside a range get warped times too."""
     options.check()
+    if options.key_range is not None or options.blend or options.snap is not None:
+        # Deferred: a range's and a snap's code (~5 ms of imports) load only for the options that use them.
+        from usdretime.timing.partial import blend, check_blend, keys_in_range, shift_path_features, sub_path
+        from usdretime.timing.snap import snap_warp
     r, part = None, path
     if options.key_range is not None:
         if match.correspondence is not None:

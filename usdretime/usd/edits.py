@@ -9,7 +9,6 @@ from __future__ import annotations
 from typing import Any
 
 from usdretime.sketch import Sketch
-from usdretime.timing.editing import apply_edits, edited_correspondence, parse_edits
 from usdretime.timing.features import Correspondence, find_features
 from usdretime.timing.stroke import smooth
 from usdretime.usd.targets import sketch_points, target_motion
@@ -30,6 +29,8 @@ def edit_on_stage(
     """The CLI's edited correspondence: each curve's peaks with its edits applied (None when there are none)."""
     if not path_edits and not sketch_edits:
         return None
+    from usdretime.timing.editing import apply_edits, edited_correspondence, parse_edits  # deferred: only for edits
+
     tm = target_motion(stage, target, view=view, sketch_view=sketch.view, point=point, joint=joint)
     v, path = tm.view, tm.path
     pxy = v.project(path.positions)

@@ -18,8 +18,7 @@ from usdretime.usd.motion import is_animated
 from usdretime.usd.paths import roots_containing
 from usdretime.usd.skipped import Skipped
 from usdretime.usd.stage import get_prim
-from usdretime.usd.skel import character_group
-from usdretime.usd.skel import shared_animation_notes
+from usdretime.usd.skel_types import may_be_animation, may_be_character
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,7 +50,11 @@ def default_group(stage: Any, target_path: str) -> list[str]:
     skinned prim, the character (usdretime.usd.skel.character_group)."""
     target = get_prim(stage, target_path, "target")
 
-    character = character_group(stage, target_path, lambda p: (animated_ancestors(p) or [p])[-1])
+    character = None
+    if may_be_character(target):
+        from usdretime.usd.skel import character_group  # deferred: pxr.UsdSkel only for a prim that can be a character
+
+        character = character_group(stage, target_path, lambda p: (animated_ancestors(p) or [p])[-1])
     if character is not None:  # a Skeleton or a skinned prim: the whole character and its bound animation
         return character
     ancestors = animated_ancestors(target)
@@ -146,7 +149,10 @@ def collect(stage: Any, roots: Sequence[str], *, instances: str = "skip") -> Gro
             "choose a --group that holds the animation"
         )
 
-    notes += shared_animation_notes(stage, sampled)  # a SkelAnimation several skeletons share: every one named
+    if any(may_be_animation(a.GetPrim()) for a in sampled):
+        from usdretime.usd.skel import shared_animation_notes  # deferred: pxr.UsdSkel only for a SkelAnimation
+
+        notes += shared_animation_notes(stage, sampled)  # a SkelAnimation several skeletons share: every one named
     return GroupAttributes(roots_t, tuple(sampled), tuple(splined), tuple(skipped), total, redirected, notes)
 
 

@@ -25,7 +25,7 @@ from usdretime.errors import PrimError, UsageError
 from usdretime.usd.motion import MotionPath, dense_times, key_times_of, motion_path, xform_attributes
 from usdretime.usd.views import VALUE, View, resolve_view, value_view
 from usdretime.usd.stage import get_prim
-from usdretime.usd.skel import skel_motion
+from usdretime.usd.skel_types import may_be_character
 from usdretime.errors import SketchError
 
 VALUE_ASPECT = 2.0
@@ -213,7 +213,11 @@ def target_motion(
         raise UsageError(f"--view {VALUE} is for attribute targets (PRIM.ATTR); {spec.name} is a prim: use front, side, top, 3d or a camera")
     v = resolve_view(stage, view)
 
-    skel = skel_motion(stage, spec, v)
+    skel = None
+    if spec.joint is not None or may_be_character(get_prim(stage, spec.prim, "target")):
+        from usdretime.usd.skel import skel_motion  # deferred: pxr.UsdSkel only for a prim that can be a character
+
+        skel = skel_motion(stage, spec, v)
     if skel is not None:
         path, spec, said = skel
         return TargetMotion(spec, path, v, tuple(warnings) + said)
