@@ -8,7 +8,9 @@ the built-in ball, each against the floor a Python tool on USD cannot beat, ``py
 pxr.Usd, numpy"``. Aims: --help and the usage error <= 1.0x the floor, retime <= 1.5x; and the viewer
 opening the ball and showing its first frame (``view --frames 1``, under Xvfb, started here when DISPLAY
 is unset) <= 2x retime (issue 15, item 5).
-The load average (os.getloadavg) is printed beside the figures.
+The load average (os.getloadavg) is printed beside the figures. "paired" is the median of each round's
+own ratio to the floor run just before it, which the aims are judged by: on this shared machine the floor's
+median moved 0.36-0.50 s between runs minutes apart, and each round's pair moves together.
 
 Every row runs twice: as the environment is (with PYTHONDONTWRITEBYTECODE set, an editable install
 compiles usdretime's own sources on every start, which pxr and numpy, byte-compiled at install, do
@@ -87,7 +89,7 @@ def main() -> int:
         if xv is not None:
             xv.terminate()
     print(f"startup, whole processes, median of {a.runs} (load {load0[0]:.2f} -> {load1[0]:.2f}, {os.cpu_count()} cores)")
-    print(f"{'':36s} {'median s':>9s} {'min s':>7s} {'x floor':>8s} {'aim':>6s}")
+    print(f"{'':36s} {'median s':>9s} {'min s':>7s} {'x floor':>8s} {'aim':>6s}  {'paired':>6s}")
     for e in envs:
         if e == "as is":
             e_note = " (PYTHONDONTWRITEBYTECODE set)" if "PYTHONDONTWRITEBYTECODE" in as_is else ""
@@ -98,14 +100,18 @@ def main() -> int:
             v = times[e, name]
             m = statistics.median(v)
             aim = AIMS.get(name)
-            mark = "" if aim is None else ("ok" if m / floor <= aim else "OVER")
             label = f"{e}{e_note}: {name}" if name.startswith("floor") else f"  {name}"
             if name.startswith("view"):
                 r = m / statistics.median(times[e, "retime (ball)"])
                 print(f"{label:36s} {m:9.3f} {min(v):7.3f} {m / floor:8.2f} {f'<={VIEW_AIM}x retime':>6s} "
                       f"{r:.2f}x retime {'ok' if r <= VIEW_AIM else 'OVER'}")
                 continue
-            print(f"{label:36s} {m:9.3f} {min(v):7.3f} {m / floor:8.2f} {'' if aim is None else f'<={aim}':>6s} {mark}")
+            # each round's own ratio (the row against the floor measured beside it), then their median: a change in
+            # the machine's speed between rounds, which shifts both alike, does not move it as it moves the medians
+            pair = statistics.median(x / f for x, f in zip(v, times[e, "floor (pxr+numpy)"]))
+            mark = "" if aim is None else ("ok" if pair <= aim else "OVER")
+            print(f"{label:36s} {m:9.3f} {min(v):7.3f} {m / floor:8.2f} {'' if aim is None else f'<={aim}':>6s}  "
+                  f"{pair:6.2f} {mark}")
     return 0
 
 
