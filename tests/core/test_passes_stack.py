@@ -272,3 +272,30 @@ def test_stack_failures_are_one_clear_line(three: dict, args: tuple, code: int, 
     r = run_cli(*(a.format(**fmt) for a in args))
     assert_one_line_error(r, code, *needles)
     assert _digest(three["root"]) == before
+
+
+def test_saving_over_an_existing_pass_with_force_never_opens_the_old_pass(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The old file at a pass's path is replaced by a layer that composes nothing, so what it is made of is not
+    asked: opening it read a 960,000-sample .usda pass twice per ``retime --force`` over it (+2.3 s, +135 MiB).
+    The shot's own files stay protected, and a root over a pass-to-be stays refused."""
+    from usdretime.passes.retime import retime
+    from usdretime.sketch import read_sketch
+    from usdretime.usd import layers
+    from usdretime.usd.stage import open_stage
+
+    info, sketch = shots.build("ball", tmp_path)
+    shot, out, root = Path(info.file), tmp_path / "ball.pass.usda", tmp_path / "ball.retimed.usda"
+    tp = retime(open_stage(shot), info.target, read_sketch(sketch), view=info.view)
+    tp.save(out, root=root, shot=shot)
+    opened: list[Path] = []
+    real = layers.composed_of
+    monkeypatch.setattr(layers, "composed_of", lambda p: opened.append(Path(p).resolve()) or real(p))
+    before = out.read_bytes()
+    tp.save(out, root=root, shot=shot, force=True)
+    assert out.resolve() not in opened and root.resolve() not in opened
+    assert shot.resolve() in opened  # the shot is still asked what it is made of
+    assert out.read_bytes() == before  # the same pass written again, whole
+    from usdretime.errors import UsdRetimeError
+
+    with pytest.raises(UsdRetimeError, match="one of your own layers"):
+        tp.save(tmp_path / "other.usda", root=shot, shot=shot, force=True)

@@ -185,7 +185,7 @@ class TimingPass:
         if shot_path is None:
             raise UsageError("a root layer needs the shot's file: pass shot=...")
         root_path = Path(root)
-        check_writable(root_path, force, protected + [pass_path])
+        check_writable(root_path, force, protected, files=[pass_path])
         stack.start(root_path, shot_path, self, pass_path, force=force)  # the root's pass 1 is this one
         return pass_path, root_path
 

@@ -423,10 +423,10 @@ def _push(st: Stack, tp: Any, p: Path, force: bool, base: Any | None = None) -> 
         raise UsageError(f"{p}: a pass must end in .usda, .usdc or .usd")
     if p.resolve() == st.root.resolve():
         raise UsageError(f"{p}: the pass and the root must be different files")
-    protected = [resolve_asset(st.root, u) for u in st.user_layers] + [e.path for e in st.passes]
+    protected = [resolve_asset(st.root, u) for u in st.user_layers]
     if st.passes:  # an existing root: every file its stage is made of (a new one is only its shot's)
         protected.append(st.root)
-    check_writable(p, force, protected)
+    check_writable(p, force, protected, files=[e.path for e in st.passes])  # passes compose nothing of their own
     number = st.next_number
     place = StackPlace(number, tuple(e.number for e in st.live()), os.path.realpath(st.root))  # the pass names its root
     record = replace(tp.record, stack=place)
@@ -449,7 +449,7 @@ def start(
     """A new root over ``shot`` whose first pass is ``tp`` saved at ``path``."""
     r, s = Path(root), Path(shot)
     with lock.root_lock(r):
-        check_writable(r, force, [s, Path(path)])
+        check_writable(r, force, [s], files=[Path(path)])
         st = _new_stack(r, s, tp.record.old_range)
         return _push(st, tp, Path(path), force, new_root_layer(tp.meta, [], tp.start, tp.end))
 

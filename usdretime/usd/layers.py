@@ -200,12 +200,16 @@ def composed_of(path: str | os.PathLike[str]) -> list[Path]:
     return out
 
 
-def check_writable(path: Path, force: bool, protected: Iterable[Path] = ()) -> None:
+def check_writable(path: Path, force: bool, protected: Iterable[Path] = (), *, files: Iterable[Path] = ()) -> None:
     """Refuse to write ``path`` unless the one output rule allows it (usdretime.io.atomic.check_output):
-    never a file any ``protected`` USD file's stage is made of, a symlink out of the folder, or a
-    non-USD name; an existing file only with ``force``."""
+    never a file any ``protected`` USD file's stage is made of, nor one of ``files`` (protected as
+    themselves), a symlink out of the folder, or a non-USD name; an existing file only with ``force``.
 
-    made_of: list[Path] = []
+    ``files`` is for the passes usdretime writes itself: what an old file at a pass's path is made of does
+    not matter, since the pass replaces it with a layer that composes nothing, and opening it to find out
+    read a 960,000-sample .usda pass twice on every ``retime --force`` over it (+2.3 s, +135 MiB)."""
+
+    made_of: list[Path] = [Path(f) for f in files]
     for p in protected:
         made_of.extend(composed_of(p) if Path(p).suffix.lower() in (".usda", ".usdc", ".usd", ".usdz") else [Path(p)])
     check_output(Path(path), "usd", force=force, protected=made_of)
