@@ -51,8 +51,8 @@ def bake(
     if o.suffix.lower() not in USD_SUFFIXES:
         raise UsageError(f"{o}: the bake must end in .usda, .usdc or .usd")
     st = stack.load(r)
-    protected = [st.root] + [resolve_asset(st.root, u) for u in st.user_layers] + [p.path for p in st.passes]
-    check_writable(o, force, protected)
+    protected = [st.root] + [resolve_asset(st.root, u) for u in st.user_layers]
+    check_writable(o, force, protected, files=[p.path for p in st.passes])  # passes compose nothing of their own
     live = st.live()
     stage = open_stage(r)
     numbers = tuple(p.number for p in live)
