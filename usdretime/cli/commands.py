@@ -346,6 +346,9 @@ def retime_onto(args: argparse.Namespace) -> int:
         sketch = read_sketch(args.sketch)
         stage = open_stage(root)
         tp = _retime_from_args(stage, sketch, args)
+        # the stage is done with: held open, the root's write would reload it into this stage, which then
+        # composes (reads) the new pass only to exit (a 960,000-sample .usda pass: +1.3 s)
+        del stage
         entry = stack.add(root, tp, out, force=args.force)
     report(tp, out, root, as_json=args.json)
     if not args.json:
