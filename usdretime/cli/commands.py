@@ -335,6 +335,7 @@ def retime_onto(args: argparse.Namespace) -> int:
     from usdretime.passes.lock import root_lock  # deferred: loads pxr, which --help must not
     from usdretime.sketch import read_sketch  # deferred: loads numpy, which --help must not
     from usdretime.usd.stage import open_stage  # deferred: loads pxr, which --help must not
+    from usdretime.usd.layers import stage_files  # deferred: loads pxr, which --help must not
 
     if args.root:
         raise UsageError("--root has no meaning with --onto: the new pass is stacked on ROOT itself")
@@ -346,10 +347,15 @@ def retime_onto(args: argparse.Namespace) -> int:
         sketch = read_sketch(args.sketch)
         stage = open_stage(root)
         tp = _retime_from_args(stage, sketch, args)
-        # the stage is done with: held open, the root's write would reload it into this stage, which then
-        # composes (reads) the new pass only to exit (a 960,000-sample .usda pass: +1.3 s)
+        # The stage is done with once it says what it is made of (protected from the write, without opening
+        # the whole stack again: +0.7 s per 960,000-sample .usda pass). Held open, the root's write would
+        # reload it into this stage, which then composes (reads) the new pass only to exit (+1.3 s); its
+        # layers are kept, so the passes' records the root's write reads are not read from disk again (+1 s).
+        made_of = stage_files(stage)  # open_stage loads every payload, as composed_of does
+        layers = stage.GetUsedLayers(includeClipLayers=True)
         del stage
-        entry = stack.add(root, tp, out, force=args.force)
+        entry = stack.add(root, tp, out, force=args.force, made_of=made_of)
+        del layers
     report(tp, out, root, as_json=args.json)
     if not args.json:
         print(f"stacked as pass {entry.number} (strongest) on {root}")

@@ -417,16 +417,23 @@ def default_pass_path(st: Stack, number: int | None = None) -> Path:
     return st.root.parent / f"{st.root.stem}.pass-{n:03d}.usda"
 
 
-def _push(st: Stack, tp: Any, p: Path, force: bool, base: Any | None = None) -> PassEntry:
-    """Write ``tp``'s layer to ``p`` and then the root ``st`` with it as the strongest pass."""
+def _push(st: Stack, tp: Any, p: Path, force: bool, base: Any | None = None, made_of: Sequence[Path] | None = None) -> PassEntry:
+    """Write ``tp``'s layer to ``p`` and then the root ``st`` with it as the strongest pass.
+
+    ``made_of``: every file the root's stage is made of, when the caller has that stage open (``stage_files``);
+    else it is opened here to find out."""
     if p.suffix.lower() not in USD_SUFFIXES:
         raise UsageError(f"{p}: a pass must end in .usda, .usdc or .usd")
     if p.resolve() == st.root.resolve():
         raise UsageError(f"{p}: the pass and the root must be different files")
-    protected = [resolve_asset(st.root, u) for u in st.user_layers]
-    if st.passes:  # an existing root: every file its stage is made of (a new one is only its shot's)
-        protected.append(st.root)
-    check_writable(p, force, protected, files=[e.path for e in st.passes])  # passes compose nothing of their own
+    passes = [e.path for e in st.passes]  # our own layers: they compose nothing
+    if made_of is not None:
+        check_writable(p, force, files=[st.root, *made_of, *passes])
+    else:
+        protected = [resolve_asset(st.root, u) for u in st.user_layers]
+        if st.passes:  # an existing root: every file its stage is made of (a new one is only its shot's)
+            protected.append(st.root)
+        check_writable(p, force, protected, files=passes)
     number = st.next_number
     place = StackPlace(number, tuple(e.number for e in st.live()), os.path.realpath(st.root))  # the pass names its root
     record = replace(tp.record, stack=place)
@@ -460,12 +467,16 @@ def add(
     path: str | os.PathLike[str] | None = None,
     *,
     force: bool = False,
+    made_of: Sequence[Path] | None = None,
 ) -> PassEntry:
-    """Save timing pass ``tp`` (a ``TimingPass``) and stack it as the root's strongest sublayer."""
+    """Save timing pass ``tp`` (a ``TimingPass``) and stack it as the root's strongest sublayer.
+
+    ``made_of``: the files the root's stage is made of (``stage_files`` of a stage the caller opened from the
+    root under its lock), so the root's stack is not opened a second time to protect them."""
     with lock.root_lock(root):
         st = load(root)
         p = Path(path) if path is not None else default_pass_path(st)
-        return _push(st, tp, p, force)
+        return _push(st, tp, p, force, made_of=made_of)
 
 
 def _set_muted(root: str | os.PathLike[str], number: int, muted: bool) -> tuple[PassEntry, bool]:

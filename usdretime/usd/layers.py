@@ -192,7 +192,12 @@ def composed_of(path: str | os.PathLike[str]) -> list[Path]:
         return [p]
     if stage is None:
         return [p]
-    out = [p]
+    return [p, *stage_files(stage)]
+
+
+def stage_files(stage: Any) -> list[Path]:
+    """The files an open stage is made of, by real path (composed_of's answer for a stage already open)."""
+    out = []
     for layer in stage.GetUsedLayers(includeClipLayers=True):
         real = layer.realPath
         if real and not layer.anonymous:
