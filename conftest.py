@@ -27,8 +27,11 @@ def _start_xvfb() -> None:
     for n in range(90, 140):
         if os.path.exists(f"/tmp/.X11-unix/X{n}") or os.path.exists(f"/tmp/.X{n}-lock"):
             continue
+        # -noreset: by default an X server resets when its last client disconnects, and a window test that
+        # connects while it does fails "X11: Failed to open display" (one run in five with two CPU-bound
+        # processes beside it, right after a test that called glfw.terminate)
         proc = subprocess.Popen(
-            ["Xvfb", f":{n}", "-screen", "0", "1600x1000x24", "-nolisten", "tcp", "+extension", "GLX"],
+            ["Xvfb", f":{n}", "-screen", "0", "1600x1000x24", "-nolisten", "tcp", "+extension", "GLX", "-noreset"],
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
         )

@@ -29,7 +29,7 @@ def _own_display() -> tuple[str, subprocess.Popen | None]:
         sys.exit("viewer_png: no DISPLAY and no Xvfb to start (apt-get install xvfb)")
     for n in range(90, 130):
         if not Path(f"/tmp/.X11-unix/X{n}").exists() and not Path(f"/tmp/.X{n}-lock").exists():
-            proc = subprocess.Popen(["Xvfb", f":{n}", "-screen", "0", "1920x1080x24", "-nolisten", "tcp"],
+            proc = subprocess.Popen(["Xvfb", f":{n}", "-screen", "0", "1920x1080x24", "-nolisten", "tcp", "-noreset"],
                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             for _ in range(200):  # the server's socket appears when it accepts clients
                 if Path(f"/tmp/.X11-unix/X{n}").exists():
