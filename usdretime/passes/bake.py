@@ -16,8 +16,7 @@ from usdretime.errors import InputError, UsageError
 from usdretime.passes import stack
 from usdretime.timing.warp import TimeWarp
 from usdretime.usd.export import write_layer
-from usdretime.usd.layers import check_writable, new_pass_layer, write_warped
-from usdretime.usd.paths import resolve_asset
+from usdretime.usd.layers import check_writable, new_pass_layer, stage_files, write_warped
 from usdretime.usd.record import USD_SUFFIXES, set_record
 from usdretime.usd.stage import open_stage, shot_metadata
 
@@ -51,10 +50,12 @@ def bake(
     if o.suffix.lower() not in USD_SUFFIXES:
         raise UsageError(f"{o}: the bake must end in .usda, .usdc or .usd")
     st = stack.load(r)
-    protected = [st.root] + [resolve_asset(st.root, u) for u in st.user_layers]
-    check_writable(o, force, protected, files=[p.path for p in st.passes])  # passes compose nothing of their own
+    check_writable(o, force, files=[st.root, *(p.path for p in st.passes)])  # before the stack is read: a bad -o fails fast
     live = st.live()
     stage = open_stage(r)
+    # every file the root's stage is made of, from the stage just opened (opening it a second time to ask
+    # read every pass twice: a 960,000-sample .usda pass takes ~0.7 s to read)
+    check_writable(o, force, files=stage_files(stage))
     numbers = tuple(p.number for p in live)
     if flatten:
         layer = stage.Flatten()
