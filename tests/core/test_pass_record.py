@@ -177,6 +177,49 @@ def test_a_pass_listed_with_a_damaged_record_shows_question_marks_and_why(tmp_pa
     assert "\x1b" not in r.out
 
 
+
+def test_a_pass_whose_samples_are_damaged_is_listed_with_why_and_the_rest_of_the_stack(tmp_path: Path) -> None:
+    """The record is layer metadata and is read alone (a 960,000-sample .usda pass: 0.67 s whole, 0.02 s so);
+    the samples after it may still be cut short: the listing names that pass and goes on, exit 0."""
+    d = tmp_path / "v1"
+    shutil.copytree(V1, d)
+    f = d / "root.pass-003.usda"
+    text = f.read_text()
+    cut = text.rindex("timeSamples")  # inside the last attribute's samples, well after the header
+    f.write_text(text[: cut + 20])
+    r = run_cli("passes", d / "root.usda", "--json")
+    assert r.code == 0, r.err
+    passes = json.loads(r.out)["passes"]
+    assert [p["number"] for p in passes] == [1, 2, 3]
+    p3 = passes[2]
+    assert p3["target"] != "?" and "the layer cannot be read" in p3["problem"] and "re-export it" in p3["problem"]
+    assert not passes[0].get("problem") and not passes[1].get("problem")
+
+
+def test_a_pass_file_with_no_record_is_listed_as_damaged_not_blank(tmp_path: Path) -> None:
+    from pxr import Sdf
+
+    d = tmp_path / "v1"
+    shutil.copytree(V1, d)
+    Sdf.Layer.CreateAnonymous("x.usda").Export(str(d / "root.pass-002.usda"))  # another file put in its place
+    r = run_cli("passes", d / "root.usda", "--json")
+    assert r.code == 0, r.err
+    p2 = json.loads(r.out)["passes"][1]
+    assert p2["target"] == "?" and "holds no usdretime pass record" in p2["problem"]
+
+
+def test_a_record_read_alone_is_the_record_of_the_whole_layer(tmp_path: Path) -> None:
+    from pxr import Sdf
+
+    from usdretime.usd.record import file_record
+
+    d = tmp_path / "v1"
+    shutil.copytree(V1, d)
+    for f in sorted(d.glob("root.pass-*.usda")):
+        whole = layer_record(Sdf.Layer.OpenAsAnonymous(str(f)))
+        assert whole is not None and file_record(f) == whole and file_record(f, fresh=True) == whole
+
+
 # ---------------------------------------------------------------- a root written by record version 1
 
 

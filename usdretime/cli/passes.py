@@ -62,7 +62,7 @@ def print_list(root: str, infos: Any, st: Any) -> None:
         )
         print(f"        file {i.file}")
         if i.problem:
-            print(f"        record damaged: {i.problem}")
+            print(f"        damaged: {i.problem}")
         for s in i.shadows:
             print(f"        shadows pass {s.number} on {', '.join(s.groups)} ({s.attributes} attribute(s))")
         if i.shadowed_by:

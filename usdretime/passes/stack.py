@@ -42,7 +42,7 @@ from typing import Any, Mapping, Sequence
 from pxr import Sdf, Tf
 
 from usdretime.errors import InputError, ShotError, UsageError, WriteError
-from usdretime.io.atomic import is_regular
+from usdretime.io.atomic import is_regular, reason
 from usdretime.passes import lock
 from usdretime.usd.export import write_layer
 from usdretime.usd.layers import check_writable, new_root_layer
@@ -267,6 +267,15 @@ def pass_attributes(path: Path) -> frozenset[str]:
     return frozenset(out)
 
 
+def _attributes_or_problem(path: Path) -> tuple[frozenset[str], str]:
+    """pass_attributes, or none and why the layer cannot be read: its record (layer metadata, read alone) may
+    be whole while the samples after it are not, and one damaged pass must not stop the whole listing."""
+    try:
+        return pass_attributes(path), ""
+    except Tf.ErrorException as e:
+        return frozenset(), _clean(f"the layer cannot be read ({reason(e)}); re-export it, or remove the pass")
+
+
 def _view_shown(view: Any) -> Any:
     return _clean(view) if isinstance(view, str) else view
 
@@ -274,6 +283,7 @@ def _view_shown(view: Any) -> Any:
 def _pass_info(p: PassEntry, rec: PassRecord) -> PassInfo:
     """What a pass's own record says; strings lose control characters (a record cannot send escapes to
     a terminal)."""
+    attributes, problem = _attributes_or_problem(p.path)
     return PassInfo(
         number=p.number,
         file=_clean(p.file),
@@ -289,7 +299,8 @@ def _pass_info(p: PassEntry, rec: PassRecord) -> PassInfo:
         moved=rec.moved,
         old_range=rec.old_range,
         new_range=rec.new_range,
-        attributes=pass_attributes(p.path),
+        attributes=attributes,
+        problem=problem,
     )
 
 
@@ -297,7 +308,7 @@ def _damaged_info(p: PassEntry, err: RecordError) -> PassInfo:
     """A pass whose record is damaged: listed with '?' for what it says, and the one line saying why."""
     return PassInfo(
         number=p.number, file=_clean(p.file), path=p.path, muted=p.muted, exists=True, target="?", group=("?",),
-        view="?", method="?", created="?", attributes=pass_attributes(p.path), problem=_clean(err),
+        view="?", method="?", created="?", attributes=_attributes_or_problem(p.path)[0], problem=_clean(err),
     )
 
 
@@ -341,6 +352,10 @@ def describe(st: Stack) -> tuple[PassInfo, ...]:
             rec = pass_record(p.path) if exists else None
         except RecordError as e:
             infos.append(_damaged_info(p, e))
+            continue
+        if rec is None and exists:  # no record to read: another file put there, or one that cannot be opened
+            why = "the file holds no usdretime pass record (replaced, or unreadable); restore the pass, or remove it"
+            infos.append(_damaged_info(p, RecordError(why)))
             continue
         if rec is None:
             infos.append(PassInfo(p.number, p.file, p.path, p.muted, exists))

@@ -102,7 +102,11 @@ def file_record(path: str | os.PathLike[str], *, fresh: bool = False) -> dict[st
     if not is_regular(path):  # a FIFO would block the open; a device or folder is no layer
         return None
     try:
-        layer = Sdf.Layer.OpenAsAnonymous(str(path)) if fresh else Sdf.Layer.FindOrOpen(str(path))
+        layer = None if fresh else Sdf.Layer.Find(str(path))
+        if layer is None:
+            # the record is layer metadata, so only that is read (metadataOnly), not the samples: a
+            # 960,000-sample .usda pass took 0.67 s to open whole for its record, 0.02 s so
+            layer = Sdf.Layer.OpenAsAnonymous(str(path), True)
     except Tf.ErrorException:
         return None
     return layer_record(layer) if layer is not None else None
