@@ -69,8 +69,14 @@ def display() -> str:
     return os.environ["DISPLAY"]
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def _egl_context():
+    """One offscreen EGL context per test module, left current on no thread when the module is done.
+
+    moderngl makes a standalone context current and its release() does not undo that (EGL keeps a current
+    context alive until it is no longer current), and a GLFW window's GLX context made current later in the
+    same process then fails (X BadAccess on GLXMakeCurrent, and Xlib exits the process with status 1, no
+    summary printed: test_render_pixels.py before test_pacing.py did so every time)."""
     from support import need
 
     try:
@@ -81,6 +87,20 @@ def _egl_context():
         need(False, f"no EGL OpenGL context ({e})")
     yield ctx
     ctx.release()
+    _egl_release_current()
+
+
+def _egl_release_current() -> None:
+    """eglMakeCurrent(display, no surface, no surface, no context) on this thread (moderngl has no call for it)."""
+    import ctypes
+
+    egl = ctypes.CDLL("libEGL.so.1")
+    egl.eglGetCurrentDisplay.restype = ctypes.c_void_p
+    egl.eglMakeCurrent.argtypes = [ctypes.c_void_p] * 4
+    egl.eglMakeCurrent.restype = ctypes.c_uint
+    display = egl.eglGetCurrentDisplay()
+    if display:
+        assert egl.eglMakeCurrent(display, None, None, None), "eglMakeCurrent could not release the test's EGL context"
 
 
 @pytest.fixture
