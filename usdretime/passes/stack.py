@@ -343,22 +343,21 @@ def describe(st: Stack) -> tuple[PassInfo, ...]:
     """Every pass with what made it and which earlier live passes it shadows, oldest first."""
     infos: list[PassInfo] = []
     for p in st.passes:
-        exists = p.path.exists()
-        if exists and not is_regular(p.path):  # never opened: a FIFO would block the listing
+        if not p.path.exists():
+            infos.append(PassInfo(p.number, p.file, p.path, p.muted, False))
+            continue
+        if not is_regular(p.path):  # never opened: a FIFO would block the listing
             infos.append(PassInfo(p.number, _clean(p.file), p.path, p.muted, True, target="?", group=("?",), view="?",
                                   method="?", created="?", problem="not a regular file (a FIFO, device or folder)"))
             continue
         try:
-            rec = pass_record(p.path) if exists else None
+            rec = pass_record(p.path)
         except RecordError as e:
             infos.append(_damaged_info(p, e))
             continue
-        if rec is None and exists:  # no record to read: another file put there, or one that cannot be opened
+        if rec is None:  # no record to read: another file put there, or one that cannot be opened
             why = "the file holds no usdretime pass record (replaced, or unreadable); restore the pass, or remove it"
             infos.append(_damaged_info(p, RecordError(why)))
-            continue
-        if rec is None:
-            infos.append(PassInfo(p.number, p.file, p.path, p.muted, exists))
             continue
         infos.append(_pass_info(p, rec))
     shadows, by = _strongest_hiders([i for i in infos if not i.muted and i.exists])

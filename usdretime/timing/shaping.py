@@ -58,11 +58,11 @@ class TimingOptions:
 
 def shaped_timing(path: ProjectedPath, stroke: Stroke, match: MatchOptions, options: TimingOptions) -> Timing:
     """:func:`~usdretime.timing.engine.time_path` with ``options`` applied; the keys outside a range get warped times too."""
+    # deferred: a range's and a snap's code (~5 ms of imports) load only when a timing is shaped (options.active())
+    from usdretime.timing.partial import blend, check_blend, keys_in_range, shift_path_features, sub_path
+    from usdretime.timing.snap import snap_warp
+
     options.check()
-    if options.key_range is not None or options.blend or options.snap is not None:
-        # Deferred: a range's and a snap's code (~5 ms of imports) load only for the options that use them.
-        from usdretime.timing.partial import blend, check_blend, keys_in_range, shift_path_features, sub_path
-        from usdretime.timing.snap import snap_warp
     r, part = None, path
     if options.key_range is not None:
         if match.correspondence is not None:
