@@ -48,7 +48,7 @@ class Ease:
     """Slow in and slow out, as animators act: the pen's speed ramps up from zero by ``start`` (a name in
     RAMPS) over the first ``fraction`` of the motion and down to zero by ``end`` over the last; with
     ``every_key`` each segment between two keys eases so (the keys keep their times, the speed between
-    them changes). Applied on top of a timing (:meth:`timing`), it moves the keys to :meth:`key_times`."""
+    them changes). Applied to a performance (``perform(..., ease=)``), it moves the keys to :meth:`key_times`."""
 
     start: str = "at once"
     end: str = "at once"
@@ -83,22 +83,24 @@ class Ease:
 
     def real(self, intended: np.ndarray, new_keys: np.ndarray) -> np.ndarray:
         """The real new time at which the pen is where the uneased timing puts it at ``intended`` (knots: ``new_keys``)."""
+        return self._through(intended, new_keys, to_real=True)
+
+    def intended(self, real: np.ndarray, new_keys: np.ndarray) -> np.ndarray:
+        """Where the uneased timing is (its new time) when the eased pen is at real new time ``real``: the inverse
+        of :meth:`real`. The pen is placed through this, per sample, so its speed ramps from zero smoothly; easing
+        the timing at the path's dense samples instead left the pen moving at a constant speed across each dense
+        step (on the built-in ball 0.1-0.2 s at 7 % of its cruise speed, from the first sample), an abrupt start."""
+        return self._through(real, new_keys, to_real=False)
+
+    def _through(self, times: np.ndarray, new_keys: np.ndarray, *, to_real: bool) -> np.ndarray:
+        """``times`` through each eased stretch between knots: progress to real time (``to_real``) or back."""
         x, p = self._progress()
         knots = self._knots(np.asarray(new_keys, dtype=np.float64))
-        intended = np.asarray(intended, dtype=np.float64)
-        seg = np.clip(np.searchsorted(knots, intended, side="right") - 1, 0, len(knots) - 2)
+        times = np.asarray(times, dtype=np.float64)
+        seg = np.clip(np.searchsorted(knots, times, side="right") - 1, 0, len(knots) - 2)
         lo, hi = knots[seg], knots[seg + 1]
-        u = np.clip((intended - lo) / (hi - lo), 0.0, 1.0)
-        return lo + (hi - lo) * np.interp(u, p, x)
-
-    def timing(self, timing: Callable[[Any], Any], new_keys: Sequence[float] | np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
-        """``timing`` (old → new stage time, keys at ``new_keys``) with this ease: old → the real, eased new time."""
-        keys = np.asarray(new_keys, dtype=np.float64)
-
-        def eased(times: np.ndarray) -> np.ndarray:
-            return self.real(_timing_at(timing, np.atleast_1d(np.asarray(times, dtype=np.float64))), keys)
-
-        return eased
+        u = np.clip((times - lo) / (hi - lo), 0.0, 1.0)
+        return lo + (hi - lo) * (np.interp(u, p, x) if to_real else np.interp(u, x, p))
 
 
 def _timing_at(timing: Callable[[Any], Any], times: np.ndarray) -> np.ndarray:
@@ -224,11 +226,6 @@ def perform(
         raise ValueError("rate must be positive")
     if lead_in < 0 or lead_out < 0:
         raise ValueError("lead_in and lead_out must not be negative")
-    if ease is not None:
-        knots = getattr(timing, "new", None)
-        if knots is None:
-            knots = _timing_at(timing, np.asarray(times, dtype=np.float64).reshape(-1)[[0, -1]])
-        timing = ease.timing(timing, knots)
     p = pen(times, xy, timing, tcps=tcps)
     rng = np.random.default_rng(seed)
     dt = 1.0 / float(rate)
@@ -238,6 +235,11 @@ def perform(
     ticks = ticks[(ticks > 0.0) & (ticks < total - 1e-9 * dt)]
     r = np.concatenate([[0.0], ticks, [total]])  # recording clock: pen down at 0, lifted at total
     s = np.clip(r - lead_in, 0.0, p.duration)
+    if ease is not None:  # the eased pen is where the uneased one is at the intended time of each real instant
+        knots = getattr(timing, "new", None)
+        if knots is None:
+            knots = _timing_at(timing, np.asarray(times, dtype=np.float64).reshape(-1)[[0, -1]])
+        s = (ease.intended(p.new[0] + s * p.tcps, np.asarray(knots, dtype=np.float64)) - p.new[0]) / p.tcps
     base = p(s)
 
     lo, hi = p.xy.min(axis=0), p.xy.max(axis=0)

@@ -42,10 +42,12 @@ def test_a_stroke_that_moves_to_its_last_sample_is_not_trimmed_however_softly_it
         assert not m.offset.rested and m.offset.time == sk.t[-1] and m.offset.index == len(sk.t) - 1, (seed, m.offset)
 
 
-# measured (frames, onset/offset over seeds 1-3): linear -0.7..-1.4/+1.1, cosine -2.5..-3.2/+2.0..+2.5, smoothstep and
-# minimum-jerk alike. After a rest, an ease that stays under the noise for a few frames fits a softer power from
-# earlier as well; the bound is kept and these are recorded as short of it (issue 13, see the lead's note).
-EASED_AFTER_REST_SHORT = pytest.mark.xfail(strict=True, reason="an ease after a rest is found 1-3 frames early on this path")
+# measured (frames, onset/offset over seeds 1-3), with the performer's eases ramping speed from zero at every instant:
+# linear -0.4..+0.3/-0.9..+0.9, cosine +0.4..+1.1/-0.5..-0.8, smoothstep +0.2..+1.1/-0.3..-0.8, minimum-jerk
+# +0.7..+1.3/-1.0..-1.3. After a rest, an ease that stays under the noise for a few frames fits a later, harder start
+# as well, and the latest onset (earliest offset) the noise allows is taken; the bound is kept and these are recorded
+# as short of it (issue 13).
+EASED_AFTER_REST_SHORT = pytest.mark.xfail(strict=True, reason="an ease after a rest is found up to 1.3 frames late on this path (and its end as early)")
 
 
 @pytest.mark.parametrize("shape", [s if s == "at once" else pytest.param(s, marks=EASED_AFTER_REST_SHORT) for s in RAMPS])

@@ -190,3 +190,23 @@ def test_known_timing_is_linear_between_keys_with_slope_one_outside() -> None:
     assert w(5.0) == 15.0
     assert w(-1.0) == 4.0 and w(12.0) == 27.0
     assert w.inverse()(w(7.0)) == pytest.approx(7.0)
+
+
+@pytest.mark.parametrize("shape", ["linear", "cosine", "smoothstep", "minimum-jerk"])
+def test_an_eased_pen_gathers_speed_from_zero_as_its_ramp_says_between_the_paths_dense_samples(shape: str) -> None:
+    # a straight path sampled every 6 frames, as coarse as a keyed shot's dense path can be: the ease acts on
+    # each instant of the pen, so its speed follows the ramp inside a dense step too (easing the timing at the
+    # dense samples alone left the pen at a constant speed across the first step: an abrupt start, not an ease)
+    from usdretime.synth import RAMPS, Ease
+
+    keys = np.array([0.0, 48.0])
+    t = np.arange(0.0, 48.1, 6.0)
+    xy = np.column_stack([t / 48.0, np.zeros_like(t)])
+    ease = Ease(shape, "at once", fraction=0.25)
+    sk = perform(t, xy, timing_from_keys(keys, keys), tcps=TCPS, rate=2000.0, seed=1, ease=ease)
+    speed = np.diff(sk.x) / np.diff(sk.t)
+    mid = 0.5 * (sk.t[1:] + sk.t[:-1])
+    ramp = mid < 0.25 * 2.0  # the motion lasts 2 s, eased over its first quarter
+    cruise = float(np.median(speed[mid > 0.6]))
+    np.testing.assert_allclose(speed[ramp] / cruise, RAMPS[shape](mid[ramp] / 0.5), atol=0.01)
+    assert ease.key_times(keys)[-1] == keys[-1] and sk.x[-1] == pytest.approx(1.0)

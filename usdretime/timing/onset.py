@@ -7,7 +7,7 @@ is a change point of a model of the signal), the progress away from the rest pos
 rest-then-power-law model with a second term for the ease's bend
 
     progress(t) = C                                       for t <= t0
-    progress(t) = C + A·(t - t0)**p + B·(t - t0)**(p+1)    for t >  t0      (p free: ~1 abrupt, 2–4 an ease)
+    progress(t) = C + A·(t - t0)**p + B·(t - t0)**(p+1)    for t >  t0      (p free: ~1 abrupt, 2–5 an ease)
 
 over the stroke's first phase, progress measured from the mean of the whole rest (every sample before t0)
 along the direction the pen leaves in, the rest level C fitted with the motion (a stroke that moves from its
@@ -35,9 +35,10 @@ to fit, 12 and more: the ease bends away from a power of time and the onset land
 EXPONENT_STEP = 0.05
 """The step of EXPONENTS: a uniform grid, so tt**p for each p is one power and then one product per step."""
 
-EXPONENTS = np.round(np.arange(0.75, 4.0001, EXPONENT_STEP), 2)
-"""The powers tried: below 1 for a start sharper than linear, up to 4 (a minimum-jerk ease); higher powers
-let a long rest pass for the start of a very soft ease."""
+EXPONENTS = np.round(np.arange(0.75, 5.0001, EXPONENT_STEP), 2)
+"""The powers tried: below 1 for a start sharper than linear, up to 5: a minimum-jerk ramp of speed moves as
+the 4th power of time and bends above it within the first phase (with 4 the highest, a minimum-jerk ease from
+the first sample of the built-in ball fitted worse than a rest and was trimmed by 3.7 frames)."""
 
 MIN_PHASE_SAMPLES = 6
 """Samples of motion fitted past where the first phase ends, so a fast, abrupt start still has some."""
@@ -47,7 +48,7 @@ MIN_REST = 0.04
 
 AMBIGUOUS = 2.0
 """Onsets whose residual exceeds the best by less than this many squared noise deviations (per coordinate)
-fit as well, and the latest of them is taken; measured as for FIRST_PHASE (0: rests read as soft eases
+fit as well, and moving from the first sample is taken where it is one of them, else the latest; measured as for FIRST_PHASE (0: rests read as soft eases
 and are timed, up to the whole rest; 4 and more: eases read as rest, up to a frame)."""
 
 MEDIAN_ABS_NORMAL = 0.6745
@@ -245,14 +246,14 @@ def _fit_coarse_to_fine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands:
     return [by_c[c] for c in sorted(by_c)]
 
 
-def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None, *, to_last: bool = False) -> Edge:
+def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None) -> Edge:
     """The onset of motion in a stroke ``(t, xy)``: rest, then progress growing as a power of time.
 
     ``noise`` is the stroke's sensor noise (:func:`noise_deviation` by default). Each candidate onset t0
     lies between two samples' times; the rest position is the mean of the samples up to t0, progress is
     measured along the direction from there to the end of the first phase. Of the onsets the noise cannot
-    tell apart, the latest is taken; with ``to_last`` (the offset, fitted on the stroke played backwards)
-    moving from the first sample is taken where it is one of them (see :func:`fit_motion`).
+    tell apart, moving from the first sample is taken where it is one of them, else the latest (see
+    :func:`fit_motion`).
     """
     t = np.asarray(t, dtype=np.float64)
     xy = np.asarray(xy, dtype=np.float64)
@@ -276,11 +277,12 @@ def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None, *, to_l
     fits = _fit_coarse_to_fine(tt, pts, cum, cands, margin)
     if not fits:
         return Edge(float(t[0]), 0, 1.0, False)
-    # the latest onset the noise cannot tell from the best fit: taking a rest for a slow start costs the few
-    # samples where the ease is below the noise, taking a rest for motion costs the whole rest
+    # of the onsets the noise cannot tell from the best fit: the first sample if it is one (a stroke that moves
+    # from its first sample is not trimmed, however slowly it starts), else the latest (taking a rest for a slow
+    # start costs the samples where the ease is below the noise, taking a rest for an abrupt start the whole rest)
     least = min(f[0] for f in fits)
-    if to_last and fits[0][1] == cands[0] and fits[0][0] <= least + margin:
-        return Edge(float(t[0]), 0, fits[0][2], False)  # moving to the stroke's last sample fits as well as any rest
+    if fits[0][1] == cands[0] and fits[0][0] <= least + margin:
+        return Edge(float(t[0]), 0, fits[0][2], False)  # moving from the first sample fits as well as any rest
     _, c, p = max((f for f in fits if f[0] <= least + margin), key=lambda f: f[1])
     c, p = _refine(tt, pts, cum, c, p)
     if c - float(t[0]) < MIN_REST:
@@ -292,18 +294,19 @@ def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None, *, to_l
 def fit_motion(t: np.ndarray, xy: np.ndarray) -> Motion:
     """Onset and offset of a stroke's motion; the offset is the onset of the stroke played backwards.
 
-    Where the noise cannot tell a rest after the motion from the end of an ease-out, the ease is taken
-    (the stroke moves to its last sample): the last frames of a soft ease-out stay within a jitter deviation
-    of the last pose (a minimum-jerk ease on the built-in ball: 2.4–3.2 frames), and over the accuracy
-    matrix that never took a real rest for motion. At the start the later onset is kept: the same rule read
-    a 0.3 s rest before an ease on the ball's curved first arc as part of the ease (0.9 frame mean to 2.6).
+    At either end, where the noise cannot tell a rest from the slow edge of an ease, the ease is taken (the stroke
+    moves from its first sample, to its last): a cubic or quartic ease stays within a jitter deviation of its rest
+    pose for its first (last) frames, 2.4-3.2 frames of a minimum-jerk ease on the built-in ball, and the latest
+    onset the noise allowed trimmed the ball's eases from the first sample by 2.5 frames on average (up to 3.8)
+    and the lyrics' 2 s ease by 4.5 (up to 7.4; seeds 1-6 of the accuracy matrix's performer). A real rest
+    before an abrupt start still fits far better than moving from the first sample, so it stays a rest.
     """
     t = np.asarray(t, dtype=np.float64)
     xy = np.asarray(xy, dtype=np.float64)
     n = len(t)
     noise = noise_deviation(xy)
     on = fit_onset(t, xy, noise)
-    back = fit_onset(-t[::-1], xy[::-1], noise, to_last=True)
+    back = fit_onset(-t[::-1], xy[::-1], noise)
     # the offset's sample is the last at or before it (the onset's the first at or after it)
     off = Edge(-back.time, n - 1 - back.index, back.power, back.rested)
     if off.time <= on.time or off.index <= on.index:  # a stroke too short for two fits: its own ends
