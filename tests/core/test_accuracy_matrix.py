@@ -89,10 +89,11 @@ def _errors(shot: str, start: str, end: str, method: str, directory) -> np.ndarr
 # Cells measured short of the bound (mean, worst key in frames; "refused": the self-check refused a seed). The
 # bound is kept: each is a strict xfail, so a cell that comes within the bound fails until it is taken off here.
 # What is left is the edge of an ease the noise hides (the performer's eases ramp the pen's speed from zero at every
-# instant): an ease after a rest is found 1-2 frames off (ball, character; on the lyrics, eased in over 2 s, dp then
-# reads the slow start's jitter as drawing before the path and the self-check refuses), an ease-out before a rest
-# puts the last key 1.6-3 frames early (ball, character), a minimum-jerk ease from the first sample of the ball fits
-# worse than a rest and is trimmed (one seed, 3.7 frames); and the walk's last key a frame off when it stops at once.
+# instant): an ease after a rest is found 1-2 frames off (ball, character) and, on the lyrics, eased in over 2 s, not at
+# all: its 0.3 s rest is timed as the start of the ease (every key 6-7 frames late; the pen stays within its noise for
+# half a second either way), an ease-out before a rest puts the last key 1.6-3 frames early (ball, character), a
+# minimum-jerk ease from the first sample of the ball fits worse than a rest and is trimmed (one seed, 3.7 frames);
+# and a last key a frame off when the walk stops at once or the lyrics eases in.
 SHORT: dict[tuple[str, str, str], tuple[float | str, float | str]] = {
     ("ball", "moves at once", "eases out then rests"): (0.245, 2.96),
     ("ball", "eases in", "stops at once"): (1.249, 3.96),
@@ -108,12 +109,10 @@ SHORT: dict[tuple[str, str, str], tuple[float | str, float | str]] = {
     ("character", "rest then eases in", "stops at once"): (1.207, 2.25),
     ("character", "rest then eases in", "eases out"): (1.149, 1.73),
     ("character", "rest then eases in", "eases out then rests"): (1.194, 2.83),
-    ("lyrics", "eases in", "stops at once"): ("refused", "refused"),
-    ("lyrics", "eases in", "eases out"): ("refused", "refused"),
-    ("lyrics", "eases in", "eases out then rests"): ("refused", "refused"),
-    ("lyrics", "rest then eases in", "stops at once"): ("refused", "refused"),
-    ("lyrics", "rest then eases in", "eases out"): ("refused", "refused"),
-    ("lyrics", "rest then eases in", "eases out then rests"): ("refused", "refused"),
+    ("lyrics", "eases in", "stops at once"): (0.230, 1.15),
+    ("lyrics", "rest then eases in", "stops at once"): (6.844, 8.88),
+    ("lyrics", "rest then eases in", "eases out"): (6.198, 7.38),
+    ("lyrics", "rest then eases in", "eases out then rests"): (6.199, 7.38),
     ("walk", "moves at once", "stops at once"): (0.237, 1.02),
     ("walk", "rest then at once", "stops at once"): (0.235, 1.07),
 }
@@ -134,7 +133,6 @@ def test_every_start_and_end_style_lands_within_a_third_of_a_frame_on_average_an
 AUTO_SHORT = {
     "ball": "auto 1.746, peaks 1.717, dp 1.751",
     "character": "auto 1.194, peaks 1.188, dp 1.190",
-    "lyrics": "auto and dp refused by the self-check on a seed, peaks 6.21",
 }
 
 
@@ -150,3 +148,4 @@ def test_the_eased_performer_reaches_the_keys_late_when_it_eases_in_and_on_time_
     eased_in = Ease("cosine", "at once").key_times(new)
     assert eased_in[0] == new[0] and eased_in[-1] == new[-1] and np.all(eased_in[1:-1] > new[1:-1])
     np.testing.assert_allclose(Ease("smoothstep", "minimum-jerk", every_key=True).key_times(new), new, atol=1e-9)
+

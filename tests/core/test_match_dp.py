@@ -275,3 +275,32 @@ def test_dps_match_of_a_stroke_to_a_path_is_made_once_and_the_self_check_reuses_
     again = dp_correspondence(path, sketch_stroke(c.sketch, FRONT), 0.04)
     assert runs() - before == 2 * once
     np.testing.assert_array_equal(again.seconds, first.seconds)
+
+
+def test_a_pen_easing_in_over_two_seconds_from_its_first_sample_is_not_read_as_drawing_before_the_path(tmp_path) -> None:
+    # the built-in lyrics eased in over its first quarter (2 s): each slow sample adds its jitter to the stroke's
+    # length, 2-4 % of it before the pen is a noise deviation from its first pose; that is not drawing before the
+    # path (dp reported it as an overrun and the self-check refused, dp and peaks then disagreeing by 7-14 frames)
+    from support import perform_on
+
+    from usdretime.passes.retime import project_path, retime
+    from usdretime.shots import build_shot
+    from usdretime.synth import Ease
+    from usdretime.timing.matching import dp_correspondence
+    from usdretime.timing.stroke import prepare_stroke
+    from usdretime.usd.stage import open_stage
+    from usdretime.usd.targets import target_motion
+
+    info = build_shot("lyrics", tmp_path)
+    stage = open_stage(info.file)
+    new = np.asarray(info.new_times, dtype=np.float64)
+    for seed, shape in ((1, "smoothstep"), (2, "minimum-jerk"), (3, "cosine")):
+        ease = Ease(shape, "at once")
+        sk = perform_on(stage, info.target, info.view, new, seed=seed, ease=ease, scale=0.6, offset=(3.0, -1.5), tilt_deg=3.0, wobble=0.004, jitter=0.0015)
+        tm = target_motion(stage, info.target, view=info.view)
+        stroke = prepare_stroke(sk.t, np.column_stack([sk.x, sk.y]))
+        path = project_path(tm.path, tm.view, stage.GetTimeCodesPerSecond())
+        assert dp_correspondence(path, stroke, 0.04).match.extra() is None
+        tp = retime(stage, info.target, sk, view=info.view)
+        err = np.abs(tp.new_key_times - ease.key_times(new))
+        assert err.mean() <= 0.3, (seed, err.round(2))  # a trimmed start would put every key 1.4 frames early or more

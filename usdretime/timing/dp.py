@@ -95,7 +95,8 @@ class DPMatch:
     align: Similarity
     residual: float
     samples: tuple[int, int]
-    snap: float = END_SNAP  # an end left unmatched by less than this (normalized arclength) is the sketch's own end
+    snap: tuple[float, float] = (END_SNAP, END_SNAP)  # (start, end): an end left unmatched by less than this
+    # (normalized arclength) is the sketch's own end
 
     def sketch_at(self, s: np.ndarray | float) -> np.ndarray:
         """Sketch normalized arclength matched to path normalized arclength ``s`` (monotone interpolation)."""
@@ -112,9 +113,9 @@ class DPMatch:
     def extra(self) -> str | None:
         """One sentence on the sketch's unmatched ends, or None when both ends were used."""
         parts = []
-        if self.start > self.snap:
+        if self.start > self.snap[0]:
             parts.append(f"starts {100 * self.start:.0f}% of its length before the path")
-        if self.end < 1.0 - self.snap:
+        if self.end < 1.0 - self.snap[1]:
             parts.append(f"runs {100 * (1 - self.end):.0f}% past the path's end")
         if not parts:
             return None

@@ -76,18 +76,32 @@ END_NOISE = 4.0
 own noise there (see end_tolerance)."""
 
 
-def end_tolerance(path: ProjectedPath, stroke: Stroke, m: DPMatch) -> float:
-    """How much of the sketch (normalized arclength) dp may leave unmatched at an end and still have used it all.
+def end_tolerance(path: ProjectedPath, stroke: Stroke, m: DPMatch) -> tuple[float, float]:
+    """How much of the sketch (normalized arclength) dp may leave unmatched at its start and at its end and still
+    have used it all.
 
     Where dp puts the path's ends on the sketch is uncertain by the sketch's misfit to the path after
     alignment (dp's residual, which carries the hand's wobble) and by its sensor jitter; an unmatched end
-    within END_NOISE of those is noise, not drawing beyond the path (and at least END_SNAP).
+    within END_NOISE of those is noise, not drawing beyond the path (and at least END_SNAP). So is an unmatched
+    end that stays within END_NOISE of them in *distance* from where dp put the path's end, however much arclength
+    it holds: a pen easing in or out over a second or two adds its jitter to the length of the stroke sample by
+    sample (on the built-in lyrics, eased in over 2 s: 2-4 % of the stroke's length, read as drawing before the path).
     """
     length = float(stroke.span_arclength[-1])
     if length <= 0:
-        return END_SNAP
+        return END_SNAP, END_SNAP
     misfit = m.residual * diagonal(path.positions) / max(float(path.arclength[-1]), 1e-300)
-    return max(END_SNAP, END_NOISE * (misfit + stroke.jitter / length))
+    base = max(END_SNAP, END_NOISE * (misfit + stroke.jitter / length))
+    a, b = stroke.span
+    part, sp = stroke.track[a : b + 1], stroke.span_normalized
+    reach = END_NOISE * (stroke.jitter + m.residual * diagonal(part))  # in the sketch's units
+    out = []
+    for unmatched, at in ((sp <= m.start, m.start), (sp >= m.end, m.end)):
+        end = np.array([np.interp(at, sp, part[:, d]) for d in range(part.shape[1])])
+        far = float(np.max(np.linalg.norm(part[unmatched] - end, axis=1))) if unmatched.any() else 0.0
+        extent = m.start if at == m.start else 1.0 - m.end
+        out.append(max(base, extent + 1e-12) if far <= reach else base)
+    return out[0], out[1]
 
 
 def dp_correspondence(path: ProjectedPath, stroke: Stroke, threshold: float) -> DPResult:
@@ -117,9 +131,9 @@ def _dp_correspondence(path: ProjectedPath, stroke: Stroke, threshold: float) ->
     sp = stroke.span_normalized
     idx = a + sketch_index_at(sp, target)
     # ends the sketch does not overrun are its own ends, so map_keys trims the performer's rests there
-    if target[0] <= m.snap:
+    if target[0] <= m.snap[0]:
         idx[0] = 0
-    if target[-1] >= 1.0 - m.snap:
+    if target[-1] >= 1.0 - m.snap[1]:
         idx[-1] = len(stroke) - 1
     idx = np.maximum.accumulate(idx)
     ss = stroke.normalized
