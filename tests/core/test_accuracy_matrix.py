@@ -149,3 +149,13 @@ def test_the_eased_performer_reaches_the_keys_late_when_it_eases_in_and_on_time_
     assert eased_in[0] == new[0] and eased_in[-1] == new[-1] and np.all(eased_in[1:-1] > new[1:-1])
     np.testing.assert_allclose(Ease("smoothstep", "minimum-jerk", every_key=True).key_times(new), new, atol=1e-9)
 
+
+def test_a_hold_is_timed_by_the_longest_stillness_at_its_place_not_a_slow_sample_beside_it(tmp_path) -> None:
+    # the walk's foot plants for 12 frames (keys 5..6); as it leaves, one sample slowed below the dwell speed a little
+    # further along, nearer the hold's matched arclength, and was taken for the plant: 0 s long, so the hold kept no
+    # length and its first key was timed 13 frames late (seeds 4 and 6, outside the matrix's seeds)
+    for seed in (4, 6):
+        stage, info, sk, truth = _performance("walk", "moves at once", "stops at once", seed, tmp_path)
+        tp = retime(stage, info.target, sk, view=info.view)
+        assert not [w for w in tp.warnings if "hold" in w or "nudged" in w], tp.warnings
+        assert np.max(np.abs(tp.new_key_times - truth)) <= 1.0, (seed, np.round(tp.new_key_times - truth, 2))

@@ -206,7 +206,10 @@ def map_keys(path: ProjectedPath, stroke: Stroke, correspondence: Correspondence
         sigma = float(np.interp(anchor, t, ss))
         near = [d for d in runs if d.t1 >= before - 1e-9 and d.t0 <= after + 1e-9 and abs(d.s - sigma) <= reach]
         if near:
-            d = min(near, key=lambda d: (abs(d.s - sigma), abs(0.5 * (d.t0 + d.t1) - anchor)))
+            # the longest stillness there: a sample or two where the leaving pen slows below the dwell's speed are
+            # dwells too, a little further on and so nearer the anchor's arclength (the built-in walk, seed 4: one
+            # such, 0 s long, was taken for the 0.5 s plant of a foot and the hold lost its length, 13.8 frames)
+            d = max(near, key=lambda d: (min(d.t1, after) - max(d.t0, before), -abs(d.s - sigma)))
             t0, t1 = max(d.t0, before), min(d.t1, after)
         else:
             t0 = t1 = anchor
