@@ -108,6 +108,32 @@ def test_peaks_prints_the_start_and_end_retime_uses_after_a_rest_before_and_afte
     assert rows[-1]["kind"] == "end" and abs(rows[-1]["time"] - (last - 0.5)) < frame / 2
 
 
+def test_peaks_warns_of_a_start_the_noise_cannot_place_as_retime_does(tmp_path, capsys) -> None:
+    from support import perform_on
+
+    from usdretime import shots
+    from usdretime.cli import main as cli_main
+    from usdretime.sketch import write_sketch
+    from usdretime.synth import Ease
+    from usdretime.usd.stage import open_stage
+
+    info = shots.build_shot("lyrics", tmp_path)
+    stage = open_stage(info.file)
+    new = np.asarray(info.new_times, dtype=np.float64)
+    for name, kw in (("eased", dict(lead_in=0.3, ease=Ease("smoothstep", "at once"))), ("clear", dict(lead_in=0.3))):
+        sk = perform_on(stage, info.target, info.view, new, seed=1, scale=0.6, wobble=0.004, jitter=0.0015, **kw)
+        write_sketch(tmp_path / f"{name}.json", sk)
+        capsys.readouterr()
+        assert cli_main(["peaks", str(info.file), "--target", info.target, "--sketch", str(tmp_path / f"{name}.json")]) == 0
+        err = capsys.readouterr().err
+        retimed = cli_main(["retime", str(info.file), "--target", info.target, "--sketch", str(tmp_path / f"{name}.json"),
+                            "-o", str(tmp_path / f"{name}.pass.usda"), "--root", str(tmp_path / f"{name}.root.usda")])
+        assert retimed == 0
+        said = [ln for ln in capsys.readouterr().err.splitlines() if "is uncertain" in ln]
+        assert [ln for ln in err.splitlines() if "is uncertain" in ln] == said  # the same words, from the same fit
+        assert any("start is uncertain" in ln for ln in said) == (name == "eased"), said
+
+
 def test_a_stroke_easing_from_a_jittered_first_sample_loses_under_a_frame_on_average() -> None:
     # a t² ease from the first sample at 120 Hz with white jitter, that first sample three deviations behind: the
     # rest level is fitted with the motion, not taken from the first sample alone (whose jitter then shifted

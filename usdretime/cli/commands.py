@@ -450,6 +450,11 @@ def cmd_peaks(args: argparse.Namespace) -> int:
             print(f"{i:>3}  {r['kind']:<12} {r['s']:6.3f}  {r['time']:10.3f}")
     if agree is not None:
         print("match: features agree in count and kind" if agree else "match: features DIFFER — retime --match peaks would refuse; try --threshold")
+    if sketch is not None and stroke.motion is not None:
+        from usdretime.timing.onset import uncertain_edges  # what retime warns of the same start and end
+
+        for w in uncertain_edges(stroke.motion, 1.0 / projected.tcps):
+            print(f"warning: {w}", file=sys.stderr)
     return 0
 
 

@@ -15,6 +15,7 @@ from usdretime.timing.curve import diagonal
 from usdretime.timing.features import DEFAULT_THRESHOLD, Correspondence
 from usdretime.timing.mapping import Corners, KeyTiming, feature_times, map_keys, to_stage_times
 from usdretime.timing.matching import choose
+from usdretime.timing.onset import uncertain_edges
 from usdretime.timing.path import ProjectedPath, check_moves
 from usdretime.timing.stroke import Stroke
 from usdretime.timing.taps import tap_timing
@@ -89,6 +90,7 @@ def time_path(path: ProjectedPath, stroke: Stroke, options: MatchOptions) -> Tim
     if options.fit and timing.seconds[-1] - timing.seconds[0] <= 0:
         raise MatchError("--fit: the sketch's keys all fall at one instant; sketch the whole motion")
     new = to_stage_times(timing.seconds, path.key_times, path.tcps, fit=options.fit)
+    edges = uncertain_edges(stroke.motion, 1.0 / path.tcps) if stroke.motion is not None and corr.method != "taps" else ()
     return Timing(
         correspondence=corr,
         old_key_times=path.key_times,
@@ -97,7 +99,7 @@ def time_path(path: ProjectedPath, stroke: Stroke, options: MatchOptions) -> Tim
         warp=TimeWarp(path.key_times, new),
         method=corr.method,
         threshold=options.threshold,
-        warnings=tuple(notes) + tuple(timing.warnings),
+        warnings=tuple(notes) + tuple(timing.warnings) + edges,
         holds=timing.holds,
         reason=reason,
         nudged=timing.nudged,

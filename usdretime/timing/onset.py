@@ -58,12 +58,19 @@ MEDIAN_ABS_NORMAL = 0.6745
 @dataclass(frozen=True)
 class Edge:
     """The fitted start (or end) of a stroke's motion: its time, the first sample at or after it (before it,
-    for an end), the power of the ease (``power``: ~1 abrupt, 2–4 eased) and whether a rest lies beyond it."""
+    for an end), the power of the ease (``power``: ~1 abrupt, 2–5 eased), whether a rest lies beyond it, and
+    ``span``: the earliest and latest times the noise cannot tell from it (None: no fit, the stroke's own end)."""
 
     time: float
     index: int
     power: float
     rested: bool
+    span: tuple[float, float] | None = None
+
+    @property
+    def uncertainty(self) -> float:
+        """How far (seconds) the edge may lie from ``time`` for all the noise can tell: the span's width."""
+        return 0.0 if self.span is None else self.span[1] - self.span[0]
 
 
 @dataclass(frozen=True)
@@ -281,14 +288,17 @@ def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None) -> Edge
     # from its first sample is not trimmed, however slowly it starts), else the latest (taking a rest for a slow
     # start costs the samples where the ease is below the noise, taking a rest for an abrupt start the whole rest)
     least = min(f[0] for f in fits)
+    alike = [f[1] for f in fits if f[0] <= least + margin]
+    earliest, latest = max(min(alike), float(t[0])), max(alike)
     if fits[0][1] == cands[0] and fits[0][0] <= least + margin:
-        return Edge(float(t[0]), 0, fits[0][2], False)  # moving from the first sample fits as well as any rest
+        # moving from the first sample fits as well as any rest
+        return Edge(float(t[0]), 0, fits[0][2], False, (float(t[0]), latest))
     _, c, p = max((f for f in fits if f[0] <= least + margin), key=lambda f: f[1])
     c, p = _refine(tt, pts, cum, c, p)
     if c - float(t[0]) < MIN_REST:
-        return Edge(float(t[0]), 0, p, False)
+        return Edge(float(t[0]), 0, p, False, (float(t[0]), max(latest, float(t[0]))))
     index = int(np.clip(np.searchsorted(t, c, side="left"), 0, n - 1))
-    return Edge(float(c), index, p, True)
+    return Edge(float(c), index, p, True, (min(earliest, c), max(latest, c)))
 
 
 def fit_motion(t: np.ndarray, xy: np.ndarray) -> Motion:
@@ -308,7 +318,44 @@ def fit_motion(t: np.ndarray, xy: np.ndarray) -> Motion:
     on = fit_onset(t, xy, noise)
     back = fit_onset(-t[::-1], xy[::-1], noise)
     # the offset's sample is the last at or before it (the onset's the first at or after it)
-    off = Edge(-back.time, n - 1 - back.index, back.power, back.rested)
+    off = Edge(-back.time, n - 1 - back.index, back.power, back.rested, None if back.span is None else (-back.span[1], -back.span[0]))
     if off.time <= on.time or off.index <= on.index:  # a stroke too short for two fits: its own ends
         return Motion(Edge(float(t[0]), 0, 1.0, False), Edge(float(t[-1]), n - 1, 1.0, False))
     return Motion(on, off)
+
+
+UNCERTAIN_FRAMES = 2.0
+"""An end of the motion whose span is wider than this many frames is reported (:func:`uncertain_edges`): over the
+accuracy matrix's performances, seeds 1-6 (288), every start that put the keys more than a frame off, and every
+end that put the last key more than a frame off, had a span over 2 frames (96 and 89 reported)."""
+
+
+_READINGS = {
+    ("start", True): "the pen left its rest at {time:.2f} s (as timed), but a slow ease may have begun as early as {lo:.2f} s "
+    "(every key would then be up to {frames:.1f} frames later)",
+    ("start", False): "the pen stayed within its noise of its first point until {hi:.2f} s: timed as easing in from the first "
+    "sample; had it rested until then, every key would be {frames:.1f} frames earlier",
+    ("end", True): "the pen reached its rest at {time:.2f} s (as timed), but a slow ease may have gone on until {hi:.2f} s "
+    "(the last keys would then be up to {frames:.1f} frames later)",
+    ("end", False): "the pen stayed within its noise of its last point from {lo:.2f} s: timed as easing out to the last "
+    "sample; had it stopped then, the last keys would be {frames:.1f} frames earlier",
+}
+"""What :func:`uncertain_edges` says of each end, by whether a rest was timed beyond it."""
+
+
+def uncertain_edges(motion: Motion, frame: float) -> tuple[str, ...]:
+    """A line for each end of the motion whose time the noise leaves uncertain by more than UNCERTAIN_FRAMES
+    frames of ``frame`` seconds.
+
+    Where the pen stays within its noise, a rest and the slow edge of an ease look the same (see :func:`fit_motion`):
+    the tool times one of them, and says so with what the other would change, rather than be silently wrong."""
+    out = []
+    for end, e in (("start", motion.onset), ("end", motion.offset)):
+        if e.span is None or e.uncertainty <= UNCERTAIN_FRAMES * frame:
+            continue
+        lo, hi = e.span
+        other = lo if (end == "start") == e.rested else hi  # the reading not timed
+        what = _READINGS[(end, e.rested)].format(time=e.time, lo=lo, hi=hi, frames=abs(e.time - other) / frame)
+        how = "leaving any rest" if end == "start" else "stopping"
+        out.append(f"the sketch's {end} is uncertain: {what}; act the {end} again, {how} clearly, to be sure")
+    return tuple(out)

@@ -241,7 +241,9 @@ class Session:
         if r.ok:
             self.playback.set_warp(r.timing.warp, self.shot.start, self.shot.end)
             self.playback.playing = True
-            self.message = f"matched {len(r.path_features)} features ({r.timing.method}); playing the new timing"
+            # what the CLI prints as warnings (an uncertain start, a hold not kept, an end left unmatched) is shown too
+            said = "".join(f"; {w}" for w in r.timing.warnings)
+            self.message = f"matched {len(r.path_features)} features ({r.timing.method}); playing the new timing{said}"
         else:
             self.playback.set_warp(None, self.shot.start, self.shot.end)
             self.message = r.error or "no match"
