@@ -133,7 +133,11 @@ def test_a_slow_steady_move_in_whole_pixels_is_motion_not_a_chain_of_rests() -> 
     moving = stroke.still[b] - stroke.still[a]
     assert moving > 0.95 * (stroke.arclength[b] - stroke.arclength[a])  # the move's length is not taken as rest
     tp = retime(st, "/World/Cam", sk, view="front", match="peaks")
-    assert tp.timing.warnings == ()  # no key "fell on the same instant" (were 480 of 481: range 0..0.27)
+    assert not [w for w in tp.timing.warnings if "nudged" in w]  # no key "fell on the same instant" (were 480 of 481)
+    # the 0.3 s rest after the move is timed as a soft ease to the last sample (the last keys 6.4 frames late, as
+    # before the warning), and that is said with how far the other reading moves them
+    assert [w.split(":")[0] for w in tp.timing.warnings] == ["the sketch's end is uncertain"], tp.timing.warnings
+    assert "the last keys would be 6.9 frames earlier" in tp.timing.warnings[0]
     # within 2 % of the move's length (it was 235 frames off on average); where the rest after it ends is
     # the onset/offset estimate's to say (issue 13, item 1), not this rule's
     assert np.mean(np.abs(tp.new_key_times - known)) < 0.02 * known[-1], tp.new_key_times[::60]
