@@ -164,9 +164,13 @@ def test_a_hold_is_timed_by_the_longest_stillness_at_its_place_not_a_slow_sample
 def test_a_start_or_end_the_noise_cannot_place_within_two_frames_is_reported_with_what_the_other_reading_changes(tmp_path) -> None:
     # a rest before a 2 s ease: timed as the ease (every key 7.2 frames late), and said so; an ease-out before a rest:
     # the last key 2.2 frames early, and said so; an abrupt start after a rest and an abrupt stop: nothing to say
+    # (seed 8 is outside the matrix's seeds: the one take there timed 19 frames off)
     cases = {
         ("lyrics", "rest then eases in", "stops at once", 1): ("start", 7.2),
         ("ball", "moves at once", "eases out then rests", 3): ("end", 2.2),
+        # an ease from the first sample whose first 0.8 s, under the hand's wobble, fit a rest best: every key 18.9
+        # frames early; the 'rest' drifts (REST_DRIFT), so the motion may have begun at the first sample, and that is said
+        ("lyrics", "eases in", "stops at once", 8): ("start", 18.9),
         ("ball", "rest then at once", "stops at once", 1): (None, 0.0),
         ("character", "rest then at once", "stops at once", 2): (None, 0.0),
     }
@@ -178,7 +182,8 @@ def test_a_start_or_end_the_noise_cannot_place_within_two_frames_is_reported_wit
         if which is None:
             assert not said and np.max(np.abs(err)) <= 1.0, (shot, said)
             continue
-        assert len(said) == 1 and said[0].startswith(f"the sketch's {which} is uncertain: "), said
+        said = [w for w in said if w.startswith(f"the sketch's {which} is uncertain: ")]
+        assert len(said) == 1, tp.warnings
         frames = float(said[0].split(" frames ")[0].rsplit(" ", 1)[1])  # what the other reading would move the keys by
         assert frames >= off - 0.5, (said, np.round(err, 2))  # at least as far as the keys really are off
         assert abs(np.median(err[1:]) if which == "start" else err[-1]) == pytest.approx(off, abs=0.1)

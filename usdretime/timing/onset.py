@@ -54,6 +54,12 @@ and are timed, up to the whole rest; 4 and more: eases read as rest, up to a fra
 MEDIAN_ABS_NORMAL = 0.6745
 """The median of |N(0, 1)|: a median absolute deviation over this is a standard deviation."""
 
+REST_DRIFT = 4.0
+"""A rest whose samples trend along the direction the pen leaves in by more than this many standard errors (of
+a still pen's jitter) is not still: the motion may have begun anywhere in it (its span then reaches back to the
+first sample). Over the accuracy matrix's rests (seeds 1-9) a still pen reached 2.8; the two 'rests' that were the
+first 0.8 s of a slow ease under hand wobble on the lyrics (timed 19 frames late) reached 4.0 and 5.3."""
+
 
 @dataclass(frozen=True)
 class Edge:
@@ -298,7 +304,28 @@ def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None) -> Edge
     if c - float(t[0]) < MIN_REST:
         return Edge(float(t[0]), 0, p, False, (float(t[0]), max(latest, float(t[0]))))
     index = int(np.clip(np.searchsorted(t, c, side="left"), 0, n - 1))
+    if _drifts(t[:index], xy[:index], xy[min(index + MIN_PHASE_SAMPLES, n - 1)], noise):
+        earliest = float(t[0])
     return Edge(float(c), index, p, True, (min(earliest, c), max(latest, c)))
+
+
+def _drifts(t: np.ndarray, rest: np.ndarray, towards: np.ndarray, noise: float) -> bool:
+    """Whether the samples of a rest trend towards (or away from) ``towards`` beyond REST_DRIFT standard errors
+    of a least-squares slope through a still pen's jitter (``noise`` over all coordinates)."""
+    if len(t) < 8 or noise <= 0:
+        return False
+    mid = rest.mean(axis=0)
+    way = towards - mid
+    norm = float(np.linalg.norm(way))
+    if norm <= 0:
+        return False
+    progress = (rest - mid) @ (way / norm)
+    dt = t - t.mean()
+    spread = float(dt @ dt)
+    if spread <= 0:
+        return False
+    slope = float(dt @ progress) / spread
+    return abs(slope) * np.sqrt(spread) / (noise / np.sqrt(rest.shape[1])) > REST_DRIFT
 
 
 def fit_motion(t: np.ndarray, xy: np.ndarray) -> Motion:
