@@ -111,8 +111,7 @@ def dp_correspondence(path: ProjectedPath, stroke: Stroke, threshold: float) -> 
     drawing); each sketch feature's time is when the pen reaches the matched arclength. Computed once per
     stroke, path and threshold (``Stroke.matched``).
     """
-    result: DPResult = stroke.matched("dp", path, threshold, lambda: _dp_correspondence(path, stroke, threshold))
-    return result
+    return stroke.matched("dp", path, threshold, lambda: _dp_correspondence(path, stroke, threshold))
 
 
 def _dp_correspondence(path: ProjectedPath, stroke: Stroke, threshold: float) -> DPResult:

@@ -243,20 +243,23 @@ def _fit_coarse_to_fine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands:
         return _fit_candidates(tt, pts, cum, cands)
     first = np.unique(np.concatenate([np.arange(0, k, STRIDE), np.arange(k - 2 * STRIDE, k)]))  # the first is 0
     got = _fit_candidates(tt, pts, cum, cands[first])
-    by_c = {f[1]: f for f in got}
-    if not by_c:
+    if not got:
         return []
+
+    def at(fits: list[tuple[float, float, float]]) -> dict[int, tuple[float, float, float]]:
+        # each fit by its candidate's index (the candidates ascend, and a fit carries its candidate's own value)
+        return dict(zip(np.searchsorted(cands, [f[1] for f in fits]).tolist(), fits))
+
+    by_i = at(got)
     least = min(f[0] for f in got)
-    index = {float(c): i for i, c in enumerate(cands)}
-    near = [index[f[1]] for f in got if f[0] <= least + 2.0 * margin]
     want = np.zeros(k, dtype=bool)
-    for i in near:
-        want[max(0, i - STRIDE) : i + STRIDE + 1] = True
+    for i, f in by_i.items():
+        if f[0] <= least + 2.0 * margin:
+            want[max(0, i - STRIDE) : i + STRIDE + 1] = True
     want[first] = False
     if want.any():
-        for f in _fit_candidates(tt, pts, cum, cands[want]):
-            by_c[f[1]] = f
-    return [by_c[c] for c in sorted(by_c)]
+        by_i.update(at(_fit_candidates(tt, pts, cum, cands[want])))
+    return [by_i[i] for i in sorted(by_i)]
 
 
 def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None) -> Edge:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -19,6 +19,8 @@ from usdretime.timing.features import Feature, features_of
 from usdretime.timing.onset import Motion, fit_motion
 from usdretime.timing.rests import quantized_rest_mask, quantum
 from usdretime.timing.signal import savgol_filter  # numpy: scipy.signal costs ~2 s to import
+
+_T = TypeVar("_T")
 
 DWELL_FLOOR = 0.05
 """The pen always counts as moving above this fraction of its own typical (75th-percentile) speed."""
@@ -360,14 +362,15 @@ class Stroke:
         before, after = self.rest_before, self.rest_after
         return (before.t1 if before is not None else float(self.t[0]), after.t0 if after is not None else float(self.t[-1]))
 
-    def matched(self, kind: str, path: Any, threshold: float, compute: Callable[[], Any]) -> Any:
+    def matched(self, kind: str, path: Any, threshold: float, compute: Callable[[], _T]) -> _T:
         """``compute()``'s match of this stroke to ``path`` at ``threshold``, computed once per path and threshold:
         auto's choice, the self-check and its peaks-against-dp figure each ask for dp's match of the same pair."""
         known = self._matches.get((kind, threshold))
         if known is None or known[0] is not path:
             known = (path, compute())
             self._matches[(kind, threshold)] = known
-        return known[1]
+        got: _T = known[1]  # what compute() gave for this kind: the cache holds one kind's result per key
+        return got
 
     def features(self, threshold: float) -> list[Feature]:
         """The track's features (``features.find_features``) at ``threshold``, found once per threshold."""
