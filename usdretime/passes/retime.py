@@ -123,10 +123,10 @@ def checked_time_keys(
     :func:`time_keys`, which the viewer's live preview calls on every pen-up."""
     projected = project_path(path, view, tcps)
     stroke = sketch_stroke(sketch, view, taps=taps, correspondence=correspondence)
+    timing = time_keys(path, view, sketch, tcps=tcps, method=method, threshold=threshold, fit=fit, correspondence=correspondence,
+                       taps=taps, options=options, prepared=(projected, stroke))
     match = MatchOptions(method=method, threshold=threshold, fit=fit, taps=taps, correspondence=correspondence)
-    shaped = options is not None and options.active()
-    timing = shaped_timing(projected, stroke, match, options) if shaped else time_path(projected, stroke, match)
-    full = not shaped and correspondence is None and timing.method != "taps"
+    full = not (options is not None and options.active()) and correspondence is None and timing.method != "taps"
     return timing, check_timing(projected, stroke, timing, match, full=full)
 
 
