@@ -99,6 +99,11 @@ def time_keys(
     caller has used them already); the engine (usdretime.timing.engine) does the rest."""
     projected, stroke = prepared or (project_path(path, view, tcps), sketch_stroke(sketch, view, taps=taps, correspondence=correspondence))
     match = MatchOptions(method=method, threshold=threshold, fit=fit, taps=taps, correspondence=correspondence)
+    return _timed(projected, stroke, match, options)
+
+
+def _timed(projected: ProjectedPath, stroke: Stroke, match: MatchOptions, options: TimingOptions | None) -> Timing:
+    """The engine's timing of the prepared path and stroke, shaped when ``options`` are active."""
     if options is not None and options.active():
         return shaped_timing(projected, stroke, match, options)
     return time_path(projected, stroke, match)
@@ -123,9 +128,8 @@ def checked_time_keys(
     :func:`time_keys`, which the viewer's live preview calls on every pen-up."""
     projected = project_path(path, view, tcps)
     stroke = sketch_stroke(sketch, view, taps=taps, correspondence=correspondence)
-    timing = time_keys(path, view, sketch, tcps=tcps, method=method, threshold=threshold, fit=fit, correspondence=correspondence,
-                       taps=taps, options=options, prepared=(projected, stroke))
     match = MatchOptions(method=method, threshold=threshold, fit=fit, taps=taps, correspondence=correspondence)
+    timing = _timed(projected, stroke, match, options)
     full = not (options is not None and options.active()) and correspondence is None and timing.method != "taps"
     return timing, check_timing(projected, stroke, timing, match, full=full)
 
