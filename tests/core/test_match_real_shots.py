@@ -298,6 +298,7 @@ def test_the_cli_refuses_a_doubtful_result_in_one_line_writes_it_when_accepted_a
     assert not out.exists() and not root.exists()
     checked = run_cli(*base, "--check")
     assert checked.code == 1 and "dp residual:" in checked.out and "looks wrong" in checked.out
+    assert "written anyway" not in checked.err  # --check writes nothing, and does not say it did
     assert not out.exists() and not root.exists()
     kept = run_cli(*base, "-o", out, "--root", root, "--accept-doubtful")
     assert kept.code == 0, kept.err

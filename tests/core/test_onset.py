@@ -132,6 +132,12 @@ def test_peaks_warns_of_a_start_the_noise_cannot_place_as_retime_does(tmp_path, 
         said = [ln for ln in capsys.readouterr().err.splitlines() if "is uncertain" in ln]
         assert [ln for ln in err.splitlines() if "is uncertain" in ln] == said  # the same words, from the same fit
         assert any("start is uncertain" in ln for ln in said) == (name == "eased"), said
+        checked = [str(info.file), "--target", info.target, "--sketch", str(tmp_path / f"{name}.json"), "--check"]
+        assert cli_main(["retime", *checked, "-o", str(tmp_path / f"{name}.checked.usda")]) == 0
+        out = capsys.readouterr()
+        figure = float(out.out.split("start uncertain (frames): ")[1].split()[0])
+        assert (figure > 2.0) == (name == "eased") and not (tmp_path / f"{name}.checked.usda").exists()
+        assert [ln for ln in out.err.splitlines() if "is uncertain" in ln] == said  # --check says what retime warned
 
 
 def test_a_stroke_easing_from_a_jittered_first_sample_loses_under_a_frame_on_average() -> None:

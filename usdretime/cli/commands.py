@@ -319,13 +319,17 @@ def check_only(args: argparse.Namespace) -> int:
     stage = open_stage(args.shot)
     tp = _retime_from_args(stage, read_sketch(args.sketch), args)
     check = tp.check
+    # what a retime would warn of too (an uncertain start, a hold not kept), but not the doubt, which is shown as such
+    warnings = [w for w in tp.warnings if not (check.doubtful and w.startswith(check.message()))]
     if args.json:
-        print(json.dumps({"figures": check.figures, "doubts": [d.line() for d in check.doubts]}, indent=2))
+        print(json.dumps({"figures": check.figures, "doubts": [d.line() for d in check.doubts], "warnings": warnings}, indent=2))
     else:
         print(f"target {tp.target}, matched by {tp.timing.method}")
         for line in check.lines():
             print(f"  {line}")
         print(check.message() if check.doubtful else "check: nothing looks wrong")
+        for w in warnings:
+            print(f"warning: {w}", file=sys.stderr)
     return 1 if check.doubtful else 0
 
 

@@ -112,6 +112,9 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
             "squeezed", f"the range {old_span:g} frames became {new_span:.3g}",
             "try --match peaks or dp, or check the target (--point, --view)",
         ))
+    if stroke.motion is not None and timing.method != "taps":  # how far the noise leaves each end (the warnings' figure)
+        figures["start uncertain (frames)"] = stroke.motion.onset.uncertainty * path.tcps
+        figures["end uncertain (frames)"] = stroke.motion.offset.uncertainty * path.tcps
     duration = float(stroke.t[-1] - stroke.t[0])
     seconds = float(timing.key_seconds[-1] - timing.key_seconds[0])
     if not full:
