@@ -96,10 +96,9 @@ def end_tolerance(path: ProjectedPath, stroke: Stroke, m: DPMatch) -> tuple[floa
     part, sp = stroke.track[a : b + 1], stroke.span_normalized
     reach = END_NOISE * (stroke.jitter + m.residual * diagonal(part))  # in the sketch's units
     out = []
-    for unmatched, at in ((sp <= m.start, m.start), (sp >= m.end, m.end)):
+    for unmatched, at, extent in ((sp <= m.start, m.start, m.start), (sp >= m.end, m.end, 1.0 - m.end)):
         end = np.array([np.interp(at, sp, part[:, d]) for d in range(part.shape[1])])
         far = float(np.max(np.linalg.norm(part[unmatched] - end, axis=1))) if unmatched.any() else 0.0
-        extent = m.start if at == m.start else 1.0 - m.end
         out.append(max(base, extent + 1e-12) if far <= reach else base)
     return out[0], out[1]
 
