@@ -48,8 +48,9 @@ MIN_REST = 0.04
 
 AMBIGUOUS = 2.0
 """Onsets whose residual exceeds the best by less than this many squared noise deviations (per coordinate)
-fit as well, and moving from the first sample is taken where it is one of them, else the latest; measured as for FIRST_PHASE (0: rests read as soft eases
-and are timed, up to the whole rest; 4 and more: eases read as rest, up to a frame)."""
+fit as well, and moving from the first sample is taken where it is one of them, else the latest; measured as
+for FIRST_PHASE (0: rests read as soft eases and are timed, up to the whole rest; 4 and more: eases read as
+rest, up to a frame). Their span is the edge's uncertainty (``Edge.span``)."""
 
 MEDIAN_ABS_NORMAL = 0.6745
 """The median of |N(0, 1)|: a median absolute deviation over this is a standard deviation."""
