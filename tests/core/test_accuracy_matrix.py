@@ -93,7 +93,7 @@ def _errors(shot: str, start: str, end: str, method: str, directory) -> np.ndarr
 # all: its 0.3 s rest is timed as the start of the ease (every key 6-7 frames late; the pen stays within its noise for
 # half a second either way), an ease-out before a rest puts the last key 1.6-3 frames early (ball, character), a
 # minimum-jerk ease from the first sample of the ball fits worse than a rest and is trimmed (one seed, 3.7 frames);
-# and a last key a frame off when the walk stops at once or the lyrics eases in.
+# and one key a frame off when the walk stops at once (before a foot plants: the hand's wobble) or the lyrics eases in.
 SHORT: dict[tuple[str, str, str], tuple[float | str, float | str]] = {
     ("ball", "moves at once", "eases out then rests"): (0.245, 2.96),
     ("ball", "eases in", "stops at once"): (1.249, 3.96),
