@@ -313,6 +313,7 @@ def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
 
 def check_only(args: argparse.Namespace) -> int:
     """``retime --check``: the match and its self-check's figures, nothing written; 1 when doubtful."""
+    from usdretime.passes.retime import written_anyway  # deferred: loads pxr, which --help must not
     from usdretime.sketch import read_sketch  # deferred: loads numpy, which --help must not
     from usdretime.usd.stage import open_stage  # deferred: loads pxr, which --help must not
 
@@ -320,7 +321,7 @@ def check_only(args: argparse.Namespace) -> int:
     tp = _retime_from_args(stage, read_sketch(args.sketch), args)
     check = tp.check
     # what a retime would warn of too (an uncertain start, a hold not kept), but not the doubt, which is shown as such
-    warnings = [w for w in tp.warnings if not (check.doubtful and w.startswith(check.message()))]
+    warnings = [w for w in tp.warnings if not (check.doubtful and w == written_anyway(check))]
     if args.json:
         print(json.dumps({"figures": check.figures, "doubts": [d.line() for d in check.doubts], "warnings": warnings}, indent=2))
     else:
@@ -339,7 +340,7 @@ def retime_onto(args: argparse.Namespace) -> int:
     from usdretime.passes.lock import root_lock  # deferred: loads pxr, which --help must not
     from usdretime.sketch import read_sketch  # deferred: loads numpy, which --help must not
     from usdretime.usd.stage import open_stage  # deferred: loads pxr, which --help must not
-    from usdretime.usd.layers import stage_files  # deferred: loads pxr, which --help must not
+    from usdretime.usd.layers import layer_files  # deferred: loads pxr, which --help must not
 
     if args.root:
         raise UsageError("--root has no meaning with --onto: the new pass is stacked on ROOT itself")
@@ -355,8 +356,8 @@ def retime_onto(args: argparse.Namespace) -> int:
         # the whole stack again: +0.7 s per 960,000-sample .usda pass). Held open, the root's write would
         # reload it into this stage, which then composes (reads) the new pass only to exit (+1.3 s); its
         # layers are kept, so the passes' records the root's write reads are not read from disk again (+1 s).
-        made_of = stage_files(stage)  # open_stage loads every payload, as composed_of does
         layers = stage.GetUsedLayers(includeClipLayers=True)
+        made_of = layer_files(layers)  # open_stage loads every payload, as composed_of does
         del stage
         entry = stack.add(root, tp, out, force=args.force, made_of=made_of)
         del layers

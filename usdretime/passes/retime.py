@@ -216,6 +216,11 @@ def _sketch_record(sketch: Sketch) -> dict[str, Any]:
     return rec
 
 
+def written_anyway(check: SelfCheck) -> str:
+    """The warning a doubtful timing written with ``accept_doubtful`` carries: its doubts, and that it was kept."""
+    return f"{check.message()} (written anyway: --accept-doubtful)"
+
+
 def retime(
     stage: Any,
     target: str,
@@ -267,7 +272,7 @@ def retime(
         raise DoubtfulResult(self_check)
     warnings.extend(timing.warnings)
     if self_check.doubtful:
-        warnings.append(f"{self_check.message()} (written anyway: --accept-doubtful)")
+        warnings.append(written_anyway(self_check))
     roots = list(group) if group else ([tm.target.prim] if tm.target.attribute else default_group(stage, tm.target.prim))
     if not tm.target.attribute:  # an attribute's value does not depend on its ancestors' motion
         warnings.extend(group_warnings(stage, tm.target.prim, roots))

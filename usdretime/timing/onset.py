@@ -298,12 +298,12 @@ def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None) -> Edge
     # from its first sample is not trimmed, however slowly it starts), else the latest (taking a rest for a slow
     # start costs the samples where the ease is below the noise, taking a rest for an abrupt start the whole rest)
     least = min(f[0] for f in fits)
-    alike = [f[1] for f in fits if f[0] <= least + margin]
-    earliest, latest = max(min(alike), float(t[0])), max(alike)
-    if fits[0][1] == cands[0] and fits[0][0] <= least + margin:
+    alike = [f for f in fits if f[0] <= least + margin]  # in candidate order, as fits are
+    earliest, latest = max(alike[0][1], float(t[0])), alike[-1][1]
+    if alike[0][1] == cands[0]:
         # moving from the first sample fits as well as any rest
-        return Edge(float(t[0]), 0, fits[0][2], False, (float(t[0]), latest))
-    _, c, p = max((f for f in fits if f[0] <= least + margin), key=lambda f: f[1])
+        return Edge(float(t[0]), 0, alike[0][2], False, (float(t[0]), latest))
+    _, c, p = alike[-1]
     c, p = _refine(tt, pts, cum, c, p)
     if c - float(t[0]) < MIN_REST:
         return Edge(float(t[0]), 0, p, False, (float(t[0]), max(latest, float(t[0]))))

@@ -197,12 +197,12 @@ def composed_of(path: str | os.PathLike[str]) -> list[Path]:
 
 def stage_files(stage: Any) -> list[Path]:
     """The files an open stage is made of, by real path (composed_of's answer for a stage already open)."""
-    out = []
-    for layer in stage.GetUsedLayers(includeClipLayers=True):
-        real = layer.realPath
-        if real and not layer.anonymous:
-            out.append(Path(real))
-    return out
+    return layer_files(stage.GetUsedLayers(includeClipLayers=True))
+
+
+def layer_files(layers: Any) -> list[Path]:
+    """The real paths of ``layers`` that are files (a stage's ``GetUsedLayers``), anonymous ones left out."""
+    return [Path(layer.realPath) for layer in layers if layer.realPath and not layer.anonymous]
 
 
 def check_writable(path: Path, force: bool, protected: Iterable[Path] = (), *, files: Iterable[Path] = ()) -> None:
