@@ -143,6 +143,30 @@ def test_a_slow_steady_move_in_whole_pixels_is_motion_not_a_chain_of_rests() -> 
     assert np.mean(np.abs(tp.new_key_times - known)) < 0.02 * known[-1], tp.new_key_times[::60]
 
 
+def test_a_slow_steady_move_from_a_tablet_under_sub_pixel_jitter_is_motion_not_one_long_rest() -> None:
+    from usdretime.timing.stroke import prepare_stroke
+
+    # the dolly again, positions as a tablet gives them (not rounded): 17 px/s under 0.5 px of jitter, so over the
+    # 50 ms speed window a still pen's jitter explains more than the move's speed, and seed 5's whole stroke was one
+    # rest (0..23.6 s): every key but the first fell at its end, 480 of 481 nudged apart
+    keys = np.arange(0.0, 481.0)
+    st = _camera_dolly(keys)
+    tm = target_motion(st, "/World/Cam", view="front")
+    _, timing = _mild(keys)
+    for seed in (5, 1, 2):
+        sk = perform(tm.path.times, tm.view.project(tm.path.positions), timing, tcps=TCPS, seed=seed, scale=40.0,
+                     jitter=0.001, lead_in=0.3, lead_out=0.3)
+        stroke = prepare_stroke(sk.t, np.column_stack([sk.x, sk.y]))
+        end = float(sk.t[-1])
+        assert len(stroke.rests) == 2, (seed, [(d.t0, d.t1) for d in stroke.rests])
+        before, after = stroke.rests
+        assert before.t0 == 0.0 and abs(before.t1 - 0.3) < 0.05 and abs(after.t0 - (end - 0.3)) < 0.05 and after.t1 == end
+        a, b = np.searchsorted(stroke.t, (0.5, end - 0.5))
+        assert stroke.still[b] - stroke.still[a] > 0.95 * (stroke.arclength[b] - stroke.arclength[a])
+        tp = retime(st, "/World/Cam", sk, view="front", match="peaks", accept_doubtful=True)
+        assert not tp.timing.nudged and not tp.check.doubtful, (seed, tp.warnings)
+
+
 def test_a_resting_mouse_that_repeats_its_pixel_is_a_dwell_and_times_the_hold() -> None:
     from pxr import Gf, UsdGeom
 

@@ -177,17 +177,46 @@ def pen_speed(t: np.ndarray, xy: np.ndarray, window: float = SPEED_WINDOW) -> np
     return np.minimum(fwd, bwd)
 
 
-def resting_speed(speed: np.ndarray, noise: float, window: int, floor: float = DWELL_FLOOR) -> float:
+def resting_speed(
+    speed: np.ndarray, noise: float, window: int, floor: float = DWELL_FLOOR, speed_window: float = SPEED_WINDOW
+) -> float:
     """The speed below which the pen counts as resting: what its jitter ``noise`` explains, at least a floor.
 
     A pen at rest still shows its sensor noise, less of it the more samples smoothing (``window``)
     averaged; and the floor is a fraction of the pen's own typical speed, so neither the sketch's size
     nor its length decides what counts as slow.
     """
-    moving_noise = DWELL_NOISE * noise * np.sqrt(DWELL_CALIBRATION_WINDOW / max(window, DWELL_CALIBRATION_WINDOW)) / SPEED_WINDOW
+    moving_noise = DWELL_NOISE * noise * np.sqrt(DWELL_CALIBRATION_WINDOW / max(window, DWELL_CALIBRATION_WINDOW)) / speed_window
+    return max(floor * typical_speed(speed), moving_noise)
+
+
+def typical_speed(speed: np.ndarray) -> float:
+    """The pen's typical moving speed: the TYPICAL_SPEED_PERCENTILE of its finite speeds (0 if none)."""
     moving = speed[np.isfinite(speed)]
-    typical = float(percentile(moving, TYPICAL_SPEED_PERCENTILE)) if len(moving) else 0.0
-    return max(floor * typical, moving_noise)
+    return float(percentile(moving, TYPICAL_SPEED_PERCENTILE)) if len(moving) else 0.0
+
+
+SLOW_MOVE_SHARE = 0.33
+"""Where the jitter a resting pen shows within SPEED_WINDOW explains the pen's typical speed (three quarters of the
+stroke would read as rest), the speed is measured over a window wide enough to bring that down to this share of the
+typical speed: a slow, steady move (a camera move acted at its real speed, 17 px/s under 0.5 px of jitter) gets
+further than any jitter over a longer time, and read over 50 ms the whole stroke was one rest (issue 13, item 7)."""
+
+SLOW_MOVE_MAX_WINDOW = 0.5
+"""The widest speed window (seconds) so taken: a rest shorter than it can no longer be told from the move around it."""
+
+
+def slow_stroke_speed(t: np.ndarray, track: np.ndarray, noise: float, window: int) -> tuple[np.ndarray, float]:
+    """The pen's speed and the speed below which it rests, over SPEED_WINDOW or, for a move slower than its jitter
+    explains there, over a wider window (see SLOW_MOVE_SHARE)."""
+    speed = pen_speed(t, track)
+    limit = resting_speed(speed, noise, window)
+    typical = typical_speed(speed)
+    if typical > 0 and limit > typical:
+        wide = min(SPEED_WINDOW * limit / (SLOW_MOVE_SHARE * typical), SLOW_MOVE_MAX_WINDOW)
+        speed = pen_speed(t, track, wide)
+        limit = resting_speed(speed, noise, window, speed_window=wide)
+    return speed, limit
 
 
 def find_rests(
@@ -206,8 +235,8 @@ def find_rests(
     if q is not None:
         slow = quantized_rest_mask(t, np.asarray(raw, dtype=np.float64), q)
     else:
-        speed = pen_speed(t, track)
-        slow = speed < resting_speed(speed, noise, window)
+        speed, limit = slow_stroke_speed(t, track, noise, window)
+        slow = speed < limit
     if not slow.any():
         return []
     edges = np.diff(np.concatenate([[0], slow.astype(np.int8), [0]]))
