@@ -132,15 +132,16 @@ def test_a_slow_steady_move_in_whole_pixels_is_motion_not_a_chain_of_rests() -> 
     a, b = np.searchsorted(stroke.t, moving_part)
     moving = stroke.still[b] - stroke.still[a]
     assert moving > 0.95 * (stroke.arclength[b] - stroke.arclength[a])  # the move's length is not taken as rest
-    tp = retime(st, "/World/Cam", sk, view="front", match="peaks")
-    assert not [w for w in tp.timing.warnings if "nudged" in w]  # no key "fell on the same instant" (were 480 of 481)
-    # the 0.3 s rest after the move is timed as a soft ease to the last sample (the last keys 6.4 frames late, as
-    # before the warning), and that is said with how far the other reading moves them
-    assert [w.split(":")[0] for w in tp.timing.warnings] == ["the sketch's end is uncertain"], tp.timing.warnings
-    assert "the last keys would be 6.9 frames earlier" in tp.timing.warnings[0]
-    # within 2 % of the move's length (it was 235 frames off on average); where the rest after it ends is
-    # the onset/offset estimate's to say (issue 13, item 1), not this rule's
-    assert np.mean(np.abs(tp.new_key_times - known)) < 0.02 * known[-1], tp.new_key_times[::60]
+    tp = retime(st, "/World/Cam", sk, view="front")  # auto: refused before, dp reading the jitter as a 5 % overrun
+    assert len(tp.timing.nudged) <= 1  # no keys "fell on the same instant" (were 480 of 481; the last may, eased to the end)
+    # the 0.3 s rest after the move is timed as a soft ease to the last sample (the last keys 7.9 frames late), and
+    # that is said with how far the other reading moves them; and that a pixel takes 1.4 frames to cross is said too
+    said = [w for w in tp.timing.warnings if "nudged" not in w]
+    assert [w.split(":")[0] for w in said] == ["the sketch's end is uncertain", "the sketch's timing is coarse"]
+    assert "the last keys would be 6.9 frames earlier" in said[0]
+    assert "takes 0.56 frames to move as far as its noise (its jitter across whole pixels)" in said[1]
+    err = np.abs(tp.new_key_times - known)
+    assert err.mean() < 1.1 and err[:-40].max() < 2.5, (err.mean(), err[::60])  # was 235 frames off on average
 
 
 def test_a_slow_steady_move_from_a_tablet_under_sub_pixel_jitter_is_motion_not_one_long_rest() -> None:
@@ -152,7 +153,7 @@ def test_a_slow_steady_move_from_a_tablet_under_sub_pixel_jitter_is_motion_not_o
     keys = np.arange(0.0, 481.0)
     st = _camera_dolly(keys)
     tm = target_motion(st, "/World/Cam", view="front")
-    _, timing = _mild(keys)
+    known, timing = _mild(keys)
     for seed in (5, 1, 2):
         sk = perform(tm.path.times, tm.view.project(tm.path.positions), timing, tcps=TCPS, seed=seed, scale=40.0,
                      jitter=0.001, lead_in=0.3, lead_out=0.3)
@@ -163,8 +164,10 @@ def test_a_slow_steady_move_from_a_tablet_under_sub_pixel_jitter_is_motion_not_o
         assert before.t0 == 0.0 and abs(before.t1 - 0.3) < 0.05 and abs(after.t0 - (end - 0.3)) < 0.05 and after.t1 == end
         a, b = np.searchsorted(stroke.t, (0.5, end - 0.5))
         assert stroke.still[b] - stroke.still[a] > 0.95 * (stroke.arclength[b] - stroke.arclength[a])
-        tp = retime(st, "/World/Cam", sk, view="front", match="peaks", accept_doubtful=True)
-        assert not tp.timing.nudged and not tp.check.doubtful, (seed, tp.warnings)
+        assert stroke.window > 40  # 0.35 s of smoothing: over 35 ms the jitter was most of the track's length
+        tp = retime(st, "/World/Cam", sk, view="front")  # auto: refused before, dp reading a 5 % overrun
+        err = np.abs(tp.new_key_times - known)
+        assert err.mean() < 0.9 and err.max() < 1.6, (seed, err.mean(), err.max())  # keys 40 frames early after dp's trim
 
 
 def test_a_resting_mouse_that_repeats_its_pixel_is_a_dwell_and_times_the_hold() -> None:
@@ -252,12 +255,16 @@ def test_an_overshoot_far_past_the_path_is_refused_by_its_residual_and_written_w
 
 
 def test_dp_trimming_a_jitter_sized_overrun_where_peaks_disagrees_by_frames_is_refused_with_peaks_to_try() -> None:
+    # the dolly acted in 40 % of its length (9 s), in whole pixels: fast enough for the usual smoothing, whose
+    # jitter still adds length, and dp reads a 6 % overrun and trims it, every key after it up to 20 frames early
     keys = np.arange(0.0, 481.0)
     st = _camera_dolly(keys)
     tm = target_motion(st, "/World/Cam", view="front")
-    known, timing = _mild(keys)
+    length = 0.4 * 1.15 * 480
+    timing = timing_from_keys([0, 240, 480], [0, 0.35 * length, length])
+    known = np.asarray(timing(keys))
     sk = _whole_pixels(perform(
-        tm.path.times, tm.view.project(tm.path.positions), timing, tcps=TCPS, seed=5, scale=40.0, jitter=0.001,
+        tm.path.times, tm.view.project(tm.path.positions), timing, tcps=TCPS, seed=1, scale=40.0, jitter=0.001,
         lead_in=0.3, lead_out=0.3,
     ))
     from usdretime.timing.check import DoubtfulResult
@@ -269,7 +276,56 @@ def test_dp_trimming_a_jitter_sized_overrun_where_peaks_disagrees_by_frames_is_r
     assert kept.check.doubtful and any("written anyway" in w for w in kept.warnings)
     peaks = retime(st, "/World/Cam", sk, view="front", match="peaks")
     assert not peaks.check.doubtful
-    assert np.mean(np.abs(peaks.new_key_times - known)) < np.mean(np.abs(kept.new_key_times - known))
+    assert np.mean(np.abs(peaks.new_key_times - known)) < 1.0 < 5.0 < np.mean(np.abs(kept.new_key_times - known))
+
+
+def test_a_move_too_slow_for_its_pixels_to_time_within_a_frame_is_refused_with_what_to_try(tmp_path) -> None:
+    # the dolly in a 100-pixel view, in whole pixels: 4 px/s, a pixel every 0.23 s, and the keys landed 3-5 frames
+    # off on average with no warning; the pen takes 1.6 frames to move as far as its jitter (flickering across pixels)
+    keys = np.arange(0.0, 481.0)
+    st = _camera_dolly(keys)
+    tm = target_motion(st, "/World/Cam", view="front")
+    known, timing = _mild(keys)
+    sk = _whole_pixels(perform(
+        tm.path.times, tm.view.project(tm.path.positions), timing, tcps=TCPS, seed=4, scale=10.0, jitter=0.002,
+        lead_in=0.3, lead_out=0.3,
+    ))
+    from usdretime.timing.check import DoubtfulResult
+
+    with pytest.raises(DoubtfulResult) as e:
+        retime(st, "/World/Cam", sk, view="front")
+    assert "1.6 frames to move as far as its noise (its jitter across whole pixels), so its timing cannot be read within a frame" in str(e.value)
+    assert "zoom the view in" in str(e.value)
+    kept = retime(st, "/World/Cam", sk, view="front", accept_doubtful=True)
+    assert kept.check.figures["timing resolution (frames)"] == pytest.approx(1.58, abs=0.02)
+    assert np.mean(np.abs(kept.new_key_times - known)) > 3.0  # what it would have written
+    # in a 400-pixel view the same move is timed, with the coarseness said
+    sk = _whole_pixels(perform(
+        tm.path.times, tm.view.project(tm.path.positions), timing, tcps=TCPS, seed=4, scale=40.0, jitter=0.001,
+        lead_in=0.3, lead_out=0.3,
+    ))
+    tp = retime(st, "/World/Cam", sk, view="front")
+    assert any(w.startswith("the sketch's timing is coarse: ") for w in tp.warnings)
+    assert np.mean(np.abs(tp.new_key_times - known)) < 1.0
+
+
+def test_a_rest_in_whole_pixels_before_a_slow_move_is_found_though_most_samples_repeat() -> None:
+    # in a 200-pixel view the still pen repeats its pixel and the moving one repeats each for 14 samples: the median
+    # second difference is 0, so the noise read 0, the onset fit's first phase shrank to one pixel, and the 0.3 s
+    # rest was taken as the start of the motion (every key 7-14 frames late)
+    from usdretime.timing.onset import fit_motion
+
+    keys = np.arange(0.0, 481.0)
+    st = _camera_dolly(keys)
+    tm = target_motion(st, "/World/Cam", view="front")
+    _, timing = _mild(keys)
+    for seed in (2, 3):
+        sk = _whole_pixels(perform(
+            tm.path.times, tm.view.project(tm.path.positions), timing, tcps=TCPS, seed=seed, scale=20.0, jitter=0.001,
+            lead_in=0.3, lead_out=0.3,
+        ))
+        m = fit_motion(sk.t, np.column_stack([sk.x, sk.y]))
+        assert m.onset.rested and abs(m.onset.time - 0.3) < 0.08, (seed, m.onset)
 
 
 @pytest.mark.slow  # every suite case: 12-17 s; the full run has it, the inner loop does not

@@ -27,6 +27,7 @@ from usdretime.timing.stroke import (
     moving_span,
     prepare_stroke,
     smooth,
+    smoothing,
     smoothing_window,
     still_arclength,
     with_motion_ends,
@@ -139,7 +140,10 @@ def test_the_prepared_stroke_holds_what_the_stroke_functions_compute_on_their_ow
     np.testing.assert_array_equal(st.normalized, s / s[-1])
     motion = fit_motion(sketch.t, raw)
     assert st.motion == motion and motion.onset.rested and motion.offset.rested
-    rests = with_motion_ends(find_rests(sketch.t, track, s, jitter(raw), window), motion, sketch.t, s)
+    smoothed = smoothing(sketch.t, raw, jitter(raw))
+    assert smoothed.window == window and not smoothed.slow
+    np.testing.assert_array_equal(smoothed.track, track)
+    rests = with_motion_ends(find_rests(sketch.t, s, jitter(raw), smoothed), motion, sketch.t, s)
     assert len(rests) >= 2 and st.rests == tuple(rests)  # a rest before moving and one after stopping
     assert rests[0].t1 == motion.onset.time and rests[-1].t0 == motion.offset.time
     assert st.rest_before == rests[0] and st.rest_after == rests[-1]

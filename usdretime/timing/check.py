@@ -19,7 +19,7 @@ from usdretime.timing.curve import diagonal
 from usdretime.timing.engine import MatchOptions, Timing, time_path
 from usdretime.timing.matching import dp_correspondence
 from usdretime.timing.path import ProjectedPath
-from usdretime.timing.stroke import Stroke
+from usdretime.timing.stroke import Stroke, noise_kind
 from usdretime.timing.features import features_agree
 
 NUDGED_SHARE = 0.05
@@ -46,6 +46,12 @@ places a key further from it than this many frames."""
 SMALL_OVERRUN = 0.06
 """An overrun dp reports at an end of at most this fraction of the sketch is within what jitter can fake (3 %
 seen per end); the matching suites' real early starts and overshoots are 9 % and more."""
+
+
+COARSE_DOUBT_FRAMES = 1.0
+"""Doubtful when the stroke's timing cannot be read finer than this many frames (``Stroke.resolution``; the warning
+comes at ``stroke.COARSE_FRAMES``): a camera move acted at its real speed in whole pixels of a 100-200 px view, or
+under 0.4 % jitter, reached 1.1-2.3 and was timed 1.4-8 frames off on average, most of those with no other warning."""
 
 
 class DoubtfulResult(MatchError):
@@ -115,6 +121,15 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
     if stroke.motion is not None and timing.method != "taps":  # how far the noise leaves each end (the warnings' figure)
         figures["start uncertain (frames)"] = stroke.motion.onset.uncertainty * path.tcps
         figures["end uncertain (frames)"] = stroke.motion.offset.uncertainty * path.tcps
+    if timing.method != "taps":
+        coarse = stroke.resolution * path.tcps
+        figures["timing resolution (frames)"] = coarse
+        if coarse > COARSE_DOUBT_FRAMES:
+            doubts.append(Doubt(
+                "coarse", f"at its typical speed the pen takes {coarse:.1f} frames to move as far as its noise "
+                f"({noise_kind(stroke.raw)}), so its timing cannot be read within a frame",
+                "zoom the view in so the motion covers more of the screen, or use a steadier pen",
+            ))
     duration = float(stroke.t[-1] - stroke.t[0])
     seconds = float(timing.key_seconds[-1] - timing.key_seconds[0])
     if not full:

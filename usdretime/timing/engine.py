@@ -17,7 +17,7 @@ from usdretime.timing.mapping import Corners, KeyTiming, feature_times, map_keys
 from usdretime.timing.matching import choose
 from usdretime.timing.onset import uncertain_edges
 from usdretime.timing.path import ProjectedPath, check_moves
-from usdretime.timing.stroke import Stroke
+from usdretime.timing.stroke import Stroke, coarse_timing
 from usdretime.timing.taps import tap_timing
 from usdretime.timing.warp import TimeWarp
 
@@ -91,6 +91,8 @@ def time_path(path: ProjectedPath, stroke: Stroke, options: MatchOptions) -> Tim
         raise MatchError("--fit: the sketch's keys all fall at one instant; sketch the whole motion")
     new = to_stage_times(timing.seconds, path.key_times, path.tcps, fit=options.fit)
     edges = uncertain_edges(stroke.motion, 1.0 / path.tcps) if stroke.motion is not None and corr.method != "taps" else ()
+    if corr.method != "taps":
+        edges += coarse_timing(stroke, 1.0 / path.tcps)
     return Timing(
         correspondence=corr,
         old_key_times=path.key_times,

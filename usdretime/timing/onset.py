@@ -26,7 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from usdretime.timing.curve import line_fit
-from usdretime.timing.order import median  # np.median's value without the numpy.ma import
+from usdretime.timing.order import median
+from usdretime.timing.rests import rounding_noise  # np.median's value without the numpy.ma import
 
 FIRST_PHASE = 8.0
 """The first phase ends where the pen is this many sensor-noise deviations from its first sample; measured
@@ -343,7 +344,7 @@ def fit_motion(t: np.ndarray, xy: np.ndarray) -> Motion:
     t = np.asarray(t, dtype=np.float64)
     xy = np.asarray(xy, dtype=np.float64)
     n = len(t)
-    noise = noise_deviation(xy)
+    noise = max(noise_deviation(xy), rounding_noise(xy))  # in whole pixels the rounding is the noise
     on = fit_onset(t, xy, noise)
     back = fit_onset(-t[::-1], xy[::-1], noise)
     # the offset's sample is the last at or before it (the onset's the first at or after it)

@@ -53,6 +53,14 @@ def quantum(raw: np.ndarray) -> float | None:
     return q
 
 
+def rounding_noise(raw: np.ndarray) -> float:
+    """The noise a grid's rounding puts into a quantized stroke (one standard deviation over all its coordinates: a
+    quantum over √12 per coordinate), 0 when the stroke is not quantized. On a grid most samples repeat, so a noise
+    measured from the median second difference reads 0 there."""
+    q = quantum(raw)
+    return 0.0 if q is None else q / np.sqrt(12.0) * np.sqrt(np.asarray(raw).shape[1])
+
+
 def repeat_runs(raw: np.ndarray) -> list[tuple[int, int]]:
     """Runs ``(a, b)``, b > a, of samples that repeat one position exactly."""
     same = np.all(np.diff(np.asarray(raw), axis=0) == 0, axis=1)

@@ -17,7 +17,7 @@ from usdretime.timing.order import median, percentile  # np.median's value witho
 from usdretime.timing.curve import arclength, diagonal, line_fit, normalized
 from usdretime.timing.features import Feature, features_of
 from usdretime.timing.onset import Motion, fit_motion
-from usdretime.timing.rests import quantized_rest_mask, quantum
+from usdretime.timing.rests import quantized_rest_mask, quantum, rounding_noise
 from usdretime.timing.signal import savgol_filter  # numpy: scipy.signal costs ~2 s to import
 
 _T = TypeVar("_T")
@@ -122,10 +122,15 @@ def _window(t: np.ndarray, quiet: bool, seconds: float = SMOOTH_SECONDS) -> int:
 
 
 def smoothing_window(t: np.ndarray, xy: np.ndarray, seconds: float = SMOOTH_SECONDS) -> int:
-    """Samples in the smoothing window :func:`smooth` uses on this stroke (1: it is left as it is)."""
+    """Samples in the smoothing window :func:`smooth` uses on this stroke (1: it is left as it is), as the engine
+    smooths it (:func:`prepare_stroke`: wider for a move slower than its jitter, see :func:`smoothing`)."""
     if len(t) < MIN_SMOOTHED_SAMPLES or seconds <= 0:
         return 1
-    return _window(t, is_quiet(xy), seconds)
+    t = np.asarray(t, dtype=np.float64)
+    xy = np.asarray(xy, dtype=np.float64)
+    if seconds != SMOOTH_SECONDS:
+        return _window(t, is_quiet(xy), seconds)
+    return smoothing(t, xy, jitter(xy)).window
 
 
 def smoothing_shift(window: int) -> int:
@@ -206,37 +211,67 @@ SLOW_MOVE_MAX_WINDOW = 0.5
 """The widest speed window (seconds) so taken: a rest shorter than it can no longer be told from the move around it."""
 
 
-def slow_stroke_speed(t: np.ndarray, track: np.ndarray, noise: float, window: int) -> tuple[np.ndarray, float]:
-    """The pen's speed and the speed below which it rests, over SPEED_WINDOW or, for a move slower than its jitter
-    explains there, over a wider window (see SLOW_MOVE_SHARE)."""
+SLOW_SMOOTH_NOISES = 16.0
+"""A move slower than its jitter (see SLOW_MOVE_SHARE) is smoothed over the time its typical speed takes to cross
+this many jitter deviations: over 35 ms, 0.5 px of jitter on a 17 px/s camera move was most of the track's length,
+which then grew with time, not distance, and dp read the dolly as 5 % longer than its path (every key after the
+trim up to 40 frames early); over 0.36 s its keys land within 0.4-0.6 frame on average."""
+
+SLOW_SMOOTH_MAX = 1.0
+"""The widest smoothing (seconds) a slow move gets."""
+
+
+@dataclass(frozen=True, eq=False)
+class Smoothing:
+    """How a stroke is smoothed: the window (samples), the track, its speed, and for a move slower than its jitter
+    (``slow``) the speed window (seconds) its rests are told over and the smoothing window its rest speed assumes."""
+
+    window: int
+    track: np.ndarray
+    speed: np.ndarray
+    speed_window: float = SPEED_WINDOW
+    noise_window: int = 1
+    slow: bool = False
+
+
+def smoothing(t: np.ndarray, raw: np.ndarray, noise: float) -> Smoothing:
+    """The stroke's smoothing: over SMOOTH_SECONDS, or, where a still pen's jitter within SPEED_WINDOW explains the
+    pen's typical speed (a slow, steady move: three quarters of it would read as rest), over the time it takes to
+    cross SLOW_SMOOTH_NOISES jitter deviations, with its rests told over a speed window wide enough to bring the
+    jitter's share to SLOW_MOVE_SHARE of that speed."""
+    window = _window(t, _quiet(raw, noise)) if len(t) >= MIN_SMOOTHED_SAMPLES else 1
+    track = _savgol(raw, window)
     speed = pen_speed(t, track)
     limit = resting_speed(speed, noise, window)
     typical = typical_speed(speed)
-    if typical > 0 and limit > typical:
-        wide = min(SPEED_WINDOW * limit / (SLOW_MOVE_SHARE * typical), SLOW_MOVE_MAX_WINDOW)
-        speed = pen_speed(t, track, wide)
-        limit = resting_speed(speed, noise, window, speed_window=wide)
-    return speed, limit
+    if window == 1 or not (typical > 0 and limit > typical):
+        return Smoothing(window, track, speed, noise_window=window)
+    wide = min(SPEED_WINDOW * limit / (SLOW_MOVE_SHARE * typical), SLOW_MOVE_MAX_WINDOW)
+    slow_window = _window(t, False, min(SLOW_SMOOTH_NOISES * noise / typical, SLOW_SMOOTH_MAX))
+    if slow_window <= window:
+        slow_window = window
+    track = _savgol(raw, slow_window) if slow_window != window else track
+    return Smoothing(slow_window, track, pen_speed(t, track, wide), wide, window, True)
 
 
-def find_rests(
-    t: np.ndarray, track: np.ndarray, s: np.ndarray, noise: float, window: int, raw: np.ndarray | None = None
-) -> list[Dwell]:
-    """Runs of samples where the pen on ``track`` (arclength ``s``) moves slower than its resting speed.
+def find_rests(t: np.ndarray, s: np.ndarray, noise: float, smoothed: Smoothing, raw: np.ndarray | None = None) -> list[Dwell]:
+    """Runs of samples where the pen on the smoothed track (arclength ``s``) moves slower than its resting speed.
 
-    ``noise`` is the raw stroke's jitter and ``window`` the smoothing that made ``track`` (see :func:`resting_speed`).
-    A quantized stroke (``raw`` in whole pixels, see :mod:`usdretime.timing.rests`) rests where it repeats one
-    position for longer than its local trend takes to cross a pixel, however slowly it moves elsewhere.
+    ``noise`` is the raw stroke's jitter and ``smoothed`` the stroke's smoothing (:func:`smoothing`: its track, the
+    pen's speed on it and the windows both were taken over; see :func:`resting_speed`). A quantized stroke (``raw``
+    in whole pixels, see :mod:`usdretime.timing.rests`) rests where it repeats one position for longer than its
+    local trend takes to cross a pixel, however slowly it moves elsewhere.
     Each rest's edge times are where the moving pen really left or reached it (see :func:`edge_time`).
     """
+    track = smoothed.track
     if diagonal(track) <= 0:
         return [Dwell(0, len(t) - 1, float(t[0]), float(t[-1]), 0.0)]
     q = quantum(raw) if raw is not None else None
     if q is not None:
         slow = quantized_rest_mask(t, np.asarray(raw, dtype=np.float64), q)
     else:
-        speed, limit = slow_stroke_speed(t, track, noise, window)
-        slow = speed < limit
+        speed = smoothed.speed
+        slow = speed < resting_speed(speed, noise, smoothed.noise_window, speed_window=smoothed.speed_window)
     if not slow.any():
         return []
     edges = np.diff(np.concatenate([[0], slow.astype(np.int8), [0]]))
@@ -363,6 +398,7 @@ class Stroke:
     span_arclength: np.ndarray
     span_normalized: np.ndarray
     motion: Motion | None = None
+    resolution: float = 0.0  # seconds the pen takes at its typical speed to move one noise deviation (see timing_resolution)
     _features: dict[float, list[Feature]] = field(default_factory=dict, repr=False)
     _matches: dict[tuple[str, float], tuple[Any, Any]] = field(default_factory=dict, repr=False)
 
@@ -413,11 +449,11 @@ def prepare_stroke(t: np.ndarray, raw: np.ndarray, down: np.ndarray | None = Non
     t = np.asarray(t, dtype=np.float64)
     raw = np.asarray(raw, dtype=np.float64)
     noise = jitter(raw)
-    window = _window(t, _quiet(raw, noise)) if len(t) >= MIN_SMOOTHED_SAMPLES else 1
-    track = _savgol(raw, window)
+    smoothed = smoothing(t, raw, noise)
+    window, track = smoothed.window, smoothed.track
     s = arclength(track)
     motion = fit_motion(t, raw)
-    rests = with_motion_ends(find_rests(t, track, s, noise, window, raw), motion, t, s)
+    rests = with_motion_ends(find_rests(t, s, noise, smoothed, raw), motion, t, s)
     still = still_arclength(track, rests)
     parameter = np.maximum.accumulate(track_parameter(raw, track, still)) if window > 1 else still
     a, b = moving_span(rests, len(t))
@@ -439,4 +475,38 @@ def prepare_stroke(t: np.ndarray, raw: np.ndarray, down: np.ndarray | None = Non
         span_arclength=span_s,
         span_normalized=normalized(span_s),
         motion=motion,
+        resolution=timing_resolution(raw, noise, smoothed.speed),
     )
+
+
+COARSE_FRAMES = 0.3
+"""A stroke whose timing resolution (:func:`timing_resolution`) exceeds this many frames is said to be coarse
+(:func:`coarse_timing`): the accuracy and matching suites' strokes reach 0.19 (seeds 1-6 of the accuracy matrix) and
+0.11; a camera move acted at its real speed reaches 0.45 under 0.1 % jitter, and was timed 0.7 frame off on average."""
+
+
+def coarse_timing(stroke: "Stroke", frame: float) -> tuple[str, ...]:
+    """A line when the stroke's timing cannot be read finer than COARSE_FRAMES frames of ``frame`` seconds."""
+    frames = stroke.resolution / frame if frame > 0 else 0.0
+    if frames <= COARSE_FRAMES:
+        return ()
+    return (f"the sketch's timing is coarse: at its typical speed the pen takes {frames:.2f} frames to move as far as "
+            f"its noise ({noise_kind(stroke.raw)}), so keys may be off by about that; zoom the view in so the motion "
+            "covers more of the screen, or use a steadier pen",)
+
+
+def noise_kind(raw: np.ndarray) -> str:
+    """What limits a stroke's timing resolution, in words: the pixel rounding or the jitter (on a grid, across it)."""
+    rounding = rounding_noise(raw)
+    if not rounding:
+        return "its jitter"
+    return "its pixels' rounding" if rounding > jitter(raw) else "its jitter across whole pixels"
+
+
+def timing_resolution(raw: np.ndarray, noise: float, speed: np.ndarray) -> float:
+    """How finely (seconds) the stroke's timing can be read: the time its typical speed takes to move one deviation
+    of its noise, the jitter or, in whole pixels, the rounding (a quantum over √12 per coordinate), whichever is more.
+    A fast stroke's is far below a frame; a slow move in whole pixels or under heavy jitter cannot be timed finer."""
+    noise = max(noise, rounding_noise(raw))
+    typical = typical_speed(speed)
+    return noise / typical if typical > 0 else 0.0
