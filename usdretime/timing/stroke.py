@@ -207,6 +207,9 @@ stroke would read as rest), the speed is measured over a window wide enough to b
 typical speed: a slow, steady move (a camera move acted at its real speed, 17 px/s under 0.5 px of jitter) gets
 further than any jitter over a longer time, and read over 50 ms the whole stroke was one rest (issue 13, item 7)."""
 
+SLOW_SPEED_SHARE = 1.0
+"""A stroke is a slow move when a still pen's jitter within SPEED_WINDOW explains more than this share of its typical speed."""
+
 SLOW_MOVE_MAX_WINDOW = 0.5
 """The widest speed window (seconds) so taken: a rest shorter than it can no longer be told from the move around it."""
 
@@ -244,7 +247,7 @@ def smoothing(t: np.ndarray, raw: np.ndarray, noise: float) -> Smoothing:
     speed = pen_speed(t, track)
     limit = resting_speed(speed, noise, window)
     typical = typical_speed(speed)
-    if window == 1 or not (typical > 0 and limit > typical):
+    if window == 1 or not (typical > 0 and limit > SLOW_SPEED_SHARE * typical):
         return Smoothing(window, track, speed, noise_window=window)
     wide = min(SPEED_WINDOW * limit / (SLOW_MOVE_SHARE * typical), SLOW_MOVE_MAX_WINDOW)
     slow_window = _window(t, False, min(SLOW_SMOOTH_NOISES * noise / typical, SLOW_SMOOTH_MAX))
