@@ -133,15 +133,14 @@ def test_a_slow_steady_move_in_whole_pixels_is_motion_not_a_chain_of_rests() -> 
     moving = stroke.still[b] - stroke.still[a]
     assert moving > 0.95 * (stroke.arclength[b] - stroke.arclength[a])  # the move's length is not taken as rest
     tp = retime(st, "/World/Cam", sk, view="front")  # auto: refused before, dp reading the jitter as a 5 % overrun
-    assert len(tp.timing.nudged) <= 1  # no keys "fell on the same instant" (were 480 of 481; the last may, eased to the end)
-    # the 0.3 s rest after the move is timed as a soft ease to the last sample (the last keys 7.9 frames late), and
-    # that is said with how far the other reading moves them; and that a pixel takes 1.4 frames to cross is said too
-    said = [w for w in tp.timing.warnings if "nudged" not in w]
-    assert [w.split(":")[0] for w in said] == ["the sketch's end is uncertain", "the sketch's timing is coarse"]
-    assert "the last keys would be 6.9 frames earlier" in said[0]
-    assert "takes 0.56 frames to move as far as its noise (its jitter across whole pixels)" in said[1]
+    assert not tp.timing.nudged  # no key "fell on the same instant" (were 480 of 481)
+    # the stop and the 0.3 s rest after it are told apart over a slow move's longer first phase (over 8 noise
+    # deviations, 0.4 s here, the rest was a soft ease to the last sample and the last keys 7.9 frames late); how
+    # finely the pixels let the timing be read is said
+    assert [w.split(":")[0] for w in tp.timing.warnings] == ["the sketch's timing is coarse"], tp.timing.warnings
+    assert "takes 0.56 frames to move as far as its noise (its jitter across whole pixels)" in tp.timing.warnings[0]
     err = np.abs(tp.new_key_times - known)
-    assert err.mean() < 1.1 and err[:-40].max() < 2.5, (err.mean(), err[::60])  # was 235 frames off on average
+    assert err.mean() < 0.6 and err.max() < 1.5, (err.mean(), err[::60])  # was 235 frames off on average
 
 
 def test_a_slow_steady_move_from_a_tablet_under_sub_pixel_jitter_is_motion_not_one_long_rest() -> None:

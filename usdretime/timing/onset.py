@@ -34,6 +34,12 @@ FIRST_PHASE = 8.0
 on the built-in shots with cosine, smoothstep, minimum-jerk and linear eases (4: too few samples of motion
 to fit, 12 and more: the ease bends away from a power of time and the onset lands early)."""
 
+SLOW_FIRST_PHASE = 32.0
+"""FIRST_PHASE for a slow move (``stroke.smoothing``: one its jitter nearly hides over 50 ms): 8 deviations of
+0.5 px are 0.4 s of a camera move acted at its real speed, too little to tell a stop and a 0.3 s rest from a
+soft ease to the last sample (the last keys 7 frames late on 2 of 12 seeds); 32 placed every end within 0.7
+frame. Its eases are seconds long, so the longer phase stays inside them."""
+
 EXPONENT_STEP = 0.05
 """The step of EXPONENTS: a uniform grid, so tt**p for each p is one power and then one product per step."""
 
@@ -265,7 +271,7 @@ def _fit_coarse_to_fine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands:
     return [by_i[i] for i in sorted(by_i)]
 
 
-def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None) -> Edge:
+def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None, first_phase: float = FIRST_PHASE) -> Edge:
     """The onset of motion in a stroke ``(t, xy)``: rest, then progress growing as a power of time.
 
     ``noise`` is the stroke's sensor noise (:func:`noise_deviation` by default). Each candidate onset t0
@@ -285,7 +291,7 @@ def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None) -> Edge
     if size <= 0:
         return Edge(float(t[0]), 0, 1.0, False)
     # a noiseless stroke still needs a phase of some length: a thousandth of its size
-    m = _phase_end(xy, max(FIRST_PHASE * noise, 1e-3 * size)) + 1
+    m = _phase_end(xy, max(first_phase * noise, 1e-3 * size)) + 1
     tt, pts = t[:m], xy[:m]
     dt = float(median(np.diff(tt)))
     # candidate onsets: half a step before the first sample (moving from the start) to three samples before the end
@@ -331,8 +337,9 @@ def _drifts(t: np.ndarray, rest: np.ndarray, towards: np.ndarray, noise: float) 
     return abs(slope) * np.sqrt(float(dt @ dt)) / (noise / np.sqrt(rest.shape[1])) > REST_DRIFT
 
 
-def fit_motion(t: np.ndarray, xy: np.ndarray) -> Motion:
-    """Onset and offset of a stroke's motion; the offset is the onset of the stroke played backwards.
+def fit_motion(t: np.ndarray, xy: np.ndarray, first_phase: float = FIRST_PHASE) -> Motion:
+    """Onset and offset of a stroke's motion; the offset is the onset of the stroke played backwards. ``first_phase``:
+    how many noise deviations of motion are fitted at each end (FIRST_PHASE; SLOW_FIRST_PHASE for a slow move).
 
     At either end, where the noise cannot tell a rest from the slow edge of an ease, the ease is taken (the stroke
     moves from its first sample, to its last): a cubic or quartic ease stays within a jitter deviation of its rest
@@ -345,8 +352,8 @@ def fit_motion(t: np.ndarray, xy: np.ndarray) -> Motion:
     xy = np.asarray(xy, dtype=np.float64)
     n = len(t)
     noise = max(noise_deviation(xy), rounding_noise(xy))  # in whole pixels the rounding is the noise
-    on = fit_onset(t, xy, noise)
-    back = fit_onset(-t[::-1], xy[::-1], noise)
+    on = fit_onset(t, xy, noise, first_phase)
+    back = fit_onset(-t[::-1], xy[::-1], noise, first_phase)
     # the offset's sample is the last at or before it (the onset's the first at or after it)
     off = Edge(-back.time, n - 1 - back.index, back.power, back.rested, None if back.span is None else (-back.span[1], -back.span[0]))
     if off.time <= on.time or off.index <= on.index:  # a stroke too short for two fits: its own ends

@@ -16,7 +16,7 @@ import numpy as np
 from usdretime.timing.order import median, percentile  # np.median's value without the numpy.ma import
 from usdretime.timing.curve import arclength, diagonal, line_fit, normalized
 from usdretime.timing.features import Feature, features_of
-from usdretime.timing.onset import Motion, fit_motion
+from usdretime.timing.onset import FIRST_PHASE, SLOW_FIRST_PHASE, Motion, fit_motion
 from usdretime.timing.rests import quantized_rest_mask, quantum, rounding_noise
 from usdretime.timing.signal import savgol_filter  # numpy: scipy.signal costs ~2 s to import
 
@@ -455,7 +455,7 @@ def prepare_stroke(t: np.ndarray, raw: np.ndarray, down: np.ndarray | None = Non
     smoothed = smoothing(t, raw, noise)
     window, track = smoothed.window, smoothed.track
     s = arclength(track)
-    motion = fit_motion(t, raw)
+    motion = fit_motion(t, raw, SLOW_FIRST_PHASE if smoothed.slow else FIRST_PHASE)
     rests = with_motion_ends(find_rests(t, s, noise, smoothed, raw), motion, t, s)
     still = still_arclength(track, rests)
     parameter = np.maximum.accumulate(track_parameter(raw, track, still)) if window > 1 else still
