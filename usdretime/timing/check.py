@@ -127,7 +127,7 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
         if coarse > COARSE_DOUBT_FRAMES:
             doubts.append(Doubt(
                 "coarse", f"at its typical speed the pen takes {coarse:.1f} frames to move as far as its noise "
-                f"({noise_kind(stroke.raw)}), so its timing cannot be read within a frame",
+                f"({noise_kind(stroke)}), so its timing cannot be read within a frame",
                 "zoom the view in so the motion covers more of the screen, or use a steadier pen",
             ))
     duration = float(stroke.t[-1] - stroke.t[0])

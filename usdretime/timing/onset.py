@@ -26,8 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from usdretime.timing.curve import line_fit
-from usdretime.timing.order import median
-from usdretime.timing.rests import rounding_noise  # np.median's value without the numpy.ma import
+from usdretime.timing.order import median  # np.median's value without the numpy.ma import
+from usdretime.timing.rests import rounding_noise
 
 FIRST_PHASE = 8.0
 """The first phase ends where the pen is this many sensor-noise deviations from its first sample; measured
@@ -337,9 +337,10 @@ def _drifts(t: np.ndarray, rest: np.ndarray, towards: np.ndarray, noise: float) 
     return abs(slope) * np.sqrt(float(dt @ dt)) / (noise / np.sqrt(rest.shape[1])) > REST_DRIFT
 
 
-def fit_motion(t: np.ndarray, xy: np.ndarray, first_phase: float = FIRST_PHASE) -> Motion:
+def fit_motion(t: np.ndarray, xy: np.ndarray, first_phase: float = FIRST_PHASE, rounding: float | None = None) -> Motion:
     """Onset and offset of a stroke's motion; the offset is the onset of the stroke played backwards. ``first_phase``:
-    how many noise deviations of motion are fitted at each end (FIRST_PHASE; SLOW_FIRST_PHASE for a slow move).
+    how many noise deviations of motion are fitted at each end (FIRST_PHASE; SLOW_FIRST_PHASE for a slow move);
+    ``rounding``: the stroke's ``rests.rounding_noise``, when the caller has it already.
 
     At either end, where the noise cannot tell a rest from the slow edge of an ease, the ease is taken (the stroke
     moves from its first sample, to its last): a cubic or quartic ease stays within a jitter deviation of its rest
@@ -351,7 +352,8 @@ def fit_motion(t: np.ndarray, xy: np.ndarray, first_phase: float = FIRST_PHASE) 
     t = np.asarray(t, dtype=np.float64)
     xy = np.asarray(xy, dtype=np.float64)
     n = len(t)
-    noise = max(noise_deviation(xy), rounding_noise(xy))  # in whole pixels the rounding is the noise
+    # in whole pixels the rounding is the noise
+    noise = max(noise_deviation(xy), rounding_noise(xy) if rounding is None else rounding)
     on = fit_onset(t, xy, noise, first_phase)
     back = fit_onset(-t[::-1], xy[::-1], noise, first_phase)
     # the offset's sample is the last at or before it (the onset's the first at or after it)

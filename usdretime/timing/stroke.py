@@ -215,7 +215,7 @@ SLOW_MOVE_MAX_WINDOW = 0.5
 
 
 SLOW_SMOOTH_NOISES = 16.0
-"""A move slower than its jitter (see SLOW_MOVE_SHARE) is smoothed over the time its typical speed takes to cross
+"""A move slower than its jitter (see SLOW_SPEED_SHARE) is smoothed over the time its typical speed takes to cross
 this many jitter deviations: over 35 ms, 0.5 px of jitter on a 17 px/s camera move was most of the track's length,
 which then grew with time, not distance, and dp read the dolly as 5 % longer than its path (every key after the
 trim up to 40 frames early); over 0.36 s its keys land within 0.4-0.6 frame on average."""
@@ -250,9 +250,7 @@ def smoothing(t: np.ndarray, raw: np.ndarray, noise: float) -> Smoothing:
     if window == 1 or not (typical > 0 and limit > SLOW_SPEED_SHARE * typical):
         return Smoothing(window, track, speed, noise_window=window)
     wide = min(SPEED_WINDOW * limit / (SLOW_MOVE_SHARE * typical), SLOW_MOVE_MAX_WINDOW)
-    slow_window = _window(t, False, min(SLOW_SMOOTH_NOISES * noise / typical, SLOW_SMOOTH_MAX))
-    if slow_window <= window:
-        slow_window = window
+    slow_window = max(_window(t, False, min(SLOW_SMOOTH_NOISES * noise / typical, SLOW_SMOOTH_MAX)), window)
     track = _savgol(raw, slow_window) if slow_window != window else track
     return Smoothing(slow_window, track, pen_speed(t, track, wide), wide, window, True)
 
@@ -402,6 +400,7 @@ class Stroke:
     span_normalized: np.ndarray
     motion: Motion | None = None
     resolution: float = 0.0  # seconds the pen takes at its typical speed to move one noise deviation (see timing_resolution)
+    rounding: float = 0.0  # the noise a grid's rounding puts in ``raw`` (``rests.rounding_noise``; 0 off a grid)
     _features: dict[float, list[Feature]] = field(default_factory=dict, repr=False)
     _matches: dict[tuple[str, float], tuple[Any, Any]] = field(default_factory=dict, repr=False)
 
@@ -455,7 +454,8 @@ def prepare_stroke(t: np.ndarray, raw: np.ndarray, down: np.ndarray | None = Non
     smoothed = smoothing(t, raw, noise)
     window, track = smoothed.window, smoothed.track
     s = arclength(track)
-    motion = fit_motion(t, raw, SLOW_FIRST_PHASE if smoothed.slow else FIRST_PHASE)
+    rounding = rounding_noise(raw)
+    motion = fit_motion(t, raw, SLOW_FIRST_PHASE if smoothed.slow else FIRST_PHASE, rounding)
     rests = with_motion_ends(find_rests(t, s, noise, smoothed, raw), motion, t, s)
     still = still_arclength(track, rests)
     parameter = np.maximum.accumulate(track_parameter(raw, track, still)) if window > 1 else still
@@ -478,14 +478,15 @@ def prepare_stroke(t: np.ndarray, raw: np.ndarray, down: np.ndarray | None = Non
         span_arclength=span_s,
         span_normalized=normalized(span_s),
         motion=motion,
-        resolution=timing_resolution(raw, noise, smoothed.speed),
+        resolution=timing_resolution(max(noise, rounding), smoothed.speed),
+        rounding=rounding,
     )
 
 
 COARSE_FRAMES = 0.3
 """A stroke whose timing resolution (:func:`timing_resolution`) exceeds this many frames is said to be coarse
 (:func:`coarse_timing`): the accuracy and matching suites' strokes reach 0.19 (seeds 1-6 of the accuracy matrix) and
-0.11; a camera move acted at its real speed reaches 0.45 under 0.1 % jitter, and was timed 0.7 frame off on average."""
+0.11; a camera move acted at its real speed reaches 0.45 under 0.1 % jitter, and is timed 0.6 frame off on average."""
 
 
 def coarse_timing(stroke: "Stroke", frame: float) -> tuple[str, ...]:
@@ -494,22 +495,21 @@ def coarse_timing(stroke: "Stroke", frame: float) -> tuple[str, ...]:
     if frames <= COARSE_FRAMES:
         return ()
     return (f"the sketch's timing is coarse: at its typical speed the pen takes {frames:.2f} frames to move as far as "
-            f"its noise ({noise_kind(stroke.raw)}), so keys may be off by about that; zoom the view in so the motion "
+            f"its noise ({noise_kind(stroke)}), so keys may be off by about that; zoom the view in so the motion "
             "covers more of the screen, or use a steadier pen",)
 
 
-def noise_kind(raw: np.ndarray) -> str:
+def noise_kind(stroke: "Stroke") -> str:
     """What limits a stroke's timing resolution, in words: the pixel rounding or the jitter (on a grid, across it)."""
-    rounding = rounding_noise(raw)
-    if not rounding:
+    if not stroke.rounding:
         return "its jitter"
-    return "its pixels' rounding" if rounding > jitter(raw) else "its jitter across whole pixels"
+    return "its pixels' rounding" if stroke.rounding > stroke.jitter else "its jitter across whole pixels"
 
 
-def timing_resolution(raw: np.ndarray, noise: float, speed: np.ndarray) -> float:
+def timing_resolution(noise: float, speed: np.ndarray) -> float:
     """How finely (seconds) the stroke's timing can be read: the time its typical speed takes to move one deviation
-    of its noise, the jitter or, in whole pixels, the rounding (a quantum over √12 per coordinate), whichever is more.
-    A fast stroke's is far below a frame; a slow move in whole pixels or under heavy jitter cannot be timed finer."""
-    noise = max(noise, rounding_noise(raw))
+    of its ``noise`` (the caller's: the jitter or, in whole pixels, the rounding, a quantum over √12 per coordinate,
+    whichever is more). A fast stroke's is far below a frame; a slow move in whole pixels or under heavy jitter
+    cannot be timed finer."""
     typical = typical_speed(speed)
     return noise / typical if typical > 0 else 0.0
