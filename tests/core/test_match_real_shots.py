@@ -16,11 +16,11 @@ from usdretime.usd.targets import target_motion
 TCPS = 24.0
 
 
-def _mild(old: np.ndarray) -> tuple[np.ndarray, object]:
-    """The issue's mild known timing: 1.15x the length, the first half of it in 35 % of the new time."""
+def _mild(old: np.ndarray, share: float = 1.0) -> tuple[np.ndarray, object]:
+    """The issue's mild known timing: 1.15x the length (times ``share``), the first half of it in 35 % of the new time."""
     first, last = float(old[0]), float(old[-1])
     mid = 0.5 * (first + last)
-    length = 1.15 * (last - first)
+    length = share * 1.15 * (last - first)
     timing = timing_from_keys([first, mid, last], [first, first + 0.35 * length, first + length])
     return np.asarray(timing(old), dtype=np.float64), timing
 
@@ -114,17 +114,23 @@ def _camera_dolly(keys: np.ndarray):
     return st
 
 
+def _acted_dolly(seed: int, *, scale: float = 40.0, jitter: float = 0.001, pixels: bool = True, share: float = 1.0):
+    """The 480-frame dolly (keyed every frame) acted with the issue's mild timing, its length times ``share`` (1: at
+    its real speed, 23 s for 400 px at scale 40), resting 0.3 s before and after; in whole pixels unless not ``pixels``.
+    The stage, the sketch and the known new key times."""
+    keys = np.arange(0.0, 481.0)
+    st = _camera_dolly(keys)
+    tm = target_motion(st, "/World/Cam", view="front")
+    known, timing = _mild(keys, share)
+    sk = perform(tm.path.times, tm.view.project(tm.path.positions), timing, tcps=TCPS, seed=seed, scale=scale, jitter=jitter,
+                 lead_in=0.3, lead_out=0.3)
+    return st, (_whole_pixels(sk) if pixels else sk), known
+
+
 def test_a_slow_steady_move_in_whole_pixels_is_motion_not_a_chain_of_rests() -> None:
     from usdretime.timing.stroke import prepare_stroke
 
-    keys = np.arange(0.0, 481.0)  # 480 frames keyed every frame, acted at its real speed: 23 s for 400 px
-    st = _camera_dolly(keys)
-    tm = target_motion(st, "/World/Cam", view="front")
-    known, timing = _mild(keys)
-    sk = _whole_pixels(perform(
-        tm.path.times, tm.view.project(tm.path.positions), timing, tcps=TCPS, seed=5, scale=40.0, jitter=0.001,
-        lead_in=0.3, lead_out=0.3,  # the jitter, rounded, flickers across pixel edges: 0.58 px of "noise"
-    ))
+    st, sk, known = _acted_dolly(5)  # the jitter, rounded, flickers across pixel edges: 0.58 px of "noise"
     stroke = prepare_stroke(sk.t, np.column_stack([sk.x, sk.y]))
     moving_part = (0.5, float(sk.t[-1]) - 0.5)  # the performer rests 0.3 s before and after
     inner = [d for d in stroke.rests if d.t1 > moving_part[0] and d.t0 < moving_part[1]]
@@ -149,13 +155,8 @@ def test_a_slow_steady_move_from_a_tablet_under_sub_pixel_jitter_is_motion_not_o
     # the dolly again, positions as a tablet gives them (not rounded): 17 px/s under 0.5 px of jitter, so over the
     # 50 ms speed window a still pen's jitter explains more than the move's speed, and seed 5's whole stroke was one
     # rest (0..23.6 s): every key but the first fell at its end, 480 of 481 nudged apart
-    keys = np.arange(0.0, 481.0)
-    st = _camera_dolly(keys)
-    tm = target_motion(st, "/World/Cam", view="front")
-    known, timing = _mild(keys)
     for seed in (5, 1, 2):
-        sk = perform(tm.path.times, tm.view.project(tm.path.positions), timing, tcps=TCPS, seed=seed, scale=40.0,
-                     jitter=0.001, lead_in=0.3, lead_out=0.3)
+        st, sk, known = _acted_dolly(seed, pixels=False)
         stroke = prepare_stroke(sk.t, np.column_stack([sk.x, sk.y]))
         end = float(sk.t[-1])
         assert len(stroke.rests) == 2, (seed, [(d.t0, d.t1) for d in stroke.rests])
@@ -256,16 +257,7 @@ def test_an_overshoot_far_past_the_path_is_refused_by_its_residual_and_written_w
 def test_dp_trimming_a_jitter_sized_overrun_where_peaks_disagrees_by_frames_is_refused_with_peaks_to_try() -> None:
     # the dolly acted in 40 % of its length (9 s), in whole pixels: fast enough for the usual smoothing, whose
     # jitter still adds length, and dp reads a 6 % overrun and trims it, every key after it up to 20 frames early
-    keys = np.arange(0.0, 481.0)
-    st = _camera_dolly(keys)
-    tm = target_motion(st, "/World/Cam", view="front")
-    length = 0.4 * 1.15 * 480
-    timing = timing_from_keys([0, 240, 480], [0, 0.35 * length, length])
-    known = np.asarray(timing(keys))
-    sk = _whole_pixels(perform(
-        tm.path.times, tm.view.project(tm.path.positions), timing, tcps=TCPS, seed=1, scale=40.0, jitter=0.001,
-        lead_in=0.3, lead_out=0.3,
-    ))
+    st, sk, known = _acted_dolly(1, share=0.4)
     from usdretime.timing.check import DoubtfulResult
 
     with pytest.raises(DoubtfulResult) as e:
@@ -281,14 +273,7 @@ def test_dp_trimming_a_jitter_sized_overrun_where_peaks_disagrees_by_frames_is_r
 def test_a_move_too_slow_for_its_pixels_to_time_within_a_frame_is_refused_with_what_to_try(tmp_path) -> None:
     # the dolly in a 100-pixel view, in whole pixels: 4 px/s, a pixel every 0.23 s, and the keys landed 3-5 frames
     # off on average with no warning; the pen takes 1.6 frames to move as far as its jitter (flickering across pixels)
-    keys = np.arange(0.0, 481.0)
-    st = _camera_dolly(keys)
-    tm = target_motion(st, "/World/Cam", view="front")
-    known, timing = _mild(keys)
-    sk = _whole_pixels(perform(
-        tm.path.times, tm.view.project(tm.path.positions), timing, tcps=TCPS, seed=4, scale=10.0, jitter=0.002,
-        lead_in=0.3, lead_out=0.3,
-    ))
+    st, sk, known = _acted_dolly(4, scale=10.0, jitter=0.002)
     from usdretime.timing.check import DoubtfulResult
 
     with pytest.raises(DoubtfulResult) as e:
@@ -299,10 +284,7 @@ def test_a_move_too_slow_for_its_pixels_to_time_within_a_frame_is_refused_with_w
     assert kept.check.figures["timing resolution (frames)"] == pytest.approx(1.58, abs=0.02)
     assert np.mean(np.abs(kept.new_key_times - known)) > 3.0  # what it would have written
     # in a 400-pixel view the same move is timed, with the coarseness said
-    sk = _whole_pixels(perform(
-        tm.path.times, tm.view.project(tm.path.positions), timing, tcps=TCPS, seed=4, scale=40.0, jitter=0.001,
-        lead_in=0.3, lead_out=0.3,
-    ))
+    st, sk, known = _acted_dolly(4)
     tp = retime(st, "/World/Cam", sk, view="front")
     assert any(w.startswith("the sketch's timing is coarse: ") for w in tp.warnings)
     assert np.mean(np.abs(tp.new_key_times - known)) < 1.0
@@ -314,15 +296,8 @@ def test_a_rest_in_whole_pixels_before_a_slow_move_is_found_though_most_samples_
     # rest was taken as the start of the motion (every key 7-14 frames late)
     from usdretime.timing.onset import fit_motion
 
-    keys = np.arange(0.0, 481.0)
-    st = _camera_dolly(keys)
-    tm = target_motion(st, "/World/Cam", view="front")
-    _, timing = _mild(keys)
     for seed in (2, 3):
-        sk = _whole_pixels(perform(
-            tm.path.times, tm.view.project(tm.path.positions), timing, tcps=TCPS, seed=seed, scale=20.0, jitter=0.001,
-            lead_in=0.3, lead_out=0.3,
-        ))
+        _, sk, _ = _acted_dolly(seed, scale=20.0)
         m = fit_motion(sk.t, np.column_stack([sk.x, sk.y]))
         assert m.onset.rested and abs(m.onset.time - 0.3) < 0.08, (seed, m.onset)
 
