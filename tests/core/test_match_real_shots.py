@@ -254,20 +254,49 @@ def test_an_overshoot_far_past_the_path_is_refused_by_its_residual_and_written_w
     assert np.mean(np.abs(timing.new_key_times - c.truth)) > 5  # a doubt about a result that is wrong
 
 
-def test_dp_trimming_a_jitter_sized_overrun_where_peaks_disagrees_by_frames_is_refused_with_peaks_to_try() -> None:
-    # the dolly acted in 40 % of its length (9 s), in whole pixels: fast enough for the usual smoothing, whose
-    # jitter still adds length, and dp reads a 6 % overrun and trims it, every key after it up to 20 frames early
-    st, sk, known = _acted_dolly(1, share=0.4)
-    from usdretime.timing.check import DoubtfulResult
+def test_a_fast_acted_dolly_is_matched_on_a_track_smoothed_over_its_noise_not_trimmed_for_the_length_its_jitter_adds() -> None:
+    # the dolly acted in 30-50 % of its length (7-12 s), fast enough for the usual smoothing, whose jitter still adds
+    # 15-45 % to the track's length, more where the pen is slower: dp read 3-7 % overruns at the ends, trimmed them and
+    # put every key after the trim up to 26 frames early (9-11 frames on average), half of them with nothing said
+    from usdretime.passes.retime import project_path, sketch_stroke
+    from usdretime.timing.matching import dp_correspondence
 
-    with pytest.raises(DoubtfulResult) as e:
-        retime(st, "/World/Cam", sk, view="front")
-    assert str(e.value).count("try --match peaks") == 1
-    kept = retime(st, "/World/Cam", sk, view="front", accept_doubtful=True)
-    assert kept.check.doubtful and any("written anyway" in w for w in kept.warnings)
-    peaks = retime(st, "/World/Cam", sk, view="front", match="peaks")
-    assert not peaks.check.doubtful
-    assert np.mean(np.abs(peaks.new_key_times - known)) < 1.0 < 5.0 < np.mean(np.abs(kept.new_key_times - known))
+    for seed, share, pixels in ((2, 0.4, True), (3, 0.4, False), (2, 0.5, False), (1, 0.3, True), (5, 0.3, True)):
+        st, sk, known = _acted_dolly(seed, share=share, pixels=pixels)
+        tp = retime(st, "/World/Cam", sk, view="front")  # not refused, and nothing to say
+        err = np.abs(tp.new_key_times - known)
+        assert err.mean() <= 0.5 and err.max() <= 1.0, (seed, share, round(float(err.mean()), 2), round(float(err.max()), 2))
+        assert not tp.check.doubtful and not [w for w in tp.warnings if "unmatched" in w], tp.warnings
+        tm = target_motion(st, "/World/Cam", view="front")
+        stroke = sketch_stroke(sk, tm.view)
+        res = dp_correspondence(project_path(tm.path, tm.view, TCPS), stroke, 0.1)
+        assert res.shape is stroke.wider_shape and res.shape.window > stroke.window and res.match.extra() is None
+
+
+def test_dp_trimming_a_jitter_sized_overrun_where_peaks_disagrees_by_frames_is_doubted_with_peaks_to_try() -> None:
+    # the same dolly (40 % of its length, whole pixels) matched on its usual track alone, as before dp could take the
+    # wider one: dp trims a 6 % overrun the jitter made and every key after it is up to 20 frames early; peaks, matching
+    # the same features, is within a frame of the truth, and the check says so
+    import dataclasses
+
+    from usdretime.passes.retime import project_path, sketch_stroke
+    from usdretime.timing.check import check_timing
+    from usdretime.timing.engine import MatchOptions, time_path
+
+    st, sk, known = _acted_dolly(1, share=0.4)
+    tm = target_motion(st, "/World/Cam", view="front")
+    path = project_path(tm.path, tm.view, TCPS)
+    stroke = sketch_stroke(sk, tm.view)
+    usual = dataclasses.replace(stroke, _shapes=[], _features={}, _matches={})
+    usual._shapes.append(None)  # no wider track to try
+    options = MatchOptions(method="auto")
+    timing = time_path(path, usual, options)
+    check = check_timing(path, usual, timing, options)
+    assert [d.check for d in check.doubts] == ["disagree"] and "try --match peaks" in check.message()
+    assert check.figures["peaks vs dp (frames)"] > 10
+    assert np.mean(np.abs(timing.new_key_times - known)) > 5.0
+    peaks = time_path(path, usual, dataclasses.replace(options, method="peaks"))
+    assert np.mean(np.abs(peaks.new_key_times - known)) < 1.0
 
 
 def test_a_move_too_slow_for_its_pixels_to_time_within_a_frame_is_refused_with_what_to_try(tmp_path) -> None:

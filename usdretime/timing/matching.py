@@ -32,7 +32,7 @@ from usdretime.timing.dp import DPMatch, match_dp
 from usdretime.timing.features import Correspondence, Feature, features_agree, match_peaks
 from usdretime.timing.mapping import feature_times
 from usdretime.timing.path import ProjectedPath
-from usdretime.timing.stroke import END_SNAP, SPEED_WINDOW, Stroke
+from usdretime.timing.stroke import END_SNAP, SPEED_WINDOW, Shape, Stroke
 
 COMBINED = "peaks+dp"
 """The method auto's combination is recorded and printed as: dp's anchors, each matched feature timed by both matchers."""
@@ -69,6 +69,7 @@ class DPResult:
     correspondence: Correspondence
     match: DPMatch
     seconds: np.ndarray
+    shape: Shape  # the track dp matched (the stroke's own, or one smoothed wider: Stroke.wider_shape)
 
 
 END_NOISE = 4.0
@@ -76,7 +77,7 @@ END_NOISE = 4.0
 own noise there (see end_tolerance)."""
 
 
-def end_tolerance(path: ProjectedPath, stroke: Stroke, m: DPMatch) -> tuple[float, float]:
+def end_tolerance(path: ProjectedPath, stroke: Stroke, m: DPMatch, shape: Shape) -> tuple[float, float]:
     """How much of the sketch (normalized arclength) dp may leave unmatched at its start and at its end and still
     have used it all.
 
@@ -87,13 +88,14 @@ def end_tolerance(path: ProjectedPath, stroke: Stroke, m: DPMatch) -> tuple[floa
     it holds: a pen easing in or out over a second or two adds its jitter to the length of the stroke sample by
     sample (on the built-in lyrics, eased in over 2 s: 2-4 % of the stroke's length, read as drawing before the path).
     """
-    length = float(stroke.span_arclength[-1])
+    track, span_arclength, sp = shape.track, shape.span_arclength, shape.span_normalized
+    length = float(span_arclength[-1])
     if length <= 0:
         return END_SNAP, END_SNAP
     misfit = m.residual * diagonal(path.positions) / max(float(path.arclength[-1]), 1e-300)
     base = max(END_SNAP, END_NOISE * (misfit + stroke.jitter / length))
     a, b = stroke.span
-    part, sp = stroke.track[a : b + 1], stroke.span_normalized
+    part = track[a : b + 1]
     reach = END_NOISE * (stroke.jitter + m.residual * diagonal(part))  # in the sketch's units
     out = []
     for unmatched, at, extent in ((sp <= m.start, m.start, m.start), (sp >= m.end, m.end, 1.0 - m.end)):
@@ -101,6 +103,13 @@ def end_tolerance(path: ProjectedPath, stroke: Stroke, m: DPMatch) -> tuple[floa
         far = float(np.max(np.linalg.norm(part[unmatched] - end, axis=1))) if unmatched.any() else 0.0
         out.append(max(base, extent + 1e-12) if far <= reach else base)
     return out[0], out[1]
+
+
+def _match_shape(path: ProjectedPath, stroke: Stroke, shape: Shape) -> DPMatch:
+    """dp's match of the path to one track of the stroke's moving span, with the end tolerance its noise allows."""
+    a, b = stroke.span
+    m = match_dp(path.positions, shape.track[a : b + 1], lengths=(path.arclength, shape.span_arclength))
+    return replace(m, snap=end_tolerance(path, stroke, m, shape))
 
 
 def dp_correspondence(path: ProjectedPath, stroke: Stroke, threshold: float) -> DPResult:
@@ -114,10 +123,20 @@ def dp_correspondence(path: ProjectedPath, stroke: Stroke, threshold: float) -> 
 
 
 def _dp_correspondence(path: ProjectedPath, stroke: Stroke, threshold: float) -> DPResult:
+    shape = stroke.shape
+    m = _match_shape(path, stroke, shape)
+    # an overrun that the track smoothed over the noise's time does not show is the length the jitter added, more
+    # where the pen is slower (see Stroke.wider_shape): on the 480-frame dolly acted in 25-50 % of its length, dp read
+    # 3-7 % overruns at the ends of the usual track, trimmed them, and put the keys 7-11 frames off on average (half
+    # of them with nothing said); matched on the wider track they land within 0.2-0.5 frame. A real overrun shows on
+    # both tracks, and a stroke whose own track dp uses all of is matched once (the suites' numbers are unchanged)
+    wider = stroke.wider_shape if m.extra() is not None else None
+    if wider is not None:
+        m_wide = _match_shape(path, stroke, wider)
+        if m_wide.extra() is None:
+            shape, m = wider, m_wide
     a, b = stroke.span
-    part = stroke.track[a : b + 1]
-    m = match_dp(path.positions, part, lengths=(path.arclength, stroke.span_arclength))
-    m = replace(m, snap=end_tolerance(path, stroke, m))
+    sp = shape.span_normalized
     ps = path.normalized
     by_index: dict[int, Feature] = {f.index: f for f in path.features(threshold)}
     for i in path.key_index:
@@ -126,7 +145,6 @@ def _dp_correspondence(path: ProjectedPath, stroke: Stroke, threshold: float) ->
             by_index[i] = Feature(i, ("key",), float(ps[i]))
     path_feats = [by_index[i] for i in sorted(by_index)]
     target = m.sketch_at(np.array([f.s for f in path_feats]))
-    sp = stroke.span_normalized
     idx = a + sketch_index_at(sp, target)
     # ends the sketch does not overrun are its own ends, so map_keys trims the performer's rests there
     if target[0] <= m.snap[0]:
@@ -141,7 +159,7 @@ def _dp_correspondence(path: ProjectedPath, stroke: Stroke, threshold: float) ->
     keep = rising(sp)
     seconds = np.interp(target, sp[keep], t[keep])
     seconds[[0, -1]] = stroke.t[idx[[0, -1]]]  # ends: map_keys' rest trimming
-    return DPResult(corr, m, np.maximum.accumulate(seconds))
+    return DPResult(corr, m, np.maximum.accumulate(seconds), shape)
 
 
 def choose(path: ProjectedPath, stroke: Stroke, *, method: str, threshold: float) -> Choice:
@@ -221,7 +239,7 @@ def combine(path: ProjectedPath, stroke: Stroke, peaks: Correspondence, dp: DPRe
     js = np.array([j for _, j in pairs], dtype=np.int64)
     seconds = dp.seconds.copy()
     corner = np.asarray(corners.sigma, dtype=np.float64)[ks] if corners.sigma is not None else np.full(len(ks), np.inf)
-    shape = shape_sigma(path, stroke, dp.match, seconds[js])
+    shape = shape_sigma(path, stroke, dp.match, dp.shape, seconds[js])
     c2, s2 = corner**2, shape**2
     with np.errstate(invalid="ignore"):
         w = np.where(np.isinf(corner), 0.0, np.where(np.isinf(shape), 1.0, s2 / np.maximum(c2 + s2, 1e-300)))
@@ -241,7 +259,7 @@ def combine(path: ProjectedPath, stroke: Stroke, peaks: Correspondence, dp: DPRe
     return Combined(corr, seconds, corner, shape, w)
 
 
-def shape_sigma(path: ProjectedPath, stroke: Stroke, m: DPMatch, when: np.ndarray) -> np.ndarray:
+def shape_sigma(path: ProjectedPath, stroke: Stroke, m: DPMatch, shape: Shape, when: np.ndarray) -> np.ndarray:
     """Expected error (seconds) of dp's time for a point the pen passes at ``when``: the shape residual over the pen's speed.
 
     After alignment the sketch still sits off the path by about the residual; the part of that
@@ -250,7 +268,7 @@ def shape_sigma(path: ProjectedPath, stroke: Stroke, m: DPMatch, when: np.ndarra
     """
     t = stroke.t
     path_len = float(path.arclength[-1])
-    sketch_len = float(stroke.span_arclength[-1]) * max(m.end - m.start, 0.0)
+    sketch_len = float(shape.span_arclength[-1]) * max(m.end - m.start, 0.0)
     offset = m.residual * diagonal(path.positions) / max(path_len, 1e-300) * sketch_len  # sketch units
     s = stroke.arclength
     before = (np.interp(when, t, s) - np.interp(when - SPEED_WINDOW, t, s)) / SPEED_WINDOW
@@ -272,7 +290,9 @@ def peak_drift(stroke: Stroke, peaks: Correspondence, dp: DPResult) -> tuple[flo
     still = stroke.still[a : b + 1]
     still = (still - still[0]) / (still[-1] - still[0]) if still[-1] > still[0] else np.linspace(0.0, 1.0, len(still))
     keep = rising(sp)
-    where, got = np.interp(where, sp[keep], still[keep]), np.interp(got, sp[keep], still[keep])
+    shape_sp = dp.shape.span_normalized  # dp's place is along the track it matched
+    shape_keep = rising(shape_sp)
+    where, got = np.interp(where, shape_sp[shape_keep], still[shape_keep]), np.interp(got, sp[keep], still[keep])
     gap = np.abs(got - where)[1:-1]
     if not len(gap):
         return 0.0, 0

@@ -227,7 +227,8 @@ SLOW_SMOOTH_MAX = 1.0
 @dataclass(frozen=True, eq=False)
 class Smoothing:
     """How a stroke is smoothed: the window (samples), the track, its speed, and for a move slower than its jitter
-    (``slow``) the speed window (seconds) its rests are told over and the smoothing window its rest speed assumes."""
+    (``slow``) the speed window (seconds) its rests are told over and the smoothing window its rest speed assumes;
+    and the span (seconds) of the track dp may match by shape instead (``Stroke.wider_shape``; 0: none)."""
 
     window: int
     track: np.ndarray
@@ -235,22 +236,27 @@ class Smoothing:
     speed_window: float = SPEED_WINDOW
     noise_window: int = 1
     slow: bool = False
+    shape_seconds: float = 0.0
 
 
 def smoothing(t: np.ndarray, raw: np.ndarray, noise: float) -> Smoothing:
     """The stroke's smoothing: over SMOOTH_SECONDS, or, where a still pen's jitter within SPEED_WINDOW explains the
     pen's typical speed (a slow, steady move: three quarters of it would read as rest), over the time it takes to
     cross SLOW_SMOOTH_NOISES jitter deviations, with its rests told over a speed window wide enough to bring the
-    jitter's share to SLOW_MOVE_SHARE of that speed."""
+    jitter's share to SLOW_MOVE_SHARE of that speed. Any other stroke keeps SMOOTH_SECONDS, and the time its pen
+    takes to cross those deviations is kept for dp (``shape_seconds``, see ``Stroke.wider_shape``)."""
     window = _window(t, _quiet(raw, noise)) if len(t) >= MIN_SMOOTHED_SAMPLES else 1
     track = _savgol(raw, window)
     speed = pen_speed(t, track)
     limit = resting_speed(speed, noise, window)
     typical = typical_speed(speed)
-    if window == 1 or not (typical > 0 and limit > SLOW_SPEED_SHARE * typical):
+    if window == 1 or not typical > 0:
         return Smoothing(window, track, speed, noise_window=window)
+    crossing = min(SLOW_SMOOTH_NOISES * noise / typical, SLOW_SMOOTH_MAX)
+    if not limit > SLOW_SPEED_SHARE * typical:  # rests and features as for any stroke; dp may try the wider track
+        return Smoothing(window, track, speed, noise_window=window, shape_seconds=crossing)
     wide = min(SPEED_WINDOW * limit / (SLOW_MOVE_SHARE * typical), SLOW_MOVE_MAX_WINDOW)
-    slow_window = max(_window(t, False, min(SLOW_SMOOTH_NOISES * noise / typical, SLOW_SMOOTH_MAX)), window)
+    slow_window = max(_window(t, False, crossing), window)
     track = _savgol(raw, slow_window) if slow_window != window else track
     return Smoothing(slow_window, track, pen_speed(t, track, wide), wide, window, True)
 
@@ -373,6 +379,17 @@ def moving_span(rests: tuple[Dwell, ...] | list[Dwell], n: int) -> tuple[int, in
 
 
 @dataclass(frozen=True, eq=False)
+class Shape:
+    """A track of the stroke as dp matches it by shape (``Stroke.shape``, ``Stroke.wider_shape``): smoothed over ``window`` samples,
+    its arclength over the moving span and that normalized."""
+
+    window: int
+    track: np.ndarray
+    span_arclength: np.ndarray
+    span_normalized: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
 class Stroke:
     """A sketch's stroke, prepared once (:func:`prepare_stroke`): everything the matchers and the key mapping read.
 
@@ -401,11 +418,35 @@ class Stroke:
     motion: Motion | None = None
     resolution: float = 0.0  # seconds the pen takes at its typical speed to move one noise deviation (see timing_resolution)
     rounding: float = 0.0  # the noise a grid's rounding puts in ``raw`` (``rests.rounding_noise``; 0 off a grid)
+    shape_seconds: float = 0.0  # the span of the smoothing of the wider track dp may match (``wider_shape``; 0: none)
+    _shapes: list[Shape | None] = field(default_factory=list, repr=False)
     _features: dict[float, list[Feature]] = field(default_factory=dict, repr=False)
     _matches: dict[tuple[str, float], tuple[Any, Any]] = field(default_factory=dict, repr=False)
 
     def __len__(self) -> int:
         return len(self.t)
+
+    @property
+    def shape(self) -> Shape:
+        """The stroke's own track as dp matches it by shape."""
+        return Shape(self.window, self.track, self.span_arclength, self.span_normalized)
+
+    @property
+    def wider_shape(self) -> Shape | None:
+        """The raw samples smoothed over the time the pen's typical speed takes to cross SLOW_SMOOTH_NOISES jitter
+        deviations, where that is wider than the stroke's own smoothing (None elsewhere, and for a slow move, smoothed
+        so already); made when first asked for. Over SMOOTH_SECONDS the jitter adds length, more where the pen is
+        slower, and dp can read that as an overrun (see ``matching._dp_correspondence``)."""
+        if not self._shapes:
+            window = _window(self.t, False, self.shape_seconds) if self.shape_seconds > 0 else 1
+            if window <= self.window:
+                self._shapes.append(None)
+            else:
+                a, b = self.span
+                track = _savgol(self.raw, window)
+                s = arclength(track[a : b + 1])
+                self._shapes.append(Shape(window, track, s, normalized(s)))
+        return self._shapes[0]
 
     @property
     def shift(self) -> int:
@@ -480,6 +521,7 @@ def prepare_stroke(t: np.ndarray, raw: np.ndarray, down: np.ndarray | None = Non
         motion=motion,
         resolution=timing_resolution(max(noise, rounding), smoothed.speed),
         rounding=rounding,
+        shape_seconds=smoothed.shape_seconds,
     )
 
 
