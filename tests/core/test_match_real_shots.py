@@ -299,6 +299,33 @@ def test_dp_trimming_a_jitter_sized_overrun_where_peaks_disagrees_by_frames_is_d
     assert np.mean(np.abs(peaks.new_key_times - known)) < 1.0
 
 
+def test_peaks_asked_for_where_it_puts_keys_frames_from_the_sketchs_shape_is_refused_with_auto_or_dp_to_try() -> None:
+    # the dolly's crane has one flat apex, and under jitter the sketch's extremum slides along it: --match peaks
+    # wrote the dolly acted in half its length 28.7 frames off on average (a key 114 frames off), with nothing said
+    from usdretime.timing.check import DoubtfulResult
+
+    st, sk, known = _acted_dolly(2, share=0.5, pixels=False)
+    with pytest.raises(DoubtfulResult) as e:
+        retime(st, "/World/Cam", sk, view="front", match="peaks")
+    assert "peaks places a key 113.4 frames from where the sketch's shape puts it" in str(e.value)
+    assert "try --match auto or dp" in str(e.value)
+    kept = retime(st, "/World/Cam", sk, view="front", match="peaks", accept_doubtful=True)
+    assert np.mean(np.abs(kept.new_key_times - known)) > 20.0  # what it would have written
+    auto = retime(st, "/World/Cam", sk, view="front")
+    assert np.mean(np.abs(auto.new_key_times - known)) < 0.5 and not auto.check.doubtful
+
+
+def test_peaks_asked_for_on_the_built_in_demos_is_not_doubted(tmp_path) -> None:
+    from usdretime import shots
+    from usdretime.sketch import read_sketch
+    from usdretime.usd.stage import open_stage
+
+    for name in shots.names():
+        info, sketch = shots.build(name, tmp_path / name)
+        tp = retime(open_stage(info.file), info.target, read_sketch(sketch), view=info.view, match="peaks")
+        assert not tp.check.doubtful and tp.check.figures["peaks vs dp (frames)"] < 1.0, (name, tp.check.figures)
+
+
 def test_a_move_too_slow_for_its_pixels_to_time_within_a_frame_is_refused_with_what_to_try(tmp_path) -> None:
     # the dolly in a 100-pixel view, in whole pixels: 4 px/s, a pixel every 0.23 s, and the keys landed 3-5 frames
     # off on average with no warning; the pen takes 1.6 frames to move as far as its jitter (flickering across pixels)
@@ -332,17 +359,24 @@ def test_a_rest_in_whole_pixels_before_a_slow_move_is_found_though_most_samples_
 
 
 @pytest.mark.slow  # every suite case: 12-17 s; the full run has it, the inner loop does not
-def test_no_check_fires_on_any_accuracy_or_matching_suite_case_or_built_in_shot(tmp_path, monkeypatch) -> None:
+def _worst_key_off(timing, case) -> float:
+    """The largest |new − known| key time (frames) of a suite case's timing."""
+    new = np.asarray(timing.new_key_times)
+    return float(np.max(np.abs(new[np.arange(len(new)) if case.known is None else case.known] - case.truth)))
+
+
+def test_no_check_fires_on_any_accuracy_or_matching_suite_case_or_built_in_shot_but_peaks_keys_frames_off(tmp_path, monkeypatch) -> None:
     import suite_numbers as SN
 
     import usdretime.passes.retime as R
 
-    seen = []
+    seen, timings = [], []
     checked = R.checked_time_keys
 
     def recording(*a, **kw):
         timing, check = checked(*a, **kw)
         seen.append(check)
+        timings.append(timing)
         return timing, check
 
     monkeypatch.setattr(R, "checked_time_keys", recording)  # retime() checks every result
@@ -351,16 +385,32 @@ def test_no_check_fires_on_any_accuracy_or_matching_suite_case_or_built_in_shot(
         SN.accuracy_cases(tmp_path), SN.dp_cases(tmp_path), SN.range_cases(), SN.snap_cases(), SN.ease_cases(),
         SN.taps_cases(), SN.three_d_cases(), SN.targets_cases(), SN.editing_cases(tmp_path),
     ]
+    from usdretime.timing.check import DoubtfulResult
+
+    doubted_peaks = []
     for cases in groups:
         for name, c in cases.items():
             for m in SN.METHODS:
                 n = len(seen)
                 try:
                     c.run(m)
+                except DoubtfulResult as e:
+                    # --match peaks asked for where it is truly frames off is the one doubt expected (below)
+                    assert m == "peaks" and [d.check for d in e.check.doubts] == ["off shape"], (name, m, str(e))
+                    assert _worst_key_off(timings[-1], c) > 3.0, name  # what the refusal kept back is wrong
+                    doubted_peaks.append(name)
+                    continue
                 except Exception as e:  # a refusal the suite records (not the self-check's)
                     assert type(e).__name__ != "DoubtfulResult", (name, m, str(e))
-                assert all(not ch.doubtful for ch in seen[n:]), (name, m, [ch.message() for ch in seen[n:]])
+                for ch, timing in zip(seen[n:], timings[n:]):
+                    if not ch.doubtful:
+                        continue
+                    assert m == "peaks" and [d.check for d in ch.doubts] == ["off shape"], (name, m, ch.message())
+                    assert _worst_key_off(timing, c) > 3.0, name  # a doubt about a result that is wrong
+                    doubted_peaks.append(name)
     assert len(seen) >= 250  # every case and matcher was checked (294 when written)
+    # peaks asked for on the flat extrema, the Int attribute and the tilted dp cases: a key 3-17 frames off each
+    assert len(doubted_peaks) <= 12, doubted_peaks  # 10 when written
 
 
 def test_the_cli_refuses_a_doubtful_result_in_one_line_writes_it_when_accepted_and_checks_without_writing(tmp_path) -> None:

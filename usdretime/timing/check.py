@@ -3,7 +3,8 @@
 After matching, figures that can be computed without the answer say whether the result is to be trusted:
 keys nudged apart (the match put several on one instant), the new range squeezed to a fraction of a frame,
 dp's shape residual far above the sketch's own jitter, and dp trimming an overrun small enough for jitter
-to fake while peaks, matching the same features, places the keys frames away. Each figure beyond its
+to fake while peaks, matching the same features, places the keys frames away, and peaks (asked for, or auto's
+on a featureless stroke) placing keys frames from where dp, using all of the sketch, puts them. Each figure beyond its
 threshold is a :class:`Doubt` naming what looks wrong and what to try; :func:`usdretime.retime` refuses a
 doubtful result unless asked to keep it. Pure numpy over the engine's own steps."""
 
@@ -41,7 +42,10 @@ RESIDUAL_FLOOR = 0.03
 
 DISAGREE_FRAMES = 3.0
 """Doubtful when dp was used for a small overrun (see SMALL_OVERRUN) and peaks, matching the same features,
-places a key further from it than this many frames."""
+places a key further from it than this many frames; or when peaks was used and dp, whose fit is not doubted and
+leaves none of the sketch unmatched, places a key so far from it: in the accuracy suite the flat extrema and the
+Int attribute, where peaks is 1.0-1.7 frames off on average and dp 0.08-0.15, reach 3.2-4.4 frames; every other
+case of it and of the built-in demos at most 1.4."""
 
 SMALL_OVERRUN = 0.06
 """An overrun dp reports at an end of at most this fraction of the sketch is within what jitter can fake (3 %
@@ -169,7 +173,26 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
                     "disagree", f"dp trimmed a {100 * overrun:.0f}% overrun jitter can fake and places a key "
                     f"{disagree:.1f} frames from where peaks does", "try --match peaks",
                 ))
+    shape_doubted = residual > RESIDUAL_FLOOR and residual > RESIDUAL_JITTERS * noise
+    if timing.method == "peaks" and options.correspondence is None and not reported and not shape_doubted:
+        off = _off_shape(path, stroke, timing, options)
+        if off is not None:
+            figures["peaks vs dp (frames)"] = off
+            if off > DISAGREE_FRAMES:
+                doubts.append(Doubt(
+                    "off shape", f"peaks places a key {off:.1f} frames from where the sketch's shape puts it (dp, "
+                    "which matches all of the sketch within its noise)", "try --match auto or dp",
+                ))
     return SelfCheck(figures, tuple(doubts))
+
+
+def _off_shape(path: ProjectedPath, stroke: Stroke, timing: Timing, options: MatchOptions) -> float | None:
+    """Largest |peaks − dp| key time (frames) of a peaks timing, or None when dp cannot time the sketch."""
+    try:
+        dp = time_path(path, stroke, dataclasses.replace(options, method="dp", taps=False))
+    except MatchError:
+        return None
+    return float(np.max(np.abs(timing.new_key_times - dp.new_key_times)))
 
 
 def _disagreement(path: ProjectedPath, stroke: Stroke, options: MatchOptions) -> float | None:
