@@ -156,7 +156,8 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
     if noise > 0:
         figures["dp residual / jitter"] = residual / noise
     figures["dp residual"] = residual
-    if residual > RESIDUAL_FLOOR and residual > RESIDUAL_JITTERS * noise:
+    shape_doubted = residual > RESIDUAL_FLOOR and residual > RESIDUAL_JITTERS * noise
+    if shape_doubted:
         doubts.append(Doubt(
             "residual", f"the sketch's shape stays {100 * residual:.1f}% of the path's size from it after alignment",
             "check the target and --view, or sketch the motion again",
@@ -173,7 +174,6 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
                     "disagree", f"dp trimmed a {100 * overrun:.0f}% overrun jitter can fake and places a key "
                     f"{disagree:.1f} frames from where peaks does", "try --match peaks",
                 ))
-    shape_doubted = residual > RESIDUAL_FLOOR and residual > RESIDUAL_JITTERS * noise
     if timing.method == "peaks" and options.correspondence is None and not reported and not shape_doubted:
         off = _off_shape(path, stroke, timing, options)
         if off is not None:
@@ -188,11 +188,8 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
 
 def _off_shape(path: ProjectedPath, stroke: Stroke, timing: Timing, options: MatchOptions) -> float | None:
     """Largest |peaks − dp| key time (frames) of a peaks timing, or None when dp cannot time the sketch."""
-    try:
-        dp = time_path(path, stroke, dataclasses.replace(options, method="dp", taps=False))
-    except MatchError:
-        return None
-    return float(np.max(np.abs(timing.new_key_times - dp.new_key_times)))
+    dp = _timed_as(path, stroke, options, "dp")
+    return None if dp is None else _largest_gap(timing, dp)
 
 
 def _disagreement(path: ProjectedPath, stroke: Stroke, options: MatchOptions) -> float | None:
@@ -200,9 +197,19 @@ def _disagreement(path: ProjectedPath, stroke: Stroke, options: MatchOptions) ->
 
     if not features_agree(path.features(options.threshold), stroke.features(options.threshold)):
         return None
+    peaks = _timed_as(path, stroke, options, "peaks")
+    dp = None if peaks is None else _timed_as(path, stroke, options, "dp")
+    return None if peaks is None or dp is None else _largest_gap(peaks, dp)
+
+
+def _timed_as(path: ProjectedPath, stroke: Stroke, options: MatchOptions, method: str) -> Timing | None:
+    """The timing ``method`` gives (never as taps), or None when it cannot time the sketch."""
     try:
-        peaks = time_path(path, stroke, dataclasses.replace(options, method="peaks", taps=False))
-        dp = time_path(path, stroke, dataclasses.replace(options, method="dp", taps=False))
+        return time_path(path, stroke, dataclasses.replace(options, method=method, taps=False))
     except MatchError:
         return None
-    return float(np.max(np.abs(peaks.new_key_times - dp.new_key_times)))
+
+
+def _largest_gap(a: Timing, b: Timing) -> float:
+    """The largest |a − b| new key time (frames)."""
+    return float(np.max(np.abs(a.new_key_times - b.new_key_times)))
