@@ -7,6 +7,7 @@ the real entry point has loaded when it exits, not how long it took (bench/start
 
 from __future__ import annotations
 
+import argparse
 import subprocess
 import sys
 from pathlib import Path
@@ -91,6 +92,11 @@ UNUSED_BY_A_PLAIN_RETIME = {
     "usdretime.timing.partial",  # --range, --blend
     "usdretime.timing.snap",  # --snap
     "usdretime.timing.editing",  # --path-peaks, --sketch-peaks
+    "usdretime.usd.instances",  # a group with instances in it
+    "usdretime.timing.dtw",  # the numpy warping, where dtaidistance's C code is not installed
+    "usdretime.cli.passes",  # the other commands' parsers
+    "usdretime.devices.cli",
+    "usdretime.viewer.cli",
 }
 
 
@@ -124,3 +130,30 @@ def test_a_retime_with_a_range_and_a_snap_loads_their_code_and_a_character_its_s
     )
     assert code == 0, err
     assert {"pxr.UsdSkel", "usdretime.usd.skel"} <= mods
+
+
+def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
+    action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return dict(action.choices)
+
+
+def _named(defaults: dict[str, object]) -> dict[str, object]:
+    """Defaults with functions by qualified name (a handler may be a closure made per parser)."""
+    return {k: getattr(v, "__qualname__", v) for k, v in defaults.items()}
+
+
+def test_the_parser_built_for_one_command_is_that_command_of_the_whole_parser() -> None:
+    """``main`` builds only the plugins that add to the named command; each command's help, defaults and
+    options are then the whole parser's, so no plugin's command list in ``PLUGINS`` can be short."""
+    from usdretime.cli.dispatch import build_parser
+
+    whole = _subcommands(build_parser())
+    assert {"retime", "peaks", "demo", "passes", "bake", "shots", "record", "devices", "view", "render"} <= set(whole)
+    for name, full in whole.items():
+        one = _subcommands(build_parser([name, "--help"]))
+        assert name in one
+        assert one[name].format_help() == full.format_help(), name
+        assert _named(one[name]._defaults) == _named(full._defaults), name  # the handler, and what another plugin sets
+    assert set(_subcommands(build_parser(["retime"]))) == {"retime", "peaks", "demo"}
+    assert set(_subcommands(build_parser(["frobnicate"]))) == set(whole)  # the error lists every command
+    assert set(_subcommands(build_parser(["--help"]))) == set(whole)

@@ -11,7 +11,7 @@ from typing import Any
 
 from usdretime.errors import UsageError, WriteError
 from usdretime.io.atomic import check_output, is_usd_error, reason
-from usdretime.usd.instances import INSTANCE_CHOICES
+from usdretime.usd.choices import INSTANCE_CHOICES
 
 THRESHOLD_HELP = (
     "noise threshold for peaks, as a fraction of each curve's own bounding-box diagonal "

@@ -2,7 +2,9 @@
 
 Each module in ``PLUGINS`` has ``register(subparsers)`` that adds its subcommands and sets a
 ``handler(args) -> int`` default; heavy imports (pxr, GL, serial) happen inside handlers only, so
-``usdretime --help`` is fast and the core never imports GL or serial.
+``usdretime --help`` is fast and the core never imports GL or serial. A command line that names a
+command builds only the plugins that add to it: the whole parser (13 parsers, 111 arguments) costs
+7-10 ms warm here, which every ``retime`` paid (issue 15).
 """
 
 from __future__ import annotations
@@ -22,12 +24,13 @@ from usdretime.errors import UsdRetimeError
 from usdretime.io.atomic import is_usd_error, reason
 
 PLUGINS = (
-    "usdretime.cli.commands",  # retime, peaks, demo (the core)
-    "usdretime.cli.passes",  # passes, bake
-    "usdretime.cli.shots",  # shots (and the built-in names peaks/retime take)
-    "usdretime.devices.cli",  # record, devices simulate
-    "usdretime.viewer.cli",  # view, render
+    ("usdretime.cli.commands", ("retime", "peaks", "demo")),  # the core
+    ("usdretime.cli.passes", ("passes", "bake")),
+    ("usdretime.cli.shots", ("shots",)),  # and the built-in names peaks/retime take
+    ("usdretime.devices.cli", ("record", "devices")),  # devices simulate
+    ("usdretime.viewer.cli", ("view", "render", "record")),  # it adds the viewer's options to record
 )
+"""Each plugin module and the commands it adds or adds to (a test checks these against what it registers)."""
 
 
 class Parser(argparse.ArgumentParser):
@@ -37,7 +40,11 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The command line's parser; given the arguments, only what their command needs (all of it for
+    ``--help``, no command or one that is not known, so the listing and the error name every command)."""
+    command = argv[0] if argv else None
+    wanted = [name for name, commands in PLUGINS if command in commands] or [name for name, _ in PLUGINS]
     parser = Parser(
         prog="usdretime",
         description="Act out the timing of a keyed USD shot and write it back as a timing-pass layer.",
@@ -45,7 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=_version())
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
-    for name in PLUGINS:
+    for name in wanted:
         try:
             module = importlib.import_module(name)
         except ModuleNotFoundError as e:
@@ -167,7 +174,8 @@ def _short(text: str, limit: int = 400) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status (0 ok, 1 cannot do it, 2 usage)."""
     _hold_std_fds()
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     out = sys.stdout = _Stdout(sys.stdout)
     try:

@@ -21,7 +21,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from usdretime.errors import MatchError
-from usdretime.timing import dtw
 from usdretime.timing.curve import arclength, interp_rows, rising
 from usdretime.timing.stroke import END_SNAP
 
@@ -175,6 +174,8 @@ def _normalize(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
 def _warp(p: np.ndarray, q: np.ndarray, psi: int, window: int | None = None) -> np.ndarray:
     """Monotone warping path (k, 2) of index pairs; the sketch ``q``'s ends are free for ``psi`` samples."""
     if WARPING == "numpy" or dtw_ndim is None:
+        from usdretime.timing import dtw  # deferred: only an install without dtaidistance's C code, or a test, runs it
+
         WARPINGS_RUN["numpy"] += 1
         return dtw.warping_path(p, q, window=int(window) if window else None, psi=(0, 0, psi, psi))
     kw = {"psi": (0, 0, psi, psi)} if psi > 0 else {}

@@ -12,8 +12,7 @@ from typing import Any, Sequence
 from pxr import Usd
 
 from usdretime.errors import InputError, UsageError
-from usdretime.usd.instances import INSTANCE_CHOICES as INSTANCE_CHOICES  # numpy-free there, for the CLI's parser
-from usdretime.usd.instances import plan
+from usdretime.usd.choices import INSTANCE_CHOICES as INSTANCE_CHOICES  # import-free there, for the CLI's parser
 from usdretime.usd.motion import is_animated
 from usdretime.usd.paths import roots_containing
 from usdretime.usd.skipped import Skipped
@@ -138,6 +137,8 @@ def collect(stage: Any, roots: Sequence[str], *, instances: str = "skip") -> Gro
     redirected: tuple[Any, ...] = ()
     notes: tuple[str, ...] = ()
     if proxies:
+        from usdretime.usd.instances import plan  # deferred: only a group with instances in it needs it
+
         pl = plan(stage, proxies)
         redirected, notes = pl.redirects, pl.warnings
         skipped.extend(pl.skipped)

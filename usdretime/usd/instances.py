@@ -19,10 +19,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Sequence
 
+from usdretime.usd.choices import INSTANCE_CHOICES as INSTANCE_CHOICES  # its home is import-free, for the CLI's parser
 from usdretime.usd.skipped import Skipped
 
-INSTANCE_CHOICES = ("skip", "prototype")
-"""What ``--instances`` (and ``collect``'s ``instances``) takes: skip prims inside instances, or retime their prototype's source."""
 
 
 @dataclass(frozen=True, eq=False)
