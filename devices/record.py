@@ -3,15 +3,15 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from typing import Callable, Sequence
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.devices.samples import PenSample, StrokeRecorder
 from usdretime.devices.source import QueueSource
 from usdretime.errors import DeviceError
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class Recording:
     """One recorded stroke, and what went wrong while recording it (``lost``: the device went away)."""
 

@@ -19,11 +19,11 @@ import sys
 import termios
 import time
 import tty
-from dataclasses import dataclass
 from typing import IO, Sequence
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.devices import isdv4, summa, wacom4
 from usdretime.devices.samples import realtime_priority
 from usdretime.devices.serialport import LINES
@@ -41,7 +41,7 @@ SUMMA_FIRMWARE = b"usdretime simulated MM 1812\r"
 SUMMA_MAX = (18 * summa.RESOLUTION, 12 * summa.RESOLUTION)
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class DevicePoint:
     """One packet to send: raw device coordinates (y down, as the device sends them)."""
 

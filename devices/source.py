@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import queue
 import time
-from dataclasses import dataclass
 from typing import Any
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.devices.samples import PenSample
 from usdretime.errors import DeviceError, UsageError
 
@@ -23,7 +23,7 @@ PROTOCOLS = ("isdv4", "wacom4", "summa")
 SPEC_HELP = "mouse | tablet[:/dev/input/eventN] | serial:PORT[,protocol=isdv4|wacom4|summa][,baud=N]"
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class DeviceSpec:
     """A parsed ``--device`` string."""
 

@@ -13,11 +13,11 @@ at ``start − lead_in`` and the last at ``start + duration + lead_out`` (both r
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.sketch import Sketch, make_sketch
 from usdretime.timing.curve import interp_rows
 from usdretime.timing.warp import TimeWarp
@@ -44,7 +44,7 @@ def timing_from_keys(old_key_times: Sequence[float] | np.ndarray, new_key_times:
     return TimeWarp(np.asarray(old_key_times, dtype=np.float64), np.asarray(new_key_times, dtype=np.float64))
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class Ease:
     """Slow in and slow out, as animators act: the pen's speed ramps up from zero by ``start`` (a name in
     RAMPS) over the first ``fraction`` of the motion and down to zero by ``end`` over the last; with
@@ -127,7 +127,7 @@ def _describe_timing(timing: Callable[[Any], Any], times: np.ndarray, new: np.nd
     }
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class Pen:
     """The noise-free pen of a performance: where it is at motion second ``s`` (path units, view plane)."""
 

@@ -9,15 +9,17 @@ which the match does not depend on. No GL here.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
+
 KEYS_TO_VIEWS = {"1": "front", "2": "side", "3": "top", "4": "persp", "5": "camera"}
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class Camera:
     """What the viewer looks through: a ``mode`` (a named view, ``persp`` or a camera prim path) and its framing.
 

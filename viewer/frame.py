@@ -7,11 +7,11 @@ the whole picture into an EGL framebuffer and returns the pixels.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.usd.paths import roots_containing
 from usdretime.viewer import geometry as g
 from usdretime.viewer import picture as pic
@@ -22,7 +22,7 @@ TIMELINE_HEIGHT = 58
 TIMELINE_CONTROLS = 300  # pixels at the timeline's right end: play/step buttons and the start/end fields
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class Layout:
     """Where things go in a window or image of ``size`` pixels: the 3D viewport and the strips below it."""
 

@@ -11,10 +11,11 @@ Two kinds of geometry:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, Iterable, Sequence
 
 import numpy as np
+
+from usdretime.frozen import frozen_dataclass
 
 Color = tuple[float, float, float, float]
 OVERLAY_STRIDE = 6  # floats per overlay vertex: x, y, r, g, b, a
@@ -24,7 +25,7 @@ GPRIMS = ("Mesh", "Sphere", "Cube", "Cylinder", "Cone", "Capsule")
 
 
 # --------------------------------------------------------------------------- scene meshes
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class MeshData:
     """One gprim's triangles in its local space: positions and flat normals (n, 3) float32, and its colour."""
 

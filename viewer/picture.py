@@ -6,11 +6,11 @@ so the offscreen picture is the window's picture.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.viewer import geometry as g
 
 PATH = (0.42, 0.78, 1.0, 0.95)
@@ -121,7 +121,7 @@ def place_sketch(sketch_xy: np.ndarray, box_lo: np.ndarray, box_hi: np.ndarray) 
     return (xy - (lo + hi) / 2) * s + centre
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class Rect:
     """A pixel rectangle, origin bottom-left."""
 
@@ -230,7 +230,7 @@ CHART_PAD = 64.0  # pixels at each end of the chart's time axis: the rows' label
 LEGEND = (("old timing", OLD), ("new timing", NEW))
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class ChartGeometry:
     """Where the chart puts things: its time axis, the old and new key rows (what the hover read-out picks from)."""
 

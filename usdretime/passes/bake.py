@@ -8,10 +8,10 @@ times as the root. ``flatten`` writes ``Usd.Stage.Flatten()`` of the root instea
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import InputError, UsageError
 from usdretime.passes import stack
 from usdretime.timing.warp import TimeWarp
@@ -23,7 +23,7 @@ from usdretime.usd.stage import open_stage, shot_metadata
 RECORD_VERSION = 1  # the layout of the bake's and the flatten's own records
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class BakeResult:
     """What a bake wrote: the file, the passes it carries, how much."""
 

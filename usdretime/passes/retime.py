@@ -16,12 +16,12 @@ Runs in any Python that has ``pxr`` — usd-core, Houdini's, Maya's. The CLI is 
 from __future__ import annotations
 
 import datetime as _dt
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.passes import stack
 
 from usdretime.errors import SketchError, UsageError
@@ -134,7 +134,7 @@ def checked_time_keys(
     return timing, check_timing(projected, stroke, timing, match, full=full)
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class TimingPass:
     """A computed timing pass: the in-memory layer (not yet saved) and everything that made it."""
 

@@ -35,12 +35,13 @@ The records themselves (a pass's, the root's) are read, checked and written by
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field, replace
+from dataclasses import field, replace
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from pxr import Sdf, Tf
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import InputError, ShotError, UsageError, WriteError
 from usdretime.io.atomic import is_regular, reason
 from usdretime.passes import lock
@@ -61,7 +62,7 @@ CLEAN_LIMIT = 300  # characters of a recorded string shown in a listing
 SHORT_LIMIT = 40  # the same for the short fields (method, created)
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class PassEntry:
     """One pass as the root records it: its number, its asset path in the root, whether muted."""
 
@@ -71,7 +72,7 @@ class PassEntry:
     muted: bool = False
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class Stack:
     """A root layer's state: its passes (oldest first) and the user's own layers beneath them."""
 
@@ -114,7 +115,7 @@ def _number_ranges(numbers: Sequence[int], most: int = 8) -> str:
     return ", ".join(shown)
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class Shadow:
     """Pass ``number`` is shadowed on ``groups`` (``attributes`` of them) by a later live pass."""
 
@@ -123,7 +124,7 @@ class Shadow:
     attributes: int
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class PassInfo:
     """What made a pass (read from its own ``customLayerData``) and how it sits in the stack."""
 

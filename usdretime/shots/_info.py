@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.synth import timing_from_keys
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class ShotInfo:
     """What a built shot is: its file, target, view, group, and the timing its sketch performs.
 

@@ -11,12 +11,13 @@ import io
 import json
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import SketchError
 from usdretime.io.atomic import check_output, write_text
 
@@ -39,7 +40,7 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class Sketch:
     """A validated sketch: strictly increasing times (seconds), positions in the view plane, y up.
 

@@ -11,10 +11,11 @@ doubtful result unless asked to keep it. Pure numpy over the engine's own steps.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import MatchError, UsdRetimeError
 from usdretime.timing.curve import diagonal
 from usdretime.timing.engine import MatchOptions, Timing, time_path
@@ -66,7 +67,7 @@ class DoubtfulResult(MatchError):
         self.check = check
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class Doubt:
     """One check beyond its threshold: what looks wrong (with its figure) and what to try."""
 
@@ -78,7 +79,7 @@ class Doubt:
         return f"{self.what}; {self.hint}"
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class SelfCheck:
     """The figures every check computed (name -> value) and the doubts among them."""
 

@@ -16,10 +16,10 @@ its edge), so time is O(n·band) and memory stays bounded by the band, not n·m.
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import dataclass
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import MatchError
 from usdretime.timing.curve import arclength, interp_rows, rising
 from usdretime.timing.stroke import END_SNAP
@@ -60,7 +60,7 @@ BAND_MARGIN = 0.04
 """Extra band (fraction of the longer curve) around the coarse path for the fine warping."""
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class Similarity:
     """``x ↦ scale · x @ rotation.T + shift``: the map that lays the sketch onto the path."""
 
@@ -80,7 +80,7 @@ class Similarity:
         return float(np.degrees(np.arccos(np.clip((np.trace(r) - 1.0) / 2.0, -1.0, 1.0))))
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class DPMatch:
     """A dense monotone correspondence: path arclength ``path_s`` ↔ sketch arclength ``sketch_s`` (both 0..1).
 

@@ -14,11 +14,11 @@ the path, sketch seconds on the sketch) or at the sample nearest a view-plane po
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import MatchError, UsageError
 from usdretime.timing.curve import normalized_arclength
 from usdretime.timing.features import Correspondence, Feature
@@ -27,7 +27,7 @@ EDITED = "edited"
 """The kind of a feature a person added, and the method of a correspondence built from edited features."""
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class Edit:
     """One edit: ``op`` remove (``feature``) or add (at ``index``, ``time`` or ``position``)."""
 

@@ -4,11 +4,12 @@ mapping and the warp are its steps; shaping (``usdretime.timing.shaping``) runs 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Any
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import MatchError, UsageError
 from usdretime.timing.choices import METHODS as METHODS  # defined where the CLI reads it without numpy
 from usdretime.timing.curve import diagonal
@@ -22,7 +23,7 @@ from usdretime.timing.taps import tap_timing
 from usdretime.timing.warp import TimeWarp
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class MatchOptions:
     """How to match a stroke to a path: the matcher, its noise threshold, whether to fit the old key range,
     taps (True: read as taps, False: never, None: when it looks like taps), or a correspondence given outright."""
@@ -34,7 +35,7 @@ class MatchOptions:
     correspondence: Correspondence | None = None
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class Timing:
     """The new timing of a target's keys, before anything is written: match, key times, warp."""
 

@@ -8,11 +8,11 @@ corner that is both an x-max and a y-min) are one feature with several kinds.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import MatchError
 from usdretime.timing.choices import DEFAULT_THRESHOLD as DEFAULT_THRESHOLD  # defined where the CLI reads it without numpy
 from usdretime.timing.curve import arclength, diagonal, normalized
@@ -26,7 +26,7 @@ AXES = (("x", 0), ("y", 1), ("z", 2))
 """Coordinates whose extrema are peaks; a 2D curve uses x and y, a 3D one (the 3d view) all three."""
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class Feature:
     """One feature: its sample index on the curve, its kinds, and its normalized arclength 0..1."""
 
@@ -144,7 +144,7 @@ def features_of(xy: np.ndarray, norm: np.ndarray, threshold: float) -> list[Feat
     return out
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class Correspondence:
     """Matched features: ``path[i]`` corresponds to ``sketch[i]``; both start with start, end with end."""
 

@@ -9,10 +9,10 @@ projected (``usdretime.timing.path``); all functions here are pure numpy.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.timing.order import median  # np.median's value without the numpy.ma import
 from usdretime.timing.curve import line_fit, rising
 from usdretime.timing.features import Correspondence, Feature
@@ -26,7 +26,7 @@ NUDGE = 1e-6
 """Keys that fall on one instant are pushed apart by this fraction of the sketch's duration."""
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class KeyTiming:
     """Sketch seconds for each key, which keys were holds, and which had to be nudged apart."""
 
@@ -36,7 +36,7 @@ class KeyTiming:
     warnings: tuple[str, ...]
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class Corners:
     """Sub-sample time of each feature and, for extrema, the corner point where the pen turned."""
 

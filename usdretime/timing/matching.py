@@ -20,11 +20,12 @@ arclength between features.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Sequence
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.timing.order import median  # np.median's value without the numpy.ma import
 from usdretime.errors import MatchError
 from usdretime.timing.curve import diagonal, interp_rows, rising
@@ -44,7 +45,7 @@ Peaks place features exactly where the pen turns; but a wobble that moves a flat
 tilt that moves every one, puts a peak where the shape does not agree — dp is then the safer bet."""
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class Choice:
     """What matched the curves and why: the correspondence, and one sentence the output prints."""
 
@@ -62,7 +63,7 @@ def sketch_index_at(sketch_s: np.ndarray, s: np.ndarray) -> np.ndarray:
     return np.maximum.accumulate(np.where(nearer_left, i - 1, i))
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class DPResult:
     """A dp correspondence, the dense match behind it and the sub-sample sketch time of each anchor."""
 
@@ -207,7 +208,7 @@ def choose(path: ProjectedPath, stroke: Stroke, *, method: str, threshold: float
     )
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class Combined:
     """auto's correspondence when the features agree: dp's anchors, each matched feature timed by both matchers."""
 

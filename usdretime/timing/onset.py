@@ -21,10 +21,10 @@ closed form (scipy.optimize alone costs a second to import).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.timing.curve import line_fit
 from usdretime.timing.order import median  # np.median's value without the numpy.ma import
 from usdretime.timing.rests import rounding_noise
@@ -70,7 +70,7 @@ first sample). Over the accuracy matrix's rests (seeds 1-9) a still pen reached 
 first 0.8 s of a slow ease under hand wobble on the lyrics (timed 19 frames late) reached 4.0 and 5.3."""
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class Edge:
     """The fitted start (or end) of a stroke's motion: its time, the first sample at or after it (before it,
     for an end), the power of the ease (``power``: ~1 abrupt, 2–5 eased), whether a rest lies beyond it, and
@@ -88,7 +88,7 @@ class Edge:
         return 0.0 if self.span is None else self.span[1] - self.span[0]
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class Motion:
     """Onset and offset of a stroke's motion (see the module docstring)."""
 

@@ -12,10 +12,10 @@ inside each end of the range so its slope meets the neighbouring timing's (1) wi
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import InputError, MatchError, UsageError
 from usdretime.timing.features import Correspondence
 from usdretime.timing.path import ProjectedPath
@@ -24,7 +24,7 @@ from usdretime.timing.warp import TimeWarp
 BLEND_CELLS = 64  # linear pieces per blend window: slope steps between them stay a few % of the change
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class KeyRange:
     """The keys ``first..last`` (indices, inclusive) of a target that lie inside ``--range start:end``."""
 

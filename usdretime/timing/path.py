@@ -4,10 +4,11 @@ arclength, holds (where the dense path stays put between keys), and features per
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import PrimError
 from usdretime.timing.curve import arclength, diagonal, normalized, path_holds
 from usdretime.timing.features import Feature, features_of
@@ -22,7 +23,7 @@ VIEWS = ("front", "side", "top")
 """The named axis views a refusal can suggest instead."""
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class ProjectedPath:
     """The target's dense path in the view: ``positions`` (n, 2) or (n, 3) at ``times`` (stage time codes,
     ``tcps`` per second), projected from the ``world`` positions (n, 3); key ``i`` is sample ``key_index[i]``

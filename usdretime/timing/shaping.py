@@ -9,11 +9,11 @@ ease between them (easing moves nothing at a key, so it comes last). Shaping run
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import UsageError
 from usdretime.timing.ease import reparam
 from usdretime.timing.engine import MatchOptions, Timing, time_path
@@ -21,7 +21,7 @@ from usdretime.timing.path import ProjectedPath
 from usdretime.timing.stroke import Stroke
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class TimingOptions:
     """What to do with a timing after the match (all off by default: the whole shot, as matched)."""
 

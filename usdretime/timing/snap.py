@@ -7,15 +7,15 @@ composed after the warp, so every other sample keeps its place relative to the k
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import UsageError
 from usdretime.timing.warp import TimeWarp
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class Move:
     """A key that could not take its rounded time because an earlier key holds it."""
 
@@ -27,7 +27,7 @@ class Move:
         return f"snap: key {self.key} would land on {self.wanted:g}, already taken; moved to {self.got:g}"
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class Snapped:
     """The snapped warp and the keys that had to move past a collision."""
 

@@ -8,11 +8,12 @@ mapping read them from the :class:`Stroke` instead of deriving them again from l
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Any, TypeVar
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.timing.order import median, percentile  # np.median's value without the numpy.ma import
 from usdretime.timing.curve import arclength, diagonal, line_fit, normalized
 from usdretime.timing.features import Feature, features_of
@@ -66,7 +67,7 @@ MIN_SPAN_STEPS = 4
 """A moving span shorter than this many steps (or a stroke of fewer than MIN_SPAN_STEPS + 1 samples) is the whole stroke."""
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class Dwell:
     """A stretch of sketch samples ``[start, end]`` where the pen stays put, from ``t0`` (reached) to ``t1`` (left)."""
 
@@ -224,7 +225,7 @@ SLOW_SMOOTH_MAX = 1.0
 """The widest smoothing (seconds) a slow move gets."""
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class Smoothing:
     """How a stroke is smoothed: the window (samples), the track, its speed, and for a move slower than its jitter
     (``slow``) the speed window (seconds) its rests are told over and the smoothing window its rest speed assumes;
@@ -378,7 +379,7 @@ def moving_span(rests: tuple[Dwell, ...] | list[Dwell], n: int) -> tuple[int, in
     return (a, b) if b - a >= MIN_SPAN_STEPS else (0, n - 1)
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class Shape:
     """A track of the stroke as dp matches it by shape (``Stroke.shape``, ``Stroke.wider_shape``): smoothed over ``window`` samples,
     its arclength over the moving span and that normalized."""
@@ -389,7 +390,7 @@ class Shape:
     span_normalized: np.ndarray
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class Stroke:
     """A sketch's stroke, prepared once (:func:`prepare_stroke`): everything the matchers and the key mapping read.
 

@@ -9,11 +9,11 @@ the pen is mostly up with short pen-down bursts (:func:`looks_like_taps`), or wh
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.timing.order import median  # np.median's value without the numpy.ma import
 from usdretime.errors import MatchError, SketchError
 from usdretime.timing.curve import path_holds
@@ -47,7 +47,7 @@ class PenSamples(Protocol):
     def __len__(self) -> int: ...
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class Taps:
     """Pen-down bursts: when each went down (seconds), its first down sample, and how long it lasted."""
 
@@ -111,7 +111,7 @@ def tap_key_seconds(
     return np.interp(p[key_index], p[np.asarray(feature_index)], np.asarray(tap_seconds, dtype=np.float64))
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class TapTiming:
     """The taps' correspondence (path features ↔ taps), the keys' sketch seconds, and why taps were used."""
 

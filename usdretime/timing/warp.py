@@ -11,14 +11,14 @@ attributes at other times keep their place relative to the target's.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import UsageError
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class TimeWarp:
     """Monotone piecewise-linear old→new time map through ``(old[i], new[i])``; slope 1 outside."""
 

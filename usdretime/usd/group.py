@@ -6,11 +6,11 @@ when no ancestor moves), so everything that moves with the target keeps in step 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, Sequence
 
 from pxr import Usd
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import InputError, UsageError
 from usdretime.usd.choices import INSTANCE_CHOICES as INSTANCE_CHOICES  # import-free there, for the CLI's parser
 from usdretime.usd.motion import is_animated
@@ -20,7 +20,7 @@ from usdretime.usd.stage import get_prim
 from usdretime.usd.skel_types import may_be_animation, may_be_character
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class GroupAttributes:
     """The time-varying attributes under the group roots, and what had to be left out."""
 

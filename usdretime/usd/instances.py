@@ -16,15 +16,15 @@ What cannot be done this way is refused, one line per prototype source, and skip
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, Sequence
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.usd.choices import INSTANCE_CHOICES as INSTANCE_CHOICES  # its home is import-free, for the CLI's parser
 from usdretime.usd.skipped import Skipped
 
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class Redirect:
     """One source attribute to write: read ``attr`` (an instance proxy's, stage time), write the
     warped samples at ``path`` in the pass at source time ``offset⁻¹(W(t))``."""
@@ -36,7 +36,7 @@ class Redirect:
     samples: int
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class Plan:
     redirects: tuple[Redirect, ...]
     skipped: tuple[Skipped, ...]

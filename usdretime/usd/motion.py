@@ -7,20 +7,20 @@ translation of the local-to-world matrix, evaluated with one ``UsdGeom.XformCach
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from pxr import Usd, UsdGeom
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import PrimError
 from usdretime.usd.stage import get_prim
 
 MAX_DENSE = 40_000  # cap on dense samples; subdivisions per key interval shrink for long shots
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class MotionPath:
     """A prim's world path: keys and a dense polyline (stage times, world positions)."""
 

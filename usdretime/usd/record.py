@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import field
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -24,6 +24,7 @@ import numpy as np
 
 from pxr import Sdf, Tf, Vt
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import ShotError, UsageError
 from usdretime.timing.warp import TimeWarp
 from usdretime.usd.paths import resolve_asset
@@ -203,7 +204,7 @@ class _Fields:
 # ----------------------------------------------------------------------------------- pass record
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class StackPlace:
     """Where a pass sits in its root: its number, the live passes it was retimed onto, and the root's
     real path (empty in passes written before it was kept: then only the number identifies it)."""
@@ -217,7 +218,7 @@ class StackPlace:
         return self.number == number and (not self.root or self.root == os.path.realpath(root))
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class PassRecord:
     """What made a timing pass, as its layer records it (``customLayerData["usdretime"]``).
 
@@ -367,7 +368,7 @@ def is_pass_data(data: Any) -> bool:
 # ---------------------------------------------------------------------------------- stack record
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class StackEntry:
     """One pass as the root records it: its number, its asset path as written in the root, whether muted."""
 
@@ -376,7 +377,7 @@ class StackEntry:
     muted: bool = False
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class StackRecord:
     """A root's record: its passes (in recorded order), the next pass number and the shot's range."""
 

@@ -18,13 +18,13 @@ target or group touches a skeleton.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
 
 from pxr import Usd, UsdGeom, UsdSkel, Vt
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import PrimError, UsageError
 from usdretime.usd.motion import MotionPath, dense_times, key_times_of, xform_attributes
 from usdretime.usd.stage import get_prim
@@ -33,7 +33,7 @@ from dataclasses import replace
 JOINTS_LISTED = 200  # a refusal lists at most this many joints (a one-line message stays readable)
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class Rig:
     """A skeleton as UsdSkel resolves it: its query (joints, bound animation) and the prims around it."""
 
@@ -200,7 +200,7 @@ def farthest_joint(stage: Any, skel_path: str, view: Any) -> tuple[str, float]:
 # --- skinned meshes ---------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class Skin:
     """A skinned prim with the skeleton that deforms it (UsdSkel's skinning query, blend shapes)."""
 

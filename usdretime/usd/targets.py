@@ -14,13 +14,13 @@ and the warp downstream do not know the difference:
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from pxr import Sdf, UsdGeom
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import PrimError, UsageError
 from usdretime.usd.motion import MotionPath, dense_times, key_times_of, motion_path, xform_attributes
 from usdretime.usd.views import VALUE, View, resolve_view, value_view
@@ -36,7 +36,7 @@ VECTOR_TYPE = re.compile(r"^GfVec([234])[fdhi]$")
 CHANNEL = re.compile(r"^(?P<attr>.+?)\[(?P<i>-?\d+)\]$")
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class Target:
     """What was acted out: a prim, optionally one of its points, or one of its attributes (and channel)."""
 
@@ -179,7 +179,7 @@ def attribute_path(stage: Any, target: Target, *, subdivisions: int = 8) -> Moti
     return MotionPath(target.name, keys, pos[key_index].copy(), times, pos, key_index)
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class TargetMotion:
     """A resolved target: its motion path, the view it is acted out in, and what to tell the user."""
 

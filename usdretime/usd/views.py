@@ -7,13 +7,13 @@ same thing, and a pass made in any of them records its view as 16 numbers and ca
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from pxr import Gf, Sdf, Usd, UsdGeom
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import PrimError, UsageError
 
 NAMED = ("front", "side", "top")
@@ -35,7 +35,7 @@ _Z_UP = {
 }
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class View:
     """A projection into the sketch plane: ``name`` as the user gave it, ``matrix`` world→clip."""
 

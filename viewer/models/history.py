@@ -6,13 +6,15 @@ the states before each change. Undo never touches a file: removing a pass is its
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import fields
 from typing import Any
+
+from usdretime.frozen import frozen_dataclass
 
 UNDO_LIMIT = 200  # states kept: a session's worth of edits, each a few references
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class Edit:
     """The session's edit state: the take and where it lives, the selection, the match options and feature edits."""
 

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import UsdRetimeError
 from usdretime.timing.editing import add_feature, edited_correspondence, remove_feature
 from usdretime.timing.features import DEFAULT_THRESHOLD
@@ -16,7 +16,7 @@ from usdretime.timing.stroke import smooth
 from usdretime.passes.retime import METHODS, project_path, sketch_stroke, time_keys
 
 
-@dataclass(frozen=True, eq=False)
+@frozen_dataclass(eq=False)
 class MatchResult:
     """What the last match gave: the Timing (None on failure), the features on both curves, and the problem."""
 

@@ -9,6 +9,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.usd.group import default_group, group_warnings, normalize_roots
 from usdretime.usd.motion import is_animated, motion_path
 from usdretime.usd.paths import is_within
@@ -98,7 +99,7 @@ class Selection:
         return group_warnings(stage, self.target, list(self.group)) if self.target else []
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class TreeRow:
     """One prim of the group panel's tree."""
 

@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.errors import MatchError, PrimError, UsdRetimeError
 from usdretime.timing.shaping import TimingOptions
 from usdretime.usd.motion import motion_path
@@ -26,7 +26,7 @@ from usdretime.viewer.models.selection import Selection, TreeRow, group_tree
 from usdretime.viewer.models.shot import ShotModel
 
 
-@dataclass(frozen=True)
+@frozen_dataclass
 class PenUpReport:
     """What one pen-up led to: the match result and how long it took from pen-up to a ready preview."""
 
