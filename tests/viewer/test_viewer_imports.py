@@ -35,3 +35,6 @@ def test_the_viewer_shows_the_ball_with_its_panels_and_never_imports_pyopengl(di
     assert {"imgui_bundle", "moderngl", "usdretime.viewer.imgui_gl"} <= mods  # the frame was drawn with imgui, through moderngl
     assert not {m for m in mods if m == "OpenGL" or m.startswith(("OpenGL.", "imgui_bundle.python_backends"))}
     assert png.exists()
+    # a shot without skeletons, acted with the mouse: no UsdSkel and no serial or tablet code (~20 ms of the start)
+    assert "usdretime.devices.pointer" in mods and "usdretime.viewer.models.session" in mods
+    assert not mods & {"pxr.UsdSkel", "usdretime.usd.skel", "usdretime.devices.serialport", "usdretime.devices.evdev", "serial"}

@@ -26,12 +26,17 @@ def _is_a(prim: Any, name: str) -> bool:
     return t is None or bool(prim.IsA(t))
 
 
+def may_be_skeleton(prim: Any) -> bool:
+    """Whether ``prim`` can be a Skeleton (usdretime.usd.skel.is_skeleton says for sure)."""
+    return bool(prim) and _is_a(prim, "UsdSkelSkeleton")
+
+
 def may_be_character(prim: Any) -> bool:
     """Whether ``prim`` is a Skeleton or sits under a SkelRoot: only those can be (part of) a character
     (usdretime.usd.skel.character_of, skin_of)."""
     if not prim:
         return False
-    if _is_a(prim, "UsdSkelSkeleton"):
+    if may_be_skeleton(prim):
         return True
     p = prim
     while p and not p.IsPseudoRoot():
