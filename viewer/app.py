@@ -99,7 +99,7 @@ class App:
         from usdretime.viewer.frame import Picture
         from usdretime.viewer.imgui_gl import ImguiGlfw
         from usdretime.viewer.input import open_input
-        from usdretime.viewer.pacing import StrokeFrames
+        from usdretime.viewer.pacing import BackBufferProbe, StrokeFrames
 
         glfw = self.glfw = load_glfw()
         self.imgui = imgui
@@ -159,6 +159,7 @@ class App:
         self._last_draw = 0.0
         self._frames_drawn = 0
         self.strokes = StrokeFrames()
+        self._probe = BackBufferProbe()  # whether the back buffer survives a swap, found on the first frames
         self.frame_target()
         if args.arm:
             self.ctrl.do("arm")
@@ -517,6 +518,8 @@ class App:
         s = self.session
         if self.args.frames or self.state.quit or self._any_event or s.playback.playing or self._pending_preview is not None:
             return True
+        if self._probe.pending:
+            return True
         if s.capture.revision != self._drawn_capture or self._signature() != self.strokes.shown:
             return True
         return time.perf_counter() - self._last_draw >= IDLE_REDRAW
@@ -619,8 +622,6 @@ class App:
             self._wake.clear()
 
     def _loop(self) -> int:
-        from usdretime.viewer.pacing import back_buffer_kept
-
         glfw, s = self.glfw, self.session
         frames = 0
         last = time.perf_counter()
@@ -628,8 +629,8 @@ class App:
         whole_log: collections.deque = collections.deque(maxlen=30)  # whole frames before the stroke (the log's comparison)
         self._pending_preview = None
         status = 0
-        self.strokes.kept = back_buffer_kept(self.ctx, lambda: glfw.swap_buffers(self.win))
-        self.log({"event": "back_buffer", "kept": self.strokes.kept})
+        self.strokes.kept = False  # until the probe has seen two frames: strokes are drawn in whole frames
+        probe = self._probe
         while not self.state.quit:
             t_frame = time.perf_counter()
             if self.threaded:
@@ -662,7 +663,11 @@ class App:
             t0 = time.perf_counter()
             last_frame = bool(self.args.frames and frames + 1 >= self.args.frames)
             in_stroke = s.capture.in_stroke
+            if probe.before_frame(self.ctx) is not None:
+                self.strokes.kept = bool(probe.kept)
+                self.log({"event": "back_buffer", "kept": self.strokes.kept})
             tail = self.frame(screenshot=bool(self.args.screenshot and (last_frame or self.state.quit)))
+            probe.after_frame(self.ctx)
             glfw.swap_buffers(self.win)
             if self.threaded:
                 # the swap's and the frame's X round trips may have read window events off the

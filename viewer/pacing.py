@@ -17,18 +17,50 @@ PROBE_B = (0, 255, 0)
 
 
 def back_buffer_kept(ctx: Any, swap: Callable[[], None]) -> bool:
-    """Whether the window's back buffer still holds the last frame after a swap (probed on one pixel).
-
-    Two frames clear the bottom-left pixel to two colours; a back buffer that is copied out (age 1)
-    then still holds the second, a flipped pair holds the first, a deeper chain neither.
-    """
-    ctx.screen.use()
-    for c in (PROBE_A, PROBE_B):
-        ctx.screen.clear(c[0] / 255, c[1] / 255, c[2] / 255, 1.0, viewport=(0, 0, 1, 1))
+    """Whether the window's back buffer still holds the last frame after a swap (probed on one pixel),
+    by frames of its own: :class:`BackBufferProbe` with nothing drawn but its marks."""
+    probe = BackBufferProbe()
+    while probe.before_frame(ctx) is None:
+        probe.after_frame(ctx)
         swap()
-    got = tuple(ctx.screen.read(viewport=(0, 0, 1, 1), components=3, alignment=1))
-    _ = ctx.error  # moderngl's read of the window's framebuffer leaves GL_INVALID_OPERATION set (Mesa): the probe leaves no flag behind
-    return got == PROBE_B
+    return bool(probe.kept)
+
+
+@dataclass
+class BackBufferProbe:
+    """The back-buffer probe run on the window's own first frames, so the first is shown without waiting for it.
+
+    Frame 1 ends with the bottom-left pixel cleared to one colour and frame 2 to another; before frame 3
+    draws, that pixel of the back buffer is read. A back buffer that is copied out (age 1) then still
+    holds the second colour, a flipped pair the first, a deeper chain neither. Done before the first
+    frame, with two swaps of its own, it delayed the viewer's first frame by ~17 ms (issue 15, item 5).
+    """
+
+    marks: int = 0
+    kept: bool | None = None  # None until frame 3 is about to be drawn
+
+    @property
+    def pending(self) -> bool:
+        """Still probing: the frames it needs should follow each other, not wait for the idle redraw."""
+        return self.kept is None
+
+    def before_frame(self, ctx: Any) -> bool | None:
+        """Once two frames are marked, the answer (read now, before this frame draws over the pixel); else None."""
+        if self.kept is None and self.marks == 2:
+            ctx.screen.use()
+            got = tuple(ctx.screen.read(viewport=(0, 0, 1, 1), components=3, alignment=1))
+            _ = ctx.error  # moderngl's read of the window's framebuffer leaves GL_INVALID_OPERATION set (Mesa): no flag is left behind
+            self.kept = got == PROBE_B
+            return self.kept
+        return None
+
+    def after_frame(self, ctx: Any) -> None:
+        """Mark the frame just drawn (before its swap): the first frame's colour, then the second's."""
+        if self.kept is None and self.marks < 2:
+            c = (PROBE_A, PROBE_B)[self.marks]
+            ctx.screen.use()
+            ctx.screen.clear(c[0] / 255, c[1] / 255, c[2] / 255, 1.0, viewport=(0, 0, 1, 1))
+            self.marks += 1
 
 
 @dataclass

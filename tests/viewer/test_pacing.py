@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from usdretime.viewer.pacing import StrokeFrames, back_buffer_kept
+from usdretime.viewer.pacing import BackBufferProbe, StrokeFrames, back_buffer_kept
 
 
 def test_a_stroke_frame_adds_segments_only_when_nothing_else_changed_since_the_last_whole_frame() -> None:
@@ -69,4 +69,34 @@ def test_the_probe_finds_the_back_buffer_kept_on_llvmpipe_and_lost_when_a_swap_l
         ctx.screen.clear(0.0, 0.0, 1.0, 1.0)
 
     assert back_buffer_kept(ctx, losing_swap) is False
+    assert ctx.error == "GL_NO_ERROR"
+
+
+def test_the_probe_on_the_first_frames_answers_before_the_third_and_leaves_the_frames_drawn(window) -> None:
+    """The viewer's probe rides on its own first two frames (no swaps of its own before the first is shown)."""
+    glfw, win, ctx = window
+
+    def frames(swap) -> tuple[list[bool | None], bool | None]:
+        probe, answers = BackBufferProbe(), []
+        for _ in range(4):
+            answers.append(probe.before_frame(ctx))
+            ctx.screen.use()
+            ctx.screen.clear(0.2, 0.4, 0.6, 1.0)  # the frame
+            probe.after_frame(ctx)
+            swap()
+        return answers, probe.kept
+
+    answers, kept = frames(lambda: glfw.swap_buffers(win))
+    assert answers[:2] == [None, None] and answers[2] is not None and answers[3] is None  # read once, before frame 3
+    if "llvmpipe" in ctx.info["GL_RENDERER"]:
+        assert kept is True
+        # frame 4 is the frame as drawn: the marks were drawn over
+        assert tuple(ctx.screen.read(viewport=(0, 0, 1, 1), components=3, alignment=1)) == (51, 102, 153)
+        _ = ctx.error
+
+    def losing_swap() -> None:
+        glfw.swap_buffers(win)
+        ctx.screen.clear(0.0, 0.0, 1.0, 1.0)
+
+    assert frames(losing_swap)[1] is False
     assert ctx.error == "GL_NO_ERROR"
