@@ -1,6 +1,6 @@
 """Benchmark how fast ``usdretime`` starts, as whole processes (not a timed test; issue 15, item 1).
 
-    python bench/startup.py [--runs 7]
+    python bench/startup.py [--runs 11]
 
 Medians of fresh processes, all measured in this run and interleaved so a change in the machine's
 load hits every row alike: ``usdretime --help``, a usage error (``retime --bogus``) and ``retime`` of
@@ -52,7 +52,7 @@ def wall(cmd: list[str], ok: tuple[int, ...] = (0,), env: dict[str, str] | None 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=7)
+    ap.add_argument("--runs", type=int, default=11)
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
