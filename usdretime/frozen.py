@@ -124,16 +124,22 @@ def _init(cls: type, fields: tuple[dataclasses.Field[Any], ...]) -> Callable[...
                 raise TypeError(f"{qual}() got multiple values for argument {k!r}")
         if len(args) > n:
             raise TypeError(f"{qual}() takes {takes} positional argument{'s' if n else ''} but {len(args) + 1} were given")
-        given = dict(zip(names, args))
-        given.update(kwargs)
+        nargs, i = len(args), 0  # i: the next init field's place among the positional arguments
         for name, is_arg, default, factory in plan:
-            if is_arg and name in given:
-                setattr_(self, name, given[name])
-            elif default is not _MISSING:
+            if is_arg:
+                i += 1
+                if i <= nargs:
+                    setattr_(self, name, args[i - 1])
+                    continue
+                if name in kwargs:
+                    setattr_(self, name, kwargs[name])
+                    continue
+            if default is not _MISSING:
                 setattr_(self, name, default)
             elif factory is not _MISSING:
                 setattr_(self, name, factory())
             elif is_arg:
+                given = set(names[:nargs]) | set(kwargs)
                 missing = [repr(m) for m in names if m not in given and _required(m, plan)]
                 listed = missing[0] if len(missing) == 1 else ", ".join(missing[:-1]) + ("," if len(missing) > 2 else "") + " and " + missing[-1]
                 raise TypeError(f"{qual}() missing {len(missing)} required positional argument{'s' if len(missing) > 1 else ''}: {listed}")
