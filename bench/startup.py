@@ -14,8 +14,9 @@ median moved 0.36-0.50 s between runs minutes apart, and each round's pair moves
 
 Every row runs twice: as the environment is (with PYTHONDONTWRITEBYTECODE set, an editable install
 compiles usdretime's own sources on every start, which pxr and numpy, byte-compiled at install, do
-not) and "as installed", with the bytecode written once to a temporary PYTHONPYCACHEPREFIX (nothing
-is left in the checkout), as pip leaves it for a user.
+not, unless scripts/setup.sh has byte-compiled them, as it does now) and "as installed", with the
+bytecode written once to a temporary PYTHONPYCACHEPREFIX (nothing is left in the checkout), as pip
+leaves it for a user.
 """
 
 from __future__ import annotations

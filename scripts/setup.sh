@@ -18,4 +18,9 @@ if [ ! -f "$stamp" ] || [ "$here/pyproject.toml" -nt "$stamp" ]; then
     "$venv/bin/python" -m pip install -q -e "$here[test]"
     touch "$stamp"
 fi
+# Byte-compile the sources, as pip does for a regular install (an editable one is not): where
+# PYTHONDONTWRITEBYTECODE is set, every start compiled the ~60 modules it loads again, ~0.1 s of each
+# command, each test that runs the CLI and the viewer's start. Up-to-date files are skipped; a file
+# edited later is compiled again when it is imported, as always.
+"$venv/bin/python" -m compileall -q "$here/usdretime" "$here/viewer" "$here/devices" >/dev/null
 export PATH="$venv/bin:$PATH"
