@@ -1,6 +1,6 @@
 """Benchmark how retime scales: time and peak memory per size, with the fitted exponent (issue 15, item 3).
 
-    python bench/scale.py [--prims 10,100,1000,10000] [--sketch 100,10000,100000]
+    python bench/scale.py [--prims 10,100,1000,10000] [--sketch 100,10000,100000,1000000]
 
 Two curves, each point a fresh process (so its peak RSS is its own, os.wait4): groups of N prims
 (one animated double attribute x 24 samples each under a moving /World/Crowd) retimed by one
@@ -14,9 +14,9 @@ stroke's coarse timing is still timed); the fitted exponent b of time ~ N^b (lea
 log-log over the sizes, the largest three and the largest two) shows anything worse than linear. The load
 average is printed beside the figures.
 
-Not run by default: 1,000,000 samples (1,000 s of a 1 kHz mouse). The start and end fits
-(usdretime.timing.onset) grow with the square of the samples in a stroke's first phase, which on a
-slow stroke grows with the stroke: 200,000 samples took 95 s, nearly all of it there (issue 15).
+The curve found a square term (b = 2.1 between 10,000 and 100,000 samples, 95 s for 200,000): the start and
+end fits (usdretime.timing.onset) cost the square of the samples in a stroke's first phase, which on a slow
+stroke grows with the stroke. They now fit at most MAX_PHASE_SAMPLES run means (issue 15).
 """
 
 from __future__ import annotations
@@ -132,7 +132,7 @@ def sizes(text: str) -> list[int]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--prims", type=sizes, default=[10, 100, 1000, 10000])
-    ap.add_argument("--sketch", type=sizes, default=[100, 10000, 100000])
+    ap.add_argument("--sketch", type=sizes, default=[100, 10000, 100000, 1000000])
     a = ap.parse_args()
     load0 = os.getloadavg()
     t0 = time.perf_counter()

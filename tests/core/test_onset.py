@@ -179,3 +179,36 @@ def test_fitting_the_candidate_onsets_coarse_to_fine_finds_what_fitting_every_on
     monkeypatch.setattr(onset, "_fit_coarse_to_fine", lambda tt, pts, cum, cands, margin: onset._fit_candidates(tt, pts, cum, cands))
     assert [fit_motion(t, xy) for t, xy in strokes] == coarse
     assert sum(m.onset.rested for m in coarse) >= 10  # rests were found, not only strokes that move at once
+
+
+def _long_slow_stroke(seed: int) -> tuple[np.ndarray, np.ndarray, float]:
+    """A 1 kHz pen: 3 s at rest, then a slow cubic start (its first phase ~9,000 samples), with jitter; and its onset."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, 40.0, 0.001)
+    onset = 3.0
+    tau = np.clip(t - onset, 0.0, None)
+    xy = np.column_stack([0.02 * tau**3, 0.01 * tau**3]) + 0.01 * rng.standard_normal((len(t), 2))
+    return t, xy, onset
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_a_long_slow_start_at_a_mouse_rate_is_fitted_on_run_means_and_its_span_holds_the_true_onset(seed: int, monkeypatch) -> None:
+    """A first phase of more than MAX_PHASE_SAMPLES samples is fitted on the means of equal runs of them: the fit
+    costs the square of its samples (200,000 samples of a slow stroke took 95 s). The onset of so slow a start is
+    as uncertain as its span says (the noise hides its first ~0.2 s); the span still holds the true onset."""
+    from usdretime.timing import onset as onset_module
+
+    t, xy, truth = _long_slow_stroke(seed)
+    seen: list[int] = []
+    real = onset_module._fit_coarse_to_fine
+
+    def counted(tt, pts, cum, cands, margin):
+        seen.append(len(tt))
+        return real(tt, pts, cum, cands, margin)
+
+    monkeypatch.setattr(onset_module, "_fit_coarse_to_fine", counted)
+    edge = onset_module.fit_onset(t, xy)
+    assert seen and 512 < max(seen) <= 1024  # run means of the ~9,000 samples, not each
+    assert edge.rested and edge.span is not None
+    assert edge.span[0] <= truth <= edge.span[1] and edge.span[1] - edge.span[0] < 0.5
+    assert abs(edge.time - truth) < 0.2

@@ -51,6 +51,13 @@ the first sample of the built-in ball fitted worse than a rest and was trimmed b
 MIN_PHASE_SAMPLES = 6
 """Samples of motion fitted past where the first phase ends, so a fast, abrupt start still has some."""
 
+MAX_PHASE_SAMPLES = 1024
+"""A first phase of more samples is fitted on the means of equal runs of them (at most this many): the fit costs the
+square of its samples, and a slow stroke's phase grows with the stroke (the ball acted over 200 s at a mouse's
+1,000 samples a second: 95 s in these fits). The runs' means carry the same shape with less noise per point, so
+the margin is taken in their noise; the onset found is then refined between two of them (``_refine``). No stroke
+of the suites comes near (120 samples a second: an 8.5 s phase)."""
+
 MIN_REST = 0.04
 """A rest shorter than this (seconds) is no rest: the stroke moves from its first sample and is not trimmed."""
 
@@ -292,13 +299,20 @@ def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None, first_p
         return Edge(float(t[0]), 0, 1.0, False)
     # a noiseless stroke still needs a phase of some length: a thousandth of its size
     m = _phase_end(xy, max(first_phase * noise, 1e-3 * size)) + 1
-    tt, pts = t[:m], xy[:m]
+    tt, pts, fit_noise = t[:m], xy[:m], noise
+    if m > MAX_PHASE_SAMPLES:
+        run = -(-m // MAX_PHASE_SAMPLES)
+        whole = m // run * run  # the last samples short of a whole run are left out of the fit
+        tt = tt[:whole].reshape(-1, run).mean(axis=1)
+        pts = pts[:whole].reshape(-1, run, xy.shape[1]).mean(axis=1)
+        fit_noise = noise / np.sqrt(run)
+        m = len(tt)
     dt = float(median(np.diff(tt)))
     # candidate onsets: half a step before the first sample (moving from the start) to three samples before the end
     last = max(1, m - 4)
     cands = np.concatenate([[tt[0] - 0.5 * dt], 0.5 * (tt[:last] + tt[1 : last + 1])])
     cum = np.cumsum(pts, axis=0)
-    margin = AMBIGUOUS * noise**2 / xy.shape[1]
+    margin = AMBIGUOUS * fit_noise**2 / xy.shape[1]
     fits = _fit_coarse_to_fine(tt, pts, cum, cands, margin)
     if not fits:
         return Edge(float(t[0]), 0, 1.0, False)
