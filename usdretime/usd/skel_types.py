@@ -31,6 +31,15 @@ def may_be_skeleton(prim: Any) -> bool:
     return bool(prim) and _is_a(prim, "UsdSkelSkeleton")
 
 
+def is_skeleton(prim: Any) -> bool:
+    """usdretime.usd.skel.is_skeleton, with pxr.UsdSkel loaded only for a prim that can be a Skeleton."""
+    if not may_be_skeleton(prim):
+        return False
+    from usdretime.usd import skel  # deferred: see the module's docstring
+
+    return skel.is_skeleton(prim)
+
+
 def may_be_character(prim: Any) -> bool:
     """Whether ``prim`` is a Skeleton or sits under a SkelRoot: only those can be (part of) a character
     (usdretime.usd.skel.character_of, skin_of)."""

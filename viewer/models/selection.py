@@ -36,10 +36,10 @@ class Selection:
 
     def set_target(self, stage: Any, path: str) -> None:
         """Choose ``path`` as the target (it must have a motion path); the default group follows it."""
-        from usdretime.usd.skel_types import may_be_skeleton
+        from usdretime.usd.skel_types import is_skeleton
 
         prim = stage.GetPrimAtPath(path)
-        if not may_be_skeleton(prim) or not _is_skeleton(prim):
+        if not is_skeleton(prim):
             motion_path(stage, path)  # raises PrimError with the reason when it cannot be a target
         new = str(prim.GetPath())
         if new != self.target:
@@ -119,9 +119,3 @@ def group_tree(stage: Any, selection: Selection) -> tuple[TreeRow, ...]:
         rows.append(TreeRow(path, p.GetName(), p.GetPath().pathElementCount - 1, selection.state_of(path),
                             bool(is_animated(p)), path == selection.target))
     return tuple(rows)
-
-
-def _is_skeleton(prim: Any) -> bool:
-    from usdretime.usd.skel import is_skeleton  # deferred: pxr.UsdSkel (~10 ms of the viewer's start) only for a possible Skeleton
-
-    return is_skeleton(prim)

@@ -77,17 +77,14 @@ class Session:
         if not sel.target:
             self.path = None
             return
-        from usdretime.usd.skel_types import may_be_skeleton
+        from usdretime.usd.skel_types import is_skeleton  # no pxr.UsdSkel for a shot without skeletons
 
         prim = self.shot.stage.GetPrimAtPath(sel.target)
-        if sel.joint is None and not may_be_skeleton(prim):  # no pxr.UsdSkel for a shot without skeletons
+        if sel.joint is None and not is_skeleton(prim):
             self.path = motion_path(self.shot.stage, sel.target)
             return
         from usdretime.usd import skel
 
-        if sel.joint is None and not skel.is_skeleton(prim):
-            self.path = motion_path(self.shot.stage, sel.target)
-            return
         self.rig = skel.rig(self.shot.stage, sel.target)
         if sel.joint is None:
             sel.joint = skel.farthest_joint(self.shot.stage, sel.target, self.view())[0]
