@@ -81,8 +81,9 @@ def _make(cls: Any, eq: bool) -> Any:
             h = _hash(cls, hashed)
             h.__qualname__ = f"{cls.__qualname__}.__hash__"
             type.__setattr__(cls, "__hash__", h)
-    type.__setattr__(cls, "__setattr__", _frozen_setattr(cls, frozenset(f.name for f in fields)))
-    type.__setattr__(cls, "__delattr__", _frozen_delattr(cls, frozenset(f.name for f in fields)))
+    names = frozenset(f.name for f in fields)
+    type.__setattr__(cls, "__setattr__", _frozen_setattr(cls, names))
+    type.__setattr__(cls, "__delattr__", _frozen_delattr(cls, names))
     return cls
 
 
@@ -112,8 +113,8 @@ def _init(cls: type, fields: tuple[dataclasses.Field[Any], ...]) -> Callable[...
     n = len(names)
     setattr_ = object.__setattr__
 
-    least = sum(1 for f in params if f.default is _MISSING and f.default_factory is _MISSING)
-    takes = f"{n + 1}" if least == n else f"from {least + 1} to {n + 1}"
+    required = frozenset(f.name for f in params if f.default is _MISSING and f.default_factory is _MISSING)
+    takes = f"{n + 1}" if len(required) == n else f"from {len(required) + 1} to {n + 1}"
 
     def __init__(self: Any, *args: Any, **kwargs: Any) -> None:
         # the checks in the order Python makes them for a function, so each error reads as dataclasses' would
@@ -140,7 +141,7 @@ def _init(cls: type, fields: tuple[dataclasses.Field[Any], ...]) -> Callable[...
                 setattr_(self, name, factory())
             elif is_arg:
                 given = set(names[:nargs]) | set(kwargs)
-                missing = [repr(m) for m in names if m not in given and _required(m, plan)]
+                missing = [repr(m) for m in names if m not in given and m in required]
                 listed = missing[0] if len(missing) == 1 else ", ".join(missing[:-1]) + ("," if len(missing) > 2 else "") + " and " + missing[-1]
                 raise TypeError(f"{qual}() missing {len(missing)} required positional argument{'s' if len(missing) > 1 else ''}: {listed}")
         if post_init:
@@ -155,10 +156,6 @@ def _init(cls: type, fields: tuple[dataclasses.Field[Any], ...]) -> Callable[...
         return_annotation=None,
     )
     return __init__
-
-
-def _required(name: str, plan: tuple[tuple[str, bool, Any, Any], ...]) -> bool:
-    return any(n == name and d is _MISSING and f is _MISSING for n, _, d, f in plan)
 
 
 def _repr(cls: type, shown: tuple[str, ...]) -> Callable[[Any], str]:

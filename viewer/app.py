@@ -629,8 +629,8 @@ class App:
         whole_log: collections.deque = collections.deque(maxlen=30)  # whole frames before the stroke (the log's comparison)
         self._pending_preview = None
         status = 0
-        self.strokes.kept = False  # until the probe has seen two frames: strokes are drawn in whole frames
         probe = self._probe
+        self.strokes.kept = bool(probe.kept)  # False until the probe has seen two frames: strokes are drawn in whole frames
         while not self.state.quit:
             t_frame = time.perf_counter()
             if self.threaded:
