@@ -6,7 +6,9 @@ the machine as much as the code. Each path is driven for real and every event's 
 
 - pointer: the devices' GLFW ``PointerSource`` in this process, driven by XTest (tests/devices/xtest_driver.py);
 - record:  ``usdretime record --device mouse``, its own window, the same driver;
-- viewer:  ``usdretime view --arm`` at 1280×720 on the ball and character shots, the same driver;
+- viewer:  ``usdretime view --arm`` at 1280×720 on the ball and character shots, the same driver, and on
+  the ball behind a ~1M-triangle backdrop (tests/viewer/test_stamps_xvfb.py's heavy shot), whose whole
+  frames are printed against the plain ball's and the spec's 4 ms stroke-frame bound;
 - serial:  ``usdretime devices simulate`` on a pty (isdv4, wacom4, summa) read by ``usdretime record``.
 
 The baseline, measured in the same run, is what the machine itself adds: for the X paths the X
@@ -130,11 +132,24 @@ def _wait_event(log: Path, event: str, proc: subprocess.Popen, timeout: float) -
     raise SystemExit(f"no {event!r} event from the viewer within {timeout} s")
 
 
-def viewer(tmp: Path, shot: str) -> dict:
-    """``usdretime view --arm`` on a built-in shot: the take's stamps minus the sends."""
+def _heavy_backdrop(shot_file: Path) -> None:
+    """The stamps test's static backdrop behind the shot (its module, imported by path: tests/ is no package)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("stamps_test", ROOT / "tests" / "viewer" / "test_stamps_xvfb.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    mod._add_backdrop(shot_file, mod.HEAVY)
+
+
+def viewer(tmp: Path, shot: str, backdrop: bool = False) -> dict:
+    """``usdretime view --arm`` on a built-in shot: the take's stamps minus the sends, and its whole frames' seconds."""
     from usdretime import shots
 
     info, _ = shots.build(shot, tmp / shot)
+    if backdrop:
+        _heavy_backdrop(info.file)
     log, out = tmp / f"{shot}.jsonl", tmp / f"{shot}.pass.usda"
     proc = subprocess.Popen([sys.executable, "-m", "usdretime.cli", "view", str(info.file), "--target", info.target, "--arm",
                              "--save-on-pen-up", str(out), "--pos", "20,30", "--size", "1280x720", "--log", str(log)],
@@ -145,6 +160,7 @@ def viewer(tmp: Path, shot: str) -> dict:
         sent_log = tmp / f"{shot}.txt"
         _drive(wx + 300, wy + 380, sent_log)
         take = _wait_event(log, "take", proc, 60)
+        frames = _wait_event(log, "stroke_frames", proc, 60)
         proc.wait(60)
     finally:
         if proc.poll() is None:
@@ -155,7 +171,7 @@ def viewer(tmp: Path, shot: str) -> dict:
         by_pos.setdefault((x, y), t)
     held = _sent(sent_log, wx, wy)
     err = np.array([by_pos[(float(x), float(720 - y))] - t for t, x, y, _ in held])
-    return {"err": err, "base": np.array([lag for *_, lag in held])}
+    return {"err": err, "base": np.array([lag for *_, lag in held]), "whole": np.array(frames["whole_before"])}
 
 
 def pty_floor(n: int = 300, period: float = 0.005) -> np.ndarray:
@@ -235,6 +251,7 @@ def main() -> None:
             for p in chosen:
                 if p == "viewer":
                     runs += [(f"viewer {s}", lambda t, s=s: viewer(t, s)) for s in ("ball", "character")]
+                    runs.append(("viewer ball+heavy", lambda t: viewer(t, "ball", backdrop=True)))
                 elif p == "serial":
                     runs += [(f"serial {q}", lambda t, q=q: serial(t, q)) for q in ("isdv4", "wacom4", "summa")]
                 else:
@@ -261,6 +278,12 @@ def main() -> None:
               + (f"   simulator behind schedule: p99 {np.percentile(r['behind'], 99) * 1e3:.3f} ms" if "behind" in r else ""))
     print("aims: pointer and viewer median <= 1 ms, p99 <= 4 ms; record and serial max <= 2 ms "
           "(load: os.getloadavg() 1-minute average at the start of each run)")
+    whole = {name: float(np.median(r["whole"])) * 1e3 for name, _, r in rows if len(r.get("whole", ()))}
+    if "viewer ball+heavy" in whole and "viewer ball" in whole:
+        heavy, plain = whole["viewer ball+heavy"], whole["viewer ball"]
+        print(f"whole frames before the stroke, median: ball {plain:.2f} ms, ball+heavy {heavy:.2f} ms (ratio {heavy / plain:.1f}); "
+              f"the heavy shot exercises stroke frames that draw only what is new when its whole frames exceed 4 ms: "
+              f"{'yes' if heavy > 4.0 else 'no, this machine draws it faster'}")
 
 
 if __name__ == "__main__":

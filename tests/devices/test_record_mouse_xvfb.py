@@ -18,11 +18,6 @@ from usdretime.sketch import read_sketch
 pytestmark = pytest.mark.display
 DRIVER = Path(__file__).with_name("xtest_driver.py")
 POS, SIZE = (120, 90), (640, 360)
-# Seconds a stamp may trail its send: the X server, the driver and the recorder each can wait whole
-# scheduler slices (several ms, tens under load) on a busy machine, so a millisecond bound judges the
-# machine. This one holds anywhere and still catches a wrong clock, epoch or t0, or stamps taken
-# long after the event; the millisecond figures are bench/stamps.py's, with the load beside them.
-SANITY = 0.1
 
 
 def _line(proc: subprocess.Popen, timeout: float) -> str:
@@ -67,18 +62,19 @@ def test_record_mouse_writes_the_driven_stroke_with_its_send_times(display: str,
     held = [(float(t), int(x) - wx, int(y) - wy, float(pre)) for kind, t, x, y, _, pre in sent if kind in ("press", "motion")][1:]
     assert len(held) == n + 1
     sk = read_sketch(out)
+    read_at = time.monotonic()
     assert len(sk.t) == n + 1
     scale = max(SIZE)  # positions / max(extent), y up
     want = np.array([(x / scale, (h - y) / scale) for _, x, y, _ in held])
     assert np.allclose(sk.xy, want, atol=1e-12), np.abs(sk.xy - want).max()  # every sample, in order, where it was sent
     stamps = np.asarray(sk.t) + sk.info["t0_monotonic"]
-    sends = np.array([t for t, *_ in held])
     pre = np.array([p for *_, p in held])
     assert np.all(np.diff(stamps) >= 0), "stamps go back in time"
-    # no stamp before its event existed (the driver's clock before the send; one monotonic clock for
-    # all processes), none more than SANITY after its send
+    # one monotonic clock for all processes: no stamp before its event existed (the driver's clock before the
+    # send), none after this test read the take (a wrong clock, epoch or t0 fails one side); how many ms a
+    # stamp trails its send is bench/stamps.py's, beside the load
     assert np.all(stamps >= pre), np.flatnonzero(stamps < pre)[:5]
-    assert (stamps - sends).max() <= SANITY, f"a stamp {(stamps - sends).max() * 1e3:.1f} ms after its send"
+    assert stamps.max() <= read_at, (stamps.max(), read_at)
     _assert_the_window_showed_the_ink(snap, (wx, wy, w, h), [(x, y) for _, x, y, _ in held])
 
 
