@@ -5,6 +5,9 @@ silently wrong (its self-check refuses what it cannot match, and fires on none o
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 from support import new_stage
@@ -12,6 +15,8 @@ from support import new_stage
 from usdretime.passes.retime import retime
 from usdretime.synth import perform, timing_from_keys
 from usdretime.usd.targets import target_motion
+
+SUITE_NUMBERS = Path(__file__).parent / "data" / "suite_numbers.json"
 
 TCPS = 24.0
 
@@ -358,13 +363,20 @@ def test_a_rest_in_whole_pixels_before_a_slow_move_is_found_though_most_samples_
         assert m.onset.rested and abs(m.onset.time - 0.3) < 0.08, (seed, m.onset)
 
 
-@pytest.mark.slow  # every suite case: 12-17 s; the full run has it, the inner loop does not
 def _worst_key_off(timing, case) -> float:
     """The largest |new − known| key time (frames) of a suite case's timing."""
     new = np.asarray(timing.new_key_times)
     return float(np.max(np.abs(new[np.arange(len(new)) if case.known is None else case.known] - case.truth)))
 
 
+DOUBTED_PEAKS = {
+    "Int attribute", "looping with flat extrema seed=1", "looping with flat extrema seed=2", "looping with flat extrema seed=3",
+    *(f"bouncing seed={s} tilt={t} early=0 over=0" for s, t in ((1, 15), (1, 30), (2, -30), (2, 15), (2, 30), (3, 30))),
+}
+"""The suite cases whose --match peaks result the self-check doubts ("off shape"): every one a key over 3 frames off."""
+
+
+@pytest.mark.slow  # every suite case: 12-17 s; the full run has it, the inner loop does not
 def test_no_check_fires_on_any_accuracy_or_matching_suite_case_or_built_in_shot_but_peaks_keys_frames_off(tmp_path, monkeypatch) -> None:
     import suite_numbers as SN
 
@@ -381,36 +393,49 @@ def test_no_check_fires_on_any_accuracy_or_matching_suite_case_or_built_in_shot_
 
     monkeypatch.setattr(R, "checked_time_keys", recording)  # retime() checks every result
     monkeypatch.setattr(R, "time_keys", lambda *a, **kw: recording(*a, **kw)[0])  # the suites' synthetic cases
-    groups = [
-        SN.accuracy_cases(tmp_path), SN.dp_cases(tmp_path), SN.range_cases(), SN.snap_cases(), SN.ease_cases(),
-        SN.taps_cases(), SN.three_d_cases(), SN.targets_cases(), SN.editing_cases(tmp_path),
-    ]
+    groups = {
+        "accuracy": SN.accuracy_cases(tmp_path), "dp": SN.dp_cases(tmp_path), "range": SN.range_cases(),
+        "snap": SN.snap_cases(), "ease": SN.ease_cases(), "taps": SN.taps_cases(), "3d": SN.three_d_cases(),
+        "targets": SN.targets_cases(), "editing": SN.editing_cases(tmp_path),
+    }
+    recorded = json.loads(SUITE_NUMBERS.read_text())["suites"]
+    from usdretime.errors import UsdRetimeError
     from usdretime.timing.check import DoubtfulResult
 
-    doubted_peaks = []
-    for cases in groups:
+    doubted_peaks, peaks_off = set(), set()
+    for group, cases in groups.items():
+        numbers = recorded["accuracy"] if group == "accuracy" else recorded["matching"][group]
         for name, c in cases.items():
             for m in SN.METHODS:
                 n = len(seen)
+                refused = numbers[name]["methods"][m].get("refused")  # what the suite numbers recorded
                 try:
                     c.run(m)
                 except DoubtfulResult as e:
                     # --match peaks asked for where it is truly frames off is the one doubt expected (below)
                     assert m == "peaks" and [d.check for d in e.check.doubts] == ["off shape"], (name, m, str(e))
                     assert _worst_key_off(timings[-1], c) > 3.0, name  # what the refusal kept back is wrong
-                    doubted_peaks.append(name)
+                    assert refused == "DoubtfulResult", (name, m, refused)
+                    doubted_peaks.add(name)
+                    peaks_off.add(name)
                     continue
-                except Exception as e:  # a refusal the suite records (not the self-check's)
-                    assert type(e).__name__ != "DoubtfulResult", (name, m, str(e))
+                except UsdRetimeError as e:  # a refusal before any result to check: the one the suite numbers record
+                    assert type(e).__name__ == refused, (name, m, str(e), refused)
+                    continue
+                assert refused is None, (name, m, refused)
+                assert len(seen) > n, (name, m)  # every result the case gave was checked
                 for ch, timing in zip(seen[n:], timings[n:]):
+                    if m == "peaks" and _worst_key_off(timing, c) > 3.0:
+                        peaks_off.add(name)
                     if not ch.doubtful:
                         continue
                     assert m == "peaks" and [d.check for d in ch.doubts] == ["off shape"], (name, m, ch.message())
                     assert _worst_key_off(timing, c) > 3.0, name  # a doubt about a result that is wrong
-                    doubted_peaks.append(name)
-    assert len(seen) >= 250  # every case and matcher was checked (294 when written)
-    # peaks asked for on the flat extrema, the Int attribute and the tilted dp cases: a key 3-17 frames off each
-    assert len(doubted_peaks) <= 12, doubted_peaks  # 10 when written
+                    doubted_peaks.add(name)
+    # peaks asked for on the flat extrema, the Int attribute and the tilted dp cases: a key 3-17 frames off each, doubted;
+    # peaks on the early-start and overshooting dp cases is as far off and not doubted (its features still fit the shape)
+    assert doubted_peaks == DOUBTED_PEAKS, (sorted(doubted_peaks - DOUBTED_PEAKS), sorted(DOUBTED_PEAKS - doubted_peaks))
+    assert doubted_peaks < peaks_off
 
 
 def test_the_cli_refuses_a_doubtful_result_in_one_line_writes_it_when_accepted_and_checks_without_writing(tmp_path) -> None:

@@ -83,10 +83,11 @@ def test_viewer_stroke_is_decimated_for_display_only(record) -> None:
 
     t = np.linspace(0, 10, SAMPLES)
     px = np.column_stack([100 + 800 * t / 10, 300 + 200 * np.abs(np.sin(3 * t))])
+    given = px.copy()
     t0 = time.perf_counter()
     rows = pic.stroke_rows(px)
     build_ms = (time.perf_counter() - t0) * 1e3
     full = pic.g.varying_polyline(px, np.full(len(px), 6.5), pic.STROKE)
     record("viewer-stroke", samples=SAMPLES, rows=len(rows), undecimated_rows=len(full), build_ms=round(build_ms, 1))
     assert len(rows) < len(full) / 10
-    assert len(px) == SAMPLES  # the caller's array (what is matched) is untouched
+    np.testing.assert_array_equal(px, given)  # the caller's array (what is matched) is untouched

@@ -7,6 +7,7 @@ and against a swap that loses the back buffer, as a flipping driver would.
 from __future__ import annotations
 
 import pytest
+from support import need
 
 from usdretime.viewer.pacing import BackBufferProbe, StrokeFrames, back_buffer_kept
 
@@ -61,8 +62,6 @@ def window(display: str):
 def test_the_probe_finds_the_back_buffer_kept_on_llvmpipe_and_lost_when_a_swap_loses_it(window) -> None:
     glfw, win, ctx = window
     kept = back_buffer_kept(ctx, lambda: glfw.swap_buffers(win))
-    if "llvmpipe" in ctx.info["GL_RENDERER"]:  # CI's renderer: its swap copies the back buffer out
-        assert kept is True
 
     def losing_swap() -> None:  # what a flip leaves: the back buffer is not the frame just drawn
         glfw.swap_buffers(win)
@@ -70,6 +69,9 @@ def test_the_probe_finds_the_back_buffer_kept_on_llvmpipe_and_lost_when_a_swap_l
 
     assert back_buffer_kept(ctx, losing_swap) is False
     assert ctx.error == "GL_NO_ERROR"
+    renderer = ctx.info["GL_RENDERER"]
+    need("llvmpipe" in renderer, f"a swap that keeps the back buffer is Mesa llvmpipe's (CI's renderer); this is {renderer}")
+    assert kept is True
 
 
 def test_the_probe_on_the_first_frames_answers_before_the_third_and_leaves_the_frames_drawn(window) -> None:
@@ -88,11 +90,8 @@ def test_the_probe_on_the_first_frames_answers_before_the_third_and_leaves_the_f
 
     answers, kept = frames(lambda: glfw.swap_buffers(win))
     assert answers[:2] == [None, None] and answers[2] is not None and answers[3] is None  # read once, before frame 3
-    if "llvmpipe" in ctx.info["GL_RENDERER"]:
-        assert kept is True
-        # frame 4 is the frame as drawn: the marks were drawn over
-        assert tuple(ctx.screen.read(viewport=(0, 0, 1, 1), components=3, alignment=1)) == (51, 102, 153)
-        _ = ctx.error
+    shown = tuple(ctx.screen.read(viewport=(0, 0, 1, 1), components=3, alignment=1))
+    _ = ctx.error
 
     def losing_swap() -> None:
         glfw.swap_buffers(win)
@@ -100,3 +99,7 @@ def test_the_probe_on_the_first_frames_answers_before_the_third_and_leaves_the_f
 
     assert frames(losing_swap)[1] is False
     assert ctx.error == "GL_NO_ERROR"
+    renderer = ctx.info["GL_RENDERER"]
+    need("llvmpipe" in renderer, f"a swap that keeps the back buffer is Mesa llvmpipe's (CI's renderer); this is {renderer}")
+    assert kept is True
+    assert shown == (51, 102, 153)  # frame 4 is the frame as drawn: the marks were drawn over

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from support import need
 
 from usdretime import shots
 
@@ -175,11 +176,6 @@ def _stroke_mask(held: list, window: tuple[int, int], shape: tuple[int, int], ra
 def test_viewer_shows_the_stroke_over_the_unchanged_picture_while_the_pen_is_down(display: str, tmp_path: Path) -> None:
     _, _, events, run = _stamps("ball", display, tmp_path)
     before, during, (wx, wy) = run["before"].astype(int), run["during"].astype(int), run["window"]
-    if "llvmpipe" in events["ready"]["renderer"]:
-        # Mesa's software rasterizer keeps the back buffer: the stroke's frames draw only what is new
-        assert events["back_buffer"]["kept"] is True
-        sf = events["stroke_frames"]
-        assert sf["incremental"] >= 0.8 * len(sf["seconds"]), sf
     near = lambda img, x, y: np.abs(img[y - 1 : y + 2, x - 1 : x + 2] - STROKE_RGB).max(axis=2).min()  # noqa: E731
     on = [near(during, int(wx + x), int(wy + SIZE[1] - y)) for _, x, y in run["held"]]
     was = [near(before, int(wx + x), int(wy + SIZE[1] - y)) for _, x, y in run["held"]]
@@ -190,3 +186,9 @@ def test_viewer_shows_the_stroke_over_the_unchanged_picture_while_the_pen_is_dow
     away = window & ~_stroke_mask(run["held"], (wx, wy), before.shape[:2], 12)
     same = np.all(before[away] == during[away], axis=1)
     assert same.mean() >= 0.999, f"{(~same).sum()} pixels away from the stroke changed while it was drawn"
+    renderer = events["ready"]["renderer"]
+    need("llvmpipe" in renderer, f"a swap that keeps the back buffer is Mesa llvmpipe's (CI's renderer); this is {renderer}")
+    # Mesa's software rasterizer keeps the back buffer: the stroke's frames draw only what is new
+    assert events["back_buffer"]["kept"] is True
+    sf = events["stroke_frames"]
+    assert sf["incremental"] >= 0.8 * len(sf["seconds"]), sf

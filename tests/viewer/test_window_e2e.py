@@ -119,17 +119,16 @@ def test_acting_out_the_ball_in_the_window_saves_a_pass_with_that_timing(display
     sk = make_sketch(sends[:, 0] - sends[0, 0], sends[:, 1], -sends[:, 2])
     expected = time_keys(motion_path(stage, info.target), named_view("front"), sk, tcps=24.0).new_key_times
     assert len(pass_keys) == len(expected)
-    assert np.max(np.abs(pass_keys - expected)) <= 1.0, ("acted", pass_keys - expected)
-    # the acting itself (a process per xdotool move, whole-pixel positions) strays a little from the
-    # intention, so against the intended timing the check is looser; and it holds only when the moves
-    # went out on schedule: on a loaded machine a move can leave 100 ms late (a process start),
-    # and then the acted timing, which the check above holds the viewer to, is not the intended one
+    assert np.max(np.abs(pass_keys - expected)) <= 1.0, ("acted", pass_keys - expected)  # the viewer hands the core its take
+    # the truth: when the pointer the test sent passed each key. Each move carried the intended timing's position at
+    # its scheduled second and went out when it did (on a loaded machine up to 100 ms late: a process start), so a key
+    # meant at second s_k was acted at the send time the schedule reached s_k. Whole-pixel positions and a process per
+    # move stray a little from the intention: 1.5 frames
+    fps = stage.GetTimeCodesPerSecond()
     intended = np.array(info.new_times)
-    behind = float(np.max(sends[:, 0] - sends[0, 0] - s[: len(sends)]))
-    if behind <= 1 / 24:  # every move within a frame of its schedule
-        assert np.max(np.abs(pass_keys - intended)) <= 1.5, ("intended", pass_keys - intended)
-    else:
-        print(f"xdotool fell {behind * 1e3:.0f} ms behind its schedule: the intended timing was not acted")
+    elapsed = sends[:, 0] - sends[0, 0]
+    acted = intended[0] + fps * np.interp((intended - intended[0]) / fps, s[: len(sends)], elapsed)
+    assert np.max(np.abs(pass_keys - acted)) <= 1.5, ("acted", pass_keys - acted, "schedule slip", np.round(acted - intended, 2))
     # the take's events: the viewer polled fast enough that consecutive moves were stamped apart
     take = next(json.loads(l) for l in log.read_text().splitlines() if json.loads(l)["event"] == "take")
     assert take["ok"] and take["samples"] >= 0.8 * len(sends)
