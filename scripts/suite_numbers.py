@@ -1,13 +1,13 @@
 #!/usr/bin/env python
-"""Compute the accuracy and matching suites' numbers and write them as the data a refactor is checked against.
+"""Compute the accuracy and matching suites' numbers and check them against the recorded ones (or rewrite those).
 
-    python scripts/suite_numbers.py                       # writes tests/core/data/suite_numbers.json
-    python scripts/suite_numbers.py --out /tmp/after.json # somewhere else (e.g. to diff by hand)
-    python scripts/suite_numbers.py --print-only          # the two tables, nothing written
+    python scripts/suite_numbers.py                       # check: prints every difference from the recorded JSON, exit 1 if any
+    python scripts/suite_numbers.py --write               # rewrites tests/core/data/suite_numbers.json (refused when CI is set)
+    python scripts/suite_numbers.py --write --out /tmp/after.json  # somewhere else (e.g. to diff by hand)
 
 Every case of tests/core/test_core_accuracy.py and the matching suites, timed by auto, peaks and dp
-(tests/suite_numbers.py). tests/core/test_suite_numbers_unchanged.py compares a fresh run against the
-written file; rewrite it only when a change of the numbers is meant.
+(tests/suite_numbers.py), printed as two tables. tests/core/test_suite_numbers_unchanged.py runs the
+check; rewrite only when a change of the numbers is meant, and say why in the commit.
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests"))  # tests/suite_numbers.py and the suites' own helpers
 
 import suite_numbers  # noqa: E402
+from support import in_ci  # noqa: E402
 
 DEFAULT_OUT = REPO / "tests" / "core" / "data" / "suite_numbers.json"
 
@@ -41,9 +42,13 @@ def dumps(doc: dict) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[1])
-    p.add_argument("--out", type=Path, default=DEFAULT_OUT, help="where to write the JSON (default %(default)s)")
-    p.add_argument("--print-only", action="store_true", help="print the tables, write nothing")
+    p.add_argument("--write", action="store_true", help="rewrite the recorded JSON (refused when CI is set)")
+    p.add_argument("--out", type=Path, default=DEFAULT_OUT, help="where --write writes the JSON (default %(default)s)")
     args = p.parse_args(argv)
+    if args.write and in_ci():
+        print("suite_numbers: refusing to rewrite the recorded numbers with CI set (in CI they are only checked); "
+              "run the check (no --write) to see the differences", file=sys.stderr)
+        return 1
     start = time.perf_counter()
     data = suite_numbers.compute()
     seconds = time.perf_counter() - start
@@ -53,14 +58,21 @@ def main(argv: list[str] | None = None) -> int:
         print(suite_numbers.format_table(title, table))
         print()
     print(f"computed in {seconds:.1f} s from {Path(usdretime.__file__).parent} at commit {_commit()}")
-    if not args.print_only:
-        doc = {"commit": _commit(), "suites": data}
-        text = dumps(doc)
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = args.out.with_name(args.out.name + ".tmp")
-        tmp.write_text(text)
-        tmp.replace(args.out)
-        print(f"wrote {args.out}")
+    if not args.write:
+        diffs = suite_numbers.differences(json.loads(DEFAULT_OUT.read_text())["suites"], data)
+        if diffs:
+            print(f"{len(diffs)} difference(s) from {DEFAULT_OUT.name} (before = recorded, after = this run):")
+            print(suite_numbers.table(diffs))
+            return 1
+        print(f"no difference from {DEFAULT_OUT.name} (numbers within {suite_numbers.TOL:g} frames)")
+        return 0
+    doc = {"commit": _commit(), "suites": data}
+    text = dumps(doc)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = args.out.with_name(args.out.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(args.out)
+    print(f"wrote {args.out}")
     return 0
 
 

@@ -10,13 +10,14 @@ customLayerData — must agree within ``ABS_TOL`` absolute or ``REL_TOL`` relati
 
     /Hop/Ball.xformOp:translate timeSamples[12.0][1]: 3.0000001 != 3.0      (got != expected)
 
-Set ``USDRETIME_UPDATE_GOLDENS=1`` to rewrite the expected layer after an intended change.
+A test only compares. After an intended change the goldens are remade by one explicit command,
+``python scripts/update_goldens.py``, which prints every difference and refuses (exit 1, nothing
+written) when ``CI`` is set; each golden is also held by its own test to the truth it stands for.
 """
 
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -107,15 +108,40 @@ def assert_layers_match(got: Sdf.Layer | str | Path, expected: Sdf.Layer | str |
 
 
 def check_golden(got_file: str | Path, golden_file: str | Path, placeholders: Mapping[tuple[str, ...], Any] = {}) -> None:
-    """Compare the layer ``got_file`` (its run-specific record fields set to ``placeholders``) with a golden.
+    """Compare the layer ``got_file`` (its run-specific record fields set to ``placeholders``) with a golden; never writes."""
+    assert_layers_match(set_record_fields(open_layer(got_file), placeholders), golden_file)
 
-    With ``USDRETIME_UPDATE_GOLDENS=1`` the golden is first rewritten from ``got_file``.
-    """
-    got = set_record_fields(open_layer(got_file), placeholders)
-    if os.environ.get("USDRETIME_UPDATE_GOLDENS") == "1":
-        if not got.Export(str(golden_file)):
-            raise AssertionError(f"{golden_file}: could not be rewritten")
-    assert_layers_match(got, golden_file)
+
+GOLDENS = Path(__file__).resolve().parent / "core" / "goldens"
+HOP_PASS = GOLDENS / "hop.pass.usda"
+HOP_PLACEHOLDERS = {("usdretime", "created"): "<created>", ("usdretime", "shot"): "<shot>", ("usdretime", "stack", "root"): "<root>"}
+HOP_INTENDED = (0.0, 4.0, 13.0, 19.0, 30.0)
+"""The hop sketch's timing (frames): the performer meant the keys at 0, 6, 12, 18, 24 to land here."""
+HOP_TOLERANCE = 0.1
+"""Frames a hop pass key may be from ``HOP_INTENDED`` (0.02 at most when the golden was made)."""
+
+
+def make_hop_pass(directory: Path) -> Path:
+    """``usdretime retime`` on the hop shot and its sketch, the way a user runs it: the pass it wrote in ``directory``."""
+    import subprocess
+    import sys
+
+    out = directory / "hop.pass.usda"
+    p = subprocess.run([sys.executable, "-m", "usdretime.cli", "retime", str(GOLDENS / "hop.usda"), "--target", "/Hop/Ball",
+                        "--sketch", str(GOLDENS / "hop.sketch.json"), "-o", str(out), "--root", str(directory / "hop.root.usda")],
+                       capture_output=True, text=True, timeout=120)
+    if p.returncode != 0:
+        raise AssertionError(f"usdretime retime on the hop shot exited {p.returncode}: {p.stderr.strip()}")
+    return out
+
+
+def hop_key_times(layer: Sdf.Layer | str | Path) -> list[float]:
+    """The time samples of the hop ball's translate in a pass."""
+    return sorted(open_layer(layer).ListTimeSamplesForPath("/Hop/Ball.xformOp:translate"))
+
+
+REMADE = {HOP_PASS: (make_hop_pass, HOP_PLACEHOLDERS)}
+"""Every golden layer, with how it is made and the record fields set to placeholders (scripts/update_goldens.py)."""
 
 
 def _spec_paths(layer: Sdf.Layer) -> set[Sdf.Path]:

@@ -7,13 +7,14 @@ and worst |new − known| in frames, the matcher that was used (auto's "peaks+dp
 three old times inside every key interval (where --blend and --ease act); a refusal is recorded by its
 error class name. The case builders are the suites' own, imported (the test modules by path, as they
 are not a package); the few inputs written inline in a test are repeated here with its name.
-scripts/suite_numbers.py writes the result to tests/core/data/suite_numbers.json (the "before" data)
-and tests/core/test_suite_numbers_unchanged.py compares a fresh run against it.
+``scripts/suite_numbers.py`` compares a fresh run with tests/core/data/suite_numbers.json (``differences``;
+its default, which tests/core/test_suite_numbers_unchanged.py runs) and rewrites it only with ``--write``.
 """
 
 from __future__ import annotations
 
 import importlib.util
+import math
 import sys
 import tempfile
 from dataclasses import dataclass
@@ -26,6 +27,7 @@ import numpy as np
 TESTS = Path(__file__).resolve().parent
 METHODS = ("auto", "peaks", "dp")
 WARP_FRACTIONS = np.array([0.25, 0.5, 0.75])  # where inside each key interval the warp is recorded
+TOL = 1e-9  # frames: how far a recorded number may move and still be the same
 
 
 def suite_module(relative: str) -> ModuleType:
@@ -382,4 +384,54 @@ def format_table(title: str, table: list[tuple[str, dict[str, Any]]]) -> str:
             r = c["methods"][m]
             cells.append(f"refused: {r['refused']}" if "refused" in r else f"{r['mean_error']:.4f} ({r['method']})")
         lines.append(f"{name:<{width}}  " + "  ".join(f"{x:<22}" for x in cells))
+    return "\n".join(lines)
+
+
+def _cases(data: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    out = {f"accuracy: {n}": c for n, c in data["accuracy"].items()}
+    out.update({f"{s}: {n}": c for s, cases in data["matching"].items() for n, c in cases.items()})
+    return out
+
+
+def differences(before: dict[str, Any], after: dict[str, Any]) -> list[tuple[str, str, str, Any, Any]]:
+    """(case, method, what, before, after) for everything that is not the same (numbers: beyond TOL)."""
+    out: list[tuple[str, str, str, Any, Any]] = []
+    b, a = _cases(before), _cases(after)
+    for name in sorted(b.keys() | a.keys()):
+        if name not in a or name not in b:
+            out.append((name, "-", "case", "present" if name in b else "missing", "present" if name in a else "missing"))
+            continue
+        for field in ("keys", "times"):
+            _numbers(out, name, "known", field, b[name]["known"][field], a[name]["known"][field])
+        for method in sorted(b[name]["methods"].keys() | a[name]["methods"].keys()):
+            rb, ra = b[name]["methods"].get(method, {}), a[name]["methods"].get(method, {})
+            if "refused" in rb or "refused" in ra:
+                if rb.get("refused") != ra.get("refused"):
+                    out.append((name, method, "refused", rb.get("refused"), ra.get("refused")))
+                continue
+            if rb.get("method") != ra.get("method"):
+                out.append((name, method, "method", rb.get("method"), ra.get("method")))
+            for field in ("key_times", "warp"):
+                _numbers(out, name, method, field, rb.get(field, []), ra.get(field, []))
+            for field in ("mean_error", "worst_error", "worst_key"):
+                _numbers(out, name, method, field, [rb.get(field)], [ra.get(field)])
+    return out
+
+
+def _numbers(out: list, case: str, method: str, field: str, before: list, after: list) -> None:
+    if len(before) != len(after):
+        out.append((case, method, f"{field} count", len(before), len(after)))
+        return
+    for i, (x, y) in enumerate(zip(before, after)):
+        if x is None or y is None or not math.isclose(x, y, rel_tol=0.0, abs_tol=TOL):
+            out.append((case, method, f"{field}[{i}]" if len(before) > 1 else field, x, y))
+
+
+def table(rows: list[tuple[str, str, str, Any, Any]], limit: int = 80) -> str:
+    head = ("case", "method", "key", "before", "after")
+    shown = [tuple(map(str, r)) for r in rows[:limit]]
+    widths = [max(len(r[i]) for r in [head, *shown]) for i in range(5)]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths)) for r in [head, *shown]]
+    if len(rows) > limit:
+        lines.append(f"... and {len(rows) - limit} more")
     return "\n".join(lines)

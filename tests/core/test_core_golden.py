@@ -6,30 +6,71 @@
 
 The pass is compared by structure and by number (``tests/goldens.py``: 1e-9 absolute / 1e-12
 relative), so the last bit of floating-point arithmetic on another numpy build or CPU is not a failure.
-Set USDRETIME_UPDATE_GOLDENS=1 to rewrite the expected pass after an intended change.
+The tests only compare; `python scripts/update_goldens.py` remakes the pass after an intended change (and
+refuses with CI set). The pass is also held to the timing the sketch stands for: its keys within
+HOP_TOLERANCE of 0, 4, 13, 19, 30, however it was remade.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
+import subprocess
+import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
-from goldens import assert_layers_match, check_golden, layer_differences, open_layer
+from goldens import (
+    GOLDENS,
+    HOP_INTENDED,
+    HOP_PASS,
+    HOP_PLACEHOLDERS,
+    HOP_TOLERANCE,
+    assert_layers_match,
+    check_golden,
+    hop_key_times,
+    layer_differences,
+    make_hop_pass,
+    open_layer,
+)
 from pxr import Gf, Sdf
-from support import run_cli
+from support import REPO
 
-GOLDENS = Path(__file__).parent / "goldens"
-PASS = GOLDENS / "hop.pass.usda"
-PLACEHOLDERS = {("usdretime", "created"): "<created>", ("usdretime", "shot"): "<shot>", ("usdretime", "stack", "root"): "<root>"}
+PASS = HOP_PASS
 ATTR = "/Hop/Ball.xformOp:translate"
 
 
 def test_hop_shot_and_sketch_give_the_golden_pass(tmp_path: Path) -> None:
-    out = tmp_path / "hop.pass.usda"
-    r = run_cli("retime", GOLDENS / "hop.usda", "--target", "/Hop/Ball", "--sketch", GOLDENS / "hop.sketch.json",
-                "-o", out, "--root", tmp_path / "hop.root.usda")
-    assert r.code == 0, r.err
-    check_golden(out, PASS, PLACEHOLDERS)
+    check_golden(make_hop_pass(tmp_path), PASS, HOP_PLACEHOLDERS)
+
+
+@pytest.mark.parametrize("which", ["golden", "made now"])
+def test_the_hop_pass_keys_land_within_a_tenth_of_a_frame_of_the_sketchs_timing(which: str, tmp_path: Path) -> None:
+    layer = PASS if which == "golden" else make_hop_pass(tmp_path)
+    keys = np.array(hop_key_times(layer))
+    assert len(keys) == len(HOP_INTENDED), keys
+    assert np.max(np.abs(keys - HOP_INTENDED)) <= HOP_TOLERANCE, np.round(keys - HOP_INTENDED, 3)
+
+
+def _hashes(folder: Path) -> dict[str, str]:
+    return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def test_remaking_the_goldens_with_ci_set_exits_1_and_changes_no_file() -> None:
+    before = _hashes(GOLDENS)
+    p = subprocess.run([sys.executable, str(REPO / "scripts" / "update_goldens.py")], capture_output=True, text=True,
+                       env=dict(os.environ, CI="true"), timeout=120)
+    assert p.returncode == 1, (p.stdout, p.stderr)
+    assert "refusing" in p.stderr and "CI" in p.stderr
+    assert _hashes(GOLDENS) == before
+
+
+def test_the_goldens_check_mode_finds_the_goldens_as_remade_now() -> None:
+    p = subprocess.run([sys.executable, str(REPO / "scripts" / "update_goldens.py"), "--check"], capture_output=True, text=True,
+                       env=dict(os.environ, CI="true"), timeout=120)
+    assert p.returncode == 0, (p.stdout, p.stderr)
+    assert "hop.pass.usda: unchanged" in p.stdout
 
 
 def _golden_copy() -> Sdf.Layer:
