@@ -420,6 +420,21 @@ def test_a_device_that_answers_with_garbage_is_one_line(tmp_path: Path) -> None:
         os.close(slave)
 
 
-def test_zz_record_counts(record) -> None:
-    """Keep how many cases each fuzz test tried (for the report)."""
+COUNTED = {
+    "test_sketch_reader_returns_a_valid_sketch_or_one_clear_error": "sketch-reader",
+    "test_retime_on_any_sketch_works_or_says_one_line": "retime-sketch",
+    "test_retime_on_any_usda_works_or_says_one_line": "retime-usda",
+    "test_truncated_or_corrupt_usdc_says_one_line": "retime-usdc",
+    "test_parsers_take_any_bytes_cut_anywhere": "serial-bytes",
+    "test_garbage_answers_to_the_model_query_never_raise": "serial-answers",
+}
+"""Each counting fuzz test and the name it counts its cases under (``_count``; "name:ok" and "name:refused" add up)."""
+
+
+def test_zz_every_fuzz_test_that_ran_tried_its_whole_budget(request, record) -> None:
+    """Each fuzz test run in this session tried at least FUZZ cases (its explicit examples come on top); kept for the report."""
     record("fuzz", budget=FUZZ, counts=dict(sorted(COUNTS.items())))
+    ran = {item.originalname for item in request.session.items if item.path == Path(__file__)}
+    tried = {name: sum(n for k, n in COUNTS.items() if k.split(":")[0] == counted) for name, counted in COUNTED.items() if name in ran}
+    short = {name: n for name, n in tried.items() if n < FUZZ}
+    assert not short, f"fuzz tests that tried fewer than {FUZZ} cases: {short}"

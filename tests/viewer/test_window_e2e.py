@@ -128,7 +128,7 @@ def test_acting_out_the_ball_in_the_window_saves_a_pass_with_that_timing(display
     intended = np.array(info.new_times)
     elapsed = sends[:, 0] - sends[0, 0]
     acted = intended[0] + fps * np.interp((intended - intended[0]) / fps, s[: len(sends)], elapsed)
-    assert np.max(np.abs(pass_keys - acted)) <= 1.5, ("acted", pass_keys - acted, "schedule slip", np.round(acted - intended, 2))
+    assert np.max(np.abs(pass_keys - acted)) <= 1.5, ("sent", pass_keys - acted, "schedule slip", np.round(acted - intended, 2))
     # the take's events: the viewer polled fast enough that consecutive moves were stamped apart
     take = next(json.loads(l) for l in log.read_text().splitlines() if json.loads(l)["event"] == "take")
     assert take["ok"] and take["samples"] >= 0.8 * len(sends)
