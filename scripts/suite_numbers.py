@@ -2,12 +2,14 @@
 """Compute the accuracy and matching suites' numbers and check them against the recorded ones (or rewrite those).
 
     python scripts/suite_numbers.py                       # check: prints every difference from the recorded JSON, exit 1 if any
-    python scripts/suite_numbers.py --write               # rewrites tests/core/data/suite_numbers.json (refused when CI is set)
+    python scripts/suite_numbers.py --write               # rewrites tests/core/data/suite_numbers.json and short_cells.json (refused when CI is set)
     python scripts/suite_numbers.py --write --out /tmp/after.json  # somewhere else (e.g. to diff by hand)
 
 Every case of tests/core/test_core_accuracy.py and the matching suites, timed by auto, peaks and dp
 (tests/suite_numbers.py), printed as two tables. tests/core/test_suite_numbers_unchanged.py runs the
-check; rewrite only when a change of the numbers is meant, and say why in the commit.
+check; rewrite only when a change of the numbers is meant, and say why in the commit. --write also
+measures every cell with a ceiling on the tuning and held-out seeds (tests/ceilings.py) and writes the
+ones short of their bound, with their numbers, to short_cells.json beside it.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests"))  # tests/suite_numbers.py and the suites' own helpers
 
+import ceilings  # noqa: E402
 import suite_numbers  # noqa: E402
 from support import in_ci  # noqa: E402
 
@@ -73,6 +76,10 @@ def main(argv: list[str] | None = None) -> int:
     tmp.write_text(text)
     tmp.replace(args.out)
     print(f"wrote {args.out}")
+    short = ceilings.compute(progress=print)
+    cells = args.out.with_name(ceilings.PATH.name)
+    cells.write_text(dumps(ceilings.document(short)))
+    print(f"wrote {cells}: " + ", ".join(f"{s} [{k}] {len(v)} short" for s, sets in short.items() for k, v in sets.items()))
     return 0
 
 

@@ -15,8 +15,12 @@ the hold lengthened by the rest, the keys after it moved by the rest's length; e
 
 from __future__ import annotations
 
+import tempfile
+from pathlib import Path
+
 import numpy as np
 import pytest
+from ceilings import SEED_SETS, Measure, check, of_auto, of_errors, params
 from support import HAND, perform_on
 
 from usdretime.errors import MatchError
@@ -27,7 +31,6 @@ from usdretime.usd.motion import motion_path
 from usdretime.usd.stage import open_stage
 
 SHOTS = ("ball", "character", "lyrics", "walk")
-SEEDS = (1, 2, 3)
 EASES = ("cosine", "smoothstep", "minimum-jerk")  # one per seed, start and end shifted by one
 STARTS = {"moves at once": (0.0, False), "eases in": (0.0, True), "rest then at once": (0.4, False), "rest then eases in": (0.3, True)}
 ENDS = {"stops at once": (0.0, False), "eases out": (0.0, True), "eases out then rests": (0.4, True)}
@@ -71,10 +74,10 @@ def _rest_into_end_holds(truth: np.ndarray, path, lead_in: float, lead_out: floa
     return out
 
 
-def _errors(shot: str, start: str, end: str, method: str, directory) -> np.ndarray:
+def _errors(shot: str, start: str, end: str, method: str, directory, seeds: tuple[int, ...] = SEED_SETS["tuning"]) -> np.ndarray:
     """|new key time − true| (frames) of every key over the seeds; inf for every key of a refused performance."""
     out = []
-    for seed in SEEDS:
+    for seed in seeds:
         stage, info, sk, truth = _performance(shot, start, end, seed, directory)
         try:
             tp = retime(stage, info.target, sk, view=info.view, match=method)
@@ -85,60 +88,42 @@ def _errors(shot: str, start: str, end: str, method: str, directory) -> np.ndarr
     return np.concatenate(out)
 
 
-# Cells measured short of the bound (mean, worst key in frames; "refused": the self-check refused a seed). The
-# bound is kept: each is a strict xfail, so a cell that comes within the bound fails until it is taken off here.
-# What is left is the edge of an ease the noise hides (the performer's eases ramp the pen's speed from zero at every
-# instant): an ease after a rest is found 1-2 frames off (ball, character) and, on the lyrics, eased in over 2 s, not at
-# all: its 0.3 s rest is timed as the start of the ease (every key 6-7 frames late; the pen stays within its noise for
-# half a second either way), an ease-out before a rest puts the last key 1.6-3 frames early (ball, character), a
-# minimum-jerk ease from the first sample of the ball fits worse than a rest and is trimmed (one seed, 3.7 frames);
-# and one key a frame off when the lyrics eases in and stops at once.
-SHORT: dict[tuple[str, str, str], tuple[float | str, float | str]] = {
-    ("ball", "moves at once", "eases out then rests"): (0.228, 2.96),
-    ("ball", "eases in", "stops at once"): (1.243, 3.95),
-    ("ball", "eases in", "eases out"): (0.152, 1.20),
-    ("ball", "eases in", "eases out then rests"): (0.250, 3.34),
-    ("ball", "rest then at once", "eases out then rests"): (0.206, 1.60),
-    ("ball", "rest then eases in", "stops at once"): (1.844, 2.92),
-    ("ball", "rest then eases in", "eases out"): (1.663, 2.73),
-    ("ball", "rest then eases in", "eases out then rests"): (1.749, 4.88),
-    ("character", "moves at once", "eases out then rests"): (0.237, 2.51),
-    ("character", "eases in", "eases out then rests"): (0.229, 2.71),
-    ("character", "rest then at once", "eases out then rests"): (0.225, 1.96),
-    ("character", "rest then eases in", "stops at once"): (1.204, 2.23),
-    ("character", "rest then eases in", "eases out"): (1.151, 1.74),
-    ("character", "rest then eases in", "eases out then rests"): (1.195, 2.83),
-    ("lyrics", "eases in", "stops at once"): (0.223, 1.11),
-    ("lyrics", "rest then eases in", "stops at once"): (6.819, 8.77),
-    ("lyrics", "rest then eases in", "eases out"): (6.188, 7.37),
-    ("lyrics", "rest then eases in", "eases out then rests"): (6.190, 7.37),
-}
-
-CELLS = [
-    pytest.param(*c, marks=pytest.mark.xfail(strict=True, reason=f"measured short of the bound: {SHORT[c]}")) if c in SHORT else c
-    for c in ((shot, s, e) for shot in SHOTS for s in STARTS for e in ENDS)
-]
+# Cells measured short of the bound are recorded per seed set in tests/core/data/short_cells.json (tests/ceilings.py):
+# each a strict xfail with a ceiling beside it, so one that comes within the bound fails until it is taken off, and one
+# that gets worse than recorded fails. What is short on the tuning seeds is the edge of an ease the noise hides (the
+# performer's eases ramp the pen's speed from zero at every instant): an ease after a rest is found 1-2 frames off (ball,
+# character) and, on the lyrics, eased in over 2 s, not at all: its 0.3 s rest is timed as the start of the ease (every
+# key 6-7 frames late; the pen stays within its noise for half a second either way), an ease-out before a rest puts the
+# last key 1.6-3 frames early (ball, character), a minimum-jerk ease from the first sample of the ball fits worse than a
+# rest and is trimmed (one seed, 3.7 frames); and one key a frame off when the lyrics eases in and stops at once.
+CEILING_CELLS = [(shot, s, e) for shot in SHOTS for s in STARTS for e in ENDS]
 
 
-@pytest.mark.parametrize("shot, start, end", CELLS)
-def test_every_start_and_end_style_lands_within_a_third_of_a_frame_on_average_and_a_frame_at_worst(shot: str, start: str, end: str, tmp_path) -> None:
-    err = _errors(shot, start, end, "auto", tmp_path)
-    assert err.mean() <= MEAN_BOUND and err.max() <= WORST_BOUND, (round(float(err.mean()), 3), round(float(err.max()), 2))
+def measure_cell(cell: tuple[str, str, str], seeds: tuple[int, ...]) -> Measure:
+    """Mean and worst key error (frames) of auto over the seeds of one cell."""
+    with tempfile.TemporaryDirectory(prefix="matrix-") as d:
+        return of_errors(_errors(*cell, "auto", Path(d), seeds), MEAN_BOUND, WORST_BOUND)
 
 
-# measured mean frames (auto, peaks, dp) in the cells above, short of "auto no worse": kept as strict xfails
-AUTO_SHORT = {
-    "ball": "auto 1.749, peaks 1.717, dp 1.755",
-    "character": "auto 1.195, peaks 1.188, dp 1.190",
-    "lyrics": "auto 6.190, peaks 6.206, dp 6.174",
-}
+@pytest.mark.parametrize("seed_set, shot, start, end", params("matrix", CEILING_CELLS))
+def test_every_start_and_end_style_lands_within_a_third_of_a_frame_on_average_and_a_frame_at_worst(seed_set: str, shot: str, start: str, end: str) -> None:
+    cell = (shot, start, end)
+    check("matrix", seed_set, cell, measure_cell(cell, SEED_SETS[seed_set]))
 
 
-@pytest.mark.parametrize("shot", [pytest.param(s, marks=pytest.mark.xfail(strict=True, reason=AUTO_SHORT[s])) if s in AUTO_SHORT else s for s in SHOTS])
-def test_auto_is_no_worse_than_the_better_of_peaks_and_dp_when_the_pen_rests_and_eases(shot: str, tmp_path) -> None:
-    start, end = "rest then eases in", "eases out then rests"
-    err = {m: float(np.mean(_errors(shot, start, end, m, tmp_path))) for m in ("auto", "peaks", "dp")}
-    assert err["auto"] <= min(err["peaks"], err["dp"]) + 1e-9, err
+CEILING_AUTO = [(shot,) for shot in SHOTS]
+
+
+def measure_auto(cell: tuple[str], seeds: tuple[int, ...]) -> Measure:
+    """auto's mean key error (frames) when the pen rests and eases, and how far it is over the better of peaks and dp."""
+    with tempfile.TemporaryDirectory(prefix="matrix-") as d:
+        err = {m: float(np.mean(_errors(cell[0], "rest then eases in", "eases out then rests", m, Path(d), seeds))) for m in ("auto", "peaks", "dp")}
+    return of_auto(err)
+
+
+@pytest.mark.parametrize("seed_set, shot", params("matrix auto", CEILING_AUTO))
+def test_auto_is_no_worse_than_the_better_of_peaks_and_dp_when_the_pen_rests_and_eases(seed_set: str, shot: str) -> None:
+    check("matrix auto", seed_set, (shot,), measure_auto((shot,), SEED_SETS[seed_set]))
 
 
 def test_the_eased_performer_reaches_the_keys_late_when_it_eases_in_and_on_time_when_it_eases_at_every_key() -> None:

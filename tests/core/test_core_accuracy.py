@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from ceilings import SEED_SETS, Measure, check, of_auto, of_errors, params
 from support import HAND, keyed_prim, new_stage, perform_on
 
 from usdretime.errors import MatchError
@@ -17,7 +18,7 @@ from usdretime.shots import build, names
 from usdretime.sketch import read_sketch
 from usdretime.usd.stage import open_stage
 
-SEEDS = (1, 2, 3)
+SEEDS = SEED_SETS["tuning"]  # the suite numbers' seeds (tests/suite_numbers.py)
 
 
 def bouncing(up: str = "Y"):
@@ -101,22 +102,35 @@ def errors(name: str, match: str, seeds=SEEDS) -> list[float]:
     return out
 
 
-@pytest.mark.parametrize("name, match", PAIRS)
-def test_retimed_keys_land_within_half_a_frame_of_the_known_timing_on_average(name: str, match: str) -> None:
-    errs = errors(name, match)
-    assert np.mean(errs) < 0.5, errs
+CEILING_PAIRS = PAIRS
 
 
-# measured mean frames (auto, peaks, dp) where auto is short of the better of the two, kept as strict xfails: dp's
-# alignment refitted on its fine warping (issue 13) placed a key between features on seed 2 a little worse (dp 0.060 ->
-# 0.093), and auto, which takes those from dp, went from 0.0251 to 0.02687, 2e-5 frames over peaks' 0.02685
-AUTO_SHORT = {"stepping with a hold": "auto 0.02687, peaks 0.02685, dp 0.0642"}
+def measure_pair(cell: tuple[str, str], seeds: tuple[int, ...]) -> Measure:
+    """The mean over the seeds of each seed's mean key error (frames), and the worst seed's; within: under half a frame."""
+    errs = np.array(errors(*cell, seeds=seeds))
+    return of_errors(errs, 0.5, np.inf, strict=True)
 
 
-@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=AUTO_SHORT[n])) if n in AUTO_SHORT else n for n in CASES])
-def test_auto_is_never_worse_than_the_better_of_peaks_and_dp_on_each_case(name: str) -> None:
-    err = {m: float(np.mean(errors(name, m))) for m in ("auto", "peaks", "dp")}
-    assert err["auto"] <= min(err["peaks"], err["dp"]) + 1e-9, err
+# Cells short of a bound are recorded per seed set in tests/core/data/short_cells.json (tests/ceilings.py), each a strict
+# xfail with a ceiling beside it. On the tuning seeds: auto on the stepping case, 2e-5 frames over peaks (dp's alignment
+# refitted on its fine warping placed a key between features on seed 2 a little worse, and auto takes those from dp).
+@pytest.mark.parametrize("seed_set, name, match", params("accuracy", CEILING_PAIRS))
+def test_retimed_keys_land_within_half_a_frame_of_the_known_timing_on_average(seed_set: str, name: str, match: str) -> None:
+    check("accuracy", seed_set, (name, match), measure_pair((name, match), SEED_SETS[seed_set]))
+
+
+CEILING_AUTO = [(n,) for n in CASES]
+
+
+def measure_auto(cell: tuple[str], seeds: tuple[int, ...]) -> Measure:
+    """auto's mean key error (frames) on a case, and how far it is over the better of peaks and dp."""
+    err = {m: float(np.mean(errors(cell[0], m, seeds=seeds))) for m in ("auto", "peaks", "dp")}
+    return of_auto(err)
+
+
+@pytest.mark.parametrize("seed_set, name", params("accuracy auto", CEILING_AUTO))
+def test_auto_is_never_worse_than_the_better_of_peaks_and_dp_on_each_case(seed_set: str, name: str) -> None:
+    check("accuracy auto", seed_set, (name,), measure_auto((name,), SEED_SETS[seed_set]))
 
 
 @pytest.mark.parametrize("seed", SEEDS)

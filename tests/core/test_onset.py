@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from ceilings import SEED_SETS, Measure, check, of_errors, params
 
 from usdretime.synth import RAMPS, Ease, perform, timing_from_keys
 from usdretime.timing.onset import fit_motion
@@ -46,19 +47,25 @@ def test_a_stroke_that_moves_to_its_last_sample_is_not_trimmed_however_softly_it
 # linear -0.4..+0.3/-0.9..+0.9, cosine +0.4..+1.1/-0.5..-0.8, smoothstep +0.2..+1.1/-0.3..-0.8, minimum-jerk
 # +0.7..+1.3/-1.0..-1.3. After a rest, an ease that stays under the noise for a few frames fits a later, harder start
 # as well, and the latest onset (earliest offset) the noise allows is taken; the bound is kept and these are recorded
-# as short of it (issue 13).
-EASED_AFTER_REST_SHORT = pytest.mark.xfail(strict=True, reason="an ease after a rest is found up to 1.3 frames late on this path (and its end as early)")
+# as short of it, per seed set, with a ceiling (tests/core/data/short_cells.json, tests/ceilings.py).
+CEILING_SHAPES = [(s,) for s in RAMPS]
 
 
-@pytest.mark.parametrize("shape", [s if s == "at once" else pytest.param(s, marks=EASED_AFTER_REST_SHORT) for s in RAMPS])
-def test_a_rest_before_and_after_is_found_within_half_a_frame_whatever_the_ease(shape: str) -> None:
-    for seed in (1, 2, 3):
-        sk = _sketch(shape, 0.3, seed)
+def measure_rests(cell: tuple[str], seeds: tuple[int, ...]) -> Measure:
+    """|found − true| onset and offset (frames) over the seeds of a shape with 0.3 s rests; a rest not found counts as refused."""
+    err, missed = [], 0
+    for seed in seeds:
+        sk = _sketch(cell[0], 0.3, seed)
         duration = float(sk.t[-1] - sk.t[0]) - 0.6
         m = fit_motion(sk.t, np.column_stack([sk.x, sk.y]))
-        assert m.onset.rested and m.offset.rested
-        assert abs(m.onset.time - 0.3) * FPS < 0.5, (seed, m.onset)
-        assert abs(m.offset.time - (0.3 + duration)) * FPS < 0.5, (seed, m.offset)
+        missed += (not m.onset.rested) + (not m.offset.rested)
+        err += [abs(m.onset.time - 0.3) * FPS, abs(m.offset.time - (0.3 + duration)) * FPS]
+    return of_errors(np.array(err), np.inf, 0.5, refused=missed, strict=True)
+
+
+@pytest.mark.parametrize("seed_set, shape", params("onset", CEILING_SHAPES))
+def test_a_rest_before_and_after_is_found_within_half_a_frame_whatever_the_ease(seed_set: str, shape: str) -> None:
+    check("onset", seed_set, (shape,), measure_rests((shape,), SEED_SETS[seed_set]))
 
 
 def test_the_prepared_strokes_end_rests_are_the_fitted_onset_and_offset() -> None:
