@@ -79,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
     short = ceilings.compute(progress=print)
     cells = args.out.with_name(ceilings.PATH.name)
     cells.write_text(dumps(ceilings.document(short)))
-    print(f"wrote {cells}: " + ", ".join(f"{s} [{k}] {len(v)} short" for s, sets in short.items() for k, v in sets.items()))
+    print(f"wrote {cells}: " + ", ".join(f"{s} [{k}] {sum(not c['within'] for c in v.values())} short" for s, sets in short.items() for k, v in sets.items()))
     return 0
 
 

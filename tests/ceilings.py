@@ -8,7 +8,9 @@ tests/core/data/short_cells.json, are a ceiling beside the bound: a run worse th
 
 Seeds 1-9 are the tuning seeds (thresholds were chosen looking at them; the suites run 1-3 of them);
 seeds 101-112 are held out: never looked at while choosing a threshold. Both run with the same bounds.
-The JSON is written only by ``python scripts/suite_numbers.py --write`` (refused when CI is set).
+The takes recorded by people (tests/recorded.py) have every take's numbers recorded, within the aim or not,
+so each has a ceiling. The JSON is written only by ``python scripts/suite_numbers.py --write`` (refused
+when CI is set).
 """
 
 from __future__ import annotations
@@ -24,6 +26,8 @@ import pytest
 TESTS = Path(__file__).resolve().parent
 PATH = TESTS / "core" / "data" / "short_cells.json"
 SEED_SETS: dict[str, tuple[int, ...]] = {"tuning": (1, 2, 3), "held-out": tuple(range(101, 113))}
+PEOPLE: dict[str, tuple[int, ...]] = {"people": ()}
+"""The recorded takes' one set: no seeds, each take is what a person did."""
 MEAN_MARGIN = 0.05
 """Frames a known-short cell's mean may grow past its recorded mean."""
 WORST_MARGIN = 0.1
@@ -40,7 +44,7 @@ class Measure:
     within: bool
 
     def record(self) -> dict[str, Any]:
-        return {"mean": self.mean, "worst": self.worst, "refused": self.refused}
+        return {"mean": self.mean, "worst": self.worst, "refused": self.refused, "within": self.within}
 
 
 def finite(x: float) -> float | None:
@@ -81,13 +85,14 @@ def known_short(suite: str, seed_set: str, cell: Sequence[Any]) -> dict[str, Any
     return _RECORDED.get(suite, {}).get(seed_set, {}).get(key(cell))
 
 
-def params(suite: str, cells: Iterable[Sequence[Any]]) -> list[Any]:
+def params(suite: str, cells: Iterable[Sequence[Any]], sets: dict[str, tuple[int, ...]] = SEED_SETS) -> list[Any]:
     """``(seed_set, *cell)`` for every seed set and cell; a recorded short cell a strict xfail naming its numbers."""
     out = []
-    for seed_set in SEED_SETS:
+    for seed_set in sets:
         for cell in cells:
             rec = known_short(suite, seed_set, cell)
-            marks = [pytest.mark.xfail(strict=True, raises=AssertionError, reason=f"measured short of the bound: {rec}")] if rec else []
+            short = rec is not None and not rec.get("within", False)
+            marks = [pytest.mark.xfail(strict=True, raises=AssertionError, reason=f"measured short of the bound: {rec}")] if short else []
             out.append(pytest.param(seed_set, *cell, marks=marks, id=f"{seed_set}-{key(cell).replace(' | ', '-')}"))
     return out
 
@@ -116,31 +121,32 @@ def check(suite: str, seed_set: str, cell: Sequence[Any], m: Measure) -> None:
 
 # --- the suites with ceilings, and the writer --------------------------------------------------------------
 
-SUITES: dict[str, tuple[str, str, str]] = {
-    "matrix": ("core/test_accuracy_matrix.py", "CEILING_CELLS", "measure_cell"),
-    "matrix auto": ("core/test_accuracy_matrix.py", "CEILING_AUTO", "measure_auto"),
-    "accuracy": ("core/test_core_accuracy.py", "CEILING_PAIRS", "measure_pair"),
-    "accuracy auto": ("core/test_core_accuracy.py", "CEILING_AUTO", "measure_auto"),
-    "onset": ("core/test_onset.py", "CEILING_SHAPES", "measure_rests"),
+SUITES: dict[str, tuple[str, str, str, dict[str, tuple[int, ...]]]] = {
+    "matrix": ("core/test_accuracy_matrix.py", "CEILING_CELLS", "measure_cell", SEED_SETS),
+    "matrix auto": ("core/test_accuracy_matrix.py", "CEILING_AUTO", "measure_auto", SEED_SETS),
+    "accuracy": ("core/test_core_accuracy.py", "CEILING_PAIRS", "measure_pair", SEED_SETS),
+    "accuracy auto": ("core/test_core_accuracy.py", "CEILING_AUTO", "measure_auto", SEED_SETS),
+    "onset": ("core/test_onset.py", "CEILING_SHAPES", "measure_rests", SEED_SETS),
+    "recorded": ("core/test_recorded_takes.py", "CEILING_TAKES", "measure_take", PEOPLE),
 }
-"""Each suite: its test module, the module's list of cells, and its ``measure(cell, seeds) -> Measure``."""
+"""Each suite: its test module, the module's list of cells, its ``measure(cell, seeds) -> Measure`` and its seed sets."""
 
 
 def compute(progress: Callable[[str], None] = lambda s: None) -> dict[str, Any]:
-    """Every cell of every suite on every seed set; the ones short of their bound, with their numbers."""
+    """Every cell of every suite on every seed set: the ones short of their bound (every recorded take), with their numbers."""
     from suite_numbers import suite_module
 
     out: dict[str, Any] = {}
-    for suite, (module, cells_name, fn_name) in SUITES.items():
+    for suite, (module, cells_name, fn_name, sets) in SUITES.items():
         mod = suite_module(module)
-        for seed_set, seeds in SEED_SETS.items():
-            short = {}
+        for seed_set, seeds in sets.items():
+            kept = {}
             for cell in getattr(mod, cells_name):
                 m = getattr(mod, fn_name)(cell, seeds)
                 progress(f"{suite} [{seed_set}] {key(cell)}: {m}")
-                if not m.within:
-                    short[key(cell)] = m.record()
-            out.setdefault(suite, {})[seed_set] = short
+                if not m.within or sets is PEOPLE:
+                    kept[key(cell)] = m.record()
+            out.setdefault(suite, {})[seed_set] = kept
     return out
 
 

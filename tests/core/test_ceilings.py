@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from ceilings import MEAN_MARGIN, SEED_SETS, WORST_MARGIN, Measure, check, hold, known_short, of_errors, recorded
+from ceilings import MEAN_MARGIN, SEED_SETS, SUITES, WORST_MARGIN, Measure, check, hold, known_short, of_errors, recorded
 
 CELL = ("lyrics", "rest then eases in", "stops at once")
 
@@ -18,6 +18,7 @@ def _recorded() -> dict:
 def test_a_known_short_cell_within_its_margins_only_fails_its_bound_as_an_assertion() -> None:
     rec = _recorded()
     m = Measure(rec["mean"] + 0.9 * MEAN_MARGIN, rec["worst"] + 0.9 * WORST_MARGIN, rec["refused"], False)
+    assert rec["within"] is False
     hold("matrix", "tuning", CELL, m)
     with pytest.raises(AssertionError):
         check("matrix", "tuning", CELL, m)
@@ -41,5 +42,5 @@ def test_a_refused_key_counts_against_the_bound_and_is_left_out_of_the_mean() ->
 
 def test_the_recorded_cells_cover_both_seed_sets_and_the_held_out_seeds_were_not_tuned_on() -> None:
     assert set(SEED_SETS["tuning"]) <= set(range(1, 10)) and set(SEED_SETS["held-out"]) == set(range(101, 113))
-    for suite, sets in recorded().items():
-        assert set(sets) == set(SEED_SETS), suite
+    for suite, (_, _, _, sets) in SUITES.items():
+        assert set(recorded()[suite]) == set(sets), suite
