@@ -1,4 +1,4 @@
-"""Accuracy by how the performance starts and ends (issue 13, item 3): slow in, slow out, rests, abrupt starts.
+"""Accuracy by how the performance starts and ends: slow in, slow out, rests, abrupt starts.
 
 Each built-in shot is acted out with its own intended timing by the synthetic performer
 (``usdretime.synth.perform``, seeded, with the accuracy suite's hand: wobble, jitter, 120 Hz), starting

@@ -1,4 +1,4 @@
-"""Shots built like the real, public ones of issue 13 (a two-key loop, a long camera move acted at its real
+"""Shots built like real, public ones (a two-key loop, a long camera move acted at its real
 speed in whole pixels, a resting mouse, a spin-only vertex, a scalar with jitter, a shot with no time range),
 each acted with a known timing and retimed: the key times must land on it, and the tool must never be
 silently wrong (its self-check refuses what it cannot match, and fires on none of these)."""
@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from ceilings import WORST_MARGIN
 from support import new_stage
 
 from usdretime.passes.retime import retime
@@ -489,8 +490,9 @@ def test_a_vertex_of_a_mesh_that_only_spins_lands_on_its_acted_timing() -> None:
     tp = retime(st, "/World/Spin", sk, view="top", point=0)
     assert not tp.check.doubtful
     err = np.abs(tp.new_key_times - known)
-    # on average within half a frame (0.50 when written); its worst key 1.2 frames, left to the matcher's accuracy
-    assert np.mean(err) < 0.6 and np.max(err) < 1.5, (tp.new_key_times, known)
+    # within half a frame on average (0.47 today); its worst key 1.17 frames, over the frame the other cases meet, is
+    # held to that number plus the ceiling margin of the known-short cells (tests/ceilings.py)
+    assert np.mean(err) < 0.5 and np.max(err) <= 1.17 + WORST_MARGIN, (tp.new_key_times, known)
 
 
 def test_a_scalar_attribute_acted_with_jitter_lands_on_its_acted_timing() -> None:

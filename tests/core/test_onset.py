@@ -1,4 +1,4 @@
-"""Where a stroke's motion starts and ends (usdretime.timing.onset): fitted, not a speed threshold (issue 13, item 1)."""
+"""Where a stroke's motion starts and ends (usdretime.timing.onset): fitted, not a speed threshold."""
 
 from __future__ import annotations
 
@@ -78,7 +78,7 @@ def test_the_prepared_strokes_end_rests_are_the_fitted_onset_and_offset() -> Non
 
 def test_peaks_prints_the_start_and_end_retime_uses_after_a_rest_before_and_after(tmp_path, capsys) -> None:
     """`usdretime peaks` shows the sketch's start and end where the pen leaves its rest and reaches the last one
-    (the times the path's start and end are mapped to), not the first and last samples (issue 13 item 5)."""
+    (the times the path's start and end are mapped to), not the first and last samples."""
     import json
 
     from support import perform_on
