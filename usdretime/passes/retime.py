@@ -28,6 +28,7 @@ from usdretime.errors import SketchError, UsageError
 from usdretime.timing.engine import METHODS as METHODS  # the matchers' names, for the CLI and the viewer
 from usdretime.timing.check import DoubtfulResult, SelfCheck, check_timing
 from usdretime.timing.engine import MatchOptions, Timing, time_path
+from usdretime.timing.ends import AUTO, Reading, read_ends
 from usdretime.timing.features import DEFAULT_THRESHOLD, Correspondence
 from usdretime.timing.path import ProjectedPath
 from usdretime.timing.shaping import TimingOptions, shaped_timing
@@ -90,14 +91,18 @@ def time_keys(
     taps: bool | None = None,
     options: TimingOptions | None = None,
     prepared: tuple[ProjectedPath, Stroke] | None = None,
+    start: Reading = AUTO,
+    end: Reading = AUTO,
 ) -> Timing:
     """Match the sketch to the path in ``view`` and give every key its new stage time (no USD writes).
 
     ``taps``: True reads the sketch as taps (usdretime.timing.taps), False never, None when it looks like taps;
     ``options``: range, snap and ease (usdretime.timing.shaping). The path is projected and the stroke
     prepared once here (or given as ``prepared``, by :func:`project_path` and :func:`sketch_stroke`, when the
-    caller has used them already); the engine (usdretime.timing.engine) does the rest."""
+    caller has used them already); ``start`` and ``end``: how the motion's ends are read (usdretime.timing.ends);
+    the engine (usdretime.timing.engine) does the rest."""
     projected, stroke = prepared or (project_path(path, view, tcps), sketch_stroke(sketch, view, taps=taps, correspondence=correspondence))
+    stroke = read_ends(projected, stroke, start, end)
     match = MatchOptions(method=method, threshold=threshold, fit=fit, taps=taps, correspondence=correspondence)
     return _timed(projected, stroke, match, options)
 
@@ -121,13 +126,15 @@ def checked_time_keys(
     correspondence: Correspondence | None = None,
     taps: bool | None = None,
     options: TimingOptions | None = None,
+    start: Reading = AUTO,
+    end: Reading = AUTO,
 ) -> tuple[Timing, SelfCheck]:
     """:func:`time_keys` and the timing's self-check (usdretime.timing.check): its figures and doubts.
 
     The check matches again (dp, and peaks where dp trimmed a small overrun), so it is kept out of
     :func:`time_keys`, which the viewer's live preview calls on every pen-up."""
     projected = project_path(path, view, tcps)
-    stroke = sketch_stroke(sketch, view, taps=taps, correspondence=correspondence)
+    stroke = read_ends(projected, sketch_stroke(sketch, view, taps=taps, correspondence=correspondence), start, end)
     match = MatchOptions(method=method, threshold=threshold, fit=fit, taps=taps, correspondence=correspondence)
     timing = _timed(projected, stroke, match, options)
     full = not (options is not None and options.active()) and correspondence is None and timing.method != "taps"
@@ -239,6 +246,8 @@ def retime(
     options: Any = None,
     joint: str | None = None,
     accept_doubtful: bool = False,
+    start: Reading = AUTO,
+    end: Reading = AUTO,
 ) -> TimingPass:
     """Retime ``target``'s group on ``stage`` from ``sketch``; returns the pass, not yet saved.
 
@@ -251,7 +260,7 @@ def retime(
     ``view`` defaults to the sketch's own view, then ``front``. ``group`` defaults to the subtree
     of the target's highest animated ancestor. ``target`` may be ``PRIM.ATTR[i]`` and ``point`` a
     vertex of it (usdretime.usd.targets); ``joint`` a joint of a Skeleton target (usdretime.usd.skel; default:
-    the one that travels farthest in the view); ``taps`` as in :func:`time_keys`.
+    the one that travels farthest in the view); ``taps``, ``start`` and ``end`` as in :func:`time_keys`.
 
     The result checks itself (usdretime.timing.check): a doubtful one is refused with
     :class:`~usdretime.timing.check.DoubtfulResult` (one line: what looks wrong, what to try) unless
@@ -266,7 +275,7 @@ def retime(
     tcps = stage.GetTimeCodesPerSecond()
     timing, self_check = checked_time_keys(
         path, v, sketch, tcps=tcps, method=match, threshold=threshold, fit=fit, correspondence=correspondence, taps=taps,
-        options=options,
+        options=options, start=start, end=end,
     )
     if self_check.doubtful and not accept_doubtful:
         raise DoubtfulResult(self_check)

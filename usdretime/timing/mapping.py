@@ -199,12 +199,18 @@ def map_keys(path: ProjectedPath, stroke: Stroke, correspondence: Correspondence
 
     holds = path.holds
     reach = HOLD_REACH * ss[-1]
+    last_key = len(seconds) - 1
     for i, j in holds:
         before = seconds[i - 1] if i > 0 else t[0]
         after = seconds[j + 1] if j + 1 < len(seconds) else t[-1]
         anchor = seconds[i]
         sigma = float(np.interp(anchor, t, ss))
         near = [d for d in runs if d.t1 >= before - 1e-9 and d.t0 <= after + 1e-9 and abs(d.s - sigma) <= reach]
+        end_rest = lead_in if i == 0 else lead_out if j == last_key else None
+        if i == 0 or j == last_key:
+            # a hold at the path's start (end) is the pen's stillness from the press (up to the lift): lifting ends
+            # it, and no stillness inside the motion stands in for it
+            near = [] if end_rest is None else [end_rest]
         if near:
             # the longest stillness there: a sample or two where the leaving pen slows below the dwell's speed are
             # dwells too, a little further on and so nearer the anchor's arclength (the built-in walk, seed 4: one
@@ -214,15 +220,43 @@ def map_keys(path: ProjectedPath, stroke: Stroke, correspondence: Correspondence
         else:
             t0 = t1 = anchor
         if t1 <= t0:
-            warnings.append(f"hold at keys {i}..{j}: the pen did not stay at that point; the hold keeps no length")
+            edge = " (the shot starts on it: keep the pen still from the press for the whole hold)" if i == 0 else (
+                " (the shot ends on it: keep the pen still for the whole hold before lifting)" if j == last_key else "")
+            warnings.append(f"hold at keys {i}..{j}: the pen did not stay at that point; the hold keeps no length{edge}")
         old = np.asarray(path.key_times)[i : j + 1].astype(np.float64)
         frac = (old - old[0]) / (old[-1] - old[0])
         seconds[i : j + 1] = t0 + frac * (t1 - t0)
+        if t1 > t0 and (i == 0 or j == last_key):
+            warnings.extend(_short_end_hold(path, seconds, (i, j), "start" if i == 0 else "end"))
 
     seconds, nudged = strictly_increasing(seconds, t)
     if nudged:
         warnings.append(f"{len(nudged)} key(s) fell on the same instant and were nudged apart: {list(nudged)[:10]}")
     return KeyTiming(seconds, tuple(holds), tuple(nudged), tuple(warnings))
+
+
+SHORT_END_HOLD = 0.25
+"""A hold at the path's start or end timed shorter than this share of its keyed length, at the pace the rest of the
+take keeps (its other keys' new span over their old), is reported: the pen was lifted (or put down) almost as it
+reached the hold's place, or the recording lost the stillness (a source that sends nothing while the pen is still)."""
+
+
+def _short_end_hold(path: ProjectedPath, seconds: np.ndarray, hold: tuple[int, int], end: str) -> tuple[str, ...]:
+    """A line when the hold ``hold`` at the path's ``end`` is timed far shorter than the take's pace keeps it."""
+    i, j = hold
+    old = np.asarray(path.key_times, dtype=np.float64) * (1.0 / path.tcps)
+    others = (j, len(old) - 1) if end == "start" else (0, i)
+    old_other, new_other = old[others[1]] - old[others[0]], seconds[others[1]] - seconds[others[0]]
+    if not (old_other > 0 and new_other > 0):
+        return ()
+    kept = (seconds[j] - seconds[i]) / (old[j] - old[i]) / (new_other / old_other)
+    if kept >= SHORT_END_HOLD:
+        return ()
+    frames = (seconds[j] - seconds[i]) * path.tcps
+    where = "from the press" if end == "start" else "before the lift"
+    return (f"hold at keys {i}..{j} {end}s the shot, and the pen was still {where} for only {frames:.1f} frames, {kept:.0%} "
+            f"of the hold at the take's pace: keep the pen down and still for the whole hold (if you did, the recording "
+            f"lost the stillness)",)
 
 
 def strictly_increasing(seconds: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, tuple[int, ...]]:

@@ -278,14 +278,17 @@ def _fit_coarse_to_fine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands:
     return [by_i[i] for i in sorted(by_i)]
 
 
-def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None, first_phase: float = FIRST_PHASE) -> Edge:
+def fit_onset(
+    t: np.ndarray, xy: np.ndarray, noise: float | None = None, first_phase: float = FIRST_PHASE, *, rest: bool = False
+) -> Edge:
     """The onset of motion in a stroke ``(t, xy)``: rest, then progress growing as a power of time.
 
     ``noise`` is the stroke's sensor noise (:func:`noise_deviation` by default). Each candidate onset t0
     lies between two samples' times; the rest position is the mean of the samples up to t0, progress is
     measured along the direction from there to the end of the first phase. Of the onsets the noise cannot
     tell apart, moving from the first sample is taken where it is one of them, else the latest (see
-    :func:`fit_motion`).
+    :func:`fit_motion`). With ``rest`` the stroke is known to rest first (the path holds there, see
+    ``usdretime.timing.ends``): the best-fitting onset at least MIN_REST after the first sample is taken.
     """
     t = np.asarray(t, dtype=np.float64)
     xy = np.asarray(xy, dtype=np.float64)
@@ -313,7 +316,8 @@ def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None, first_p
     cands = np.concatenate([[tt[0] - 0.5 * dt], 0.5 * (tt[:last] + tt[1 : last + 1])])
     cum = np.cumsum(pts, axis=0)
     margin = AMBIGUOUS * fit_noise**2 / xy.shape[1]
-    fits = _fit_coarse_to_fine(tt, pts, cum, cands, margin)
+    # a known rest: every candidate, as the best one that rests may lie far from the best overall
+    fits = _fit_candidates(tt, pts, cum, cands) if rest else _fit_coarse_to_fine(tt, pts, cum, cands, margin)
     if not fits:
         return Edge(float(t[0]), 0, 1.0, False)
     # of the onsets the noise cannot tell from the best fit: the first sample if it is one (a stroke that moves
@@ -322,6 +326,12 @@ def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None, first_p
     least = min(f[0] for f in fits)
     alike = [f for f in fits if f[0] <= least + margin]  # in candidate order, as fits are
     earliest, latest = max(alike[0][1], float(t[0])), alike[-1][1]
+    resting = [f for f in fits if f[1] - float(t[0]) >= MIN_REST] if rest else []
+    if resting:
+        _, c, p = min(resting)
+        c, p = _refine(tt, pts, cum, c, p)
+        index = int(np.clip(np.searchsorted(t, c, side="left"), 0, n - 1))
+        return Edge(float(c), index, p, True, (min(earliest, c), max(latest, c)))
     if alike[0][1] == cands[0]:
         # moving from the first sample fits as well as any rest
         return Edge(float(t[0]), 0, alike[0][2], False, (float(t[0]), latest))
@@ -351,10 +361,18 @@ def _drifts(t: np.ndarray, rest: np.ndarray, towards: np.ndarray, noise: float) 
     return abs(slope) * np.sqrt(float(dt @ dt)) / (noise / np.sqrt(rest.shape[1])) > REST_DRIFT
 
 
-def fit_motion(t: np.ndarray, xy: np.ndarray, first_phase: float = FIRST_PHASE, rounding: float | None = None) -> Motion:
+def fit_motion(
+    t: np.ndarray,
+    xy: np.ndarray,
+    first_phase: float = FIRST_PHASE,
+    rounding: float | None = None,
+    *,
+    rests: tuple[bool, bool] = (False, False),
+) -> Motion:
     """Onset and offset of a stroke's motion; the offset is the onset of the stroke played backwards. ``first_phase``:
     how many noise deviations of motion are fitted at each end (FIRST_PHASE; SLOW_FIRST_PHASE for a slow move);
-    ``rounding``: the stroke's ``rests.rounding_noise``, when the caller has it already.
+    ``rounding``: the stroke's ``rests.rounding_noise``, when the caller has it already; ``rests``: whether the
+    stroke is known to rest before its motion and after it (``fit_onset``'s ``rest``).
 
     At either end, where the noise cannot tell a rest from the slow edge of an ease, the ease is taken (the stroke
     moves from its first sample, to its last): a cubic or quartic ease stays within a jitter deviation of its rest
@@ -368,8 +386,8 @@ def fit_motion(t: np.ndarray, xy: np.ndarray, first_phase: float = FIRST_PHASE, 
     n = len(t)
     # in whole pixels the rounding is the noise
     noise = max(noise_deviation(xy), rounding_noise(xy) if rounding is None else rounding)
-    on = fit_onset(t, xy, noise, first_phase)
-    back = fit_onset(-t[::-1], xy[::-1], noise, first_phase)
+    on = fit_onset(t, xy, noise, first_phase, rest=rests[0])
+    back = fit_onset(-t[::-1], xy[::-1], noise, first_phase, rest=rests[1])
     # the offset's sample is the last at or before it (the onset's the first at or after it)
     off = Edge(-back.time, n - 1 - back.index, back.power, back.rested, None if back.span is None else (-back.span[1], -back.span[0]))
     if off.time <= on.time or off.index <= on.index:  # a stroke too short for two fits: its own ends

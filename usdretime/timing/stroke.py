@@ -8,7 +8,7 @@ mapping read them from the :class:`Stroke` instead of deriving them again from l
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import field
+from dataclasses import field, replace
 from typing import Any, TypeVar
 
 import numpy as np
@@ -420,6 +420,7 @@ class Stroke:
     resolution: float = 0.0  # seconds the pen takes at its typical speed to move one noise deviation (see timing_resolution)
     rounding: float = 0.0  # the noise a grid's rounding puts in ``raw`` (``rests.rounding_noise``; 0 off a grid)
     shape_seconds: float = 0.0  # the span of the smoothing of the wider track dp may match (``wider_shape``; 0: none)
+    first_phase: float = FIRST_PHASE  # the noise deviations of motion ``motion``'s end fits read (onset.fit_motion)
     _shapes: list[Shape | None] = field(default_factory=list, repr=False)
     _features: dict[float, list[Feature]] = field(default_factory=dict, repr=False)
     _matches: dict[tuple[str, float], tuple[Any, Any]] = field(default_factory=dict, repr=False)
@@ -497,7 +498,8 @@ def prepare_stroke(t: np.ndarray, raw: np.ndarray, down: np.ndarray | None = Non
     window, track = smoothed.window, smoothed.track
     s = arclength(track)
     rounding = rounding_noise(raw)
-    motion = fit_motion(t, raw, SLOW_FIRST_PHASE if smoothed.slow else FIRST_PHASE, rounding)
+    phase = SLOW_FIRST_PHASE if smoothed.slow else FIRST_PHASE
+    motion = fit_motion(t, raw, phase, rounding)
     rests = with_motion_ends(find_rests(t, s, noise, smoothed, raw), motion, t, s)
     still = still_arclength(track, rests)
     parameter = np.maximum.accumulate(track_parameter(raw, track, still)) if window > 1 else still
@@ -523,6 +525,22 @@ def prepare_stroke(t: np.ndarray, raw: np.ndarray, down: np.ndarray | None = Non
         resolution=timing_resolution(max(noise, rounding), smoothed.speed),
         rounding=rounding,
         shape_seconds=smoothed.shape_seconds,
+        first_phase=phase,
+    )
+
+
+def with_motion(stroke: Stroke, motion: Motion) -> Stroke:
+    """``stroke`` with its motion's start and end read as ``motion`` says (``usdretime.timing.ends``): its rests
+    before and after, still arclength, parameter and moving span follow; the rests inside stay where they are."""
+    t = stroke.t
+    rests = with_motion_ends(stroke.rests, motion, t, stroke.arclength)
+    still = still_arclength(stroke.track, rests)
+    parameter = np.maximum.accumulate(track_parameter(stroke.raw, stroke.track, still)) if stroke.window > 1 else still
+    a, b = moving_span(rests, len(t))
+    span_s = arclength(stroke.track[a : b + 1])
+    return replace(
+        stroke, rests=rests, still=still, parameter=parameter, span=(a, b), span_arclength=span_s,
+        span_normalized=normalized(span_s), motion=motion, _shapes=[], _features={}, _matches={},
     )
 
 
