@@ -6,6 +6,7 @@ known timing with the pen kept still for the hold (seeded performer, 120 Hz, jit
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -172,3 +173,80 @@ def test_a_held_end_is_read_as_a_rest_where_the_noise_alone_reads_an_ease_to_the
     assert held.motion.onset == stroke.motion.onset  # the start, where the path does not hold, is read as before
     tp = retime(st, "/World/Cam", sk, view="front", accept_doubtful=True)
     assert tp.new_key_times[120] - tp.new_key_times[100] > 1.0  # the hold keeps a length (0 before)
+
+
+# --- the person picks the other reading --------------------------------------------------------
+
+
+def _eased_lyrics(tmp_path):
+    """The built-in lyrics acted with a 0.3 s rest, then a smoothstep ease in (a start the noise cannot place)."""
+    from support import perform_on
+
+    from usdretime import shots
+    from usdretime.sketch import write_sketch
+    from usdretime.synth import Ease
+    from usdretime.usd.stage import open_stage
+
+    info = shots.build_shot("lyrics", tmp_path)
+    new = np.asarray(info.new_times, dtype=np.float64)
+    sk = perform_on(open_stage(info.file), info.target, info.view, new, seed=1, scale=0.6, wobble=0.004, jitter=0.0015,
+                    lead_in=0.3, ease=Ease("smoothstep", "at once"))
+    return info, write_sketch(tmp_path / "eased.json", sk)
+
+
+def _uncertain(err: str, end: str) -> list[str]:
+    return [ln for ln in err.splitlines() if ln.startswith(f"warning: the sketch's {end} is uncertain: ")]
+
+
+def test_an_uncertain_start_names_the_option_that_times_its_other_reading_and_the_option_times_it(tmp_path) -> None:
+    from support import run_cli
+
+    info, sketch = _eased_lyrics(tmp_path)
+    base = ["retime", info.file, "--target", info.target, "--sketch", sketch, "--json", "--force"]
+    timed = run_cli(*base, "-o", tmp_path / "a.pass.usda")
+    assert timed.code == 0, timed.err
+    said = _uncertain(timed.err, "start")
+    assert len(said) == 1, timed.err
+    option = said[0].split("; --start ")[1].split(" times that reading")[0]
+    frames = float(said[0].split("every key would be ")[1].split(" frames earlier")[0])
+    other = run_cli(*base, "-o", tmp_path / "b.pass.usda", "--start", option)
+    assert other.code == 0, other.err
+    assert _uncertain(other.err, "start") == []  # the person chose: nothing left to warn of
+    a = np.array(json.loads(timed.out)["new_key_times"])
+    b = np.array(json.loads(other.out)["new_key_times"])
+    # the first key keeps its time; every other key moves by what the warning said
+    assert a[0] == b[0] and np.allclose(a[1:] - b[1:], frames, atol=0.5), (a - b, frames)
+    first = run_cli(*base, "-o", tmp_path / "c.pass.usda", "--start", "first")
+    assert first.code == 0 and np.allclose(json.loads(first.out)["new_key_times"], a)  # what auto timed: eased from the first sample
+
+
+def test_retime_check_prints_the_key_shifts_of_both_readings_of_an_uncertain_start(tmp_path) -> None:
+    from support import run_cli
+
+    info, sketch = _eased_lyrics(tmp_path)
+    run = run_cli("retime", info.file, "--target", info.target, "--sketch", sketch, "--check", "--json")
+    assert run.code == 0, run.err
+    (reading,) = json.loads(run.out)["readings"]
+    assert reading["end"] == "start" and reading["option"].startswith("--start ")
+    timed, other = np.array(reading["timed_shift"]), np.array(reading["other_shift"])
+    assert timed[0] == other[0] == 0.0 and np.all(other[1:] < timed[1:] - 5.0)  # resting until then: every key earlier
+    text = run_cli("retime", info.file, "--target", info.target, "--sketch", sketch, "--check")
+    lines = [ln.strip() for ln in text.out.splitlines()]
+    assert any(ln.startswith("start, as timed: keys move +0.00 .. ") for ln in lines), text.out
+    assert any(ln.startswith(f"start, with {reading['option']}: keys move ") and "frames from the timed reading" in ln
+               for ln in lines), text.out
+
+
+@pytest.mark.parametrize(("option", "needle"), [
+    (("--start", "99"), "the sketch runs from"),
+    (("--end", "soon"), "use auto, last, or a time in the sketch"),
+    (("--start", "last"), "use auto, first, or a time in the sketch"),
+    (("--start", "5", "--end", "4"), "would end"),
+])
+def test_a_start_or_end_outside_the_sketch_or_not_a_reading_is_one_usage_line(tmp_path, option, needle) -> None:
+    from support import assert_one_line_error, run_cli
+
+    info, sketch = _eased_lyrics(tmp_path)
+    run = run_cli("retime", info.file, "--target", info.target, "--sketch", sketch, "-o", tmp_path / "x.pass.usda", *option)
+    assert_one_line_error(run, 2, needle)
+    assert not (tmp_path / "x.pass.usda").exists()

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import shutil
 import sys
 from pathlib import Path
 from typing import Any
 
-from usdretime.errors import UsageError, WriteError
+from usdretime.errors import UsageError, UsdRetimeError, WriteError
 from usdretime.io.atomic import check_output, is_usd_error, reason
 from usdretime.usd.choices import INSTANCE_CHOICES
 
@@ -49,6 +50,24 @@ def _vertex_index(text: str) -> int:
     if v < 0:
         raise argparse.ArgumentTypeError(f"{v} is negative; vertices are numbered from 0")
     return v
+
+
+def _reading(end: str) -> Any:
+    """The parser of ``--start`` (``--end``): auto, first (last), or a time in the sketch in seconds."""
+    word = "first" if end == "start" else "last"
+
+    def parse(text: str) -> str | float:
+        if text in ("auto", word):
+            return text
+        try:
+            value = float(text)
+        except ValueError:
+            value = float("nan")
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{text!r}: use auto, {word}, or a time in the sketch in seconds")
+        return value
+
+    return parse
 
 
 TARGET_HELP = "the prim whose motion was acted out, or PRIM.ATTR / PRIM.ATTR[i] for a scalar attribute (or one channel) acted out as a value graph"
@@ -93,6 +112,16 @@ def add_match_options(p: argparse.ArgumentParser) -> None:
         "shapes match, else dp; the output says which and why) (default %(default)s)",
     )
     p.add_argument("--threshold", type=threshold_arg, default=DEFAULT_THRESHOLD, help=THRESHOLD_HELP)
+    for end, word, what, moves in (("start", "first", "leaves its rest", "from"), ("end", "last", "reaches its rest", "until")):
+        p.add_argument(
+            f"--{end}",
+            type=_reading(end),
+            default="auto",
+            metavar=f"auto|{word}|SECONDS",
+            help=f"where the motion {end}s in the sketch: auto (fitted: a rest or none, a start or stop at once or an "
+            f"ease), {word} (no rest: it moves {moves} the {word} sample), or the second the pen {what} (default "
+            f"%(default)s; an uncertain {end}'s warning names the value that gives its other reading)",
+        )
     for curve in ("path", "sketch"):
         p.add_argument(
             f"--{curve}-peaks",
@@ -308,6 +337,8 @@ def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
         taps=True if args.taps else None,
         joint=args.joint,
         accept_doubtful=args.accept_doubtful or args.check,
+        start=args.start,
+        end=args.end,
     )
 
 
@@ -318,20 +349,54 @@ def check_only(args: argparse.Namespace) -> int:
     from usdretime.usd.stage import open_stage  # deferred: loads pxr, which --help must not
 
     stage = open_stage(args.shot)
-    tp = _retime_from_args(stage, read_sketch(args.sketch), args)
+    sketch = read_sketch(args.sketch)
+    tp = _retime_from_args(stage, sketch, args)
     check = tp.check
     # what a retime would warn of too (an uncertain start, a hold not kept), but not the doubt, which is shown as such
     warnings = [w for w in tp.warnings if not (check.doubtful and w == written_anyway(check))]
+    readings = _both_readings(stage, sketch, args, tp)
     if args.json:
-        print(json.dumps({"figures": check.figures, "doubts": [d.line() for d in check.doubts], "warnings": warnings}, indent=2))
+        print(json.dumps({"figures": check.figures, "doubts": [d.line() for d in check.doubts], "warnings": warnings,
+                          "readings": readings}, indent=2))
     else:
         print(f"target {tp.target}, matched by {tp.timing.method}")
         for line in check.lines():
             print(f"  {line}")
+        for r in readings:
+            print(f"  {r['end']}, as timed: {_shifts(r['timed_shift'])} from their old times")
+            if r["other_shift"] is None:
+                print(f"  {r['end']}, with {r['option']}: not timed ({r['refused']})")
+            else:
+                apart = [b - a for a, b in zip(r["timed_shift"], r["other_shift"])]
+                print(f"  {r['end']}, with {r['option']}: {_shifts(r['other_shift'])} from their old times; "
+                      f"{min(apart):+.2f} .. {max(apart):+.2f} frames from the timed reading")
         print(check.message() if check.doubtful else "check: nothing looks wrong")
         for w in warnings:
             print(f"warning: {w}", file=sys.stderr)
     return 1 if check.doubtful else 0
+
+
+def _shifts(shift: list[float]) -> str:
+    """How far keys move, in words: the range and mean of ``shift`` (frames)."""
+    return f"keys move {min(shift):+.2f} .. {max(shift):+.2f} frames (mean {sum(shift) / len(shift):+.2f})"
+
+
+def _both_readings(stage: Any, sketch: Any, args: argparse.Namespace, tp: Any) -> list[dict[str, Any]]:
+    """For each uncertain end of the motion, each key's shift (new − old, frames) as timed and under the other
+    reading (its ``--start``/``--end`` option retimed); a reading that cannot be timed says why."""
+    out = []
+    timed = (tp.new_key_times - tp.old_key_times).tolist()
+    for end, value in tp.timing.other_ends:
+        other = argparse.Namespace(**vars(args))
+        setattr(other, end, value if value in ("first", "last") else float(value))
+        row: dict[str, Any] = {"end": end, "option": f"--{end} {value}", "timed_shift": timed, "other_shift": None}
+        try:
+            alt = _retime_from_args(stage, sketch, other)
+            row["other_shift"] = (alt.new_key_times - alt.old_key_times).tolist()
+        except UsdRetimeError as e:
+            row["refused"] = str(e)
+        out.append(row)
+    return out
 
 
 def retime_onto(args: argparse.Namespace) -> int:
@@ -412,6 +477,7 @@ def cmd_peaks(args: argparse.Namespace) -> int:
     from usdretime.timing.features import features_agree  # deferred: loads numpy, which --help must not
     from usdretime.timing.path import check_moves  # deferred: loads numpy, which --help must not
     from usdretime.timing.stroke import prepare_stroke  # deferred: loads numpy, which --help must not
+    from usdretime.timing.ends import read_ends  # deferred: loads numpy, which --help must not
     from usdretime.passes.retime import project_path  # deferred: loads pxr, which --help must not
     from usdretime.sketch import read_sketch  # deferred: loads numpy, which --help must not
     from usdretime.usd.stage import open_stage  # deferred: loads pxr, which --help must not
@@ -436,7 +502,8 @@ def cmd_peaks(args: argparse.Namespace) -> int:
     rows = {"path": [dict(f.to_dict(), time=float(path.times[f.index])) for f in pf]}
     sf = None
     if sketch is not None:
-        stroke = prepare_stroke(sketch.t, sketch_points(sketch, view), sketch.down)  # smoothed once, as retime does
+        # smoothed once and its ends read for this path, as retime does
+        stroke = read_ends(projected, prepare_stroke(sketch.t, sketch_points(sketch, view), sketch.down), args.start, args.end)
         sf = stroke.features(args.threshold)
         rows["sketch"] = [dict(f.to_dict(), time=float(sketch.t[f.index])) for f in sf]
         # start and end where retime puts them: where the pen leaves its rest and reaches the last one
@@ -458,7 +525,7 @@ def cmd_peaks(args: argparse.Namespace) -> int:
     if sketch is not None and stroke.motion is not None:
         from usdretime.timing.onset import uncertain_edges  # what retime warns of the same start and end
 
-        for w in uncertain_edges(stroke.motion, 1.0 / projected.tcps):
+        for w in uncertain_edges(stroke.motion, 1.0 / projected.tcps, (float(stroke.t[0]), float(stroke.t[-1]))):
             print(f"warning: {w}", file=sys.stderr)
     return 0
 

@@ -22,20 +22,6 @@ sample: no rest there); or sketch seconds (the pen rests until / from then)."""
 AUTO = "auto"
 
 
-def reading_arg(text: str, end: str) -> Reading:
-    """``--start``/``--end``'s value: ``auto``, ``first`` (start) / ``last`` (end), or seconds in the sketch."""
-    word = "first" if end == "start" else "last"
-    if text in (AUTO, word):
-        return text
-    try:
-        value = float(text)
-    except ValueError:
-        raise UsageError(f"--{end} {text}: use auto, {word}, or a time in the sketch in seconds") from None
-    if not np.isfinite(value):
-        raise UsageError(f"--{end} {text}: use auto, {word}, or a time in the sketch in seconds")
-    return value
-
-
 def held_ends(path: ProjectedPath) -> tuple[bool, bool]:
     """Whether ``path`` starts on a hold and whether it ends on one (consecutive keys at one position)."""
     holds = path.holds

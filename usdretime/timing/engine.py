@@ -16,7 +16,7 @@ from usdretime.timing.curve import diagonal
 from usdretime.timing.features import DEFAULT_THRESHOLD, Correspondence
 from usdretime.timing.mapping import Corners, KeyTiming, feature_times, map_keys, to_stage_times
 from usdretime.timing.matching import choose
-from usdretime.timing.onset import uncertain_edges
+from usdretime.timing.onset import other_readings, uncertain_edges
 from usdretime.timing.path import ProjectedPath, check_moves
 from usdretime.timing.stroke import Stroke, coarse_timing
 from usdretime.timing.taps import tap_timing
@@ -53,6 +53,7 @@ class Timing:
     messages: tuple[str, ...] = ()  # what the options did, for stdout (e.g. keys snap moved past a collision)
     inbetweens: np.ndarray | None = None  # --ease: old times whose values are added at their eased new times
     nudged: tuple[int, ...] = ()  # keys that fell on one instant and were nudged apart (see mapping.strictly_increasing)
+    other_ends: tuple[tuple[str, str], ...] = ()  # (end, --start/--end value) of each uncertain end's untimed reading
 
 
 def check_threshold(threshold: float) -> None:
@@ -91,7 +92,10 @@ def time_path(path: ProjectedPath, stroke: Stroke, options: MatchOptions) -> Tim
     if options.fit and timing.seconds[-1] - timing.seconds[0] <= 0:
         raise MatchError("--fit: the sketch's keys all fall at one instant; sketch the whole motion")
     new = to_stage_times(timing.seconds, path.key_times, path.tcps, fit=options.fit)
-    edges = uncertain_edges(stroke.motion, 1.0 / path.tcps) if stroke.motion is not None and corr.method != "taps" else ()
+    read = stroke.motion is not None and corr.method != "taps"
+    bounds = (float(stroke.t[0]), float(stroke.t[-1]))
+    edges = uncertain_edges(stroke.motion, 1.0 / path.tcps, bounds) if read and stroke.motion is not None else ()
+    others = other_readings(stroke.motion, 1.0 / path.tcps, bounds) if read and stroke.motion is not None else ()
     if corr.method != "taps":
         edges += coarse_timing(stroke, 1.0 / path.tcps)
     return Timing(
@@ -106,4 +110,5 @@ def time_path(path: ProjectedPath, stroke: Stroke, options: MatchOptions) -> Tim
         holds=timing.holds,
         reason=reason,
         nudged=timing.nudged,
+        other_ends=others,
     )

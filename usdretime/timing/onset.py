@@ -414,19 +414,39 @@ _READINGS = {
 """What :func:`uncertain_edges` says of each end, by whether a rest was timed beyond it."""
 
 
-def uncertain_edges(motion: Motion, frame: float) -> tuple[str, ...]:
-    """A line for each end of the motion whose time the noise leaves uncertain by more than UNCERTAIN_FRAMES
-    frames of ``frame`` seconds.
-
-    Where the pen stays within its noise, a rest and the slow edge of an ease look the same (see :func:`fit_motion`):
-    the tool times one of them, and says so with what the other would change, rather than be silently wrong."""
+def other_readings(motion: Motion, frame: float, bounds: tuple[float, float] | None = None) -> tuple[tuple[str, str], ...]:
+    """(end, value) of the reading not timed, for each end of the motion whose span is wider than UNCERTAIN_FRAMES
+    frames of ``frame`` seconds: what ``--start`` (``--end``) takes to time it instead. ``bounds``: the sketch's first
+    and last sample times (a reading at one of them is ``first`` / ``last``)."""
     out = []
     for end, e in (("start", motion.onset), ("end", motion.offset)):
         if e.span is None or e.uncertainty <= UNCERTAIN_FRAMES * frame:
             continue
         lo, hi = e.span
+        other = lo if (end == "start") == e.rested else hi
+        first, last = bounds if bounds is not None else (lo, hi)
+        at_sample = other <= first + 1e-9 if end == "start" else other >= last - 1e-9
+        value = ("first" if end == "start" else "last") if at_sample and e.rested else f"{other:.3f}"
+        out.append((end, value))
+    return tuple(out)
+
+
+def uncertain_edges(motion: Motion, frame: float, bounds: tuple[float, float] | None = None) -> tuple[str, ...]:
+    """A line for each end of the motion whose time the noise leaves uncertain by more than UNCERTAIN_FRAMES
+    frames of ``frame`` seconds, naming the option that times the other reading (see :func:`other_readings`).
+
+    Where the pen stays within its noise, a rest and the slow edge of an ease look the same (see :func:`fit_motion`):
+    the tool times one of them, and says so with what the other would change, rather than be silently wrong."""
+    out = []
+    options = dict(other_readings(motion, frame, bounds))
+    for end, e in (("start", motion.onset), ("end", motion.offset)):
+        if end not in options:
+            continue
+        assert e.span is not None  # other_readings names only ends with a span
+        lo, hi = e.span
         other = lo if (end == "start") == e.rested else hi  # the reading not timed
         what = _READINGS[(end, e.rested)].format(time=e.time, lo=lo, hi=hi, frames=abs(e.time - other) / frame)
         how = "leaving any rest" if end == "start" else "stopping"
-        out.append(f"the sketch's {end} is uncertain: {what}; act the {end} again, {how} clearly, to be sure")
+        out.append(f"the sketch's {end} is uncertain: {what}; --{end} {options[end]} times that reading, or act the "
+                   f"{end} again, {how} clearly, to be sure")
     return tuple(out)
