@@ -113,7 +113,7 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
     if nudged > 1 and nudged > NUDGED_SHARE * n:
         doubts.append(Doubt(
             "nudged", f"{nudged} of {n} keys fell on one instant and were nudged apart",
-            "try --match peaks or dp, or another --threshold",
+            _try_matchers(timing, options, "another --threshold"),
         ))
     old_span = float(timing.old_key_times[-1] - timing.old_key_times[0])
     new_span = float(timing.new_key_times[-1] - timing.new_key_times[0])
@@ -121,7 +121,7 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
     if old_span > SQUEEZED_FRAMES and new_span < SQUEEZED_FRAMES:
         doubts.append(Doubt(
             "squeezed", f"the range {old_span:g} frames became {new_span:.3g}",
-            "try --match peaks or dp, or check the target (--point, --view)",
+            _try_matchers(timing, options, "check the target (--point, --view)"),
         ))
     if stroke.motion is not None and timing.method != "taps":  # how far the noise leaves each end (the warnings' figure)
         figures["start uncertain (frames)"] = stroke.motion.onset.uncertainty * path.tcps
@@ -182,9 +182,17 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
             if off > DISAGREE_FRAMES:
                 doubts.append(Doubt(
                     "off shape", f"peaks places a key {off:.1f} frames from where the sketch's shape puts it (dp, "
-                    "which matches all of the sketch within its noise)", "try --match auto or dp",
+                    "which matches all of the sketch within its noise)", _try_matchers(timing, options, "", ("auto", "dp")),
                 ))
     return SelfCheck(figures, tuple(doubts))
+
+
+def _try_matchers(timing: Timing, options: MatchOptions, otherwise: str, only: tuple[str, ...] = ("auto", "peaks", "dp")) -> str:
+    """What to try: the matchers among ``only`` but the one that just ran (the one asked for; under auto, auto and
+    what it used: peaks, dp or both), then ``otherwise``."""
+    ran = {"auto", *timing.method.split("+")} if options.method == "auto" else {options.method}
+    others = [m for m in only if m not in ran]
+    return "try " + ", or ".join(([f"--match {' or '.join(others)}"] if others else []) + ([otherwise] if otherwise else []))
 
 
 def _off_shape(path: ProjectedPath, stroke: Stroke, timing: Timing, options: MatchOptions) -> float | None:

@@ -82,4 +82,8 @@ def check_moves(path: ProjectedPath) -> None:
         others = [v for v in VIEWS if v != path.view]
         hint = f"; try --view {others[0]} or {others[1]}" if len(others) == 2 else ""
         what = "does not move at all" if path.extent <= STILL_3D else f"does not move in the {path.view} view"
+        if path.extent <= STILL_3D:  # no view shows a motion it does not have: it turns or scales in place, if anything
+            hint = "" if "." in path.prim.rsplit("/", 1)[-1] else (
+                "; it stays in one place (a prim that only turns or scales): act a vertex of it with --point N, "
+                "or name the attribute to act its value (PRIM.ATTR)")
         raise PrimError(f"target {path.prim}: {what}{hint}")
