@@ -1,22 +1,29 @@
 #!/usr/bin/env python
-"""How well can any estimator find where an eased performance starts, at the accuracy matrix's noise? (issue 13)
+"""How well can any estimator find where an eased performance starts and ends, at the accuracy matrix's noise?
 
-    python scripts/onset_bound.py                      # ball and character, rest then eases in, seeds 1-6
-    python scripts/onset_bound.py --shots ball --start "eases in" --seeds 1 2 3
+    python scripts/onset_bound.py                                  # ball, character, lyrics; seeds 1-6 and 101-112
+    python scripts/onset_bound.py --shots ball --seeds 1 2 3
+    python scripts/onset_bound.py --eases logistic                 # an ease shape the onset fit was never tuned on
 
-For each seeded performance of the matrix (tests/core/test_accuracy_matrix.py: the accuracy suite's hand, an ease
-over the first quarter, a 0.3 s rest before it where the start says so), the onset error in frames of:
+For each seeded performance of the matrix (tests/core/test_accuracy_matrix.py: the accuracy suite's hand, eases
+over the first and last quarter, a 0.3-0.4 s rest where the cell says so), in frames, signed (+: late):
 
-- the tool (``onset.fit_motion``, what every matcher uses);
-- an oracle told everything but the onset: the shot's uneased timing, the hand's scale and tilt, the ease's shape
-  and length. It slides a noise-free copy of the performance in time and keeps the shift that fits the first 0.6 s
-  of the sketch best (least squares; the hand's wobble and jitter are its noise);
-- the same oracle not told the ease: it also picks the shape (cosine, smoothstep, minimum-jerk, linear) and the
-  length (15-35 % of the motion) that fit best, from a family that holds the truth.
+- the tool: the start (end) of the motion the onset fit (``onset.fit_motion``, what every matcher uses) reads;
+- an oracle told everything but where the motion starts (ends): the shot's timing, the hand's scale and tilt, the
+  ease's shape and length. It slides a noise-free copy of the performance in time and keeps the shift that fits the
+  sketch best (least squares; the hand's wobble and jitter are its noise), over a search range that covers the whole
+  rest and more (from the first sample to REACH past the truth, STEP apart) and a window holding the rest and the
+  whole ease, no further (from the first sample to where the performer's ease ends; for the end, mirrored): past the
+  ease, the timing it is told pins the shift whatever the ease;
+- the same oracle not told the ease: it also picks the shape and the length (FRACTIONS of the motion) that fit best,
+  from a family that holds the truth;
+- an oracle not told the timing either, as the tool is not: told only the noise-free path the pen traces, it reads
+  each sample's progress along it (the nearest point) and fits a rest, then the ease (shape and length from the same
+  family) up to a cruise speed it fits, over the same window and search range.
 
-If the second oracle cannot place the onset within the matrix's bound, neither can a tool that is not told how the
-performer eases: the shapes and lengths of an ease trade off against where it starts, under this noise. Not a
-test (minutes of work); the numbers go in issue 13's note.
+Where the second oracle cannot place the start within the matrix's bound, neither can a tool that is not told how
+the performer eases: an ease's shape and length trade off against where it starts, under this noise. Not a test
+(minutes of work); the numbers go in the notes and the README.
 """
 
 from __future__ import annotations
@@ -32,66 +39,145 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(REPO / "tests"), str(REPO / "tests" / "core")]  # the matrix's performer and hand
 
 from support import HAND, perform_on  # noqa: E402
-from test_accuracy_matrix import EASES, STARTS  # noqa: E402
+from test_accuracy_matrix import EASES, ENDS, STARTS  # noqa: E402
 
 from usdretime.shots import build_shot  # noqa: E402
-from usdretime.synth import Ease  # noqa: E402
+from usdretime.synth import RAMPS, Ease  # noqa: E402
+from usdretime.timing.curve import interp_rows  # noqa: E402
 from usdretime.timing.onset import fit_motion  # noqa: E402
 from usdretime.usd.stage import open_stage  # noqa: E402
 
-SHAPES = ("cosine", "smoothstep", "minimum-jerk", "linear")
-FRACTIONS = (0.15, 0.2, 0.25, 0.3, 0.35)
-SHIFTS = np.round(np.arange(-0.08, 0.0801, 0.004), 3)  # seconds the oracles slide the onset by
-FITTED = 0.6  # seconds of the sketch after the true onset the oracles fit
+FRACTIONS = (0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4)
+"""Ease lengths (fractions of the motion) the untold oracle tries; the performer's is 0.25."""
+
+STEP = 0.002
+"""Seconds between the onsets (ends) the oracles try: a twentieth of a frame at 24 fps."""
+
+REACH = 0.3
+"""Seconds past the true start (before the true end) the oracles' search reaches; before it, to the first (last) sample."""
+
+DENSE_RATE = 2400.0
+"""Samples a second of the noise-free copies, interpolated at the sketch's own times."""
+
+CELLS = (
+    ("start", "eases in", "stops at once"),
+    ("start", "rest then eases in", "stops at once"),
+    ("end", "moves at once", "eases out"),
+    ("end", "moves at once", "eases out then rests"),
+)
 
 
-def _best_shift(fit: np.ndarray, clean, lead_in: float, eases: list[Ease]) -> float:
-    """The onset shift (seconds) whose noise-free performance, over ``eases``, lies closest to ``fit``."""
+def _clean(stage, info, new: np.ndarray, ease: Ease) -> tuple[np.ndarray, np.ndarray]:
+    """A noise-free performance with no rest, sampled densely: its times (from 0, the motion's start) and points."""
+    quiet = dict(HAND, wobble=0.0, jitter=0.0, rate=DENSE_RATE)
+    c = perform_on(stage, info.target, info.view, new, seed=0, ease=ease, **quiet)
+    return np.asarray(c.t, dtype=np.float64), np.column_stack([c.x, c.y])
+
+
+def _best(t: np.ndarray, xy: np.ndarray, window: np.ndarray, copies: list[tuple[np.ndarray, np.ndarray]], shifts: np.ndarray) -> float:
+    """The shift (seconds: where the copy's motion starts in the sketch) whose copy, over ``copies``, fits the sketch
+    best over the samples ``window``."""
     best = (np.inf, 0.0)
-    for ease in eases:
-        for dl in SHIFTS:
-            if lead_in + dl < 0:
-                continue
-            c = clean(lead_in + float(dl), ease)
-            xy = np.column_stack([c.x, c.y])[: len(fit)]
-            sse = float(np.sum((xy - fit[: len(xy)]) ** 2))
-            best = min(best, (sse, float(dl)))
+    tw, pw = t[window], xy[window]
+    for tc, pc in copies:
+        for s in shifts:
+            pred = interp_rows(np.clip(tw - s, tc[0], tc[-1]), tc, pc)
+            sse = float(np.sum((pred - pw) ** 2))
+            best = min(best, (sse, float(s)))
     return best[1]
 
 
+def _ramp_progress(shape: str, length: float, tau: np.ndarray) -> np.ndarray:
+    """Progress at ``tau`` seconds after the onset of a pen easing in by ``shape`` over ``length`` seconds to unit speed."""
+    x = np.linspace(0.0, 1.0, 2001)
+    v = RAMPS[shape](x)
+    r = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(x))])
+    u = np.clip(tau, 0.0, None)
+    return np.where(u <= length, length * np.interp(u / length, x, r), length * r[-1] + (u - length))
+
+
+def _untimed(t: np.ndarray, xy: np.ndarray, window: np.ndarray, clean: tuple[np.ndarray, np.ndarray], shifts: np.ndarray,
+             family: list[tuple[str, float]], which: str) -> float:
+    """The onset (end) that fits the samples' progress along the noise-free path best: a rest, then an ease from
+    ``family`` (shape, seconds) up to a fitted cruise speed (closed form), over the samples ``window``."""
+    tc, pc = clean
+    seg = np.linalg.norm(np.diff(pc, axis=0), axis=1)
+    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    half = tc <= tc[0] + 0.5 * (tc[-1] - tc[0]) if which == "start" else tc >= tc[0] + 0.5 * (tc[-1] - tc[0])
+    near_pc, near_arc = pc[half], arc[half]
+    pts = xy[window]
+    d = ((pts[:, None, :] - near_pc[None, :, :]) ** 2).sum(axis=2)
+    prog = near_arc[np.argmin(d, axis=1)]
+    tw = t[window]
+    if which == "end":
+        prog = arc[-1] - prog
+    best = (np.inf, 0.0)
+    for shape, length in family:
+        for s in shifts:
+            g = _ramp_progress(shape, length, (tw - s) if which == "start" else (s - tw))
+            gg = float(g @ g)
+            if gg <= 0:
+                continue
+            sse = float(prog @ prog) - float(g @ prog) ** 2 / gg
+            best = min(best, (sse, float(s)))
+    return best[1]
+
+
+def _take(stage, info, new: np.ndarray, fps: float, which: str, start: str, end: str, seed: int, shapes) -> tuple[float, ...]:
+    (lead_in, ease_in), (lead_out, ease_out) = STARTS[start], ENDS[end]
+    shape = shapes[seed % len(shapes)]
+    ease = Ease(shape if ease_in else "at once", shape if ease_out else "at once")
+    sk = perform_on(stage, info.target, info.view, new, seed=seed, lead_in=lead_in, lead_out=lead_out, ease=ease, **HAND)
+    t, xy = np.asarray(sk.t, dtype=np.float64), np.column_stack([sk.x, sk.y])
+    duration = (new[-1] - new[0]) / fps
+    motion = fit_motion(t, xy)
+    eased = ease.fraction * duration  # the performer's ease, whole
+    if which == "start":
+        truth, tool = lead_in, motion.onset.time
+        window = t <= lead_in + eased
+        shifts = np.arange(float(t[0]) - 0.5 / fps, lead_in + REACH, STEP)
+    else:
+        truth, tool = lead_in + duration, motion.offset.time
+        window = t >= lead_in + duration - eased
+        shifts = np.arange(lead_in + duration - REACH, float(t[-1]) + 0.5 / fps, STEP)  # where the motion ends
+
+    def family(e: Ease) -> tuple[np.ndarray, np.ndarray]:
+        tc, pc = _clean(stage, info, new, e)
+        return (tc, pc) if which == "start" else (tc - tc[-1], pc)  # an end copy is placed by where it stops
+    told = _best(t, xy, window, [family(ease)], shifts)
+    untold_family = [Ease(s, "at once", fraction=f) if which == "start" else Ease("at once", s, fraction=f)
+                     for s in shapes for f in FRACTIONS]
+    untold = _best(t, xy, window, [family(e) for e in untold_family], shifts)
+    untimed = _untimed(t, xy, window, _clean(stage, info, new, Ease()), shifts,
+                       [(sh, f * duration) for sh in shapes for f in FRACTIONS], which)
+    return (tool - truth) * fps, (told - truth) * fps, (untold - truth) * fps, (untimed - truth) * fps
+
+
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--shots", nargs="+", default=["ball", "character"])
-    ap.add_argument("--start", default="rest then eases in", choices=[s for s in STARTS if STARTS[s][1]])
-    ap.add_argument("--seeds", nargs="+", type=int, default=[1, 2, 3, 4, 5, 6])
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    ap.add_argument("--shots", nargs="+", default=["ball", "character", "lyrics"])
+    ap.add_argument("--seeds", nargs="+", type=int, default=list(range(1, 7)) + list(range(101, 113)))
+    ap.add_argument("--eases", nargs="+", default=list(EASES), choices=[r for r in RAMPS if r != "at once"],
+                    help="the performer's ease shapes (one per seed), which the untold oracle's family holds")
+    ap.add_argument("--verbose", action="store_true", help="a line per take")
     a = ap.parse_args()
-    lead_in = STARTS[a.start][0]
-    quiet = dict(HAND, wobble=0.0, jitter=0.0)
-    print(f"onset error (frames), {a.start}, seeds {a.seeds}: tool | told the ease | not told the ease")
+    print(f"start/end error (frames, +: late), seeds {a.seeds}, eases {a.eases}: mean |error| (mean signed) of the "
+          "tool | the oracle told the timing and the ease | not told the ease | not told the timing either")
     with tempfile.TemporaryDirectory() as tmp:
         for shot in a.shots:
             info = build_shot(shot, Path(tmp))
             stage = open_stage(info.file)
             new = np.asarray(info.new_times, dtype=np.float64)
             fps = stage.GetTimeCodesPerSecond()
-            rows = []
-            for seed in a.seeds:
-                ease = Ease(EASES[seed % 3], "at once")
-                sk = perform_on(stage, info.target, info.view, new, seed=seed, lead_in=lead_in, ease=ease, **HAND)
-                t, xy = np.asarray(sk.t), np.column_stack([sk.x, sk.y])
-                fit = xy[t < lead_in + FITTED]
-
-                def clean(lead: float, e: Ease, seed: int = seed, stage=stage, info=info, new=new):
-                    return perform_on(stage, info.target, info.view, new, seed=seed, lead_in=lead, ease=e, **quiet)
-
-                tool = (fit_motion(t, xy).onset.time - lead_in) * fps
-                told = _best_shift(fit, clean, lead_in, [ease]) * fps
-                family = [Ease(s, "at once", fraction=f) for s in SHAPES for f in FRACTIONS]
-                untold = _best_shift(fit, clean, lead_in, family) * fps
-                rows.append((tool, told, untold))
-                print(f"  {shot:10s} seed {seed} ({ease.start:12s}) {tool:+6.2f} | {told:+6.2f} | {untold:+6.2f}", flush=True)
-            m = np.abs(np.array(rows)).mean(axis=0)
-            print(f"  {shot:10s} mean |error|           {m[0]:6.2f} | {m[1]:6.2f} | {m[2]:6.2f}")
+            for which, start, end in CELLS:
+                rows = np.array([_take(stage, info, new, fps, which, start, end, seed, a.eases) for seed in a.seeds])
+                if a.verbose:
+                    for seed, r in zip(a.seeds, rows):
+                        print(f"    seed {seed}: " + " | ".join(f"{x:+6.2f}" for x in r))
+                m, s = np.abs(rows).mean(axis=0), rows.mean(axis=0)
+                cell = f"{start} / {end}"
+                print(f"  {shot:10s} {which:5s} {cell:40s} " + " | ".join(f"{m[i]:5.2f} ({s[i]:+5.2f})" for i in range(4)),
+                      flush=True)
     return 0
 
 

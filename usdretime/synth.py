@@ -35,8 +35,25 @@ RAMPS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
     "cosine": lambda x: 0.5 - 0.5 * np.cos(np.pi * x),
     "smoothstep": lambda x: x * x * (3.0 - 2.0 * x),
     "minimum-jerk": lambda x: x**3 * (10.0 - 15.0 * x + 6.0 * x * x),
+    "logistic": lambda x: _logistic(x),
 }
-"""How an animator's pen gathers speed from rest (x: 0 → 1 over the ramp; speed 0 → 1): the ease shapes."""
+"""How an animator's pen gathers speed from rest (x: 0 → 1 over the ramp; speed 0 → 1): the ease shapes. ``logistic``
+is no power of time at its start (its speed grows exponentially from zero), a shape the onset fit's power law family
+(``usdretime.timing.onset``) does not hold, to show the fit is not tuned to the other four."""
+
+LOGISTIC_STEEPNESS = 10.0
+"""The logistic ramp's steepness: its speed is a logistic of ``LOGISTIC_STEEPNESS · (x − ½)``, rescaled to run 0 → 1."""
+
+
+def _logistic(x: np.ndarray) -> np.ndarray:
+    """The logistic speed ramp (see LOGISTIC_STEEPNESS): 0 at x = 0, 1 at x = 1."""
+    k = LOGISTIC_STEEPNESS
+
+    def sig(u: np.ndarray | float) -> np.ndarray:
+        return 1.0 / (1.0 + np.exp(-np.asarray(u, dtype=np.float64)))
+
+    lo, hi = sig(-0.5 * k), sig(0.5 * k)
+    return (sig(k * (np.asarray(x, dtype=np.float64) - 0.5)) - lo) / (hi - lo)
 
 
 def timing_from_keys(old_key_times: Sequence[float] | np.ndarray, new_key_times: Sequence[float] | np.ndarray) -> TimeWarp:

@@ -44,9 +44,13 @@ EXPONENT_STEP = 0.05
 """The step of EXPONENTS: a uniform grid, so tt**p for each p is one power and then one product per step."""
 
 EXPONENTS = np.round(np.arange(0.75, 5.0001, EXPONENT_STEP), 2)
-"""The powers tried: below 1 for a start sharper than linear, up to 5: a minimum-jerk ramp of speed moves as
-the 4th power of time and bends above it within the first phase (with 4 the highest, a minimum-jerk ease from
-the first sample of the built-in ball fitted worse than a rest and was trimmed by 3.7 frames)."""
+"""The powers tried, from how human movements and animators' eases leave rest. A hand's point-to-point move
+follows a minimum-jerk profile (Flash & Hogan 1985): its position leaves rest as t³; a cosine or smoothstep ease
+of position leaves it as t²; an ease that ramps the *speed* up by one of those (as a pen gathering speed into an
+acted move does) moves as a power one higher: t³ for a cosine or smoothstep ramp of speed, t⁴ for a minimum-jerk
+one, t² for a linear one; a start at once is t¹, and a flick (full speed within a sample, the pen already moving
+when the sample is taken) reads below 1. So 0.75 to 4, and to 5 because an ease bends away from its leading power
+within the first phase (the fit's second term, ``B·τ^(p+1)``, takes part of that bend, not all of it)."""
 
 MIN_PHASE_SAMPLES = 6
 """Samples of motion fitted past where the first phase ends, so a fast, abrupt start still has some."""
