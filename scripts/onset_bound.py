@@ -39,12 +39,13 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(REPO / "tests"), str(REPO / "tests" / "core")]  # the matrix's performer and hand
 
 from support import HAND, perform_on  # noqa: E402
-from test_accuracy_matrix import EASES, ENDS, STARTS  # noqa: E402
+from test_accuracy_matrix import EASES, ENDS, STARTS, _end_hold  # noqa: E402
 
 from usdretime.shots import build_shot  # noqa: E402
 from usdretime.synth import RAMPS, Ease  # noqa: E402
 from usdretime.timing.curve import interp_rows  # noqa: E402
 from usdretime.timing.onset import fit_motion  # noqa: E402
+from usdretime.usd.motion import motion_path  # noqa: E402
 from usdretime.usd.stage import open_stage  # noqa: E402
 
 FRACTIONS = (0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4)
@@ -132,24 +133,35 @@ def _take(stage, info, new: np.ndarray, fps: float, which: str, start: str, end:
     duration = (new[-1] - new[0]) / fps
     motion = fit_motion(t, xy)
     eased = ease.fraction * duration  # the performer's ease, whole
+    # where the pen starts and stops moving: a hold at the shot's start (end) keeps it still past the timing's start
+    # (before its end), and the tool reads the motion; the copies are placed by the timing's own start (end)
+    keys = ease.key_times(new)
+    path = motion_path(stage, info.target)
+    go = lead_in + (keys[_end_hold(path.key_positions, first=True)] - keys[0]) / fps
+    stop = lead_in + (keys[len(keys) - 1 - _end_hold(path.key_positions, first=False)] - keys[0]) / fps
     if which == "start":
-        truth, tool = lead_in, motion.onset.time
-        window = t <= lead_in + eased
-        shifts = np.arange(float(t[0]) - 0.5 / fps, lead_in + REACH, STEP)
+        moving, timing_edge, tool = go, lead_in, motion.onset.time
+        moved = np.arange(float(t[0]) - 0.5 / fps, go + REACH, STEP)  # where the pen starts moving
+        window = t <= go + eased
     else:
-        truth, tool = lead_in + duration, motion.offset.time
-        window = t >= lead_in + duration - eased
-        shifts = np.arange(lead_in + duration - REACH, float(t[-1]) + 0.5 / fps, STEP)  # where the motion ends
+        moving, timing_edge, tool = stop, lead_in + duration, motion.offset.time
+        moved = np.arange(stop - REACH, float(t[-1]) + 0.5 / fps, STEP)  # where it stops
+        window = t >= stop - eased
+    shifts = moved + (timing_edge - moving)  # where each copy's timing starts (ends), so that its pen moves from (to) those
 
     def family(e: Ease) -> tuple[np.ndarray, np.ndarray]:
         tc, pc = _clean(stage, info, new, e)
-        return (tc, pc) if which == "start" else (tc - tc[-1], pc)  # an end copy is placed by where it stops
+        return (tc, pc) if which == "start" else (tc - tc[-1], pc)  # an end copy is placed by where its timing ends
     told = _best(t, xy, window, [family(ease)], shifts)
     untold_family = [Ease(s, "at once", fraction=f) if which == "start" else Ease("at once", s, fraction=f)
                      for s in shapes for f in FRACTIONS]
     untold = _best(t, xy, window, [family(e) for e in untold_family], shifts)
-    untimed = _untimed(t, xy, window, _clean(stage, info, new, Ease()), shifts,
-                       [(sh, f * duration) for sh in shapes for f in FRACTIONS], which)
+    held = _end_hold(path.key_positions, first=which == "start")
+    # beside a hold, the performer's ease lies over the hold's stillness and the pen stops (starts) about at once:
+    # the untimed oracle's family (a rest, a whole ease, a cruise) does not hold that motion
+    untimed = np.nan if held else _untimed(t, xy, window, _clean(stage, info, new, Ease()), moved,
+                                           [(sh, f * duration) for sh in shapes for f in FRACTIONS], which)
+    told, untold, truth = told - timing_edge + moving, untold - timing_edge + moving, moving
     return (tool - truth) * fps, (told - truth) * fps, (untold - truth) * fps, (untimed - truth) * fps
 
 
@@ -162,7 +174,8 @@ def main() -> int:
     ap.add_argument("--verbose", action="store_true", help="a line per take")
     a = ap.parse_args()
     print(f"start/end error (frames, +: late), seeds {a.seeds}, eases {a.eases}: mean |error| (mean signed) of the "
-          "tool | the oracle told the timing and the ease | not told the ease | not told the timing either")
+          "tool | the oracle told the timing and the ease | not told the ease | not told the timing either (nan: beside a "
+          "hold, where that oracle's family does not hold the motion)")
     with tempfile.TemporaryDirectory() as tmp:
         for shot in a.shots:
             info = build_shot(shot, Path(tmp))
@@ -174,7 +187,7 @@ def main() -> int:
                 if a.verbose:
                     for seed, r in zip(a.seeds, rows):
                         print(f"    seed {seed}: " + " | ".join(f"{x:+6.2f}" for x in r))
-                m, s = np.abs(rows).mean(axis=0), rows.mean(axis=0)
+                m, s = np.abs(rows).mean(axis=0), rows.mean(axis=0)  # nan: an oracle that does not apply
                 cell = f"{start} / {end}"
                 print(f"  {shot:10s} {which:5s} {cell:40s} " + " | ".join(f"{m[i]:5.2f} ({s[i]:+5.2f})" for i in range(4)),
                       flush=True)
