@@ -250,3 +250,29 @@ def test_a_start_or_end_outside_the_sketch_or_not_a_reading_is_one_usage_line(tm
     run = run_cli("retime", info.file, "--target", info.target, "--sketch", sketch, "-o", tmp_path / "x.pass.usda", *option)
     assert_one_line_error(run, 2, needle)
     assert not (tmp_path / "x.pass.usda").exists()
+
+
+def test_a_start_whose_other_reading_is_the_first_sample_names_start_first_and_choosing_it_lands_on_the_timing(tmp_path) -> None:
+    # the lyrics eased in from its first sample (minimum-jerk), whose first 0.8 s under the hand's wobble fit a rest
+    # best: timed as resting until 0.79 s (every key ~18 frames off), said uncertain since that "rest" drifts; the
+    # other reading is the first sample, and the person who takes it gets the acted timing
+    from support import HAND, perform_on
+
+    from usdretime import shots
+    from usdretime.synth import Ease
+    from usdretime.usd.stage import open_stage
+
+    info = shots.build_shot("lyrics", tmp_path)
+    stage = open_stage(info.file)
+    new = np.asarray(info.new_times, dtype=np.float64)
+    ease = Ease("minimum-jerk", "at once")
+    sk = perform_on(stage, info.target, info.view, new, seed=8, ease=ease, **HAND)
+    truth = ease.key_times(new)
+    timed = retime(stage, info.target, sk, view=info.view)
+    assert ("start", "first") in timed.timing.other_ends
+    said = [w for w in timed.warnings if w.startswith("the sketch's start is uncertain: ")]
+    assert len(said) == 1 and "--start first times that reading" in said[0], said
+    assert np.abs(timed.new_key_times - truth).mean() > 10.0
+    chosen = retime(stage, info.target, sk, view=info.view, start="first")
+    err = np.abs(chosen.new_key_times - truth)
+    assert err.mean() < 0.5 and not [w for w in chosen.warnings if "start is uncertain" in w], (err.mean(), chosen.warnings)
