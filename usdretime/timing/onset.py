@@ -44,9 +44,13 @@ EXPONENT_STEP = 0.05
 """The step of EXPONENTS: a uniform grid, so tt**p for each p is one power and then one product per step."""
 
 EXPONENTS = np.round(np.arange(0.75, 5.0001, EXPONENT_STEP), 2)
-"""The powers tried: below 1 for a start sharper than linear, up to 5: a minimum-jerk ramp of speed moves as
-the 4th power of time and bends above it within the first phase (with 4 the highest, a minimum-jerk ease from
-the first sample of the built-in ball fitted worse than a rest and was trimmed by 3.7 frames)."""
+"""The powers tried, from how human movements and animators' eases leave rest. A hand's point-to-point move
+follows a minimum-jerk profile (Flash & Hogan 1985): its position leaves rest as t³; a cosine or smoothstep ease
+of position leaves it as t²; an ease that ramps the *speed* up by one of those (as a pen gathering speed into an
+acted move does) moves as a power one higher: t³ for a cosine or smoothstep ramp of speed, t⁴ for a minimum-jerk
+one, t² for a linear one; a start at once is t¹, and a flick (full speed within a sample, the pen already moving
+when the sample is taken) reads below 1. So 0.75 to 4, and to 5 because an ease bends away from its leading power
+within the first phase (the fit's second term, ``B·τ^(p+1)``, takes part of that bend, not all of it)."""
 
 MIN_PHASE_SAMPLES = 6
 """Samples of motion fitted past where the first phase ends, so a fast, abrupt start still has some."""
@@ -278,14 +282,17 @@ def _fit_coarse_to_fine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands:
     return [by_i[i] for i in sorted(by_i)]
 
 
-def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None, first_phase: float = FIRST_PHASE) -> Edge:
+def fit_onset(
+    t: np.ndarray, xy: np.ndarray, noise: float | None = None, first_phase: float = FIRST_PHASE, *, rest: bool = False
+) -> Edge:
     """The onset of motion in a stroke ``(t, xy)``: rest, then progress growing as a power of time.
 
     ``noise`` is the stroke's sensor noise (:func:`noise_deviation` by default). Each candidate onset t0
     lies between two samples' times; the rest position is the mean of the samples up to t0, progress is
     measured along the direction from there to the end of the first phase. Of the onsets the noise cannot
     tell apart, moving from the first sample is taken where it is one of them, else the latest (see
-    :func:`fit_motion`).
+    :func:`fit_motion`). With ``rest`` the stroke is known to rest first (the path holds there, see
+    ``usdretime.timing.ends``): the best-fitting onset at least MIN_REST after the first sample is taken.
     """
     t = np.asarray(t, dtype=np.float64)
     xy = np.asarray(xy, dtype=np.float64)
@@ -313,7 +320,8 @@ def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None, first_p
     cands = np.concatenate([[tt[0] - 0.5 * dt], 0.5 * (tt[:last] + tt[1 : last + 1])])
     cum = np.cumsum(pts, axis=0)
     margin = AMBIGUOUS * fit_noise**2 / xy.shape[1]
-    fits = _fit_coarse_to_fine(tt, pts, cum, cands, margin)
+    # a known rest: every candidate, as the best one that rests may lie far from the best overall
+    fits = _fit_candidates(tt, pts, cum, cands) if rest else _fit_coarse_to_fine(tt, pts, cum, cands, margin)
     if not fits:
         return Edge(float(t[0]), 0, 1.0, False)
     # of the onsets the noise cannot tell from the best fit: the first sample if it is one (a stroke that moves
@@ -322,6 +330,12 @@ def fit_onset(t: np.ndarray, xy: np.ndarray, noise: float | None = None, first_p
     least = min(f[0] for f in fits)
     alike = [f for f in fits if f[0] <= least + margin]  # in candidate order, as fits are
     earliest, latest = max(alike[0][1], float(t[0])), alike[-1][1]
+    resting = [f for f in fits if f[1] - float(t[0]) >= MIN_REST] if rest else []
+    if resting:
+        _, c, p = min(resting)
+        c, p = _refine(tt, pts, cum, c, p)
+        index = int(np.clip(np.searchsorted(t, c, side="left"), 0, n - 1))
+        return Edge(float(c), index, p, True, (min(earliest, c), max(latest, c)))
     if alike[0][1] == cands[0]:
         # moving from the first sample fits as well as any rest
         return Edge(float(t[0]), 0, alike[0][2], False, (float(t[0]), latest))
@@ -351,10 +365,18 @@ def _drifts(t: np.ndarray, rest: np.ndarray, towards: np.ndarray, noise: float) 
     return abs(slope) * np.sqrt(float(dt @ dt)) / (noise / np.sqrt(rest.shape[1])) > REST_DRIFT
 
 
-def fit_motion(t: np.ndarray, xy: np.ndarray, first_phase: float = FIRST_PHASE, rounding: float | None = None) -> Motion:
+def fit_motion(
+    t: np.ndarray,
+    xy: np.ndarray,
+    first_phase: float = FIRST_PHASE,
+    rounding: float | None = None,
+    *,
+    rests: tuple[bool, bool] = (False, False),
+) -> Motion:
     """Onset and offset of a stroke's motion; the offset is the onset of the stroke played backwards. ``first_phase``:
     how many noise deviations of motion are fitted at each end (FIRST_PHASE; SLOW_FIRST_PHASE for a slow move);
-    ``rounding``: the stroke's ``rests.rounding_noise``, when the caller has it already.
+    ``rounding``: the stroke's ``rests.rounding_noise``, when the caller has it already; ``rests``: whether the
+    stroke is known to rest before its motion and after it (``fit_onset``'s ``rest``).
 
     At either end, where the noise cannot tell a rest from the slow edge of an ease, the ease is taken (the stroke
     moves from its first sample, to its last): a cubic or quartic ease stays within a jitter deviation of its rest
@@ -368,8 +390,8 @@ def fit_motion(t: np.ndarray, xy: np.ndarray, first_phase: float = FIRST_PHASE, 
     n = len(t)
     # in whole pixels the rounding is the noise
     noise = max(noise_deviation(xy), rounding_noise(xy) if rounding is None else rounding)
-    on = fit_onset(t, xy, noise, first_phase)
-    back = fit_onset(-t[::-1], xy[::-1], noise, first_phase)
+    on = fit_onset(t, xy, noise, first_phase, rest=rests[0])
+    back = fit_onset(-t[::-1], xy[::-1], noise, first_phase, rest=rests[1])
     # the offset's sample is the last at or before it (the onset's the first at or after it)
     off = Edge(-back.time, n - 1 - back.index, back.power, back.rested, None if back.span is None else (-back.span[1], -back.span[0]))
     if off.time <= on.time or off.index <= on.index:  # a stroke too short for two fits: its own ends
@@ -396,19 +418,39 @@ _READINGS = {
 """What :func:`uncertain_edges` says of each end, by whether a rest was timed beyond it."""
 
 
-def uncertain_edges(motion: Motion, frame: float) -> tuple[str, ...]:
-    """A line for each end of the motion whose time the noise leaves uncertain by more than UNCERTAIN_FRAMES
-    frames of ``frame`` seconds.
-
-    Where the pen stays within its noise, a rest and the slow edge of an ease look the same (see :func:`fit_motion`):
-    the tool times one of them, and says so with what the other would change, rather than be silently wrong."""
+def other_readings(motion: Motion, frame: float, bounds: tuple[float, float] | None = None) -> tuple[tuple[str, str], ...]:
+    """(end, value) of the reading not timed, for each end of the motion whose span is wider than UNCERTAIN_FRAMES
+    frames of ``frame`` seconds: what ``--start`` (``--end``) takes to time it instead. ``bounds``: the sketch's first
+    and last sample times (a reading at one of them is ``first`` / ``last``)."""
     out = []
     for end, e in (("start", motion.onset), ("end", motion.offset)):
         if e.span is None or e.uncertainty <= UNCERTAIN_FRAMES * frame:
             continue
         lo, hi = e.span
+        other = lo if (end == "start") == e.rested else hi
+        first, last = bounds if bounds is not None else (lo, hi)
+        at_sample = other <= first + 1e-9 if end == "start" else other >= last - 1e-9
+        value = ("first" if end == "start" else "last") if at_sample and e.rested else f"{other:.3f}"
+        out.append((end, value))
+    return tuple(out)
+
+
+def uncertain_edges(motion: Motion, frame: float, bounds: tuple[float, float] | None = None) -> tuple[str, ...]:
+    """A line for each end of the motion whose time the noise leaves uncertain by more than UNCERTAIN_FRAMES
+    frames of ``frame`` seconds, naming the option that times the other reading (see :func:`other_readings`).
+
+    Where the pen stays within its noise, a rest and the slow edge of an ease look the same (see :func:`fit_motion`):
+    the tool times one of them, and says so with what the other would change, rather than be silently wrong."""
+    out = []
+    options = dict(other_readings(motion, frame, bounds))
+    for end, e in (("start", motion.onset), ("end", motion.offset)):
+        if end not in options:
+            continue
+        assert e.span is not None  # other_readings names only ends with a span
+        lo, hi = e.span
         other = lo if (end == "start") == e.rested else hi  # the reading not timed
         what = _READINGS[(end, e.rested)].format(time=e.time, lo=lo, hi=hi, frames=abs(e.time - other) / frame)
         how = "leaving any rest" if end == "start" else "stopping"
-        out.append(f"the sketch's {end} is uncertain: {what}; act the {end} again, {how} clearly, to be sure")
+        out.append(f"the sketch's {end} is uncertain: {what}; --{end} {options[end]} times that reading, or act the "
+                   f"{end} again, {how} clearly, to be sure")
     return tuple(out)
