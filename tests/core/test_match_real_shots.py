@@ -307,10 +307,12 @@ def test_peaks_asked_for_where_it_puts_keys_frames_from_the_sketchs_shape_is_ref
     st, sk, known = _acted_dolly(2, share=0.5, pixels=False)
     with pytest.raises(DoubtfulResult) as e:
         retime(st, "/World/Cam", sk, view="front", match="peaks")
-    assert "peaks places a key 113.4 frames from where the sketch's shape puts it" in str(e.value)
     assert "try --match auto or dp" in str(e.value)
     kept = retime(st, "/World/Cam", sk, view="front", match="peaks", accept_doubtful=True)
-    assert np.mean(np.abs(kept.new_key_times - known)) > 20.0  # what it would have written
+    off = kept.check.figures["peaks vs dp (frames)"]
+    assert off > 3.0 and f"peaks places a key {off:.1f} frames from where the sketch's shape puts it" in str(e.value)
+    err = np.abs(kept.new_key_times - known)
+    assert err.mean() > 3.0 and err.max() > off - 1.0, (err.mean(), err.max())  # what it would have written
     auto = retime(st, "/World/Cam", sk, view="front")
     assert np.mean(np.abs(auto.new_key_times - known)) < 0.5 and not auto.check.doubtful
 

@@ -268,23 +268,28 @@ def find_rests(t: np.ndarray, s: np.ndarray, noise: float, smoothed: Smoothing, 
     ``noise`` is the raw stroke's jitter and ``smoothed`` the stroke's smoothing (:func:`smoothing`: its track, the
     pen's speed on it and the windows both were taken over; see :func:`resting_speed`). A quantized stroke (``raw``
     in whole pixels, see :mod:`usdretime.timing.rests`) rests where it repeats one position for longer than its
-    local trend takes to cross a pixel, however slowly it moves elsewhere.
+    local trend takes to cross a pixel, however slowly it moves elsewhere. Off a grid, a run slower than the resting
+    speed is a rest only where its raw samples are noise around one point (:func:`still_trend`): a slow, steady move
+    is motion at any speed.
     Each rest's edge times are where the moving pen really left or reached it (see :func:`edge_time`).
     """
     track = smoothed.track
     if diagonal(track) <= 0:
         return [Dwell(0, len(t) - 1, float(t[0]), float(t[-1]), 0.0)]
     q = quantum(raw) if raw is not None else None
+    limit = 0.0
     if q is not None:
         slow = quantized_rest_mask(t, np.asarray(raw, dtype=np.float64), q)
     else:
         speed = smoothed.speed
-        slow = speed < resting_speed(speed, noise, smoothed.noise_window, speed_window=smoothed.speed_window)
+        limit = resting_speed(speed, noise, smoothed.noise_window, speed_window=smoothed.speed_window)
+        slow = speed < limit
     if not slow.any():
         return []
     edges = np.diff(np.concatenate([[0], slow.astype(np.int8), [0]]))
     starts = np.flatnonzero(edges == 1)
     ends = np.flatnonzero(edges == -1) - 1
+    sigma = axis_jitter(np.asarray(raw, dtype=np.float64)) if raw is not None and q is None else None
     out = []
     for a, b in zip(starts.tolist(), ends.tolist()):
         rest = median(track[a : b + 1], axis=0)
@@ -292,8 +297,55 @@ def find_rests(t: np.ndarray, s: np.ndarray, noise: float, smoothed: Smoothing, 
         t1 = edge_time(t, track, rest, b, +1) if b < len(t) - 1 else float(t[b])
         if t1 <= t0:
             t0, t1 = float(t[a]), float(t[b])
+        if sigma is not None and raw is not None and not still_trend(t, raw, sigma, t0, t1, limit):
+            continue  # slower than the resting speed, but moving: a slow move, not a rest
         out.append(Dwell(a, b, t0, t1, float(s[(a + b) // 2])))
     return out
+
+
+REST_TREND_CHI2 = {1: 10.83, 2: 13.82, 3: 16.27}
+"""A stretch's fitted trend (a velocity per coordinate, each over its standard error at the pen's jitter, squared and
+summed) above this (the chi-square distribution's 99.9th percentile for the stroke's 1, 2 or 3 coordinates) is told
+from zero: the pen moves. A still pen's trend passes 999 times in 1,000, so a true rest is rarely lost."""
+
+
+def trend_window(sigma: float, speed: float, rate: float, chi2: float) -> float:
+    """The seconds over which a trend at ``speed`` is told from zero (``chi2``) under white noise ``sigma`` at ``rate``
+    samples a second, and at least the time it takes to cross one noise deviation: the slope of a line fitted over W
+    seconds of N = rate·W samples has a standard error of sigma·√(12/N)/W."""
+    if not (speed > 0 and rate > 0 and sigma > 0):
+        return 0.0
+    told = (np.sqrt(chi2 * 12.0 / rate) * sigma / speed) ** (2.0 / 3.0)
+    return float(max(told, sigma / speed))
+
+
+def still_trend(t: np.ndarray, raw: np.ndarray, sigma: np.ndarray, t0: float, t1: float, limit: float) -> bool:
+    """Whether the raw samples from ``t0`` to ``t1`` are noise around one fixed point: the trend of a line fitted over
+    them (less EDGE_WINDOW at each end, at most a quarter of them, where the pen creeps in and out), widened (about
+    their middle) to the time over which a pen at the resting speed ``limit`` would be told from
+    still (:func:`trend_window`), cannot be told from zero at the pen's per-coordinate jitter ``sigma``.
+
+    A speed below ``limit`` alone is no rest: under jitter a slow, steady move falls below it in many short stretches
+    (the ball acted over 100 s, at 0.02 % jitter and 1,000 Hz: over a thousand of them, a fifth of its length), and a
+    rest's length is dropped from the still arclength. A noise-free stroke (``sigma`` 0) keeps what the speed says."""
+    if not np.all(sigma > 0) or len(t) < 3:
+        return True
+    dims = raw.shape[1]
+    chi2 = REST_TREND_CHI2.get(dims, REST_TREND_CHI2[3])
+    rate = (len(t) - 1) / float(t[-1] - t[0]) if t[-1] > t[0] else 0.0
+    edge = min(EDGE_WINDOW, 0.25 * (t1 - t0))  # where the pen creeps in and out, slower than the resting speed
+    half = 0.5 * max(t1 - t0 - 2 * edge, trend_window(float(np.linalg.norm(sigma)), limit, rate, chi2))
+    mid = 0.5 * (t0 + t1)
+    lo, hi = int(np.searchsorted(t, mid - half, side="left")), int(np.searchsorted(t, mid + half, side="right"))
+    if hi - lo < 3:
+        return True  # too few samples to see a trend: the speed decides
+    tt = t[lo:hi]
+    dt = tt - tt.mean()
+    stt = float(dt @ dt)
+    if not stt > 0:
+        return True
+    slope = line_fit(tt, raw[lo:hi])[0]
+    return float(np.sum(slope**2 * stt / sigma**2)) <= chi2
 
 
 def edge_time(t: np.ndarray, xy: np.ndarray, rest: np.ndarray, edge: int, direction: int) -> float:
@@ -324,7 +376,8 @@ def still_arclength(xy: np.ndarray, runs: tuple[Dwell, ...] | list[Dwell]) -> np
     """Arclength along the sketch with nothing added while the pen dwells.
 
     A resting hand still drifts; over a long hold that drift adds length, and the keys after the
-    hold would then be reached while the pen is still resting.
+    hold would then be reached while the pen is still resting. Only the rests drop length
+    (:func:`find_rests`: a slow move is no rest).
     """
     inc = np.linalg.norm(np.diff(xy, axis=0), axis=1)
     for d in runs:
