@@ -1,10 +1,11 @@
-"""The timing checks its own result (issue 13, item 8): never silently wrong.
+"""The timing checks its own result: never silently wrong.
 
 After matching, figures that can be computed without the answer say whether the result is to be trusted:
 keys nudged apart (the match put several on one instant), the new range squeezed to a fraction of a frame,
 dp's shape residual far above the sketch's own jitter, and dp trimming an overrun small enough for jitter
-to fake while peaks, matching the same features, places the keys frames away, and peaks (asked for, or auto's
-on a featureless stroke) placing keys frames from where dp, using all of the sketch, puts them. Each figure beyond its
+to fake while peaks, matching the same features, places the keys frames away, peaks (asked for, or auto's
+on a featureless stroke) placing keys frames from where dp, using all of the sketch, puts them, and auto's combined
+result leaning on peaks where peaks and dp, its two readings, place a key frames apart. Each figure beyond its
 threshold is a :class:`Doubt` naming what looks wrong and what to try; :func:`usdretime.retime` refuses a
 doubtful result unless asked to keep it. Pure numpy over the engine's own steps."""
 
@@ -19,7 +20,7 @@ from usdretime.frozen import frozen_dataclass
 from usdretime.errors import MatchError, UsdRetimeError
 from usdretime.timing.curve import diagonal
 from usdretime.timing.engine import MatchOptions, Timing, time_path
-from usdretime.timing.matching import dp_correspondence
+from usdretime.timing.matching import COMBINED, dp_correspondence
 from usdretime.timing.path import ProjectedPath
 from usdretime.timing.stroke import Stroke, noise_kind
 from usdretime.timing.features import features_agree
@@ -47,6 +48,16 @@ places a key further from it than this many frames; or when peaks was used and d
 leaves none of the sketch unmatched, places a key so far from it: in the accuracy suite the flat extrema and the
 Int attribute, where peaks is 1.0-1.7 frames off on average and dp 0.08-0.15, reach 3.2-4.4 frames; every other
 case of it and of the built-in demos at most 1.4."""
+
+COMBINED_LEAN_FRAMES = 1.0
+"""auto's combined result (peaks+dp: each matched feature timed by both, weighted by their expected errors) is doubted
+when peaks and dp place a key more than DISAGREE_FRAMES apart and the combined result lies more than this many frames
+(the accuracy bound's worst key) from dp's: it then stands on corner fits the shape contradicts. Where it lies with dp,
+the corner fits' own errors said they were unreliable (a flat apex under jitter) and the disagreement is explained:
+a camera dolly acted at its real speed reaches 3-11 frames between peaks and dp with its combined result within 0.2
+of dp's; the accuracy and matching suites' combined results stay within 0.8 of dp's, with peaks and dp at most 1.4
+apart; the ball acted 4-20 times slower than it is keyed, under jitter, reached 1.5-10 frames from dp's with peaks
+and dp 3.8-97 apart (its worst keys 3.5-19 frames off)."""
 
 SMALL_OVERRUN = 0.06
 """An overrun dp reports at an end of at most this fraction of the sketch is within what jitter can fake (3 %
@@ -184,7 +195,30 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
                     "off shape", f"peaks places a key {off:.1f} frames from where the sketch's shape puts it (dp, "
                     "which matches all of the sketch within its noise)", "try --match auto or dp",
                 ))
+    if timing.method == COMBINED and options.correspondence is None and not shape_doubted:
+        readings = _readings(path, stroke, options)
+        if len(readings) == 2:
+            apart = _largest_gap(readings["peaks"], readings["dp"])
+            lean = _largest_gap(timing, readings["dp"])
+            figures["peaks vs dp (frames)"] = apart
+            figures["combined vs dp (frames)"] = lean
+            if apart > DISAGREE_FRAMES and lean > COMBINED_LEAN_FRAMES:
+                doubts.append(Doubt(
+                    "readings apart", f"peaks and dp, each reading the whole sketch, place a key {apart:.1f} frames "
+                    f"apart, and the combined result, {lean:.1f} frames from dp's, leans on peaks' corner fits there",
+                    "compare --match peaks and --match dp with --check, or act the motion again",
+                ))
     return SelfCheck(figures, tuple(doubts))
+
+
+def _readings(path: ProjectedPath, stroke: Stroke, options: MatchOptions) -> dict[str, Timing]:
+    """The independent readings a combined result stands on: peaks' timing and dp's, each where it can time the sketch."""
+    out: dict[str, Timing] = {}
+    for method in ("peaks", "dp"):
+        got = _timed_as(path, stroke, options, method)
+        if got is not None:
+            out[method] = got
+    return out
 
 
 def _off_shape(path: ProjectedPath, stroke: Stroke, timing: Timing, options: MatchOptions) -> float | None:
