@@ -267,7 +267,7 @@ def test_an_animation_shared_by_two_skeletons_is_retimed_once_and_both_are_named
     skel_b, _ = rig(stage, root="/B", anim_path="/Library/Act")
     tm = target_motion(stage, skel_a, view="front", joint="Hand")
     tp = retime(stage, skel_a, act(tm), joint="Hand", view="front")
-    assert set(tp.group) == {"/A", "/Library/Act"}
+    assert set(tp.group) == {"/A", "/B", "/Library/Act"}  # /B's skeleton binds the same clip: its SkelRoot comes along
     shared = [w for w in tp.warnings if "shared by 2 skeletons" in w]
     assert len(shared) == 1 and skel_a in shared[0] and skel_b in shared[0], tp.warnings
     written = sorted(p.name for p in tp.layer.GetPrimAtPath("/Library/Act").properties)

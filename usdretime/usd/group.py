@@ -46,7 +46,7 @@ def animated_ancestors(target: Any) -> list[Any]:
 
 def default_group(stage: Any, target_path: str) -> list[str]:
     """The subtree of the target's highest animated ancestor, or the target itself; for a Skeleton or a
-    skinned prim, the character (usdretime.usd.skel.character_group)."""
+    skinned prim, the character and every SkelRoot its animation drives (usdretime.usd.skel.character_group)."""
     target = get_prim(stage, target_path, "target")
 
     character = None
@@ -61,9 +61,16 @@ def default_group(stage: Any, target_path: str) -> list[str]:
 
 
 def group_warnings(stage: Any, target_path: str, roots: Sequence[str]) -> list[str]:
-    """Warn when the group leaves out an animated ancestor of the target (its world path would change)."""
+    """Warn when the group leaves out an animated ancestor of the target (its world path would change), or, for a
+    character, what its animation drives (usdretime.usd.skel.left_behind)."""
     target = get_prim(stage, target_path, "target")
     out = []
+    if may_be_character(target):
+        from usdretime.usd.skel import left_behind  # deferred: pxr.UsdSkel only for a prim that can be a character
+
+        behind = left_behind(stage, target_path, roots)
+        if behind is not None:
+            out.append(behind)
     for anc in animated_ancestors(target):
         a = str(anc.GetPath())
         if not roots_containing(a, roots):

@@ -9,8 +9,9 @@ A UsdSkel character moves through its bound ``SkelAnimation`` (``translations``,
 - a vertex of a skinned mesh (``--point N``) is skinned the way UsdSkel does it: blend shapes first
   (``BlendShapeQuery.ComputeDeformedPoints``), then ``SkinningQuery.ComputeSkinnedPoints`` with the
   skeleton's skinning transforms, then the skeleton's local-to-world;
-- the default group is the whole character: its SkelRoot (or the highest animated ancestor of it) and the
-  bound animation wherever it lives (often a sibling ``Animations`` scope), resolved through inheritance.
+- the default group is the whole character: its SkelRoot (or the highest animated ancestor of it), the
+  bound animation wherever it lives (often a sibling ``Animations`` scope), resolved through inheritance, and
+  the SkelRoot of every other skeleton that animation drives.
 
 pxr is imported at the top: usdretime.usd.targets and usdretime.usd.group import this module only when a
 target or group touches a skeleton.
@@ -27,6 +28,7 @@ from pxr import Usd, UsdGeom, UsdSkel, Vt
 from usdretime.frozen import frozen_dataclass
 from usdretime.errors import PrimError, UsageError
 from usdretime.usd.motion import MotionPath, dense_times, key_times_of, xform_attributes
+from usdretime.usd.paths import roots_containing
 from usdretime.usd.stage import get_prim
 from dataclasses import replace
 
@@ -313,7 +315,51 @@ def character_group(stage: Any, prim_path: str, highest: Any) -> list[str] | Non
     roots = [str(highest(top).GetPath())]
     if r.animation is not None:
         roots.append(str(r.animation.GetPath()))
-    return roots
+        roots += [str(highest(p).GetPath()) for p in driven_roots(stage, r)]
+    return list(dict.fromkeys(roots))
+
+
+def driven_roots(stage: Any, r: Rig) -> list[Any]:
+    """The SkelRoot (or, outside any, the Skeleton) of every other skeleton that ``r``'s SkelAnimation drives: a second
+    SkelRoot bound to the same clip (a glTF converter's prop beside the body) moves with it, and its skinned prims'
+    own animation belongs to the same performance."""
+    if r.animation is None:
+        return []
+    out = []
+    for path in animation_users(stage).get(str(r.animation.GetPath()), []):
+        skel = stage.GetPrimAtPath(path)
+        if skel.GetPath() == r.skeleton.GetPath():
+            continue
+        root = skel_root_of(skel)
+        out.append(root if root is not None else skel)
+    return out
+
+
+def left_behind(stage: Any, prim_path: str, roots: Sequence[str]) -> str | None:
+    """One warning naming what a character target's animation drives outside ``roots`` (None when nothing is): the
+    SkelAnimation itself, and the SkelRoots of the other skeletons it drives that hold animation of their own."""
+    r = character_of(stage, prim_path)
+    if r is None or r.animation is None:
+        return None
+    anim = str(r.animation.GetPath())
+    behind = [] if roots_containing(anim, roots) else [f"{anim} (its SkelAnimation)"]
+    for root in driven_roots(stage, r):
+        path = str(root.GetPath())
+        if roots_containing(path, roots) or not _holds_animation(root):
+            continue
+        behind.append(f"{path} (driven by {anim} too)")
+    if not behind:
+        return None
+    return (f"the group leaves out {', '.join(behind)}: what the character's animation drives there keeps the old "
+            "timing while the rest changes; add it with --group, or leave --group out for the whole character")
+
+
+def _holds_animation(prim: Any) -> bool:
+    """Whether any attribute at or under ``prim`` has time samples or a spline."""
+    for p in Usd.PrimRange(prim, Usd.TraverseInstanceProxies(Usd.PrimAllPrimsPredicate)):
+        if any(a.HasSpline() or a.GetNumTimeSamples() for a in p.GetAttributes()):
+            return True
+    return False
 
 
 def animation_users(stage: Any) -> dict[str, list[str]]:
