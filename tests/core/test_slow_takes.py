@@ -1,0 +1,93 @@
+"""Slow takes: a slow, steady move is motion at any speed; a rest is only where the pen stops.
+
+The built-in ball acted slower than it is keyed (its key gaps stretched 0.6x to 1.5x along the shot, as
+scripts/slow_strokes.py acts it), under white jitter, with no rest in the performance; and a path with a hold
+acted slowly, whose pen does stop. Seeded; the rows are a few of scripts/slow_strokes.py's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from match_cases import FRONT, TCPS, dense, motion, stepping
+
+from usdretime import shots
+from usdretime.passes.retime import retime, sketch_stroke, time_keys
+from usdretime.synth import perform, timing_from_keys
+from usdretime.timing.warp import TimeWarp
+from usdretime.usd.motion import motion_path
+from usdretime.usd.stage import open_stage
+from usdretime.usd.views import resolve_view
+
+
+@pytest.fixture(scope="module")
+def ball(tmp_path_factory):
+    info, _ = shots.build("ball", tmp_path_factory.mktemp("ball"))
+    stage = open_stage(info.file)
+    path = motion_path(stage, info.target)
+    return stage, info.target, path, resolve_view(stage, "front").project(path.positions)
+
+
+def _acted(ball, seconds: float, rate: float, jitter: float, seed: int):
+    stage, _, path, xy = ball
+    k, tcps = path.key_times, stage.GetTimeCodesPerSecond()
+    rel = np.r_[0, np.cumsum(np.diff(k) * np.linspace(0.6, 1.5, len(k) - 1))]
+    new = k[0] + rel / rel[-1] * seconds * tcps
+    return perform(path.times, xy, TimeWarp(k, new), tcps=tcps, rate=rate, view="front", jitter=jitter, seed=seed), new
+
+
+@pytest.mark.parametrize(("seconds", "rate", "jitter"), [(10.0, 120.0, 0.0005), (10.0, 120.0, 0.001), (10.0, 1000.0, 0.0005)])
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_a_slow_steady_take_has_no_rest_and_keeps_all_its_length(ball, seconds: float, rate: float, jitter: float, seed: int) -> None:
+    # under jitter the pen falls below the resting speed in many short stretches of these takes (up to 12 of them,
+    # 2.5-20 % of the length); none is noise around one point
+    sk, _ = _acted(ball, seconds, rate, jitter, seed)
+    stroke = sketch_stroke(sk, resolve_view(ball[0], "front"))
+    assert [(d.t0, d.t1) for d in stroke.rests] == []
+    assert stroke.still[-1] == pytest.approx(stroke.arclength[-1], rel=1e-12)
+
+
+@pytest.mark.parametrize(("seconds", "jitter"), [(20.0, 0.0005), (60.0, 0.0002)])
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_the_ball_acted_four_to_twelve_times_slower_keeps_nearly_all_its_length(ball, seconds: float, jitter: float, seed: int) -> None:
+    # a speed alone found 16-22 and 189-208 rests here (19 % and 5-6 % of the length); the last bounces are so slow
+    # that a stretch or two stays within the noise of one point
+    sk, _ = _acted(ball, seconds, 120.0, jitter, seed)
+    stroke = sketch_stroke(sk, resolve_view(ball[0], "front"))
+    assert len(stroke.rests) <= 3, [(d.t0, d.t1) for d in stroke.rests]
+    assert stroke.still[-1] > 0.995 * stroke.arclength[-1]
+
+
+@pytest.mark.slow  # 100,000 samples a take
+def test_the_ball_acted_over_100_s_at_1000_hz_drops_almost_none_of_its_length(ball) -> None:
+    sk, _ = _acted(ball, 100.0, 1000.0, 0.0002, 1)
+    stroke = sketch_stroke(sk, resolve_view(ball[0], "front"))
+    assert len(stroke.rests) < 100  # a speed alone found 1,262 rests here, a fifth of the length
+    assert stroke.still[-1] > 0.97 * stroke.arclength[-1]
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_the_ball_acted_at_its_own_speed_lands_within_a_third_of_a_frame_on_average_and_a_frame_at_worst(ball, seed: int) -> None:
+    stage, target, _, _ = ball
+    sk, new = _acted(ball, 5.0, 120.0, 0.0005, seed)
+    tp = retime(stage, target, sk, view="front")
+    err = np.abs(tp.new_key_times - new)
+    assert err.mean() <= 0.3 and err.max() <= 1.0, (err.mean(), err.max())
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_hold_acted_slowly_is_still_a_rest_and_times_the_hold(seed: int) -> None:
+    key_xy = stepping()  # keys 5 and 6 at one place
+    keys = 1.0 + 6.0 * np.arange(len(key_xy))
+    new = 1.0 + 24.0 * np.arange(len(key_xy))  # four times slower than keyed: the hold lasts a second
+    t, xy, _ = dense(keys, key_xy)
+    sk = perform(t, xy, timing_from_keys(keys, new), tcps=TCPS, seed=seed, jitter=0.001)
+    stroke = sketch_stroke(sk, FRONT)
+    hold = ((new[5] - new[0]) / TCPS, (new[6] - new[0]) / TCPS)
+    found = [d for d in stroke.rests if d.t0 < hold[1] and d.t1 > hold[0]]
+    assert len(found) == 1 and abs(found[0].t0 - hold[0]) < 0.05 and abs(found[0].t1 - hold[1]) < 0.05, found
+    assert len(stroke.rests) == 1, [(d.t0, d.t1) for d in stroke.rests]  # the slow moves around it are motion
+    timing = time_keys(motion(keys, key_xy), FRONT, sk, tcps=TCPS)
+    err = np.abs(timing.new_key_times - new)
+    assert (5, 6) in timing.holds and err[5] <= 1.0 and err[6] <= 1.0, err  # the hold's ends, from the pen's stop
+    assert err.mean() <= 0.5 and err.max() <= 1.0, (err.mean(), err.max())
