@@ -1,8 +1,8 @@
-"""Benchmark how retime scales: time and peak memory per size, with the fitted exponent (issue 15, item 3).
+"""Benchmark how retime scales: time and peak memory per size, with the fitted exponent and the memory per unit.
 
     python bench/scale.py [--prims 10,100,1000,10000] [--sketch 100,10000,100000,1000000]
 
-Two curves, each point a fresh process (so its peak RSS is its own, os.wait4): groups of N prims
+Two curves, each point a fresh process (so its peak RSS is its own: /proc/self/status VmHWM): groups of N prims
 (one animated double attribute x 24 samples each under a moving /World/Crowd) retimed by one
 sketch, and the built-in ball retimed by sketches of N samples: its keys acted (slowed, then
 hurried) at the rate that gives N samples over the shot's length, at most PEN_RATE a second; past
@@ -12,11 +12,13 @@ averaged down when it is made, so a faster rate would not give N samples (until 
 child reports the seconds of ``retime`` + ``save`` alone (``--accept-doubtful``'s way: a slow
 stroke's coarse timing is still timed); the fitted exponent b of time ~ N^b (least squares in
 log-log over the sizes, the largest three and the largest two) shows anything worse than linear. The load
-average is printed beside the figures.
+average is printed beside the figures. The sketch curve's passes are .usdc (the largest is run once more
+with a .usda pass, whose text export is USD's own cost). Memory is shown per unit above the child's floor (its RSS with the
+stage open, before the sketch is read), against the aim of AIM_KB_PER_SAMPLE a sketch sample; time against the aim
+of an exponent of at most AIM_EXPONENT between the largest two sizes.
 
-The curve found a square term (b = 2.1 between 10,000 and 100,000 samples, 95 s for 200,000): the start and
-end fits (usdretime.timing.onset) cost the square of the samples in a stroke's first phase, which on a slow
-stroke grows with the stroke. They now fit at most MAX_PHASE_SAMPLES run means (issue 15).
+The start and end fits (usdretime.timing.onset) fit at most MAX_PHASE_SAMPLES run means of a first phase: its
+samples grow with a slow stroke, and their square showed here as b = 2.1 between 10,000 and 100,000 samples.
 """
 
 from __future__ import annotations
@@ -31,33 +33,43 @@ from pathlib import Path
 
 import numpy as np
 
+AIM_EXPONENT = 1.15
+"""Time may grow no worse than this power of the sketch's samples between the largest two sizes."""
+
+AIM_KB_PER_SAMPLE = 0.2
+"""Memory above the process's floor may grow by at most this a sketch sample."""
+
 PEN_RATE = 1000.0
 """The fastest sketch the curve uses (samples a second): a mouse's report rate."""
 
 CHILD = """
 import sys, time
+def kib(field):  # this process's own: /proc's high-water mark starts afresh at exec, unlike wait4's ru_maxrss
+    return next(int(line.split()[1]) for line in open("/proc/self/status") if line.startswith(field + ":"))
 from pxr import Usd
 from usdretime.passes.retime import retime
 from usdretime.sketch import read_sketch
 shot, target, sketch, out = sys.argv[1:5]
 stage = Usd.Stage.Open(shot)
+floor = kib("VmRSS")
 sk = read_sketch(sketch)
 t = time.perf_counter()
 tp = retime(stage, target, sk, view="front", accept_doubtful=True)
 tp.save(out)
-print(time.perf_counter() - t, tp.samples, len(sk))
+print(time.perf_counter() - t, tp.samples, len(sk), floor, kib("VmHWM"))
 """
 
 
-def run(args: list[str]) -> tuple[float, int, float, int]:
-    """child(), with peak RSS taken from wait4 of that child alone."""
-    p = subprocess.Popen([sys.executable, "-c", CHILD, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    _, status, usage = os.wait4(p.pid, 0)
-    out, err = p.stdout.read(), p.stderr.read()  # small outputs: the pipes never filled
-    if os.waitstatus_to_exitcode(status):
-        raise SystemExit(f"retime {args[0]}: failed: {err[-400:]}")
-    secs, n, held = out.split()
-    return float(secs), int(n), usage.ru_maxrss / 1024, int(held)
+def run(args: list[str]) -> tuple[float, int, float, int, float]:
+    """child(): its seconds, samples written, peak RSS (MiB), sketch samples held and RSS floor (MiB) before the sketch.
+
+    The peak is the child's own high-water mark (/proc/self/status VmHWM): wait4's ru_maxrss also counts the parent's
+    pages at the fork, and the parent has just made a million-sample sketch."""
+    p = subprocess.run([sys.executable, "-c", CHILD, *args], capture_output=True, text=True)
+    if p.returncode:
+        raise SystemExit(f"retime {args[0]}: failed: {p.stderr[-400:]}")
+    secs, n, held, floor, peak = p.stdout.split()
+    return float(secs), int(n), int(peak) / 1024, int(held), int(floor) / 1024
 
 
 def crowd(path: Path, prims: int) -> None:
@@ -112,14 +124,16 @@ def exponent(sizes: list[float], secs: list[float]) -> float:
     return float(np.polyfit(np.log(sizes), np.log(secs), 1)[0])
 
 
-def report(title: str, unit: str, rows: list[tuple[int, float, int, float]]) -> None:
+def report(title: str, unit: str, rows: list[tuple[int, float, int, float, float]]) -> None:
+    """Each size's seconds, peak memory and memory per unit above the process's floor (its RSS before the sketch is
+    read: imports and the open stage), then the fitted exponents."""
     print(title)
-    print(f"  {unit:>10s} {'written':>10s} {'seconds':>9s} {'us/unit':>9s} {'peak MiB':>9s}")
-    for size, secs, n, mib in rows:
-        print(f"  {size:10,d} {n:10,d} {secs:9.3f} {1e6 * secs / size:9.2f} {mib:9.0f}")
+    print(f"  {unit:>10s} {'written':>10s} {'seconds':>9s} {'us/unit':>9s} {'peak MiB':>9s} {'floor MiB':>9s} {'KB/unit':>8s}")
+    for size, secs, n, mib, floor in rows:
+        print(f"  {size:10,d} {n:10,d} {secs:9.3f} {1e6 * secs / size:9.2f} {mib:9.0f} {floor:9.0f} {1024 * (mib - floor) / size:8.3f}")
     if len(rows) < 2:
         return
-    sizes, secs = [r[0] for r in rows], [r[1] for r in rows]
+    sizes, secs = [r[0] for r in rows], [r[1] for r in rows]  # time against size
     top = f", largest three {exponent(sizes[-3:], secs[-3:]):.2f}" if len(rows) > 3 else ""
     top += f", largest two {exponent(sizes[-2:], secs[-2:]):.2f}" if len(rows) > 2 else ""  # where a square term shows first
     print(f"  fitted exponent (time ~ {unit}^b): b = {exponent(sizes, secs):.2f} over all sizes{top}")
@@ -144,7 +158,8 @@ def main() -> int:
             crowd(shot, n)
             sk = d / f"crowd{n}.sketch.json"
             performed(shot, "/World/Crowd", sk, 2000)
-            group_rows.append((n, *run([str(shot), "/World/Crowd", str(sk), str(d / f"crowd{n}.pass.usdc")])[:3]))
+            secs, written, mib, _, floor = run([str(shot), "/World/Crowd", str(sk), str(d / f"crowd{n}.pass.usdc")])
+            group_rows.append((n, secs, written, mib, floor))
         from usdretime import shots
 
         info, _ = shots.build("ball", d)
@@ -152,13 +167,23 @@ def main() -> int:
         for n in a.sketch:
             sk = d / f"ball{n}.sketch.json"
             performed(d / "ball.usda", info.target, sk, n)
-            secs, written, mib, held = run([str(d / "ball.usda"), info.target, str(sk), str(d / f"ball{n}.pass.usda")])
-            sketch_rows.append((held, secs, written, mib))
+            secs, written, mib, held, floor = run([str(d / "ball.usda"), info.target, str(sk), str(d / f"ball{n}.pass.usdc")])
+            sketch_rows.append((held, secs, written, mib, floor))
+        # the largest again, its pass as text: USD's .usda writer holds the recorded sketch's numbers as text
+        text_row = run([str(d / "ball.usda"), info.target, str(sk), str(d / f"ball{n}.pass.usda")])
     load1 = os.getloadavg()
     spent = time.perf_counter() - t0
     print(f"retime scale curves, one fresh process per size (load {load0[0]:.2f} -> {load1[0]:.2f}, {os.cpu_count()} cores, {spent:.0f} s in all)")
     report("groups (prims, 24 samples each, one 2,000-sample sketch):", "prims", group_rows)
     report(f"sketches (built-in ball, 22 samples written; at most {PEN_RATE:,.0f} a second, longer past that):", "samples", sketch_rows)
+    if len(sketch_rows) > 1:
+        (n0, s0, *_), (n1, s1, _, mib, floor) = sketch_rows[-2:]
+        b, kb = exponent([n0, n1], [s0, s1]), 1024 * (mib - floor) / n1
+        print(f"  aims: exponent between the largest two {b:.2f} (aim <= {AIM_EXPONENT}), {kb:.3f} KB a sample above the "
+              f"floor at {n1:,d} (aim < {AIM_KB_PER_SAMPLE})")
+        secs, _, mib, held, floor = text_row
+        print(f"  the same {held:,d} samples with a .usda pass: {secs:.3f} s, peak {mib:.0f} MiB, "
+              f"{1024 * (mib - floor) / held:.3f} KB a sample above the floor (USD writing the recorded sketch as text)")
     return 0
 
 

@@ -233,6 +233,12 @@ def _from_rows(rows: Sequence[Sequence[Any]], columns: Sequence[str] | None, sou
             raise SketchError(
                 f"{source}: without 'columns', every sample must be [t, x, y] or [t, x, y, pressure]"
             )
+    columns = _checked_columns(columns, source)
+    return make_sketch(**_columns(rows, columns, source), source=source, **kw)  # type: ignore[arg-type]
+
+
+def _checked_columns(columns: Sequence[str], source: str) -> list[str]:
+    """The column names, lower-cased, each known, the required ones there, none twice."""
     columns = [str(c).strip().lower() for c in columns]
     unknown = [c for c in columns if c not in KNOWN]
     if unknown:
@@ -242,9 +248,14 @@ def _from_rows(rows: Sequence[Sequence[Any]], columns: Sequence[str] | None, sou
         raise SketchError(f"{source}: the sketch has no {missing[0]!r} column; 't', 'x' and 'y' are required")
     if len(set(columns)) != len(columns):
         raise SketchError(f"{source}: a column is named twice in {columns}")
+    return columns
+
+
+def _columns(rows: Sequence[Sequence[Any]], columns: Sequence[str], source: str, first: int = 0) -> dict[str, np.ndarray]:
+    """Each column of ``rows`` (samples ``first``, ``first`` + 1, ... of the sketch) as an array, every value checked."""
     width = len(columns)
     data: dict[str, list[float]] = {c: [] for c in columns}
-    for i, row in enumerate(rows):
+    for i, row in enumerate(rows, first):
         if not isinstance(row, (list, tuple)) or len(row) != width:
             raise SketchError(f"{source}: sample {i} does not have the {width} values the columns name")
         for c, v in zip(columns, row):
@@ -254,7 +265,7 @@ def _from_rows(rows: Sequence[Sequence[Any]], columns: Sequence[str] | None, sou
                 except (TypeError, ValueError):
                     raise SketchError(f"{source}: sample {i} has {c} = {v!r}, which is not a number") from None
             data[c].append(float(v))
-    return make_sketch(**data, source=source, **kw)  # type: ignore[arg-type]
+    return {c: np.asarray(v, dtype=np.float64) for c, v in data.items()}
 
 
 def sketch_from_dict(doc: Any, source: str = "sketch") -> Sketch:
@@ -263,15 +274,26 @@ def sketch_from_dict(doc: Any, source: str = "sketch") -> Sketch:
         return _from_rows(doc, None, source)
     if not isinstance(doc, dict):
         raise SketchError(f"{source}: a sketch must be a JSON object with 'samples'")
+    _check_format(doc, source)
+    samples = doc.get("samples")
+    if not isinstance(samples, list):
+        raise SketchError(f"{source}: the sketch has no 'samples' list")
+    columns, view, info = _header(doc, source)
+    return _from_rows(samples, columns, source, view=view, info=info)
+
+
+def _check_format(doc: dict[str, Any], source: str) -> None:
+    """Refuse a document of another format or version."""
     fmt = doc.get("format", FORMAT)
     if fmt != FORMAT:
         raise SketchError(f"{source}: format is {fmt!r}, expected {FORMAT!r}")
     version = doc.get("version", VERSION)
     if version != VERSION:
         raise SketchError(f"{source}: sketch version {version!r} is not supported (this tool reads {VERSION})")
-    samples = doc.get("samples")
-    if not isinstance(samples, list):
-        raise SketchError(f"{source}: the sketch has no 'samples' list")
+
+
+def _header(doc: dict[str, Any], source: str) -> tuple[list[str] | None, Any, dict[str, Any]]:
+    """A sketch document's columns, view and info, checked."""
     columns = doc.get("columns")
     if columns is not None and (not isinstance(columns, list) or not all(isinstance(c, str) for c in columns)):
         raise SketchError(f"{source}: 'columns' must be a list of column names")
@@ -281,7 +303,7 @@ def sketch_from_dict(doc: Any, source: str = "sketch") -> Sketch:
             f"{source}: 'view' must be a view name, a camera prim path, or {{\"matrix\": [16 numbers]}}"
         )
     info = doc.get("info") if isinstance(doc.get("info"), dict) else {}
-    return _from_rows(samples, columns, source, view=view, info=info)
+    return columns, view, info
 
 
 def _valid_view(view: Any) -> bool:
@@ -310,6 +332,14 @@ def read_sketch(path: str | os.PathLike[str]) -> Sketch:
         raise SketchError(f"{p}: not a file; give a sketch .json or .csv")
     if size > MAX_BYTES:
         raise SketchError(f"{p}: {size} bytes is too large for a sketch (limit {MAX_BYTES})")
+    if p.suffix.lower() == ".json":
+        try:
+            with p.open(encoding="utf-8-sig") as f:
+                streamed = _read_as_written(f, str(p))
+        except (UnicodeDecodeError, OSError):
+            streamed = None  # read whole below, which says what is wrong
+        if streamed is not None:
+            return streamed
     try:
         text = p.read_text(encoding="utf-8-sig")  # spreadsheets save UTF-8 with a byte-order mark
     except UnicodeDecodeError:
@@ -325,6 +355,68 @@ def read_sketch(path: str | os.PathLike[str]) -> Sketch:
     except RecursionError:
         raise SketchError(f"{p}: JSON nested too deeply; give a usdretime sketch") from None
     return sketch_from_dict(doc, str(p))
+
+
+SAMPLES_OPEN = ', "samples": ['
+"""Where :func:`dumps_sketch`'s first line ends: the document's other keys before it, one sample a line after it."""
+
+STREAM_CHUNK = 8192
+"""Samples parsed at a time from a sketch laid out as :func:`dumps_sketch` writes it. Parsed whole, a million-sample
+sketch's text and its rows as Python lists took 0.45 KB a sample at their peak; a chunk at a time, its columns as
+arrays take 0.04 KB and its text is never held whole."""
+
+
+def _read_as_written(f: Any, source: str) -> Sketch | None:
+    """The sketch in the open file ``f`` when it is laid out as :func:`dumps_sketch` writes it, read STREAM_CHUNK
+    samples at a time; None when it is laid out otherwise or is not valid JSON there (the caller then reads it whole,
+    and says what is wrong). Every check the whole-file reader makes is made, in the same order, with the same words."""
+    first = f.readline()
+    if not first.endswith(SAMPLES_OPEN + "\n"):
+        return None
+    try:
+        doc = json.loads(first[: -len(SAMPLES_OPEN) - 1] + "}", parse_constant=_reject_constant)
+    except (ValueError, RecursionError):
+        return None
+    if not isinstance(doc, dict) or "samples" in doc or not isinstance(doc.get("columns"), list):
+        return None
+    _check_format(doc, source)
+    columns, view, info = _header(doc, source)
+    assert columns is not None
+    columns = _checked_columns(columns, source)
+    parts: list[dict[str, np.ndarray]] = []
+    pending: list[str] = []
+    count = 0
+
+    def parse(lines: list[str], last: bool) -> bool:
+        nonlocal count
+        text = "".join(lines)
+        if not last:
+            if not text.endswith(","):
+                return False
+            text = text[:-1]
+        try:
+            rows = json.loads("[" + text + "]", parse_constant=_reject_constant)
+        except (ValueError, RecursionError):
+            return False
+        parts.append(_columns(rows, columns, source, count))
+        count += len(rows)
+        return True
+
+    closed = False
+    for line in f:
+        stripped = line.strip()
+        if stripped == "]}":
+            closed = True
+            break
+        pending.append(stripped)
+        if len(pending) > STREAM_CHUNK:  # a line held back: the body's last line, unlike the others, has no comma
+            if not parse(pending[:STREAM_CHUNK], False):
+                return None
+            pending = pending[STREAM_CHUNK:]
+    if not closed or f.read().strip() or not parse(pending, True) or not count:
+        return None
+    data = {c: np.concatenate([part.pop(c) for part in parts]) for c in columns}  # each column's chunks freed as it is joined
+    return make_sketch(**data, source=source, view=view, info=info)  # type: ignore[arg-type]
 
 
 def _reject_constant(name: str) -> float:

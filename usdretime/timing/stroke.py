@@ -169,18 +169,38 @@ def pen_speed(t: np.ndarray, xy: np.ndarray, window: float = SPEED_WINDOW) -> np
     far_fwd = np.zeros(n)
     far_bwd = np.zeros(n)
     cols = [np.ascontiguousarray(c) for c in np.asarray(xy).T]  # 2 or 3 coordinates
+    d, part = np.empty(max(n - 1, 0)), np.empty(max(n - 1, 0))  # reused for every offset: a long stroke's speed in a few arrays
     for k in range(1, min(reach, n - 1) + 1):  # a loop over offsets, each step vectorized over samples
-        d = sum((c[k:] - c[:-k]) ** 2 for c in cols)  # squared: one square root at the end
-        np.maximum(far_fwd[:-k], d, out=far_fwd[:-k])
-        np.maximum(far_bwd[k:], d, out=far_bwd[k:])
-    far_fwd = np.sqrt(far_fwd)
-    far_bwd = np.sqrt(far_bwd)
-    idx = np.arange(n)
-    fwd_span = t[np.minimum(idx + reach, n - 1)] - t
-    bwd_span = t - t[np.maximum(idx - reach, 0)]
-    fwd = np.where(fwd_span > SHORT_SPEED_SPAN * window, far_fwd / np.maximum(fwd_span, 1e-9), np.inf)
-    bwd = np.where(bwd_span > SHORT_SPEED_SPAN * window, far_bwd / np.maximum(bwd_span, 1e-9), np.inf)
-    return np.minimum(fwd, bwd)
+        dk, pk = d[: n - k], part[: n - k]
+        dk.fill(0.0)
+        for c in cols:  # squared: one square root at the end
+            np.subtract(c[k:], c[:-k], out=pk)
+            np.multiply(pk, pk, out=pk)
+            dk += pk
+        np.maximum(far_fwd[:-k], dk, out=far_fwd[:-k])
+        np.maximum(far_bwd[k:], dk, out=far_bwd[k:])
+    del d, part, cols
+    np.sqrt(far_fwd, out=far_fwd)
+    np.sqrt(far_bwd, out=far_bwd)
+    for far, span in ((far_fwd, _reach_span(t, reach, +1)), (far_bwd, _reach_span(t, reach, -1))):
+        short = span <= SHORT_SPEED_SPAN * window
+        np.divide(far, np.maximum(span, 1e-9, out=span), out=far)
+        far[short] = np.inf
+    return np.minimum(far_fwd, far_bwd, out=far_fwd)
+
+
+def _reach_span(t: np.ndarray, reach: int, direction: int) -> np.ndarray:
+    """Seconds from each sample to the one ``reach`` samples on (``direction`` +1) or back (-1), or to the stroke's end."""
+    n = len(t)
+    span = np.empty(n)
+    r = min(reach, n - 1)
+    if direction > 0:
+        span[: n - r] = t[r:] - t[: n - r]
+        span[n - r :] = t[-1] - t[n - r :]
+    else:
+        span[r:] = t[r:] - t[: n - r]
+        span[:r] = t[:r] - t[0]
+    return span
 
 
 def resting_speed(

@@ -51,6 +51,10 @@ def to_vt(value: Any) -> Any:
     if isinstance(value, Mapping):
         return {str(k): to_vt(v) for k, v in value.items() if v is not None}
     if isinstance(value, np.ndarray):
+        if value.ndim == 1 and value.dtype.kind == "f":
+            # straight from the buffer: a sketch column of a million samples as a Python list held 56 bytes a
+            # sample, and a second list again as it became a Vt array
+            return Vt.DoubleArray.FromNumpy(np.ascontiguousarray(value, dtype=np.float64))
         value = value.tolist()
     if isinstance(value, (list, tuple)):
         # judged by the elements' distinct types, not element by element: a record holds lists of hundreds of
