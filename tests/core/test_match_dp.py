@@ -254,7 +254,7 @@ def test_cli_retime_says_which_matcher_was_used_and_why(tmp_path: Path, shots_di
 
 def test_dps_match_of_a_stroke_to_a_path_is_made_once_and_the_self_check_reuses_it() -> None:
     # auto's choice, the self-check and its peaks-against-dp figure each ask for dp's match of the same stroke and
-    # path: the warpings run once (a new stroke, or another path, matches afresh)
+    # path: the warpings run once for it (a new stroke, or another path, matches afresh)
     from usdretime.passes.retime import project_path, sketch_stroke
     from usdretime.timing import dp
     from usdretime.timing.check import check_timing
@@ -270,10 +270,11 @@ def test_dps_match_of_a_stroke_to_a_path_is_made_once_and_the_self_check_reuses_
     once = runs() - before
     options = MatchOptions(method="auto", threshold=0.04)
     check_timing(path, stroke, time_path(path, stroke, options), options)
-    assert once > 0 and runs() - before == once
+    # one match more: the self-check's second reading of dp, on the stroke's length measured with dividers
+    assert once > 0 and runs() - before == 2 * once
     assert dp_correspondence(path, stroke, 0.04) is first
     again = dp_correspondence(path, sketch_stroke(c.sketch, FRONT), 0.04)
-    assert runs() - before == 2 * once
+    assert runs() - before == 3 * once
     np.testing.assert_array_equal(again.seconds, first.seconds)
 
 

@@ -292,7 +292,8 @@ def test_dp_trimming_a_jitter_sized_overrun_where_peaks_disagrees_by_frames_is_d
     options = MatchOptions(method="auto")
     timing = time_path(path, usual, options)
     check = check_timing(path, usual, timing, options)
-    assert [d.check for d in check.doubts] == ["disagree"] and "try --match peaks" in check.message()
+    # and dp on the sketch's length measured without what its jitter adds places keys frames from it too
+    assert [d.check for d in check.doubts] == ["disagree", "jitter's length"] and "try --match peaks" in check.message()
     assert check.figures["peaks vs dp (frames)"] > 10
     assert np.mean(np.abs(timing.new_key_times - known)) > 5.0
     peaks = time_path(path, usual, dataclasses.replace(options, method="peaks"))

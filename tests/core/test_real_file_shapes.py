@@ -218,14 +218,20 @@ def test_a_50_s_clip_keyed_every_frame_is_refused_by_auto_with_a_reason_that_hol
     off = kept.check.figures["peaks vs dp (frames)"]
     assert f"peaks places a key {off:.1f} frames from where the sketch's shape puts it" in str(e.value)
     assert np.max(np.abs(kept.new_key_times - truth)) > 0.8 * off  # the reason is true: keys that far off
-    dp = retime(st, target, sk, view=view, match="dp", **kw)
-    err = dp.new_key_times - truth
     assert len(truth) == 1201
     if not styled:  # dp lands within half a frame on average; its last keys are where the stop is uncertain, and said so
+        dp = retime(st, target, sk, view=view, match="dp", **kw)
+        err = dp.new_key_times - truth
         assert np.abs(err).mean() <= 0.5, (np.abs(err).mean(), np.abs(err).max())
         assert any(w.startswith("the sketch's end is uncertain") for w in dp.warnings), dp.warnings
         return
-    # eased over the first 12 s, the start cannot be told from the noise; the warning's other reading holds the truth
+    # eased over the first 12 s, the start cannot be told from the noise: dp is refused too, and kept, it is further
+    # off than its doubt says, with a start warning whose other reading holds the truth
+    with pytest.raises(DoubtfulResult):
+        retime(st, target, sk, view=view, match="dp", **kw)
+    dp = retime(st, target, sk, view=view, match="dp", accept_doubtful=True, **kw)
+    err = dp.new_key_times - truth
+    assert np.max(np.abs(err)) > max(v for k, v in dp.check.figures.items() if k.startswith("dp vs dp"))
     start = next(w for w in dp.warnings if w.startswith("the sketch's start is uncertain"))
     later = float(start.split("every key would then be up to ")[1].split(" frames later")[0])
     assert 0.0 < -np.median(err) <= later, (np.median(err), start)

@@ -48,7 +48,7 @@ def test_a_combined_result_leaning_on_corner_fits_that_dp_contradicts_is_refused
     assert kept.timing.method == "peaks+dp"
     apart, lean = kept.check.figures["peaks vs dp (frames)"], kept.check.figures["combined vs dp (frames)"]
     assert apart > DISAGREE_FRAMES and lean > COMBINED_LEAN_FRAMES, kept.check.figures
-    assert [d.check for d in kept.check.doubts] == ["readings apart"]
+    assert "readings apart" in [d.check for d in kept.check.doubts]  # dp's own two readings disagree there too
     assert f"place a key {apart:.1f} frames apart" in str(e.value) and f"{lean:.1f} frames from dp's" in str(e.value)
     assert "--match peaks and --match dp with --check" in str(e.value)
     assert np.max(np.abs(kept.new_key_times - new)) > 1.0  # what it would have written: a key more than a frame off
@@ -85,3 +85,17 @@ def test_a_combined_result_that_lies_with_dp_where_peaks_slides_along_a_flat_ape
     assert tp.check.figures["combined vs dp (frames)"] < 0.5  # the corner fit there weighed nothing
     err = np.abs(tp.new_key_times - known)
     assert err.mean() < 0.9 and err.max() < 1.6, (err.mean(), err.max())
+
+
+def test_dp_placing_a_key_frames_from_its_reading_on_the_length_without_jitter_is_refused() -> None:
+    # the ball acted twice slower than it is keyed, 0.05 % jitter at 120 Hz: at the tops of its last bounces the pen is
+    # slow for its noise, the track's jitter doubles the length there, and dp, resampling by that length, puts a key
+    # 4 frames off with nothing else to say so
+    stage, target, sk, new = _slow_ball(10.0, 120.0, 0.0005, 2)
+    with pytest.raises(DoubtfulResult) as e:
+        retime(stage, target, sk, view="front")
+    kept = retime(stage, target, sk, view="front", accept_doubtful=True)
+    apart = kept.check.figures["dp vs dp without jitter's length (frames)"]
+    assert apart > DISAGREE_FRAMES and "jitter's length" in [d.check for d in kept.check.doubts]
+    assert f"dp places a key {apart:.1f} frames from where it does on the sketch's length measured without" in str(e.value)
+    assert np.max(np.abs(kept.new_key_times - new)) > DISAGREE_FRAMES  # what it would have written

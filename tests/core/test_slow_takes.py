@@ -91,3 +91,17 @@ def test_a_hold_acted_slowly_is_still_a_rest_and_times_the_hold(seed: int) -> No
     err = np.abs(timing.new_key_times - new)
     assert (5, 6) in timing.holds and err[5] <= 1.0 and err[6] <= 1.0, err  # the hold's ends, from the pen's stop
     assert err.mean() <= 0.5 and err.max() <= 1.0, (err.mean(), err.max())
+
+
+def test_the_length_measured_with_dividers_is_the_length_of_a_slow_line_under_jitter_and_of_a_clean_one() -> None:
+    from usdretime.timing.curve import arclength
+    from usdretime.timing.stroke import divided_arclength, jitter, smooth
+
+    t = np.linspace(0.0, 10.0, 10001)
+    line = np.column_stack([t, 0.5 * t])  # 11.18 long, 1,000 samples a second
+    assert divided_arclength(line, 0.0)[-1] == pytest.approx(arclength(line)[-1], rel=1e-12)
+    noisy = line + 0.01 * np.random.default_rng(5).standard_normal(line.shape)
+    track = smooth(t, noisy, window=35)
+    true = float(np.hypot(10.0, 5.0))
+    assert arclength(track)[-1] > 1.15 * true  # summed step by step, the track's jitter is a fifth of its length
+    assert 1.0 < divided_arclength(track, jitter(noisy), 35)[-1] < 1.04 * true  # with dividers, a few per cent

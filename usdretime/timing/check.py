@@ -22,7 +22,7 @@ from usdretime.timing.curve import diagonal
 from usdretime.timing.engine import MatchOptions, Timing, time_path
 from usdretime.timing.matching import COMBINED, dp_correspondence
 from usdretime.timing.path import ProjectedPath
-from usdretime.timing.stroke import Stroke, noise_kind
+from usdretime.timing.stroke import Stroke, divided, noise_kind
 from usdretime.timing.features import features_agree
 
 NUDGED_SHARE = 0.05
@@ -194,6 +194,18 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
                 doubts.append(Doubt(
                     "off shape", f"peaks places a key {off:.1f} frames from where the sketch's shape puts it (dp, "
                     "which matches all of the sketch within its noise)", "try --match auto or dp",
+                ))
+    if timing.method in ("dp", COMBINED) and options.correspondence is None and not shape_doubted:
+        first = timing if timing.method == "dp" else _timed_as(path, stroke, options, "dp")
+        second = _timed_as(path, divided(stroke), options, "dp")
+        if first is not None and second is not None:
+            apart = _largest_gap(first, second)
+            figures["dp vs dp without jitter's length (frames)"] = apart
+            if apart > DISAGREE_FRAMES:
+                doubts.append(Doubt(
+                    "jitter's length", f"dp places a key {apart:.1f} frames from where it does on the sketch's length "
+                    "measured without what its jitter adds (the pen is slow for its noise)",
+                    "act the motion faster, or zoom the view in so it covers more of the screen",
                 ))
     if timing.method == COMBINED and options.correspondence is None and not shape_doubted:
         readings = _readings(path, stroke, options)

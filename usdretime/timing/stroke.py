@@ -8,7 +8,7 @@ mapping read them from the :class:`Stroke` instead of deriving them again from l
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import field
+from dataclasses import field, replace
 from typing import Any, TypeVar
 
 import numpy as np
@@ -390,6 +390,61 @@ def edge_time(t: np.ndarray, xy: np.ndarray, rest: np.ndarray, edge: int, direct
     # the pen cannot have left before the dwell's last slow sample's neighbour, nor after the window
     lo, hi = (t[max(edge - 1, 0)], tt[-1]) if direction > 0 else (tt[0], t[min(edge + 1, len(t) - 1)])
     return float(np.clip(te, lo, hi))
+
+
+DIVIDER_NOISES = 4.0
+""":func:`divided_arclength` steps along the track with dividers this many deviations of the noise its points keep apart."""
+
+
+def point_noise(window: int) -> float:
+    """How much of white noise of deviation 1 each point of a track smoothed over ``window`` samples keeps."""
+    if window <= 1:
+        return 1.0
+    impulse = np.zeros((4 * window + 1, 1))
+    impulse[2 * window] = 1.0
+    return float(np.sqrt(np.sum(_savgol(impulse, window) ** 2)))
+
+
+def divided_arclength(xy: np.ndarray, noise: float, window: int = 1) -> np.ndarray:
+    """Cumulative arclength of the track ``xy`` (smoothed over ``window`` samples from a stroke of jitter ``noise``)
+    measured with dividers: from each knot to the first sample DIVIDER_NOISES point-noise deviations away, each sample
+    between two knots placed in proportion to its own arclength. Summed step by step, the jitter a track keeps adds
+    length wherever the pen is slow for its noise (at the top of a bounce acted over 10 s the length there doubled);
+    over steps several deviations long it adds almost none. A stroke with no noise keeps its own arclength."""
+    s0 = arclength(xy)
+    n = len(xy)
+    step = DIVIDER_NOISES * noise * point_noise(window)
+    if not step > 0 or n < 3:
+        return s0
+    knots = [0]
+    k = 0
+    while True:  # a walk over knots, each search ahead vectorized (in chunks that double)
+        j, chunk, found = k + 1, 16, -1
+        while j < n:
+            hit = np.flatnonzero(np.linalg.norm(xy[j : j + chunk] - xy[k], axis=1) >= step)
+            if len(hit):
+                found = j + int(hit[0])
+                break
+            j += chunk
+            chunk *= 2
+        if found < 0:
+            break
+        knots.append(found)
+        k = found
+    if knots[-1] != n - 1:
+        knots.append(n - 1)
+    kn = np.asarray(knots)
+    ks = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy[kn], axis=0), axis=1))])
+    keep = np.concatenate([[True], np.diff(s0[kn]) > 0])
+    return np.interp(s0, s0[kn][keep], ks[keep])
+
+
+def divided(stroke: "Stroke") -> "Stroke":
+    """The stroke with its moving span's arclength measured with dividers (:func:`divided_arclength`), for a second
+    reading of dp's match: its shape, resampled by that length, carries no length the jitter added."""
+    a, b = stroke.span
+    s = divided_arclength(stroke.track[a : b + 1], stroke.jitter, stroke.window)
+    return replace(stroke, span_arclength=s, span_normalized=normalized(s), _shapes=[], _features={}, _matches={})
 
 
 def still_arclength(xy: np.ndarray, runs: tuple[Dwell, ...] | list[Dwell]) -> np.ndarray:
