@@ -18,10 +18,11 @@ import os
 import select
 import struct
 import threading
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, replace
 from typing import Callable, Mapping
 
-from usdretime.devices.samples import BUTTON_ERASER, BUTTON_SIDE, BUTTON_SIDE2, PenSample, new_sample
+from usdretime.devices.samples import BUTTON_ERASER, BUTTON_SIDE, BUTTON_SIDE2, HOLD_PERIOD, PenSample, new_sample
 from usdretime.devices.source import QueueSource
 from usdretime.errors import DeviceError
 
@@ -192,14 +193,19 @@ def find_pen_device() -> str:
 class EvdevSource(QueueSource):
     """A pen tablet read from an event device (or any file / pipe of ``input_event`` records)."""
 
-    def __init__(self, path: str | None = None, *, absinfo: Mapping[int, AbsInfo] | None = None) -> None:
+    def __init__(self, path: str | None = None, *, absinfo: Mapping[int, AbsInfo] | None = None,
+                 monotonic: bool | None = None) -> None:
+        """``monotonic``: whether the stream's times are on ``time.monotonic``'s clock (None: whether the kernel
+        took EVIOCSCLOCKID, as a device does and a recorded stream does not); only then is a resting pen sampled."""
         super().__init__(f"tablet:{path}" if path else "tablet")
+        self._monotonic = monotonic
         self.path = path
         self._absinfo = absinfo
         self._fd = -1
         self._thread: threading.Thread | None = None
         self._stop_r, self._stop_w = -1, -1
         self.parser: EvdevParser | None = None
+        self._live = False  # the kernel stamps on CLOCK_MONOTONIC: a still pen may be sampled on that clock
 
     def start(self) -> None:
         """Open the device, use the monotonic clock, read its axes, start the reader thread."""
@@ -211,8 +217,11 @@ class EvdevSource(QueueSource):
             raise DeviceError(f"{path}: cannot open the tablet ({e.strerror}); is it the right event device, and readable?") from None
         try:
             fcntl.ioctl(fd, EVIOCSCLOCKID, struct.pack("i", CLOCK_MONOTONIC))
+            self._live = True
         except OSError:
             pass  # a recorded stream (pipe, file): its times are whatever was recorded
+        if self._monotonic is not None:
+            self._live = self._monotonic
         absinfo = self._absinfo
         if absinfo is None:
             try:
@@ -241,10 +250,18 @@ class EvdevSource(QueueSource):
 
         realtime_priority()
         assert self.parser is not None
+        held: PenSample | None = None  # the last sample, while its tip is down
         while True:
-            ready, _, _ = select.select([self._fd, self._stop_r], [], [])
+            # the kernel drops a report that changes nothing, so a generic tablet's pen resting on it
+            # sends nothing; while the tip is down it is sampled where it rests every HOLD_PERIOD
+            wait = HOLD_PERIOD if (self._live and held is not None) else None
+            ready, _, _ = select.select([self._fd, self._stop_r], [], [], wait)
             if self._stop_r in ready:
                 return
+            if not ready and held is not None:
+                held = replace(held, t=max(time.monotonic(), held.t))
+                self._queue.put(held)
+                continue
             try:
                 data = os.read(self._fd, EVENT.size * 64)
             except BlockingIOError:
@@ -257,7 +274,10 @@ class EvdevSource(QueueSource):
                 self._lost(f"{self.path}: end of the event stream")
                 return
             for s in self.parser.feed(data):
+                if held is not None and s.t < held.t:  # a report stamped just before a rest sample went out
+                    s = replace(s, t=held.t)
                 self._queue.put(s)
+                held = s if s.down else None
 
     def stop(self) -> None:
         """End the reader thread and close the device."""

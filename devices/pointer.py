@@ -16,7 +16,7 @@ import sys
 import time
 from typing import Any, Callable
 
-from usdretime.devices.samples import BUTTON_SIDE, BUTTON_SIDE2, PenSample
+from usdretime.devices.samples import BUTTON_SIDE, BUTTON_SIDE2, HOLD_PERIOD, PenSample
 from usdretime.devices.source import QueueSource
 from usdretime.errors import DeviceError
 
@@ -82,6 +82,7 @@ class PointerSource(QueueSource):
         self._buttons = 0
         self._prev: dict[str, Any] = {}
         self._last: tuple[float, float] | None = None  # the last cursor position GLFW reported (window pixels)
+        self._last_t = 0.0  # when the last sample was queued
 
     @property
     def in_stroke(self) -> bool:
@@ -148,7 +149,21 @@ class PointerSource(QueueSource):
                 self._lost("mouse: the window was closed")
                 return
 
+    def keep_held(self) -> None:
+        """While the button is held and the pointer still, sample the held position every ``HOLD_PERIOD``.
+
+        X sends no motion while the pointer rests, so without this a take would end at the last move,
+        not at the release, and a hold acted with the mouse still would be lost. Call it on the thread
+        that dispatches the window's events (after ``poll_events`` / ``wait_events_timeout``), so its
+        samples and the callbacks' stay in time order.
+        """
+        if self._down and self._last is not None:
+            t = time.monotonic()
+            if t - self._last_t >= HOLD_PERIOD:
+                self._sample(t, *self._last)
+
     def _sample(self, t: float, x: float, y: float) -> None:
+        self._last_t = t
         # the size comes from the resize callback: asking the server here (a round trip per sample)
         # would hold up the next event's dispatch whenever another thread is using the display
         h = self.extent[1]
@@ -183,7 +198,9 @@ class PointerSource(QueueSource):
             self._buttons = self._buttons | bit if pressed else self._buttons & ~bit
         # a press is where the last motion left the pointer; asking the server (a round trip) could
         # wait behind another thread's use of the display and return where the pointer has moved on to
-        self._sample(t, *(self._last if self._last is not None else glfw.get_cursor_pos(win)))
+        if self._last is None:
+            self._last = glfw.get_cursor_pos(win)
+        self._sample(t, *self._last)
         prev = self._prev.get("button")
         if prev is not None:
             prev(win, button, action, mods)

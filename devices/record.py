@@ -40,6 +40,7 @@ def record_stroke(source: QueueSource, *, wait: float = 30.0, longest: float = 1
     began: float | None = None
     while True:
         source.pump(tick)
+        source.keep_held()  # a still mouse sends nothing: its held position is sampled here
         done = rec.add(source.drain())
         if done:
             return Recording(done[0], None, source.skipped)

@@ -8,7 +8,7 @@ every process, so samples from any source, and a driver's logged send times, com
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Iterable, Mapping, Sequence
 
 from usdretime.sketch import Sketch, make_sketch
@@ -16,6 +16,10 @@ from usdretime.sketch import Sketch, make_sketch
 BUTTON_SIDE = 1  # first side switch (BTN_STYLUS) or, for a mouse, the right button
 BUTTON_SIDE2 = 2  # second side switch (BTN_STYLUS2) or the middle button
 BUTTON_ERASER = 4  # the eraser end is the tool in proximity
+# Seconds without a report after which a held, still pen is sampled again (a frame at 60 Hz). A mouse
+# or a generic tablet sends nothing while still, but a take is every instant from press to lift; a
+# moving mouse reports every 8 ms or less (125 Hz and up), so a gap this long is stillness.
+HOLD_PERIOD = 1 / 60
 
 
 @dataclass(frozen=True, slots=True)
@@ -83,12 +87,21 @@ class StrokeRecorder:
         return self._current
 
     def add(self, samples: Iterable[PenSample]) -> list[tuple[PenSample, ...]]:
-        """Take samples in time order; return the strokes they completed (also kept in ``strokes``)."""
+        """Take samples in time order; return the strokes they completed (also kept in ``strokes``).
+
+        The lift is the stroke's last instant: when it comes more than ``HOLD_PERIOD`` after the last
+        tip-down sample (the pen rested and its source went quiet), it is added as a sample where the
+        pen rested, so the stillness before the lift belongs to the take. A streaming digitizer's last
+        packet is a period from its lift, and nothing is added.
+        """
         done: list[tuple[PenSample, ...]] = []
         for s in samples:
             if s.down:
                 self._current.append(s)
             elif self._current:
+                last = self._current[-1]
+                if s.t - last.t > HOLD_PERIOD:
+                    self._current.append(replace(last, t=s.t))
                 done.append(self._end())
         return done
 

@@ -84,6 +84,14 @@ class QueueSource:
         """Let ``seconds`` pass while the source collects (a pointer source dispatches window events here)."""
         time.sleep(seconds)
 
+    def keep_held(self) -> None:
+        """Sample a held, still pen again when its source went quiet (a pointer's: see ``PointerSource``).
+
+        Called on the thread that dispatches the source's events, after each dispatch; sources whose
+        device keeps reporting while the pen rests (serial digitizers stream) or whose reader thread
+        does it (evdev) need nothing here.
+        """
+
     def drain(self) -> list[PenSample]:
         """Every sample queued since the last call, oldest first; never blocks."""
         out = []

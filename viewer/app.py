@@ -594,6 +594,7 @@ class App:
                 # nothing, so while a pen-down may come the wait is cut into 1 ms slices
                 armed = pointer and (self.session.capture.armed or self.pen.in_stroke)
                 glfw.wait_events_timeout(ARMED_WAIT if armed else IDLE_WAIT)
+                self.pen.keep_held()  # here, where the pointer's callbacks run: its samples stay in order
         finally:
             self.state.quit = True
             self._wake.set()
@@ -643,6 +644,7 @@ class App:
                 deadline = t_frame + STROKE_FRAME
                 while True:
                     glfw.poll_events()
+                    self.pen.keep_held()
                     if time.perf_counter() >= deadline or not s.capture.in_stroke:
                         break
                     self._pen()
@@ -651,6 +653,7 @@ class App:
                 glfw.poll_events()
             else:
                 glfw.wait_events_timeout(1 / 30)
+            self.pen.keep_held()
             if self.pen.status == "lost":
                 s.message = f"input device lost: {self.pen.error}"
                 s.capture.disarm()

@@ -37,6 +37,9 @@ class MappedDevice:
             out.append(PenSample(q.t, ox + q.x * s, oy + q.y * s, q.pressure, q.down, q.proximity, q.buttons, q.tilt_x, q.tilt_y, q.source))
         return out
 
+    def keep_held(self) -> None:
+        self.source.keep_held()
+
     def stop(self) -> None:
         self.source.stop()
 

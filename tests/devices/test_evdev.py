@@ -111,3 +111,46 @@ def test_record_from_a_path_that_is_not_an_event_device(tmp_path) -> None:
     f.write_bytes(b"")
     run = run_cli("record", "--device", f"tablet:{f}", "-o", tmp_path / "r.json")
     assert_one_line_error(run, 1, "not an input event device")
+
+
+def test_a_pen_resting_on_the_tablet_is_sampled_where_it_rests_until_the_lift() -> None:
+    # the kernel sends nothing while a pen rests unchanged: the reader samples it on the same clock
+    r, w = os.pipe()
+    src = EvdevSource(f"/dev/fd/{r}", absinfo=AXES, monotonic=True)
+    src.start()
+    rec = StrokeRecorder()
+    try:
+        t = time.monotonic()
+        os.write(w, frame(t, 1000, 5000, 0, {ev.BTN_TOOL_PEN: 1}) + frame(t, 1000, 5000, 300, {ev.BTN_TOUCH: 1})
+                 + frame(t + 0.001, 1400, 4900, 400))
+        rest = time.monotonic()
+        while time.monotonic() - rest < 0.3:  # the pen rests: nothing is written for 0.3 s
+            src.pump(0.01)
+            rec.add(src.drain())
+        lift = time.monotonic()
+        os.write(w, frame(lift, 1400, 4900, 0, {ev.BTN_TOUCH: 0}))
+        deadline = time.monotonic() + 5
+        while not rec.strokes and time.monotonic() < deadline:
+            src.pump(0.01)
+            rec.add(src.drain())
+    finally:
+        src.stop()
+        os.close(w)
+        os.close(r)
+    [stroke] = rec.strokes
+    resting = [s for s in stroke if s.t > t + 0.001]
+    assert len(resting) >= 10, f"{len(resting)} samples while the pen rested 0.3 s"
+    assert all((s.x, s.y, s.down) == (1400.0, 13500.0 - 4900.0, True) for s in resting)
+    assert all(b.t >= a.t for a, b in zip(stroke, stroke[1:]))
+    assert lift - stroke[-1].t <= 0.05  # the take lasts to the lift
+
+
+def test_a_lift_after_a_quiet_rest_is_the_strokes_last_sample() -> None:
+    from usdretime.devices.samples import HOLD_PERIOD, PenSample
+
+    rec = StrokeRecorder()
+    down = [PenSample(0.0, 1.0, 1.0, 0.5, True), PenSample(0.01, 2.0, 1.0, 0.6, True)]
+    [stroke] = rec.add([*down, PenSample(0.5, 2.0, 1.0, 0.0, False)])
+    assert [(s.t, s.x, s.down) for s in stroke] == [(0.0, 1.0, True), (0.01, 2.0, True), (0.5, 2.0, True)]
+    [streamed] = rec.add([*down, PenSample(0.01 + HOLD_PERIOD / 2, 2.0, 1.0, 0.0, False)])
+    assert len(streamed) == 2  # a streaming device's lift a packet later adds nothing

@@ -61,17 +61,22 @@ def test_record_mouse_writes_the_driven_stroke_with_its_send_times(display: str,
         if proc.poll() is None:
             proc.kill()
             proc.wait(5)
-    assert f"recorded {n + 1} samples" in stdout.decode()
+    sk = read_sketch(out)
+    assert f"recorded {len(sk.t)} samples" in stdout.decode()
     sent = [line.split() for line in log.read_text().splitlines() if line]
     # the stroke: the press and every motion while the button is held (the release ends it)
     held = [(float(t), int(x) - wx, int(y) - wy, float(pre)) for kind, t, x, y, _, pre in sent if kind in ("press", "motion")][1:]
     assert len(held) == n + 1
-    sk = read_sketch(out)
-    assert len(sk.t) == n + 1
+    # the driver moves a pixel a step; a sample of the pointer resting (before the release) repeats its place
+    moved = np.r_[True, np.any(np.diff(sk.xy, axis=0) != 0, axis=1)]
+    assert moved.sum() == n + 1
     scale = max(SIZE)  # positions / max(extent), y up
     want = np.array([(x / scale, (h - y) / scale) for _, x, y, _ in held])
-    assert np.allclose(sk.xy, want, atol=1e-12), np.abs(sk.xy - want).max()  # every sample, in order, where it was sent
-    stamps = np.asarray(sk.t) + sk.info["t0_monotonic"]
+    assert np.allclose(sk.xy[moved], want, atol=1e-12), np.abs(sk.xy[moved] - want).max()  # every move, in order, where it was sent
+    every = np.asarray(sk.t) + sk.info["t0_monotonic"]
+    release = next(float(t) for kind, t, *_ in sent if kind == "release")
+    assert abs(every[-1] - release) <= SANITY  # the rest before the release is in the take, up to the release
+    stamps = every[moved]
     sends = np.array([t for t, *_ in held])
     pre = np.array([p for *_, p in held])
     assert np.all(np.diff(stamps) >= 0), "stamps go back in time"

@@ -51,13 +51,17 @@ def test_record_on_a_shot_draws_the_path_to_trace_and_writes_the_first_stroke(di
     assert proc.returncode == 0, stderr.decode()
     said = stdout.decode()
     assert f"the built-in shot ball is {tmp_path / 'ball.usda'}" in said
-    assert f"recorded {n + 1} samples" in said and str(out) in said
     sk = read_sketch(out)
+    assert f"recorded {len(sk.t)} samples" in said and str(out) in said
     sent = [line.split() for line in (tmp_path / "sent.txt").read_text().splitlines() if line]
     held = [(int(x), int(y)) for kind, _, x, y, *_ in sent if kind in ("press", "motion")][1:]
-    assert len(sk.t) == len(held) == n + 1
+    # the driver moves a pixel a step; a sample of the pointer resting (before the release) repeats its place
+    moved = np.r_[True, np.any(np.diff(sk.xy, axis=0) != 0, axis=1)]
+    assert moved.sum() == len(held) == n + 1
     want = np.array([(x / SIZE[0], (SIZE[1] - y) / SIZE[0]) for x, y in held])  # window pixels / max(extent), y up
-    assert np.allclose(sk.xy, want, atol=1e-12)
+    assert np.allclose(sk.xy[moved], want, atol=1e-12)
+    release = next(float(t) for kind, t, *_ in sent if kind == "release")
+    assert abs(sk.t[-1] + sk.info["t0_monotonic"] - release) <= 0.1  # the take lasts to the release
     assert sk.view == "front" and sk.info["device"] == "mouse" and sk.info["target"] == "/World/Ball"
     # the screen: the path (and its key dots) is there before the press; the stroke lies over it while held
     before = np.load(snap.with_name("screen.before.npy"))[: SIZE[1], : SIZE[0]].astype(int)
