@@ -20,8 +20,8 @@ from usdretime.viewer.models.selection import target_for
 
 # (key as GLFW names it, modifiers, action, help)
 SHORTCUTS: tuple[tuple[str, str, str, str], ...] = (
-    ("R", "", "arm", "arm capture: the next pen-down..pen-up is a take"),
-    ("ESCAPE", "", "disarm", "disarm capture / close the help or a question"),
+    ("R", "", "arm", "ready to take (always: every drag in the view is a take; R stays for old habits)"),
+    ("ESCAPE", "", "disarm", "drop the stroke being drawn / close the help or a question"),
     ("SPACE", "", "play", "play or pause the preview"),
     ("L", "", "loop", "loop the preview"),
     ("G", "", "ghost", "ghost the original timing"),
@@ -59,9 +59,9 @@ SHORTCUTS: tuple[tuple[str, str, str, str], ...] = (
     ("Q", "", "quit", "quit (asks first while a take is not saved)"),
 )
 MOUSE_HELP = (
-    ("left drag", "perform (when armed) / orbit with Alt"),
-    ("right drag", "orbit"),
-    ("middle drag", "pan (or shift + right drag)"),
+    ("left drag", "a take: act out the motion (not from a marker, a joint or a panel)"),
+    ("alt + left drag", "orbit (or right drag)"),
+    ("middle drag", "pan (or alt + middle, shift + right drag)"),
     ("wheel", "zoom"),
     ("click marker", "remove that feature"),
     ("shift-click curve", "add a feature there"),
@@ -90,6 +90,7 @@ class ViewState:
     asking_remove: Any = None  # the PassEntry the "remove pass?" question is about
     quit: bool = False
     pointer: tuple[float, float] = (0.0, 0.0)  # window pixels, y up
+    handles: Any = None  # (n, 2) pixels of the markers and joints as last drawn: a press there picks, not takes
     panels: tuple[tuple[float, float, float, float], ...] = ()  # the panels' rects last drawn (x, y from top-left, w, h)
     shift: bool = False
     spacing: bool = True  # per-frame spacing ticks on the path (old timing and new)
@@ -207,8 +208,7 @@ class Controller:
     # -- capture and preview
     def a_arm(self) -> None:
         self.s.capture.arm()
-        self.s.playback.playing = False
-        self.s.message = "armed: press and draw the motion at the speed you imagine"
+        self.s.message = "drag in the view to act out the motion at the speed you imagine (no need to press R)"
 
     def a_disarm(self) -> None:
         if self.v.help or self.v.asking_quit or self.v.asking_remove is not None:
@@ -560,6 +560,17 @@ class Controller:
         hit = self.pick_mesh(p)
         if hit is not None:
             self.edit("target", self._pick, hit)
+
+    def handles_px(self) -> np.ndarray:
+        """(n, 2) window pixels (y up) of what a press picks instead of starting a take: markers and joints."""
+        r = self.s.match.result
+        pts: list[Any] = [(x, y) for _, x, y in self.joints_px()]
+        if r is not None:
+            path_px, sk_px = self.curves_px()
+            for feats, px in ((r.path_features, path_px), (r.sketch_features, sk_px)):
+                if px is not None and len(px):
+                    pts += [tuple(px[min(f.index, len(px) - 1)]) for f in feats]
+        return np.array(pts, dtype=np.float64).reshape(-1, 2)
 
     def joints_px(self) -> list[tuple[str, float, float]]:
         """A Skeleton target's joints at the shown time, in window pixels (y up); empty for other targets."""

@@ -30,7 +30,7 @@ STROKE_FRAME = 1 / 60  # frame period while a stroke is drawn; between frames th
 POLL_SLEEP = 0.0008  # seconds slept between polls during a stroke (≈ 1 kHz; the single-thread loop)
 SWITCH_INTERVAL = 0.0002  # seconds: how long the drawing thread may keep the GIL from the polling one
 ARMED_WAIT = 0.001  # seconds: the main thread's longest wait for events while a pen-down may come (1 kHz)
-IDLE_WAIT = 0.05  # seconds: the same when capture is not armed
+IDLE_WAIT = 0.05  # seconds: the same while the pointer is outside the window
 IDLE_REDRAW = 0.5  # seconds: the longest an unchanged picture goes undrawn (imgui's own timers, hover delays)
 
 
@@ -149,6 +149,8 @@ class App:
         self._xy = (0.0, 0.0)  # the pointer in window pixels, y up (picking, drags)
         self._main_xy = (0.0, 0.0)  # the same as the main thread last saw it (before queued handlers ran)
         self._taking = False  # the left button went down as a pen-down: its release ends the take
+        self._lost_said = False  # the input device's loss was said
+        self._inside = True  # the pointer is over the window (a pen-down may come): the main thread waits in 1 ms slices
         self.threaded = False  # set by run() when a drawing thread is used
         self._events: collections.deque = collections.deque()  # (handler, args, kwargs) queued by the main thread
         self._wake = threading.Event()
@@ -246,6 +248,7 @@ class App:
         glfw.set_framebuffer_size_callback(self.win, d(self._on_resize))
         glfw.set_window_close_callback(self.win, d(self._on_close))
         glfw.set_window_refresh_callback(self.win, d(self._on_refresh))  # uncovered: the window lost its picture
+        glfw.set_cursor_enter_callback(self.win, self._on_enter)
 
     # With a drawing thread, GLFW's callbacks (main thread, inside wait_events) only queue the
     # viewer's handlers; the drawing thread runs them at the start of its next frame, so the app's
@@ -292,9 +295,25 @@ class App:
             self._run(fn, a, kw)
 
     def _pen_gate(self, mods: int) -> bool:
-        """Whether a left press is a pen-down: capture is armed and the press is not on a panel (or an Alt-orbit)."""
-        return (self.session.capture.armed and not (mods & self.glfw.MOD_ALT) and not self.imgui.get_io().want_capture_mouse
-                and not self.ctrl.on_panel(self._main_xy))
+        """Whether a left press is a pen-down (the start of a take): every press in the view is, unless it has a
+        modifier (Alt orbits, Shift adds a feature), lands on a panel, or lands on a marker or joint (it picks)."""
+        from usdretime.viewer.actions import PICK_RADIUS
+
+        glfw = self.glfw
+        if mods & (glfw.MOD_ALT | glfw.MOD_SHIFT | glfw.MOD_CONTROL):
+            return False
+        p = self._main_xy
+        if self.imgui.get_io().want_capture_mouse or self.ctrl.on_panel(p):
+            return False
+        x, y, w, h = self.layout().viewport
+        if not (x <= p[0] < x + w and y <= p[1] < y + h):
+            return False  # the chart or the time slider
+        hs = self.state.handles
+        return hs is None or not len(hs) or float(np.min(np.hypot(hs[:, 0] - p[0], hs[:, 1] - p[1]))) > PICK_RADIUS * 1.5
+
+    def _on_enter(self, win: Any, entered: int) -> None:
+        """The pointer entered or left the window (main thread, at once): while it is out no pen-down can come."""
+        self._inside = bool(entered)
 
     def _on_refresh(self, win: Any) -> None:
         """The window was uncovered and lost its picture: running a handler is enough, the next frame is whole."""
@@ -382,8 +401,8 @@ class App:
             if pressed and (getattr(self.pen, "in_stroke", False) if took is None else took):
                 self._taking = True  # the pointer source took it as pen-down: the take, not a click
                 return
-            if self._taking or self.session.capture.armed:
-                self._taking = self._taking and pressed
+            if self._taking:  # the take's release: the pen source ends it (a press that did not drag is a click there)
+                self._taking = pressed
                 return
             if pressed:
                 p = self._xy
@@ -437,6 +456,9 @@ class App:
         s = self.session
         stroke = s.capture.feed(samples)
         if stroke is None:
+            click = s.capture.take_click()
+            if click is not None:  # a press and release without a drag: it picks, as a click does
+                self.ctrl.click(click)
             return
         t_up = samples[-1].t
         view = s.view_spec if isinstance(s.view_spec, str) else {"matrix": [float(x) for x in s.view().matrix.reshape(-1)]}
@@ -493,6 +515,7 @@ class App:
             self.picture.static.update(static_overlays(s, self.state.camera, lay, self.ctrl.sketch_px(), spacing=self.state.spacing,
                                                      chart_hover=self.state.chart_hover, controls=True))
             self._backdrop_key = key
+            self.state.handles = self.ctrl.handles_px()  # what a press picks instead of taking, where it is drawn
         # drawing the few gprims again measured cheaper on llvmpipe than blitting a cached 1280×720 frame
         # (2 ms against 5–16 ms), so each frame draws scene + overlays straight into the window
         ctx.screen.use()
@@ -592,7 +615,7 @@ class App:
                 # returns as soon as an event arrives on the socket, and the pointer source stamps it
                 # then; but an event another thread's X round trip read into Xlib's queue wakes
                 # nothing, so while a pen-down may come the wait is cut into 1 ms slices
-                armed = pointer and (self.session.capture.armed or self.pen.in_stroke)
+                armed = pointer and (self._inside or self.pen.in_stroke)
                 glfw.wait_events_timeout(ARMED_WAIT if armed else IDLE_WAIT)
                 self.pen.keep_held()  # here, where the pointer's callbacks run: its samples stay in order
         finally:
@@ -654,7 +677,8 @@ class App:
             else:
                 glfw.wait_events_timeout(1 / 30)
             self.pen.keep_held()
-            if self.pen.status == "lost":
+            if self.pen.status == "lost" and not self._lost_said:
+                self._lost_said = True
                 s.message = f"input device lost: {self.pen.error}"
                 s.capture.disarm()
             self._pen()

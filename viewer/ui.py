@@ -49,9 +49,7 @@ def draw(imgui: Any, c: Controller) -> None:
         _group_tree(imgui, c)
     imgui.separator()
 
-    armed = s.capture.armed
-    if imgui.button("armed - draw now  [Esc]" if armed else "arm capture  [R]"):
-        c.do("disarm" if armed else "arm")
+    imgui.text_disabled("drawing a take..." if s.capture.in_stroke else "drag in the view: a take (Alt+drag orbits)")
     imgui.separator()
 
     methods = list(available_methods())

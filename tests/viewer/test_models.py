@@ -32,16 +32,20 @@ def test_a_click_on_child_geometry_picks_its_keyed_ancestor(make_peak_stage):
     assert sel.target == "/World/Dot" and sel.group == ("/World/Dot",)
 
 
-def test_a_stroke_becomes_a_sketch_at_pen_up_and_disarms():
+def test_every_drag_is_a_take_without_arming_and_a_press_that_does_not_drag_is_a_click():
     cap = Capture()
-    assert cap.feed([PenSample(0.0, 1, 1, 1.0, True)]) is None  # not armed: ignored
-    cap.arm()
-    samples = [PenSample(0.01 * i, 10 + i, 20, 0.5, True) for i in range(10)] + [PenSample(0.2, 30, 20, 0.0, False)]
+    samples = [PenSample(0.01 * i, 10 + i, 20, 0.5, True) for i in range(10)] + [PenSample(0.1, 19, 20, 0.0, False)]
     assert cap.feed(samples[:5]) is None and cap.in_stroke
     stroke = cap.feed(samples[5:])
-    assert stroke is not None and len(stroke) == 10 and not cap.armed
+    assert stroke is not None and len(stroke) == 10 and cap.take_click() is None
     px, pressure = cap.points()
     assert px[0].tolist() == [10, 20] and pressure.tolist() == [0.5] * 10
+    # the next drag is a take too; a press that moves less than a few pixels is a click where it was pressed
+    still = [PenSample(1.0, 50, 60, 1.0, True), PenSample(1.01, 51, 61, 1.0, True), PenSample(1.02, 51, 61, 0.0, False)]
+    assert cap.feed(still) is None and cap.take_click() == (50, 60) and cap.take_click() is None
+    assert cap.points()[0][0].tolist() == [10, 20]  # the take stays on screen
+    again = [PenSample(2.0 + 0.01 * i, 10, 20 + 3 * i, 1.0, True) for i in range(5)] + [PenSample(2.1, 10, 32, 0.0, False)]
+    assert cap.feed(again) is not None
 
 
 def test_a_take_matches_and_previews_without_writing(make_peak_stage):

@@ -116,7 +116,8 @@ def _stamps(shot: str, display: str, tmp_path: Path, env_extra: dict | None = No
         by_pos.setdefault((x, y), t)
     missing = [(x, y) for _, x, y in held if (x, y) not in by_pos]
     assert not missing, f"{len(missing)} of {len(held)} samples lost: {missing[:5]}"
-    assert len(stroke) == len(held), (len(stroke), len(held))
+    moved = [q for k, q in enumerate(stroke) if k == 0 or q[1:] != stroke[k - 1][1:]]  # a sample of the pointer at rest repeats its place
+    assert len(moved) == len(held), (len(moved), len(held))
     err = np.array([by_pos[(x, y)] - t for t, x, y in held])
     lag = np.array([float(r[4]) - float(r[1]) for r in sent if r[0] in ("press", "motion")][1:])
     run = {"held": held, "window": (wx, wy), "lag": lag, "pre": pre - np.array([t for t, _, _ in held]), "order": [list(by_pos).index((x, y)) for _, x, y in held],

@@ -100,7 +100,9 @@ def test_acting_out_the_ball_in_the_window_saves_a_pass_with_that_timing(display
             _xdo("mousemove", str(int(round(x))), str(int(round(y))))
             sends.append(((a + time.monotonic()) / 2, x, y))
         time.sleep(0.05)
+        a = time.monotonic()
         _xdo("mouseup", "1")
+        released = ((a + time.monotonic()) / 2, *sends[-1][1:])  # the pointer rests where it was until the release
         (tmp_path / "xdotool-sends.json").write_text(json.dumps(sends))
         proc.wait(timeout=60)
         err = proc.stderr.read().decode()
@@ -116,7 +118,8 @@ def test_acting_out_the_ball_in_the_window_saves_a_pass_with_that_timing(display
     # what the core makes of the logged sends (screen y is down: flip it)
     sends = np.array(sends)
     stage = open_stage(info.file)
-    sk = make_sketch(sends[:, 0] - sends[0, 0], sends[:, 1], -sends[:, 2])
+    acted = np.vstack([sends, released])
+    sk = make_sketch(acted[:, 0] - acted[0, 0], acted[:, 1], -acted[:, 2])
     expected = time_keys(motion_path(stage, info.target), named_view("front"), sk, tcps=24.0).new_key_times
     assert len(pass_keys) == len(expected)
     assert np.max(np.abs(pass_keys - expected)) <= 1.0, ("acted", pass_keys - expected)

@@ -19,6 +19,7 @@ import pytest
 from pxr import Gf, Usd, UsdGeom
 
 from support import need
+from usdretime import shots
 
 pytestmark = [pytest.mark.display, pytest.mark.slow]
 
@@ -77,7 +78,7 @@ def act_path(path_px: list[list[float]], seconds: float, rate: float = 60.0) -> 
 def test_a_mouse_held_still_before_the_release_is_sampled_to_the_release_and_times_the_ending_hold(
         viewer_window, display, xdotool, tmp_path):
     shot = ending_hold_shot(tmp_path / "hold.usda")
-    v = viewer_window([str(shot), "--target", "/World/Dot", "--arm"], tmp_path / "viewer.jsonl", display)
+    v = viewer_window([str(shot), "--target", "/World/Dot"], tmp_path / "viewer.jsonl", display)
     ready = v.wait(lambda e: e["event"] == "ready", "ready")
     assert ready["key_times"] == [k for k, _ in KEYS]
     path_px = ready["path_px"]
@@ -103,3 +104,50 @@ def test_a_mouse_held_still_before_the_release_is_sampled_to_the_release_and_tim
     # the hold's last key is the release; the hold lasts as long as the rest (within two frames)
     assert abs(new[-1] - (new[0] + (stroke[-1, 0] - stroke[0, 0]) * TCPS)) <= 2.0, new
     assert abs((new[-1] - new[-2]) - acted_hold) <= 2.0, (new, acted_hold)
+
+
+def _drag(points: list[tuple[int, int]], button: str = "1") -> None:
+    _xdo("mousemove", *map(str, points[0]))
+    _xdo("mousedown", button)
+    for x, y in points[1:]:
+        _xdo("mousemove", str(x), str(y))
+    _xdo("mouseup", button)
+
+
+def test_a_drag_without_arming_is_a_take_a_click_edits_a_marker_and_navigation_is_alt_middle_and_wheel(
+        viewer_window, display, xdotool, tmp_path):
+    info, sketch_file = shots.build("ball", tmp_path)
+    v = viewer_window([str(info.file), "--sketch", str(sketch_file)], tmp_path / "viewer.jsonl", display)
+    ready = v.wait(lambda e: e["event"] == "ready", "ready")
+    assert ready["take"] and ready["matched"]
+    # a click (no drag) on a marker of the path removes that feature, as before: no take
+    marker = next(m for m in ready["markers"] if m[0] == "path" and m[1] == 1)
+    n_path = sum(1 for m in ready["markers"] if m[0] == "path")
+    _xdo("mousemove", str(int(round(marker[2]))), str(int(round(H - marker[3]))))
+    _xdo("click", "1")
+    e = v.action("remove_feature")
+    assert sum(1 for m in e["markers"] if m[0] == "path") == n_path - 1
+    # a press and drag in the view, with nothing armed, is a take (three bumps, left to right)
+    bumps = [(120 + 12 * k, int(420 - 160 * abs(np.sin(k * np.pi / 13.3)))) for k in range(41)]
+    _drag(bumps)
+    e = v.action("take")
+    take = v.wait(lambda e: e["event"] == "take", "the take of a drag")
+    assert take["samples"] >= 30
+    sk = np.array(e["sketch_px"])
+    assert e["take"] and sk[:, 0].min() == pytest.approx(120, abs=2) and sk[:, 0].max() == pytest.approx(600, abs=2)
+    # Alt+drag orbits, the middle button pans, the wheel zooms: none of them is a take
+    _xdo("keydown", "alt")
+    try:
+        _drag([(300, 300), (330, 310), (360, 320)])
+    finally:
+        _xdo("keyup", "alt")
+    orbit = v.wait(lambda e: e["event"] == "camera", "the Alt+drag's camera move")
+    assert orbit["how"] == "orbit"
+    _drag([(300, 300), (340, 300), (380, 300)], button="2")
+    assert v.wait(lambda e: e["event"] == "camera", "the middle drag")["how"] == "pan"
+    _xdo("click", "4")
+    zoom = v.wait(lambda e: e["event"] == "camera", "the wheel")
+    assert zoom["how"] == "scroll" and zoom["take"]
+    takes = [x for x in v.events if x["event"] == "take"]
+    assert len(takes) == 1  # only the plain drag was a take
+    assert np.array(zoom["sketch_px"]).shape == sk.shape  # and it is the one on screen
