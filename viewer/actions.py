@@ -7,6 +7,7 @@ every button has a shortcut and the help overlay (``?``) is generated from ``SHO
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
@@ -56,7 +57,7 @@ SHORTCUTS: tuple[tuple[str, str, str, str], ...] = (
     ("T", "", "spacing", "per-frame spacing ticks on the path: old timing (grey) and new (orange)"),
     ("SLASH", "SHIFT", "help", "this help (?)"),
     ("H", "", "help", "this help"),
-    ("Q", "", "quit", "quit (asks first while a take is not saved)"),
+    ("Q", "", "quit", "quit (asks first while a take is in no pass: S saves, K keeps it for the next view, D discards)"),
 )
 MOUSE_HELP = (
     ("left drag", "a take: act out the motion (not from a marker, a joint or a panel)"),
@@ -71,6 +72,7 @@ MOUSE_HELP = (
     ("ctrl+N", "mute / unmute pass N"),
 )
 PICK_RADIUS = 8.0  # pixels
+NOT_EDITS = frozenset({"undo", "redo", "confirm_undo_save", "keep_undo_save"})  # they move through the history, not onto it
 MERGED = frozenset({"threshold_down", "threshold_up", "zoom_in", "zoom_out"})  # a run of these is one undo step
 
 
@@ -88,6 +90,8 @@ class ViewState:
     help: bool = False
     asking_quit: bool = False
     asking_remove: Any = None  # the PassEntry the "remove pass?" question is about
+    asking_undo_save: Any = None  # the TakeRecord whose save an undo would go back over (its pass still on the root)
+    discard: bool = False  # the person chose to discard the takes not in a pass (the recovery journal goes too)
     quit: bool = False
     pointer: tuple[float, float] = (0.0, 0.0)  # window pixels, y up
     handles: Any = None  # (n, 2) pixels of the markers and joints as last drawn: a press there picks, not takes
@@ -139,7 +143,7 @@ class Controller:
             fn(*args)
         except UsdRetimeError as e:
             self.s.message = str(e)
-        if label not in ("undo", "redo"):
+        if label not in NOT_EDITS:
             self.s.history.record(label, before, self.s.edit_state(), merge=merge)
         self.dirty()
         if self.logging:
@@ -151,7 +155,10 @@ class Controller:
         return {"target": s.selection.target, "joint": s.selection.joint, "joints_px": [list(j) for j in self.joints_px()],
                 "group": list(s.selection.group), "take": s.sketch is not None,
                 "unsaved": s.unsaved, "matched": bool(r is not None and r.ok), "asking_quit": self.v.asking_quit,
-                "asking_remove": self.v.asking_remove is not None, "quit": self.v.quit, "message": s.message,
+                "asking_remove": self.v.asking_remove is not None, "asking_undo_save": self.v.asking_undo_save is not None,
+                "quit": self.v.quit, "message": s.message,
+                "takes": [[r.state, r.pass_number] for r in s.takes.records],
+                "journal": None if s.journal is None else [str(s.journal.path), s.journal.written],
                 "view": s.view_spec if isinstance(s.view_spec, str) else "free", "undo": len(s.history.undo_stack),
                 "redo": len(s.history.redo_stack), "method": s.match.method, "threshold": s.match.threshold,
                 "passes": [[e.number, str(e.path), e.muted] for e in s.passes.entries()],
@@ -208,12 +215,14 @@ class Controller:
     # -- capture and preview
     def a_arm(self) -> None:
         self.s.capture.arm()
-        self.s.message = "drag in the view to act out the motion at the speed you imagine (no need to press R)"
+        if not self.s.message:  # what the viewer already says (a recovered take, a match) stays
+            self.s.message = "drag in the view to act out the motion at the speed you imagine (no need to press R)"
 
     def a_disarm(self) -> None:
-        if self.v.help or self.v.asking_quit or self.v.asking_remove is not None:
+        if self.v.help or self.v.asking_quit or self.v.asking_remove is not None or self.v.asking_undo_save is not None:
             self.v.help = self.v.asking_quit = False
-            self.v.asking_remove = None
+            self.v.asking_remove = self.v.asking_undo_save = None
+            self.s.message = ""
             return
         self.s.capture.disarm()
 
@@ -450,7 +459,30 @@ class Controller:
         self.v.asking_quit = False
 
     def a_undo(self) -> None:
+        """Ctrl+Z; going back over a save whose pass is still on the root asks first whether to remove that pass."""
+        rec = self.s.undo_unsaves()
+        if rec is not None:
+            self.v.asking_undo_save = rec
+            self.s.message = (f"undo the save of pass {rec.pass_number} ({Path(rec.pass_path or '').name})? Y removes the pass "
+                              "and deletes its file (this session wrote it), and the take is back to save again; "
+                              "N keeps the pass and shows its take; Esc does nothing")
+            return
         self.s.undo()
+        self.frame_cb()
+
+    def a_confirm_undo_save(self) -> None:
+        """Y to "undo the save?": the pass leaves the root (its file deleted), its take is back, unsaved."""
+        self._answer_undo_save(remove_pass=True)
+
+    def a_keep_undo_save(self) -> None:
+        """N to "undo the save?": the pass stays on disk; its take is shown again, saved in it."""
+        self._answer_undo_save(remove_pass=False)
+
+    def _answer_undo_save(self, *, remove_pass: bool) -> None:
+        if self.v.asking_undo_save is None:
+            return
+        self.v.asking_undo_save = None
+        self.s.undo(remove_pass=remove_pass)
         self.frame_cb()
 
     def a_redo(self) -> None:
@@ -521,14 +553,25 @@ class Controller:
     def a_help(self) -> None:
         self.v.help = not self.v.help
 
+    def unsaved_count(self) -> int:
+        """The takes of this session in no pass on disk (the one on screen and any drawn over since)."""
+        return len([r for r in self.s.takes.records if not (r.safe and self.s._on_root(r))])
+
     def a_quit(self) -> None:
-        """Quit — but first ask when a timing has not been saved (S saves, D discards, Esc stays)."""
-        if self.s.unsaved and not self.v.asking_quit:
+        """Quit — but first ask while a take is in no pass on disk (S saves, K keeps them for the next view, D
+        discards, Esc stays)."""
+        if (self.s.unsaved or self.unsaved_count()) and not self.v.asking_quit:
             self.v.asking_quit = True
             return
         self.v.quit = True
 
     def a_discard_quit(self) -> None:
+        self.v.quit = True
+        self.v.discard = True
+        self.v.asking_quit = False
+
+    def a_keep_quit(self) -> None:
+        """Quit keeping the unsaved takes in the recovery journal: the next view of the shot offers them."""
         self.v.quit = True
         self.v.asking_quit = False
 

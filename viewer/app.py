@@ -12,6 +12,7 @@ import argparse
 import collections
 import json
 import os
+import signal
 import sys
 import threading
 import time
@@ -26,6 +27,7 @@ from usdretime.viewer.models.capture import stroke_to_sketch
 from usdretime.viewer.models.match import warm_up
 from usdretime.viewer.session_open import is_builtin, open_session
 
+JOURNAL_EVERY = 1.0  # seconds: how often a long take in progress is journalled (pen-up always is)
 STROKE_FRAME = 1 / 60  # frame period while a stroke is drawn; between frames the loop only polls
 POLL_SLEEP = 0.0008  # seconds slept between polls during a stroke (≈ 1 kHz; the single-thread loop)
 SWITCH_INTERVAL = 0.0002  # seconds: how long the drawing thread may keep the GIL from the polling one
@@ -150,6 +152,8 @@ class App:
         self._main_xy = (0.0, 0.0)  # the same as the main thread last saw it (before queued handlers ran)
         self._taking = False  # the left button went down as a pen-down: its release ends the take
         self._lost_said = False  # the input device's loss was said
+        self._journal_at = time.perf_counter()  # when the recovery journal was last written
+        self.signalled: int | None = None  # the signal (SIGTERM, SIGHUP) that asked the viewer to stop
         self._inside = True  # the pointer is over the window (a pen-down may come): the main thread waits in 1 ms slices
         self.threaded = False  # set by run() when a drawing thread is used
         self._events: collections.deque = collections.deque()  # (handler, args, kwargs) queued by the main thread
@@ -338,7 +342,13 @@ class App:
             return
         self.state.shift = bool(mods & glfw.MOD_SHIFT)
         if self.state.asking_quit:
-            m = {glfw.KEY_S: "save_quit", glfw.KEY_D: "discard_quit", glfw.KEY_ESCAPE: "disarm", glfw.KEY_Q: "discard_quit"}
+            m = {glfw.KEY_S: "save_quit", glfw.KEY_D: "discard_quit", glfw.KEY_ESCAPE: "disarm", glfw.KEY_K: "keep_quit",
+                 glfw.KEY_Q: "keep_quit"}
+            if key in m:
+                self.ctrl.do(m[key])
+            return
+        if self.state.asking_undo_save is not None:
+            m = {glfw.KEY_Y: "confirm_undo_save", glfw.KEY_ENTER: "confirm_undo_save", glfw.KEY_N: "keep_undo_save", glfw.KEY_ESCAPE: "disarm"}
             if key in m:
                 self.ctrl.do(m[key])
             return
@@ -480,7 +490,7 @@ class App:
     def _signature(self) -> tuple:
         """Everything a whole frame is drawn from, apart from the stroke in progress and the panels' hover state."""
         s, v = self.session, self.state
-        return (v.revision, id(v.camera), v.chart, v.help, v.asking_quit, self.size, s.playback.time, s.playback.ghost,
+        return (v.revision, id(v.camera), v.chart, v.help, v.asking_quit, v.asking_undo_save is not None, self.size, s.playback.time, s.playback.ghost,
                 s.playback.playing, id(s.shot.stage), s.message, s.capture.armed)
 
     def _draw_tail(self) -> None:
@@ -709,6 +719,7 @@ class App:
             if self._pending_preview is not None:
                 self.log({"event": "preview", "latency": time.monotonic() - self._pending_preview, "ok": s.timing is not None})
                 self._pending_preview = None
+                self.journal()  # after the preview is on screen: the write never delays it
                 if self.args.record_to is not None:  # `record --shot`: the take is the sketch
                     from usdretime.viewer.record_window import write_recording
 
@@ -726,11 +737,36 @@ class App:
                             print(f"usdretime view: {e}", file=sys.stderr)
                             status = 1
                     self.state.quit = True
+            elif s.capture.in_stroke and time.perf_counter() - self._journal_at >= JOURNAL_EVERY:
+                self.journal(in_progress=True)  # a long take is kept every second while it is drawn
             if self.args.frames and frames >= self.args.frames:
                 break
         if frame_log:
             self.log({"event": "stroke_frames", "seconds": frame_log, "whole_before": list(whole_log), **self.strokes.stroke_ended()})
         return status
+
+    def in_progress(self) -> Any:
+        """The stroke being drawn as a Sketch (None when there is none or it is too short to be one)."""
+        cur = self.session.capture.recorder.current
+        if len(cur) < 2:
+            return None
+        try:
+            return stroke_to_sketch(cur, self.size, self.session.view_spec if isinstance(self.session.view_spec, str) else None)
+        except Exception:  # a stroke that is no sketch yet (too short): nothing to keep
+            return None
+
+    def journal(self, in_progress: bool = False) -> None:
+        """Write the recovery journal: every take not in a pass on disk, and with ``in_progress`` the stroke being drawn."""
+        self._journal_at = time.perf_counter()
+        self.session.write_journal(self.in_progress() if in_progress else None)
+        if self.session.journal is not None:
+            self.log({"event": "journal", "path": str(self.session.journal.path), "takes": self.session.journal.written})
+
+    def stop_on_signal(self, signum: int, frame: Any) -> None:
+        """SIGTERM or SIGHUP: stop the loop; ``run`` journals every unsaved take (and a stroke in progress) on the way out."""
+        self.signalled = signum
+        self.state.quit = True
+        self._wake.set()
 
     def screenshot(self, path: str) -> None:
         """Write the window's back buffer (this frame, panels included) as a PNG."""
@@ -765,12 +801,54 @@ def run(args: argparse.Namespace) -> int:
     if builtin:
         print(f"the built-in shot {args.shot or 'ball'} is {session.shot.file}"
               + ("" if recording else f"; passes go to {session.passes.root}"))
+    if not recording:
+        offer_recovered(session, sketch is None)
     if sketch is not None:
         session.take(sketch)
     app = App(session, args)
+    old = {sig: signal.signal(sig, app.stop_on_signal) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    status = 1
     try:
-        return app.run()
+        status = app.run()
     finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
+        if session.journal is not None:
+            if app.state.discard:
+                session.journal.write([])
+            else:
+                session.write_journal(app.in_progress() if app.signalled is not None else None)
         app.close()
         for p in sorted(session.passes.written):  # where the work went, said on quit
             print(f"saved {p} (root {session.passes.root})")
+        j = session.journal
+        if j is not None and j.written:
+            print(f"{j.written} take(s) in no pass are kept in {j.path}; the next 'usdretime view' of this shot offers them")
+    if app.signalled is not None:
+        print(f"usdretime view: stopped by {signal.Signals(app.signalled).name}", file=sys.stderr)
+        return 128 + app.signalled
+    return status
+
+
+def offer_recovered(session: Any, show: bool) -> None:
+    """Open the shot's recovery journal: the takes a stopped viewer kept come back (the newest on screen when ``show``)."""
+    from usdretime.viewer.models.recovery import Journal
+
+    session.journal = Journal(session.passes.root)
+    found = session.journal.read()
+    if not found:
+        return
+    for r in found:
+        session.takes.add(r.sketch, r.view, r.target, r.joint)
+    newest = found[-1]
+    if show:
+        if newest.target and newest.target != session.selection.target and session.shot.stage.GetPrimAtPath(newest.target):
+            session.set_target(newest.target)
+        if newest.joint and session.rig is not None:
+            session.set_joint(newest.joint)
+        if isinstance(newest.view, (str, dict)) and newest.view:
+            session.view_spec = newest.view
+        session.take(newest.sketch)
+    session.write_journal()
+    where = "the newest is on screen (S saves it)" if show else "shown after --sketch: they stay in the journal"
+    session.message = f"recovered {len(found)} take(s) in no pass from {session.journal.path.name}; {where}; " + session.message

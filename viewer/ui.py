@@ -127,6 +127,8 @@ def draw(imgui: Any, c: Controller) -> None:
         _quit(imgui, c, rects)
     if v.asking_remove is not None:
         _remove(imgui, c, rects)
+    if v.asking_undo_save is not None:
+        _undo_save(imgui, c, rects)
     v.panels = tuple(rects)
 
 
@@ -248,9 +250,17 @@ def _quit(imgui: Any, c: Controller, rects: list) -> None:
     imgui.set_next_window_pos((v.size[0] / 2 - 170, v.size[1] / 2 - 50), imgui.Cond_.always)
     imgui.begin("quit?", None, imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_move)
     _note_rect(imgui, rects)
-    imgui.text("The take is not saved." if c.s.timing is not None else "The take is not saved (it does not match yet).")
-    if imgui.button("save and quit [S]"):
+    if c.s.unsaved:
+        imgui.text("The take is not saved." if c.s.timing is not None else "The take is not saved (it does not match yet).")
+    n = c.unsaved_count()
+    if n:
+        where = c.s.journal.path if c.s.journal is not None else "the recovery journal"
+        imgui.text_wrapped(f"{n} take(s) of this session are in no pass; K keeps them in {where} for the next view.")
+    if c.s.unsaved and imgui.button("save and quit [S]"):
         c.do("save_quit")
+    imgui.same_line()
+    if imgui.button("keep for the next view [K]"):
+        c.do("keep_quit")
     imgui.same_line()
     if imgui.button("discard [D]"):
         c.do("discard_quit")
@@ -273,5 +283,23 @@ def _remove(imgui: Any, c: Controller, rects: list) -> None:
         c.do("confirm_remove")
     imgui.same_line()
     if imgui.button("keep [Esc]"):
+        c.do("disarm")
+    imgui.end()
+
+
+def _undo_save(imgui: Any, c: Controller, rects: list) -> None:
+    """The "undo the save?" question: an undo over a save whose pass is still on the root."""
+    v, r = c.v, c.v.asking_undo_save
+    imgui.set_next_window_pos((v.size[0] / 2 - 220, v.size[1] / 2 - 50), imgui.Cond_.always)
+    imgui.begin("undo the save?", None, imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_move)
+    _note_rect(imgui, rects)
+    imgui.text(f"The take is saved as pass {r.pass_number}.")
+    if imgui.button("remove the pass, take back [Y]"):
+        c.do("confirm_undo_save")
+    imgui.same_line()
+    if imgui.button("keep the pass [N]"):
+        c.do("keep_undo_save")
+    imgui.same_line()
+    if imgui.button("cancel [Esc]"):
         c.do("disarm")
     imgui.end()

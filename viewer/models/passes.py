@@ -85,6 +85,15 @@ class PassesModel:
         passes = stack.load(self.root).passes
         return passes[-1] if passes else None
 
+    def remove(self, number: int) -> tuple[Any, bool]:
+        """Take pass ``number`` out of the root; delete its file only if this session wrote it. (entry, deleted)."""
+        e = stack.load(self.root).get(number)
+        mine = Path(e.path).resolve() in self.written
+        stack.remove(self.root, number, delete=mine)
+        self.written.discard(Path(e.path).resolve())
+        self.revision += 1
+        return e, mine
+
     def remove_newest(self) -> tuple[Any, bool]:
         """Take the newest pass out of the root; delete its file only if this session wrote it. (entry, deleted)."""
         e = self.newest()

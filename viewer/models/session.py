@@ -24,6 +24,7 @@ from usdretime.viewer.models.passes import PassesModel
 from usdretime.viewer.models.playback import Playback
 from usdretime.viewer.models.selection import Selection, TreeRow, group_tree
 from usdretime.viewer.models.shot import ShotModel
+from usdretime.viewer.models.takes import TakeRecord, Takes
 
 
 @frozen_dataclass
@@ -47,6 +48,8 @@ class Session:
         self.playback = Playback(shot.start, shot.end, shot.tcps, shot.start)
         self.passes = PassesModel(shot.file, out_dir)
         self.history = History()
+        self.takes = Takes()  # every take of the session and whether it is in a pass on disk
+        self.journal: Any = None  # models.recovery.Journal when the window keeps one: takes not in a pass go there
         self.view_spec: Any = view  # the camera's view: where the next take is drawn
         self.sketch: Any = None
         self.take_view: Any = None  # the view the take was drawn and is matched in (camera moves keep it)
@@ -170,8 +173,29 @@ class Session:
 
     @property
     def unsaved(self) -> bool:
-        """A take (matched or not) that is not saved as a pass: quitting must ask first."""
-        return self.sketch is not None
+        """The take on screen (matched or not) is in no pass on disk: quitting must ask first."""
+        if self.sketch is None:
+            return False
+        rec = self.takes.find(self.sketch)
+        return rec is None or not (rec.safe and self._on_root(rec))
+
+    def take_record(self) -> TakeRecord | None:
+        """The record of the take on screen (its state: drawn, saved as pass N, removed), or None."""
+        return None if self.sketch is None else self.takes.find(self.sketch)
+
+    def _on_root(self, rec: TakeRecord) -> bool:
+        """Whether ``rec``'s pass is still a pass of the root, with its file on disk."""
+        if rec.pass_path is None or not Path(rec.pass_path).exists():
+            return False
+        want = Path(rec.pass_path).resolve()
+        return any(Path(e.path).resolve() == want for e in self.passes.entries())
+
+    def write_journal(self, in_progress: Any = None) -> None:
+        """Journal every take not in a pass on disk (and a stroke ``in_progress``); a failed write is said, not raised."""
+        if self.journal is None:
+            return
+        if not self.journal.write([r for r in self.takes.records if not (r.safe and self._on_root(r))], in_progress):
+            self.message = self.journal.error or self.message
 
     def take(self, sketch: Any, world: Any = None) -> PenUpReport:
         """A finished performance: match it, retime the keys, start the preview. Nothing is written.
@@ -182,6 +206,8 @@ class Session:
         self.sketch = sketch
         self.take_view = self.view_spec
         self.take_world = world
+        view = self.view_spec if isinstance(self.view_spec, (str, dict)) else {"matrix": [float(x) for x in self.view().matrix.reshape(-1)]}
+        self.takes.add(sketch, view, self.selection.target, self.selection.joint)
         self.match.reset_edits()
         return self._rematch(t0)
 
@@ -212,23 +238,63 @@ class Session:
         m.sketch_edit = None if e.sketch_edit is None else list(e.sketch_edit)
         self._rematch(time.perf_counter())
 
-    def undo(self) -> bool:
-        """Ctrl+Z: the last session edit undone (never a file); False when there is none."""
+    def undo_unsaves(self) -> TakeRecord | None:
+        """The take whose save the next undo goes back over, while its pass is still on the root (undo asks then
+        whether to remove that pass); else None."""
+        h = self.history.undo_stack
+        if not h or h[-1][0] != "save":
+            return None
+        rec = self.takes.find(h[-1][1].sketch)
+        return rec if rec is not None and rec.safe and self._on_root(rec) else None
+
+    def undo(self, *, remove_pass: bool = False) -> bool:
+        """Ctrl+Z: the last session edit undone; False when there is none.
+
+        Undoing a save brings its take back: with ``remove_pass`` its pass leaves the root (its file is deleted:
+        this session wrote it) and the take is unsaved again; without, the pass stays and the take is shown as
+        saved in it. A save whose pass was removed already just brings its take back, unsaved.
+        """
+        rec = self.undo_unsaves() if remove_pass else None
         got = self.history.undo(self.edit_state())
         if got is None:
             self.message = "nothing to undo (a saved pass is removed with Ctrl+Delete)"
             return False
+        if rec is not None:
+            self._remove_pass(rec.pass_number)
         self.restore(got[1])
-        self.message = f"undid {got[0]}" + (f"; {self.message}" if self.sketch is not None else "")
+        said = ""
+        if got[0] == "save" and self.sketch is not None:
+            r = self.takes.find(self.sketch)
+            said = f" (the take is {r.said() if r is not None else 'not saved'})"
+        self.message = f"undid {got[0]}{said}" + (f"; {self.message}" if self.sketch is not None else "")
+        self.write_journal()
         return True
 
-    def redo(self) -> bool:
+    def redo(self, *, accept_doubtful: bool = False) -> bool:
+        """Ctrl+Shift+Z. Redoing a save writes the take's pass again when it is in none (or refuses, saying why);
+        a take still saved as its pass is only put away again."""
+        h = self.history.redo_stack
+        if h and h[-1][0] == "save" and self.sketch is not None:
+            rec = self.takes.find(self.sketch)
+            if rec is None or not (rec.safe and self._on_root(rec)):
+                label, after = h.pop()
+                before = self.edit_state()
+                try:
+                    p = self.save(accept_doubtful=accept_doubtful or (rec is not None and rec.doubtful_accepted))
+                except UsdRetimeError as e:
+                    h.append((label, after))
+                    self.message = f"cannot redo the save, nothing was written: {e}"
+                    return False
+                self.history.undo_stack.append(("save", before))  # the save cleared the history: it is undoable again
+                self.message = f"redid save: wrote {p.name} again on {self.passes.root.name}"
+                return True
         got = self.history.redo(self.edit_state())
         if got is None:
             self.message = "nothing to redo"
             return False
         self.restore(got[1])
         self.message = f"redid {got[0]}" + (f"; {self.message}" if self.sketch is not None else "")
+        self.write_journal()
         return True
 
     def rematch(self) -> PenUpReport:
@@ -268,9 +334,12 @@ class Session:
                     correspondence=corr, options=self.options if self.options.active() else None,
                     joint=self.selection.joint, accept_doubtful=accept_doubtful)
         p = self.passes.save(tp, path)
+        newest = self.passes.newest()
+        self.takes.saved(self.sketch, newest.number if newest is not None else 0, p, doubtful_accepted=accept_doubtful)
         self._show_root()
         self.saved_revision = self.timing_revision
         self.message = f"saved {p} on {self.passes.root}"
+        self.write_journal()
         return p
 
     def remove_newest_pass(self) -> Any:
@@ -280,10 +349,21 @@ class Session:
         """
         e, deleted = self.passes.remove_newest()
         if e is not None:
+            lost = self.takes.removed_pass(e.path)
             self._reshow_keeping_take()
             kept = "deleted (this session wrote it)" if deleted else "kept on disk"
-            self.message = f"removed pass {e.number} from {self.passes.root.name}; {e.path.name} {kept}"
+            back = "; its take is not saved now (Ctrl+Z brings it back, kept in the recovery journal)" if lost else ""
+            self.message = f"removed pass {e.number} from {self.passes.root.name}; {e.path.name} {kept}{back}"
+            self.write_journal()
         return e
+
+    def _remove_pass(self, number: int | None) -> None:
+        """Take pass ``number`` out of the root (its file deleted when this session wrote it) and show what is left."""
+        if number is None:
+            return
+        e, _ = self.passes.remove(number)
+        self.takes.removed_pass(e.path)
+        self._reshow_keeping_take()
 
     def set_muted(self, number: int, muted: bool) -> None:
         """Mute or unmute a pass and show the root's new timing; a take on screen is kept, matched to it."""
