@@ -94,6 +94,8 @@ class ViewState:
     discard: bool = False  # the person chose to discard the takes not in a pass (the recovery journal goes too)
     quit: bool = False
     pointer: tuple[float, float] = (0.0, 0.0)  # window pixels, y up
+    regions: Any = None  # {name: (x, y from the top-left, w, h)} of the window's fixed regions (frame.Layout.regions)
+    controls: Any = None  # {label: (x, y from the top-left, w, h)} of each panel control as last drawn
     handles: Any = None  # (n, 2) pixels of the markers and joints as last drawn: a press there picks, not takes
     panels: tuple[tuple[float, float, float, float], ...] = ()  # the panels' rects last drawn (x, y from top-left, w, h)
     shift: bool = False
@@ -162,6 +164,7 @@ class Controller:
                 "view": s.view_spec if isinstance(s.view_spec, str) else "free", "undo": len(s.history.undo_stack),
                 "redo": len(s.history.redo_stack), "method": s.match.method, "threshold": s.match.threshold,
                 "passes": [[e.number, str(e.path), e.muted] for e in s.passes.entries()],
+                "regions": self.v.regions, "controls": self.v.controls,
                 "key_times": s.path.key_times.tolist() if s.path is not None else None,
                 "new_key_times": s.timing.new_key_times.tolist() if s.timing is not None else None,
                 "options": s.options.to_record(), "time": s.playback.time, "playing": s.playback.playing, "play_range": [s.playback.start, s.playback.end],
@@ -517,8 +520,14 @@ class Controller:
 
     # -- window
     def a_chart(self) -> None:
+        """C: show or hide the chart under the view; the camera keeps its framing (the path does not move)."""
+        from usdretime.viewer.frame import CHART_HEIGHT, TIMELINE_HEIGHT
+
+        h = self.v.size[1] - TIMELINE_HEIGHT  # the view's height without the chart
+        old, new = (h, h - CHART_HEIGHT) if not self.v.chart else (h - CHART_HEIGHT, h)
+        self.v.camera = self.v.camera.keep_top(old, new)
         self.v.chart = not self.v.chart
-        self.frame_cb()
+        self.sync_free_view()
 
     def a_snap(self) -> None:
         o = self.s.options

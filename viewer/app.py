@@ -124,6 +124,10 @@ class App:
             raise UsdRetimeError("cannot open a window: no OpenGL 3.3 context on this display")
         if args.pos is not None:
             glfw.set_window_pos(self.win, *args.pos)
+        from usdretime.viewer.frame import MIN_WINDOW
+
+        # every region is laid out for windows down to MIN_WINDOW (a smaller one asked for keeps its size)
+        glfw.set_window_size_limits(self.win, min(w, MIN_WINDOW[0]), min(h, MIN_WINDOW[1]), glfw.DONT_CARE, glfw.DONT_CARE)
         glfw.make_context_current(self.win)
         glfw.swap_interval(0)
         self.ctx = moderngl.create_context()
@@ -140,6 +144,7 @@ class App:
         if isinstance(spec, str) and spec.startswith("/"):
             cam = prim_camera(session.shot.stage, spec, cam)
         self.state = ViewState(cam, self.size, chart=bool(getattr(args, "chart", False)))
+        self.state.regions = self.layout().regions()
         self.picture = Picture(self.ctx, session.shot.stage)
         self.ctrl = Controller(session, self.state, project=self.project, pick_mesh=self.pick_mesh, frame=self.frame_target)
         self.ctrl.log = self.log
@@ -195,7 +200,9 @@ class App:
     def layout(self) -> Any:
         from usdretime.viewer.frame import Layout
 
-        return Layout(self.size, chart=self.state.chart, timeline=True)
+        from usdretime.viewer.frame import PANEL_WIDTH
+
+        return Layout(self.size, chart=self.state.chart, timeline=True, panel=PANEL_WIDTH)
 
     def project(self, points: np.ndarray) -> np.ndarray:
         from usdretime.viewer.frame import project
@@ -218,21 +225,8 @@ class App:
         sk = self.session.sketch
         extra = room_above(self.session, self.state.camera) if sk is not None and (sk.info or {}).get("device") != "viewer" else None
         self.state.camera = framed_camera(self.session, self.state.camera, self.layout(), self.picture,
-                                          self.session.playback.stage_time(), extra, beside=self.panel_beside())
+                                          self.session.playback.stage_time(), extra)
         self.ctrl.sync_free_view() if hasattr(self, "ctrl") else None
-
-    def panel_beside(self) -> float:
-        """Pixels at the window's right the main panel covers (its last drawn place; before the first frame, its
-        default place); 0 when it was moved left, off the scene, or collapsed to its title bar."""
-        from usdretime.viewer.ui import PANEL_WIDTH
-
-        panels = self.state.panels
-        if not panels:
-            return PANEL_WIDTH + 16.0
-        x, y, w, h = panels[0]
-        if h < 40 or x + w < self.size[0] * 0.6:
-            return 0.0
-        return max(0.0, self.size[0] - x)
 
     # -- callbacks: imgui first, then the viewer unless imgui wants the input
     def _install_callbacks(self) -> None:
@@ -307,13 +301,18 @@ class App:
         if mods & (glfw.MOD_ALT | glfw.MOD_SHIFT | glfw.MOD_CONTROL):
             return False
         p = self._main_xy
-        if self.imgui.get_io().want_capture_mouse or self.ctrl.on_panel(p):
+        if self.imgui.get_io().want_capture_mouse or self.ctrl.on_panel(p) or self._on_panel_region(p):
             return False
         x, y, w, h = self.layout().viewport
         if not (x <= p[0] < x + w and y <= p[1] < y + h):
             return False  # the chart or the time slider
         hs = self.state.handles
         return hs is None or not len(hs) or float(np.min(np.hypot(hs[:, 0] - p[0], hs[:, 1] - p[1]))) > PICK_RADIUS * 1.5
+
+    def _on_panel_region(self, p: tuple[float, float]) -> bool:
+        """Whether window point ``p`` (y up) is in the side panel's region (or the transport's)."""
+        lay = self.layout()
+        return any(r.x <= p[0] < r.x + r.w and r.y <= p[1] < r.y + r.h for r in (lay.panel_rect(), lay.transport_rect()))
 
     def _on_enter(self, win: Any, entered: int) -> None:
         """The pointer entered or left the window (main thread, at once): while it is out no pen-down can come."""
@@ -327,8 +326,14 @@ class App:
         self.ctrl.do("quit")
 
     def _on_resize(self, win: Any, w: int, h: int) -> None:
+        old_h = self.layout().viewport[3]
         self.size = (max(1, w), max(1, h))
         self.state.size = self.size
+        # the view's top edge and scale stay: what was on screen stays where it was, the view only shows more or less
+        self.state.camera = self.state.camera.keep_top(old_h, self.layout().viewport[3])
+        self.ctrl.sync_free_view()
+        self.state.regions = self.layout().regions()
+        self.log({"event": "resize", "size": list(self.size), "regions": self.state.regions})
         if hasattr(self.pen, "size"):  # a tablet or digitizer mapped onto the window
             self.pen.size = self.size
         self.ctrl.dirty()
@@ -403,7 +408,7 @@ class App:
         glfw = self.glfw
         self.gui.mouse_button_callback(win, button, action, mods)
         pressed = action == glfw.PRESS
-        if pressed and (self.imgui.get_io().want_capture_mouse or self.ctrl.on_panel(self._xy)):
+        if pressed and (self.imgui.get_io().want_capture_mouse or self.ctrl.on_panel(self._xy) or self._on_panel_region(self._xy)):
             # a press on a panel is the panel's, even when the pointer arrived with it (imgui had not seen it hover)
             self.log({"event": "panel_press", "at": list(self._xy)})
             return
@@ -519,6 +524,7 @@ class App:
             self.picture = Picture(ctx, s.shot.stage)
             self._stage_id = id(s.shot.stage)
         lay = self.layout()
+        self.state.regions = lay.regions()
         key = (self.state.revision, s.playback.time, self.size, self.state.chart, s.playback.ghost)
         if key != self._backdrop_key:
             # the overlay rows are rebuilt only when something changed; meshes stay uploaded
@@ -670,7 +676,7 @@ class App:
             if self.threaded:
                 self._wait_frame(t_frame)
                 self._replay()
-                if self.state.quit:
+                if self.state.quit and not self.args.screenshot:  # with --screenshot the quitting frame is drawn and kept
                     break
             elif s.capture.in_stroke:
                 # keep polling the pointer at ~1 kHz until the next frame is due: stamps stay exact

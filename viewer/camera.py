@@ -108,6 +108,16 @@ class Camera:
         c = np.asarray(self.center) - r * dx_px * scale - u * dy_px * scale
         return replace(self, center=tuple(float(v) for v in c))
 
+    def keep_top(self, old_h: float, new_h: float) -> Camera:
+        """The same picture in a view whose height changed from ``old_h`` to ``new_h`` pixels at its bottom (the
+        chart opening or closing): world units per pixel and the view's top edge stay, so nothing on screen moves."""
+        if self.prim_matrix is not None or old_h <= 0 or new_h <= 0:
+            return self
+        up = self.basis()[1]
+        shift = up * self.half_height * (old_h - new_h) / old_h
+        c = np.asarray(self.center, dtype=np.float64) + shift
+        return replace(self, center=tuple(float(v) for v in c), half_height=self.half_height * new_h / old_h)
+
     def zoom(self, factor: float) -> "Camera":
         """Scale the framed height by ``factor`` (< 1 zooms in)."""
         return replace(self, half_height=max(1e-6, self.half_height * factor))

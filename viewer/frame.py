@@ -20,15 +20,23 @@ from usdretime.viewer.camera import Camera, to_pixels
 CHART_HEIGHT = 190
 TIMELINE_HEIGHT = 58
 TIMELINE_CONTROLS = 300  # pixels at the timeline's right end: play/step buttons and the start/end fields
+PANEL_WIDTH = 330  # the window's side panel, right of the view and the chart, above the time slider
+MIN_WINDOW = (1000, 640)  # the smallest window every region is laid out for
 
 
 @frozen_dataclass(eq=False)
 class Layout:
-    """Where things go in a window or image of ``size`` pixels: the 3D viewport and the strips below it."""
+    """Where things go in a window or image of ``size`` pixels (y up): fixed regions that never overlap.
+
+    The time slider runs along the bottom, its transport (play, step, range) at its right end; the side panel
+    (``panel`` pixels wide; 0 for a picture without one) fills the right above it; the chart, when shown,
+    sits above the time slider left of the panel; the view takes what is left.
+    """
 
     size: tuple[int, int]
     chart: bool = False
     timeline: bool = False
+    panel: int = 0
 
     @property
     def strip(self) -> int:
@@ -36,8 +44,37 @@ class Layout:
 
     @property
     def viewport(self) -> tuple[int, int, int, int]:
-        """(x, y, w, h) of the scene, above the strips."""
-        return (0, self.strip, self.size[0], max(1, self.size[1] - self.strip))
+        """(x, y, w, h) of the scene, above the strips, left of the panel."""
+        return (0, self.strip, max(1, self.size[0] - self.panel), max(1, self.size[1] - self.strip))
+
+    def panel_rect(self) -> pic.Rect:
+        """The side panel: the window's right, above the time slider."""
+        below = TIMELINE_HEIGHT if self.timeline else 0
+        return pic.Rect(self.size[0] - self.panel, below, self.panel, self.size[1] - below)
+
+    def transport_rect(self) -> pic.Rect:
+        """The time slider's controls at its right end (to start, step, play, step, to end; the range)."""
+        return pic.Rect(self.size[0] - TIMELINE_CONTROLS, 0, TIMELINE_CONTROLS, TIMELINE_HEIGHT)
+
+    def regions(self) -> dict[str, tuple[float, float, float, float]]:
+        """Every region shown, as (x, y from the top-left, w, h): what the window logs and the panels are placed by."""
+        H = self.size[1]
+
+        def top_left(r: Any) -> tuple[float, float, float, float]:
+            return (float(r[0]), float(H - r[1] - r[3]), float(r[2]), float(r[3]))
+
+        out = {"view": top_left(self.viewport)}
+        if self.panel:
+            p = self.panel_rect()
+            out["panel"] = top_left((p.x, p.y, p.w, p.h))
+        if self.chart:
+            c = self.chart_rect()
+            out["chart"] = top_left((c.x, c.y, c.w, c.h))
+        if self.timeline:
+            t, c = self.timeline_track(), self.transport_rect()
+            out["timeline"] = top_left((t.x, t.y, t.w, t.h))
+            out["transport"] = top_left((c.x, c.y, c.w, c.h))
+        return out
 
     @property
     def aspect(self) -> float:
@@ -45,7 +82,7 @@ class Layout:
         return v[2] / v[3]
 
     def chart_rect(self) -> pic.Rect:
-        return pic.Rect(0, TIMELINE_HEIGHT if self.timeline else 0, self.size[0], CHART_HEIGHT)
+        return pic.Rect(0, TIMELINE_HEIGHT if self.timeline else 0, max(1, self.size[0] - self.panel), CHART_HEIGHT)
 
     def timeline_rect(self) -> pic.Rect:
         """The whole time slider strip (the controls included)."""

@@ -8,9 +8,9 @@ from __future__ import annotations
 from typing import Any
 
 from usdretime.viewer.actions import MOUSE_HELP, SHORTCUTS, Controller
+from usdretime.viewer.frame import PANEL_WIDTH  # the layout owns the panel's width
 from usdretime.viewer.models.match import available_methods
 
-PANEL_WIDTH = 330
 TREE_HEIGHT = 150  # pixels: the prim tree scrolls beyond this
 TREE_INDENT = 12.0  # pixels per level of the prim tree
 
@@ -28,10 +28,15 @@ def draw(imgui: Any, c: Controller) -> None:
     """All panels for one frame."""
     s, v = c.s, c.v
     rects: list[tuple[float, float, float, float]] = []
-    imgui.set_next_window_pos((v.size[0] - PANEL_WIDTH - 8, 8), imgui.Cond_.first_use_ever)
-    imgui.set_next_window_size((PANEL_WIDTH, 0), imgui.Cond_.always)
-    imgui.set_next_window_bg_alpha(0.82)
-    imgui.begin("usdretime", None, imgui.WindowFlags_.no_resize)  # movable and collapsible (its title bar)
+    controls: dict[str, tuple[float, float, float, float]] = {}
+    c.v.controls = controls
+    px, py, pw, ph = (v.regions or {}).get("panel", (v.size[0] - PANEL_WIDTH, 0, PANEL_WIDTH, v.size[1]))
+    imgui.set_next_window_pos((px, py), imgui.Cond_.always)
+    imgui.set_next_window_size((pw, ph), imgui.Cond_.always)
+    imgui.set_next_window_bg_alpha(1.0)
+    # the panel is a fixed region: it neither moves, resizes nor collapses over the view; its content scrolls
+    imgui.begin("usdretime", None, imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_collapse
+                | imgui.WindowFlags_.no_bring_to_front_on_focus)
     _note_rect(imgui, rects)
     shot = str(s.shot.file) if s.shot.file else "in-memory stage"
     imgui.text_wrapped(f"{shot}   view: {s.view_spec if isinstance(s.view_spec, str) else 'free camera'}")
@@ -96,19 +101,8 @@ def draw(imgui: Any, c: Controller) -> None:
         ch, on = imgui.checkbox(f"{info.number}: {info.target} ({info.method}, {info.moved} keys moved)##p{info.number}", not info.muted)
         if ch:
             c.toggle_mute(info.number)
-    if imgui.button("save pass [S]"):
-        c.do("save")
-    imgui.same_line()
-    if imgui.button("remove newest pass [Ctrl+Del]"):
-        c.do("remove_pass")
-    if imgui.button("undo [Ctrl+Z]"):
-        c.do("undo")
-    imgui.same_line()
-    if imgui.button("redo [Ctrl+Shift+Z]"):
-        c.do("redo")
-    imgui.same_line()
-    if imgui.button("chart [C]"):
-        c.do("chart")
+    _button_row(imgui, c, controls, (("save pass [S]", "save"), ("remove newest pass [Ctrl+Del]", "remove_pass"),
+                                     ("undo [Ctrl+Z]", "undo"), ("redo [Ctrl+Shift+Z]", "redo"), ("chart [C]", "chart")))
     if s.passes.written:
         imgui.text_wrapped(f"saved in {s.passes.root.parent}")
     if s.message:
@@ -177,20 +171,48 @@ def _time_controls(imgui: Any, c: Controller, rects: list) -> None:
     imgui.set_next_window_bg_alpha(0.0)
     imgui.begin("time controls", None, flags)
     _note_rect(imgui, rects)
+    controls = c.v.controls if c.v.controls is not None else {}
     for label, act in (("|<##start", "rewind"), ("<##back", "step_back"), ("pause##play" if pb.playing else "play##play", "play"),
                        (">##fwd", "step_fwd"), (">|##end", "to_end")):
-        if imgui.small_button(label):
+        clicked = imgui.small_button(label)
+        _note_control(imgui, controls, "play" if act == "play" else label.split("##")[0])  # play or pause: one control
+        if clicked:
             c.do(act)
         imgui.same_line()
     imgui.text(f"{pb.time:.1f}")
     imgui.set_next_item_width(80)
     ch1, start = imgui.input_float("start", pb.start, 1.0, 10.0, "%.0f")
+    _note_control(imgui, controls, "start")
     imgui.same_line()
     imgui.set_next_item_width(80)
     ch2, end = imgui.input_float("end", pb.end, 1.0, 10.0, "%.0f")
+    _note_control(imgui, controls, "end")
     if ch1 or ch2:
         c.set_play_range(start, end)
     imgui.end()
+
+
+def _button_row(imgui: Any, c: Controller, controls: dict, buttons: tuple[tuple[str, str], ...]) -> None:
+    """Buttons side by side, wrapping to the next row where the next would run past the panel's edge."""
+    style = imgui.get_style()
+    full = imgui.get_content_region_avail().x  # the row's whole width
+    used = 0.0
+    for label, action in buttons:
+        width = imgui.calc_text_size(label).x + 2 * style.frame_padding.x
+        if used and used + style.item_spacing.x + width <= full:
+            imgui.same_line()
+            used += style.item_spacing.x + width
+        else:
+            used = width
+        if imgui.button(label):
+            c.do(action)
+        _note_control(imgui, controls, label)
+
+
+def _note_control(imgui: Any, controls: dict, label: str) -> None:
+    """Keep the last item's rectangle (x, y from the top-left, w, h) under its label: the layout test reads them."""
+    (x0, y0), (x1, y1) = imgui.get_item_rect_min(), imgui.get_item_rect_max()
+    controls[label] = (float(x0), float(y0), float(x1 - x0), float(y1 - y0))
 
 
 def _note_rect(imgui: Any, rects: list[tuple[float, float, float, float]]) -> None:

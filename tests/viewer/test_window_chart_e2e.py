@@ -17,7 +17,7 @@ import pytest
 
 from support import need
 from usdretime import shots
-from usdretime.viewer.frame import Layout
+from usdretime.viewer.frame import PANEL_WIDTH, Layout
 from usdretime.viewer.picture import chart_geometry
 
 pytestmark = [pytest.mark.display, pytest.mark.slow]
@@ -36,7 +36,7 @@ def test_hovering_a_chart_key_reads_out_its_old_and_new_frame_and_n_snaps_the_ne
     e = v.wait(lambda e: e["event"] == "ready", "ready")
     old, new = np.array(e["key_times"]), np.array(e["new_key_times"])
     assert not np.allclose(new, np.round(new))  # the matched timing is not on whole frames
-    cg = chart_geometry(Layout(WIN, chart=True, timeline=True).chart_rect(), SimpleNamespace(key_times=old),
+    cg = chart_geometry(Layout(WIN, chart=True, timeline=True, panel=PANEL_WIDTH).chart_rect(), SimpleNamespace(key_times=old),
                         SimpleNamespace(new_key_times=new))
     i = int(np.argmax(np.diff(cg.x_old) > 12)) + 1  # a key whose tick stands clear of its neighbours
     x, y = cg.x_old[i], cg.y_old

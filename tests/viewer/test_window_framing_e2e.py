@@ -32,7 +32,7 @@ def test_the_path_is_framed_beside_the_panel_and_f_frames_it_there_again(display
     v = viewer_window([str(info.file)], tmp_path / "viewer.jsonl", display)
     e = v.wait(lambda e: e["event"] == "ready", "ready")
     px = np.array(e["path_px"])
-    free = WIN[0] - (PANEL_WIDTH + 16)  # the panel's default place: 8 px in from the right
+    free = WIN[0] - PANEL_WIDTH  # the view: the window left of the side panel's region
     assert px[:, 0].max() < free - 4 and px[:, 0].min() > 4
     assert (px[:, 0].max() + px[:, 0].min()) / 2 == pytest.approx(free / 2, abs=2.0)
     _xdo("mousemove", "200", "300")

@@ -115,12 +115,7 @@ def test_ctrl_z_keeps_a_cli_pass_a_take_survives_view_changes_q_asks_and_s_stack
     assert len(ours) == len(theirs) and np.allclose(ours, theirs, atol=1e-9)  # the same warp
 
 
-def _inside(rects, x, y_up, h) -> bool:
-    y = h - y_up
-    return any(rx <= x <= rx + rw and ry <= y <= ry + rh for rx, ry, rw, rh in rects)
-
-
-def test_a_press_that_lands_on_the_panel_with_the_pointer_changes_no_marker(viewer_window, display, xdotool, tmp_path):
+def test_the_panel_stays_in_its_region_when_dragged_and_a_press_on_it_changes_no_marker(viewer_window, display, xdotool, tmp_path):
     info, sketch_file = shots.build("ball", tmp_path)
     v = viewer_window([str(info.file), "--sketch", str(sketch_file)], tmp_path / "viewer.jsonl", display)
     try:
@@ -133,32 +128,34 @@ def test_a_press_that_lands_on_the_panel_with_the_pointer_changes_no_marker(view
             assert time.monotonic() < deadline, ("the panel never sized", e["panels"])
             _xdo("key", "g")
             e = v.action("ghost")
-        # the scene is framed beside the panel: drag the panel by its title bar over the path's markers
-        px, py = e["panels"][0][:2]
-        while e["panels"][0][0] > px - 400:  # a drag a busy viewer dropped is made again
-            assert time.monotonic() < deadline, ("the panel did not follow its drag", px, e["panels"])
-            _xdo("mousemove", str(int(px + 60)), str(int(py + 8)))
-            _xdo("mousedown", "1")
-            for dx, dy in ((-100, 40), (-200, 80), (-300, 120), (-400, 150), (-500, 200)):
-                _xdo("mousemove", str(int(px + 60 + dx)), str(int(py + 8 + dy)))
-                _xdo("key", "g")  # a frame between each step, so imgui sees the drag as a drag
-                v.action("ghost")
-            _xdo("mouseup", "1")
-            _xdo("mousemove", "20", "20")
-            for _ in range(3):  # its next frames move it
-                _xdo("key", "g")
-                e = v.action("ghost")
-        hidden = [m for m in e["markers"] if _inside(e["panels"], m[2], m[3], WIN[1])]
-        assert hidden, ("no marker under the panel to protect", e["markers"], e["panels"])
-        curve, number, x, y = hidden[-1]
-        # arrive and press at once, as a pen does: imgui has not seen the pointer hover the panel
-        _xdo("mousemove", str(int(round(x))), str(int(round(WIN[1] - y))), "click", "1")
+        px, py, pw, ph = e["panels"][0]
+        assert [px, py, pw, ph] == e["regions"]["panel"]  # the panel is its region
+        # drag the panel by its title bar over the view: it stays where it is
+        _xdo("mousemove", str(int(px + 60)), str(int(py + 8)))
+        _xdo("mousedown", "1")
+        for dx, dy in ((-100, 40), (-200, 80), (-300, 120), (-400, 150)):
+            _xdo("mousemove", str(int(px + 60 + dx)), str(int(py + 8 + dy)))
+            _xdo("key", "g")  # a frame between each step, so imgui sees the drag as a drag
+            v.action("ghost")
+        _xdo("mouseup", "1")
+        _xdo("mousemove", "20", "20")
+        for _ in range(3):
+            _xdo("key", "g")
+            after = v.action("ghost")
+        assert after["panels"][0] == [px, py, pw, ph] and after["markers"] == e["markers"]
+        # arrive and press at once inside the panel, as a pen does (imgui has not seen the pointer hover it), and drag
+        x, y = int(px + pw / 2), int(py + ph - 40)
+        _xdo("mousemove", str(x), str(y), "mousedown", "1")
+        for k in range(1, 6):
+            _xdo("mousemove", str(x - 40 * k), str(y - 10 * k))
+        _xdo("mouseup", "1")
         v.wait(lambda e: e["event"] == "panel_press", "the press on the panel")
         _xdo("mousemove", "200", "300")
         _xdo("key", "g")
         after = v.action("ghost")
         assert after["markers"] == e["markers"]
-        assert not any(x["event"] == "action" and x["name"] in ("remove_feature", "target") for x in v.events)
+        assert not any(x["event"] in ("take",) or (x["event"] == "action" and x["name"] in ("remove_feature", "target", "take"))
+                       for x in v.events)
     finally:
         v.close()
 

@@ -6,9 +6,12 @@
     match.MatchModel       method, threshold, the features on both curves (editable), the Timing or what went wrong
     playback.Playback      the preview clock on the *new* timeline; the stage is read at the warp's inverse
     passes.PassesModel     the passes of the root this session writes: save, undo the last, mute
-    session.Session        wires them: pen-up → match → timing → preview; what quitting must ask about
+    takes.Takes            every take of the session and its state: drawn, saved as pass N, or its pass removed
+    recovery.Journal       the recovery file of the takes in no pass (pen-up, every second of a long take, signals)
+    session.Session        wires them: pen-up → match → timing → preview; undo/redo; what quitting must ask about
 
-Only ``Session`` and ``PassesModel`` touch files, and only when asked to save. The names are re-exported
+Only ``Session``, ``PassesModel`` and ``Journal`` touch files: passes when asked to save or remove, the journal
+whenever a take is in no pass. The names are re-exported
 here so the window, the actions and the tests import them from one place.
 """
 
