@@ -18,6 +18,7 @@ from usdretime.viewer.camera import Camera, named_camera, prim_camera
 from usdretime.viewer.frame import frame_positions, spacing_times
 from usdretime.viewer.models.match import available_methods
 from usdretime.viewer.models.selection import target_for
+from usdretime.viewer.words import viewer_words
 
 # (key as GLFW names it, modifiers, action, help)
 SHORTCUTS: tuple[tuple[str, str, str, str], ...] = (
@@ -90,6 +91,7 @@ class ViewState:
     help: bool = False
     asking_quit: bool = False
     asking_remove: Any = None  # the PassEntry the "remove pass?" question is about
+    asking_doubt: str | None = None  # the reason a save's self-check doubts the timing: the confirm is open
     asking_undo_save: Any = None  # the TakeRecord whose save an undo would go back over (its pass still on the root)
     discard: bool = False  # the person chose to discard the takes not in a pass (the recovery journal goes too)
     quit: bool = False
@@ -118,7 +120,6 @@ class Controller:
         self.cameras = [str(p.GetPath()) for p in session.shot.stage.Traverse() if p.GetTypeName() == "Camera"]
         self.log: Callable[[dict], None] = lambda e: None
         self.logging = False  # whether actions log the state after them (the window's --log)
-        self.doubt_asked: int | None = None  # the timing revision whose doubtful save was shown once (S again writes it)
 
     def dirty(self) -> None:
         self.v.revision += 1
@@ -157,7 +158,9 @@ class Controller:
         return {"target": s.selection.target, "joint": s.selection.joint, "joints_px": [list(j) for j in self.joints_px()],
                 "group": list(s.selection.group), "take": s.sketch is not None,
                 "unsaved": s.unsaved, "matched": bool(r is not None and r.ok), "asking_quit": self.v.asking_quit,
-                "asking_remove": self.v.asking_remove is not None, "asking_undo_save": self.v.asking_undo_save is not None,
+                "asking_remove": self.v.asking_remove is not None, "asking_doubt": self.v.asking_doubt,
+                "doubtful": bool(r is not None and r.doubtful), "backwards": bool(r is not None and r.backwards),
+                "asking_undo_save": self.v.asking_undo_save is not None,
                 "quit": self.v.quit, "message": s.message,
                 "takes": [[r.state, r.pass_number] for r in s.takes.records],
                 "journal": None if s.journal is None else [str(s.journal.path), s.journal.written],
@@ -222,9 +225,10 @@ class Controller:
             self.s.message = "drag in the view to act out the motion at the speed you imagine (no need to press R)"
 
     def a_disarm(self) -> None:
-        if self.v.help or self.v.asking_quit or self.v.asking_remove is not None or self.v.asking_undo_save is not None:
-            self.v.help = self.v.asking_quit = False
-            self.v.asking_remove = self.v.asking_undo_save = None
+        v = self.v
+        if v.help or v.asking_quit or v.asking_remove is not None or v.asking_undo_save is not None or v.asking_doubt is not None:
+            v.help = v.asking_quit = False
+            v.asking_remove = v.asking_undo_save = v.asking_doubt = None
             self.s.message = ""
             return
         self.s.capture.disarm()
@@ -448,17 +452,25 @@ class Controller:
 
     # -- passes
     def a_save(self) -> None:
-        """S: save the take as a pass; a timing the self-check doubts shows why, and S again writes it anyway."""
-        accept = self.doubt_asked == self.s.timing_revision
+        """S: save the take as a pass; a timing the self-check doubts opens a confirm with the reason (Y writes it
+        anyway, Esc cancels) and writes nothing until then."""
         try:
-            p = self.s.save(accept_doubtful=accept)
+            p = self.s.save()
         except DoubtfulResult as e:
-            self.doubt_asked = self.s.timing_revision
-            self.s.message = f"{e} — press S again to write it anyway"
+            self.v.asking_doubt = viewer_words(e.check.message())
+            self.s.message = f"doubtful: {self.v.asking_doubt}; Y writes it anyway, Esc cancels"
             self.log({"event": "doubtful", "reason": str(e)})
             return
-        self.doubt_asked = None
         self.log({"event": "save", "pass": str(p)})
+        self.v.asking_quit = False
+
+    def a_write_anyway(self) -> None:
+        """Y to the doubtful save's confirm: write the timing the self-check doubts, as the person decided."""
+        if self.v.asking_doubt is None:
+            return
+        self.v.asking_doubt = None
+        p = self.s.save(accept_doubtful=True)
+        self.log({"event": "save", "pass": str(p), "doubtful": True})
         self.v.asking_quit = False
 
     def a_undo(self) -> None:
@@ -585,8 +597,10 @@ class Controller:
         self.v.asking_quit = False
 
     def a_save_quit(self) -> None:
+        """S to the quit question: save and quit; a doubtful timing opens its confirm instead (the quit waits)."""
         self.a_save()
-        self.v.quit = True
+        self.v.asking_quit = False
+        self.v.quit = self.v.asking_doubt is None
 
     # -- pointer
     def click(self, p: tuple[float, float], *, shift: bool = False, pick_only: bool = False) -> None:

@@ -352,6 +352,11 @@ class App:
             if key in m:
                 self.ctrl.do(m[key])
             return
+        if self.state.asking_doubt is not None:
+            m = {glfw.KEY_Y: "write_anyway", glfw.KEY_ENTER: "write_anyway", glfw.KEY_N: "disarm", glfw.KEY_ESCAPE: "disarm"}
+            if key in m:
+                self.ctrl.do(m[key])
+            return
         if self.state.asking_undo_save is not None:
             m = {glfw.KEY_Y: "confirm_undo_save", glfw.KEY_ENTER: "confirm_undo_save", glfw.KEY_N: "keep_undo_save", glfw.KEY_ESCAPE: "disarm"}
             if key in m:
@@ -495,8 +500,8 @@ class App:
     def _signature(self) -> tuple:
         """Everything a whole frame is drawn from, apart from the stroke in progress and the panels' hover state."""
         s, v = self.session, self.state
-        return (v.revision, id(v.camera), v.chart, v.help, v.asking_quit, v.asking_undo_save is not None, self.size, s.playback.time, s.playback.ghost,
-                s.playback.playing, id(s.shot.stage), s.message, s.capture.armed)
+        return (v.revision, id(v.camera), v.chart, v.help, v.asking_quit, v.asking_undo_save is not None, v.asking_doubt, self.size,
+                s.playback.time, s.playback.ghost, s.playback.playing, id(s.shot.stage), s.message, s.capture.armed)
 
     def _draw_tail(self) -> None:
         """Draw the stroke's samples since the last frame over the back buffer, which still holds that frame."""
@@ -745,6 +750,10 @@ class App:
                     self.state.quit = True
             elif s.capture.in_stroke and time.perf_counter() - self._journal_at >= JOURNAL_EVERY:
                 self.journal(in_progress=True)  # a long take is kept every second while it is drawn
+            elif not s.capture.in_stroke and s.check_doubt():  # after the preview's frame: a doubt is drawn at once
+                self.ctrl.dirty()
+                r = s.match.result
+                self.log({"event": "checked", "doubtful": r.doubtful, "doubt": r.doubt, **self.ctrl.state_log()})
             if self.args.frames and frames >= self.args.frames:
                 break
         if frame_log:

@@ -169,7 +169,7 @@ def static_overlays(session: Any, camera: Camera, layout: Layout, sketch_px: np.
         if r is not None and sketch_px is not None:
             if not session.capture.in_stroke:
                 parts.append(pic.stroke_rows(sketch_px, session_pressure(session, len(sketch_px))))
-            parts.append(pic.match_rows(path_px, r.path_features, sketch_px, r.sketch_features, r.ok))
+            parts.append(pic.match_rows(path_px, r.path_features, sketch_px, r.sketch_features, r.ok, r.doubtful))
         elif sketch_px is not None and not session.capture.in_stroke:
             parts.append(pic.stroke_rows(sketch_px, session_pressure(session, len(sketch_px))))
     if layout.chart and path is not None:

@@ -19,6 +19,7 @@ STROKE = (1.0, 0.42, 0.62, 0.95)
 PATH_FEATURE = (0.35, 1.0, 0.55, 1.0)
 SKETCH_FEATURE = (0.35, 1.0, 0.55, 1.0)
 MISMATCH = (1.0, 0.3, 0.25, 1.0)
+DOUBT = (1.0, 0.72, 0.2, 1.0)  # amber: matched, but the self-check (what a save runs) doubts it
 PAIR = (1.0, 1.0, 1.0, 0.35)
 OLD = (0.62, 0.64, 0.7, 1.0)
 NEW = (1.0, 0.62, 0.2, 1.0)
@@ -92,13 +93,14 @@ def decimate_for_display(px: np.ndarray, step: float = 0.75) -> np.ndarray:
 
 
 def match_rows(path_px: np.ndarray, path_features: Sequence[Any], sketch_px: np.ndarray | None,
-               sketch_features: Sequence[Any], ok: bool) -> np.ndarray:
-    """Numbered markers on both curves and a line joining each matched pair; red when they do not match.
+               sketch_features: Sequence[Any], ok: bool, doubtful: bool = False) -> np.ndarray:
+    """Numbered markers on both curves and a line joining each matched pair; red when they do not match, amber when
+    the self-check doubts the match.
 
     Numbers are those of ``usdretime peaks`` and ``--path-peaks/--sketch-peaks`` (0 is the start).
     """
-    pcol = PATH_FEATURE if ok else MISMATCH
-    scol = SKETCH_FEATURE if ok else MISMATCH
+    pcol = (DOUBT if doubtful else PATH_FEATURE) if ok else MISMATCH
+    scol = (DOUBT if doubtful else SKETCH_FEATURE) if ok else MISMATCH
     pf = np.array([path_px[f.index] for f in path_features]).reshape(-1, 2)
     parts = [g.numbered_markers(pf, pcol, MARKER_RADIUS, (0.0, -20.0), range(len(pf)))]
     if sketch_px is not None and len(sketch_px):

@@ -9,8 +9,11 @@ from typing import Any
 
 from usdretime.viewer.actions import MOUSE_HELP, SHORTCUTS, Controller
 from usdretime.viewer.frame import PANEL_WIDTH  # the layout owns the panel's width
-from usdretime.viewer.models.match import available_methods
+from usdretime.viewer.models.match import BACKWARDS_ADVICE, available_methods
+from usdretime.viewer.words import renderable, viewer_words
 
+DOUBT_COLOUR = (1.0, 0.72, 0.2, 1.0)  # amber, as the markers of a doubtful match (picture.DOUBT)
+LABEL_ROOM = 120  # pixels right of a slider or list for its label ("threshold [ ]", "blend (frames)")
 TREE_HEIGHT = 150  # pixels: the prim tree scrolls beyond this
 TREE_INDENT = 12.0  # pixels per level of the prim tree
 
@@ -38,6 +41,7 @@ def draw(imgui: Any, c: Controller) -> None:
     imgui.begin("usdretime", None, imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_collapse
                 | imgui.WindowFlags_.no_bring_to_front_on_focus)
     _note_rect(imgui, rects)
+    imgui.push_item_width(-LABEL_ROOM)  # sliders and lists leave their labels room inside the panel
     shot = str(s.shot.file) if s.shot.file else "in-memory stage"
     imgui.text_wrapped(f"{shot}   view: {s.view_spec if isinstance(s.view_spec, str) else 'free camera'}")
     imgui.text(f"target: {s.selection.target or '(click the geometry)'}")
@@ -60,23 +64,34 @@ def draw(imgui: Any, c: Controller) -> None:
     methods = list(available_methods())
     cur = methods.index(s.match.method) if s.match.method in methods else 0
     changed, idx = imgui.combo("method [M]", cur, methods)
+    _note_control(imgui, controls, "method [M]")
     if changed and methods[idx] != s.match.method:
         c.set_method(methods[idx])
     changed, th = imgui.slider_float("threshold [ ]", s.match.threshold, 0.005, 0.3, "%.3f")
+    _note_control(imgui, controls, "threshold [ ]")
     if changed:
         c.set_threshold(th)
     _options(imgui, c)
     r = s.match.result
     if r is not None:
         if r.ok:
-            imgui.text_colored((0.4, 1.0, 0.55, 1.0), f"matched {len(r.path_features)} features ({r.timing.method}), {r.seconds * 1000:.0f} ms")
+            said = f"matched {len(r.path_features)} features ({r.timing.method}), {r.seconds * 1000:.0f} ms"
+            if r.doubtful:
+                imgui.text_colored(DOUBT_COLOUR, f"doubtful: {said}")
+                imgui.text_wrapped(viewer_words(r.doubt or ""))
+            else:
+                imgui.text_colored((0.4, 1.0, 0.55, 1.0) if r.checked else (0.75, 0.85, 0.75, 1.0), said)
+            if r.backwards:
+                imgui.text_colored(DOUBT_COLOUR, "backwards")
+                imgui.same_line()
+                imgui.text_wrapped(BACKWARDS_ADVICE)
             k = r.timing
             imgui.text(f"keys {k.old_key_times[0]:.0f}-{k.old_key_times[-1]:.0f} -> {k.new_key_times[0]:.1f}-{k.new_key_times[-1]:.1f}")
         else:
             imgui.text_colored((1.0, 0.4, 0.3, 1.0), "no match")
-            imgui.text_wrapped(r.error or "")
+            imgui.text_wrapped(viewer_words(r.error or ""))
             if r.advice:
-                imgui.text_wrapped(f"what to do: {r.advice}")
+                imgui.text_wrapped(viewer_words(f"what to do: {r.advice}"))
         if r.edited and imgui.small_button("reset feature edits [U]"):
             c.do("reset_features")
     imgui.separator()
@@ -107,14 +122,15 @@ def draw(imgui: Any, c: Controller) -> None:
         imgui.text_wrapped(f"saved in {s.passes.root.parent}")
     if s.message:
         imgui.separator()
-        imgui.text_wrapped(s.message)
+        imgui.text_wrapped(viewer_words(s.message))
     imgui.text_disabled("? for the keys")
+    imgui.pop_item_width()
     imgui.end()
 
     _time_controls(imgui, c, rects)
     hover = c.hover_text()
     if hover is not None:
-        imgui.set_tooltip(hover)
+        imgui.set_tooltip(renderable(hover))
     if v.help:
         _help(imgui, c, rects)
     if v.asking_quit:
@@ -123,6 +139,8 @@ def draw(imgui: Any, c: Controller) -> None:
         _remove(imgui, c, rects)
     if v.asking_undo_save is not None:
         _undo_save(imgui, c, rects)
+    if v.asking_doubt is not None:
+        _doubt(imgui, c, rects)
     v.panels = tuple(rects)
 
 
@@ -242,7 +260,7 @@ def _group_tree(imgui: Any, c: Controller) -> None:
     for w in warnings:
         imgui.text_colored((1.0, 0.75, 0.3, 1.0), "!")
         imgui.same_line()
-        imgui.text_wrapped(w)
+        imgui.text_wrapped(viewer_words(w))
 
 
 def _help(imgui: Any, c: Controller, rects: list) -> None:
@@ -321,6 +339,22 @@ def _undo_save(imgui: Any, c: Controller, rects: list) -> None:
     imgui.same_line()
     if imgui.button("keep the pass [N]"):
         c.do("keep_undo_save")
+    imgui.same_line()
+    if imgui.button("cancel [Esc]"):
+        c.do("disarm")
+    imgui.end()
+
+
+def _doubt(imgui: Any, c: Controller, rects: list) -> None:
+    """The doubtful save's confirm: the self-check's reason, in the viewer's words; write anyway or cancel."""
+    v = c.v
+    imgui.set_next_window_pos((v.size[0] / 2 - 260, v.size[1] / 2 - 70), imgui.Cond_.always)
+    imgui.set_next_window_size((520, 0), imgui.Cond_.always)
+    imgui.begin("the result looks doubtful", None, imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize)
+    _note_rect(imgui, rects)
+    imgui.text_wrapped(renderable(v.asking_doubt or ""))
+    if imgui.button("write it anyway [Y]"):
+        c.do("write_anyway")
     imgui.same_line()
     if imgui.button("cancel [Esc]"):
         c.do("disarm")

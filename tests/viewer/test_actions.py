@@ -88,8 +88,9 @@ def test_the_panels_timing_options_give_retimes_timing_and_undo_and_refuse_as_th
     assert not c.s.options.active() and np.allclose(c.s.timing.new_key_times, whole)
 
 
-def test_s_on_a_doubtful_take_shows_why_writes_nothing_and_s_again_writes_it(tmp_path):
-    """retime's self-check doubts a circle acted for a zig-zag: S says why and writes nothing; S again writes it."""
+def test_a_doubtful_take_is_said_at_once_in_the_viewers_words_and_s_opens_a_confirm_that_writes_it_anyway(tmp_path):
+    """retime's self-check doubts a circle acted for a zig-zag: said before S, with the keys that fix it (not the
+    CLI's options); S opens a confirm and writes nothing; Y writes it anyway."""
     from pxr import Gf, Usd, UsdGeom
 
     from usdretime.viewer.models import ShotModel as Shot
@@ -108,9 +109,26 @@ def test_s_on_a_doubtful_take_shows_why_writes_nothing_and_s_again_writes_it(tmp
     th = np.linspace(0, 2 * np.pi, 400)
     s.take(make_sketch(np.arange(400) / 120.0, 3 * np.cos(th), 3 * np.sin(th)))
     assert s.timing is not None  # the preview plays it: only writing is refused
+    assert s.check_doubt() and s.match.result.doubtful and s.message.startswith("doubtful:")  # said before any S
+    assert c.state_log()["doubtful"]
     before = sorted(p.name for p in tmp_path.iterdir())
     c.do("save")
-    assert "press S again to write it anyway" in s.message and "nudged apart" in s.message
+    assert c.v.asking_doubt is not None and "nudged apart" in c.v.asking_doubt
+    assert "--" not in c.v.asking_doubt and "another method (M)" in c.v.asking_doubt  # keys, not CLI options
+    assert all(ord(ch) < 256 for ch in c.v.asking_doubt)  # the panel's font draws every character
     assert sorted(p.name for p in tmp_path.iterdir()) == before and s.unsaved
+    c.do("disarm")  # Esc: cancel, still nothing written
+    assert c.v.asking_doubt is None and sorted(p.name for p in tmp_path.iterdir()) == before
     c.do("save")
+    c.do("write_anyway")
     assert not s.unsaved and s.passes.root.exists() and any(p.name.endswith(".pass.usda") or ".pass" in p.name for p in tmp_path.iterdir())
+
+
+def test_a_stroke_drawn_from_the_paths_end_to_its_start_is_called_backwards(make_peak_stage):
+    c = controller(make_peak_stage())
+    x = np.linspace(0, 2, 61)
+    c.s.take(make_sketch(np.linspace(0, 1, 61), x[::-1], (2 - np.abs(x - 1) * 2)[::-1]))  # the apex path, end first
+    r = c.s.match.result
+    assert r.backwards and "backwards" in c.s.message and c.state_log()["backwards"]
+    c.s.take(make_sketch(np.linspace(0, 1, 61), x, 2 - np.abs(x - 1) * 2))
+    assert not c.s.match.result.backwards and "backwards" not in c.s.message

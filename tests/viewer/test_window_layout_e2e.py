@@ -22,7 +22,7 @@ from usdretime import shots
 
 pytestmark = [pytest.mark.display, pytest.mark.slow]
 
-PANEL_CONTROLS = ("save pass [S]", "remove newest pass [Ctrl+Del]", "undo [Ctrl+Z]", "redo [Ctrl+Shift+Z]", "chart [C]")
+PANEL_CONTROLS = ("method [M]", "threshold [ ]", "save pass [S]", "remove newest pass [Ctrl+Del]", "undo [Ctrl+Z]", "redo [Ctrl+Shift+Z]", "chart [C]")
 TRANSPORT_CONTROLS = ("|<", "<", "play", ">", ">|", "start", "end")
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -14,6 +15,10 @@ from usdretime.timing.editing import add_feature, edited_correspondence, remove_
 from usdretime.timing.features import DEFAULT_THRESHOLD
 from usdretime.timing.stroke import smooth
 from usdretime.passes.retime import METHODS, project_path, sketch_stroke, time_keys
+from usdretime.timing.check import check_timing
+from usdretime.timing.engine import MatchOptions
+
+BACKWARDS_ADVICE = "the stroke runs backwards, from the path's end to its start: draw it from marker 0 (the path's start)"
 
 
 @frozen_dataclass(eq=False)
@@ -27,10 +32,44 @@ class MatchResult:
     advice: str | None = None
     edited: bool = False
     seconds: float = 0.0  # how long the match took
+    backwards: bool = False  # the stroke runs from the path's end to its start
+    checked: bool = False  # the self-check (retime's, what a save runs) has run on this timing
+    doubt: str | None = None  # what the self-check doubts, in its own words (None: nothing)
 
     @property
     def ok(self) -> bool:
         return self.timing is not None
+
+    @property
+    def doubtful(self) -> bool:
+        return self.doubt is not None
+
+
+BACKWARDS_RATIO = 0.6  # the stroke is backwards when reversed it lies this much closer to the path than as drawn
+
+
+def _resampled(xy: np.ndarray, n: int = 64) -> np.ndarray:
+    """``n`` points evenly spaced along a curve, in its own box (centred, longest side 1): only the shape counts."""
+    xy = np.asarray(xy, dtype=np.float64)[:, :2]
+    seg = np.hypot(*np.diff(xy, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    if s[-1] <= 0:
+        return np.zeros((n, 2))
+    u = np.linspace(0.0, s[-1], n)
+    out = np.column_stack([np.interp(u, s, xy[:, 0]), np.interp(u, s, xy[:, 1])])
+    lo, hi = out.min(axis=0), out.max(axis=0)
+    return (out - (lo + hi) / 2) / max(float(np.max(hi - lo)), 1e-12)
+
+
+def runs_backwards(path_xy: np.ndarray, sketch_xy: np.ndarray) -> bool:
+    """Whether a stroke runs against the path's direction: reversed, its shape lies much closer to the path's
+    (a closed loop, the same either way, is never called backwards)."""
+    if len(path_xy) < 2 or len(sketch_xy) < 2:
+        return False
+    p, k = _resampled(path_xy), _resampled(sketch_xy)
+    forward = float(np.mean(np.hypot(*(p - k).T)))
+    reverse = float(np.mean(np.hypot(*(p - k[::-1]).T)))
+    return reverse < BACKWARDS_RATIO * forward
 
 
 def warm_up() -> None:
@@ -56,6 +95,7 @@ class MatchModel:
         self.path_edit: list[Any] | None = None  # user-edited feature lists (None: found automatically)
         self.sketch_edit: list[Any] | None = None
         self.result: MatchResult | None = None
+        self._prepared: Any = None  # (projected path, stroke, match options, full check) of the last timing
 
     def reset_edits(self) -> None:
         self.path_edit = self.sketch_edit = None
@@ -70,6 +110,8 @@ class MatchModel:
         edited = self.path_edit is not None or self.sketch_edit is not None
         pf: Sequence[Any] = self.path_edit or ()
         sf: Sequence[Any] = self.sketch_edit or ()
+        self._prepared = None
+        backwards = False
         try:
             # the path projected and the stroke prepared (smoothed, its features found) once, for the markers and the
             # match alike: the features are the ones `usdretime peaks` prints and the engine matches
@@ -78,16 +120,33 @@ class MatchModel:
             # an edited match is of the pen's positions: a sketch without them is not read as taps (positions zeros)
             # but refused, as time_keys refuses it with a correspondence
             stroke = sketch_stroke(sketch, view, taps=False if edited else None)
+            backwards = runs_backwards(np.asarray(projected.positions), np.asarray(sketch.xy))
             sf = self.sketch_edit if self.sketch_edit is not None else stroke.features(self.threshold)
             corr = edited_correspondence(pf, sf) if edited else None  # the CLI's --path-peaks/--sketch-peaks way
             timing = time_keys(path, view, sketch, tcps=tcps, method=self.method, threshold=self.threshold, correspondence=corr,
                                options=options if options is not None and options.active() else None, prepared=(projected, stroke))
         except UsdRetimeError as e:
-            self.result = MatchResult(None, tuple(pf), tuple(sf), str(e), _advice(pf, sf), edited, time.perf_counter() - t0)
+            advice = BACKWARDS_ADVICE if backwards else _advice(pf, sf)
+            self.result = MatchResult(None, tuple(pf), tuple(sf), str(e), advice, edited, time.perf_counter() - t0, backwards)
             return self.result
         # the markers are the features as `usdretime peaks` numbers them (dp and auto also pin every key in the
         # correspondence; keys are drawn as keys, not numbered)
-        self.result = MatchResult(timing, tuple(pf), tuple(sf), None, None, edited, time.perf_counter() - t0)
+        self._prepared = (projected, stroke, MatchOptions(method=self.method, threshold=self.threshold, correspondence=corr),
+                          not (options is not None and options.active()) and corr is None)
+        self.result = MatchResult(timing, tuple(pf), tuple(sf), None, None, edited, time.perf_counter() - t0, backwards)
+        return self.result
+
+    def check(self) -> MatchResult | None:
+        """Run retime's self-check (what S runs before writing) on the current timing, once; the result says the doubt.
+
+        Kept out of ``compute``, which runs at pen-up before the preview: the check matches again.
+        """
+        r = self.result
+        if r is None or not r.ok or r.checked or self._prepared is None:
+            return r
+        projected, stroke, match, full = self._prepared
+        chk = check_timing(projected, stroke, r.timing, match, full=full and r.timing.method != "taps")
+        self.result = replace(r, checked=True, doubt=chk.message() if chk.doubtful else None)
         return self.result
 
     # -- peak editing (the paper's section 5), through the core's usdretime.timing.editing ----------------

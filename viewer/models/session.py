@@ -19,12 +19,13 @@ from usdretime.passes.retime import retime
 from usdretime.usd.views import View, resolve_view
 from usdretime.viewer.models.capture import Capture
 from usdretime.viewer.models.history import Edit, History
-from usdretime.viewer.models.match import MatchModel, MatchResult
+from usdretime.viewer.models.match import BACKWARDS_ADVICE, MatchModel, MatchResult
 from usdretime.viewer.models.passes import PassesModel
 from usdretime.viewer.models.playback import Playback
 from usdretime.viewer.models.selection import Selection, TreeRow, group_tree
 from usdretime.viewer.models.shot import ShotModel
 from usdretime.viewer.models.takes import TakeRecord, Takes
+from usdretime.viewer.words import viewer_words
 
 
 @frozen_dataclass
@@ -311,11 +312,23 @@ class Session:
             self.playback.playing = True
             # what the CLI prints as warnings (an uncertain start, a hold not kept, an end left unmatched) is shown too
             said = "".join(f"; {w}" for w in r.timing.warnings)
-            self.message = f"matched {len(r.path_features)} features ({r.timing.method}); playing the new timing{said}"
+            back = f"; {BACKWARDS_ADVICE}" if r.backwards else ""
+            self.message = f"matched {len(r.path_features)} features ({r.timing.method}); playing the new timing{back}{said}"
         else:
             self.playback.set_warp(None, self.shot.start, self.shot.end)
-            self.message = r.error or "no match"
+            self.message = (f"{BACKWARDS_ADVICE}: " if r.backwards else "") + (r.error or "no match")
         return PenUpReport(r, time.perf_counter() - t0)
+
+    def check_doubt(self) -> bool:
+        """Run the save's self-check on the timing shown, once (after its preview is up): a doubt is said at once,
+        not only when S is pressed. True when it ran now."""
+        r = self.match.result
+        if r is None or not r.ok or r.checked:
+            return False
+        r = self.match.check()
+        if r is not None and r.doubtful:
+            self.message = f"doubtful: {viewer_words(r.doubt or '')}; S asks before writing it"
+        return True
 
     def save(self, path: Path | None = None, *, accept_doubtful: bool = False) -> Path:
         """Write the current timing as a pass on top of the root, then show the root.
