@@ -39,6 +39,26 @@ def make_peak_stage():
     return peak_stage
 
 
+def zigzag_shot(path: Path) -> Path:
+    """/World/Ball zig-zags over 7 keys (0, 8, ..., 48 at 24 fps): a circle acted for it matches, but retime's
+    self-check doubts the match (most keys fall on one instant)."""
+    stage = Usd.Stage.CreateNew(str(path))
+    stage.SetTimeCodesPerSecond(24.0)
+    stage.SetStartTimeCode(0.0)
+    stage.SetEndTimeCode(48.0)
+    op = UsdGeom.Xform.Define(stage, "/World/Ball").AddTranslateOp()
+    for i, t in enumerate([0.0, 8, 16, 24, 32, 40, 48]):
+        op.Set(Gf.Vec3d(float(i), 3.0 if i % 2 else 0.0, 0.0), float(t))
+    stage.Save()
+    return path
+
+
+@pytest.fixture
+def make_zigzag_shot():
+    """The factory ``zigzag_shot`` as a fixture."""
+    return zigzag_shot
+
+
 WINDOW = (1000, 640)  # the window size the window tests open
 
 

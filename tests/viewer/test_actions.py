@@ -88,22 +88,12 @@ def test_the_panels_timing_options_give_retimes_timing_and_undo_and_refuse_as_th
     assert not c.s.options.active() and np.allclose(c.s.timing.new_key_times, whole)
 
 
-def test_a_doubtful_take_is_said_at_once_in_the_viewers_words_and_s_opens_a_confirm_that_writes_it_anyway(tmp_path):
+def test_a_doubtful_take_is_said_at_once_in_the_viewers_words_and_s_opens_a_confirm_that_writes_it_anyway(tmp_path, make_zigzag_shot):
     """retime's self-check doubts a circle acted for a zig-zag: said before S, with the keys that fix it (not the
     CLI's options); S opens a confirm and writes nothing; Y writes it anyway."""
-    from pxr import Gf, Usd, UsdGeom
-
     from usdretime.viewer.models import ShotModel as Shot
 
-    shot = tmp_path / "zigzag.usda"
-    st = Usd.Stage.CreateNew(str(shot))
-    st.SetTimeCodesPerSecond(24.0)
-    st.SetStartTimeCode(0.0)
-    st.SetEndTimeCode(48.0)
-    op = UsdGeom.Xform.Define(st, "/World/Ball").AddTranslateOp()
-    for i, t in enumerate([0.0, 8, 16, 24, 32, 40, 48]):
-        op.Set(Gf.Vec3d(float(i), 3.0 if i % 2 else 0.0, 0.0), float(t))
-    st.Save()
+    shot = make_zigzag_shot(tmp_path / "zigzag.usda")
     s = Session(Shot.open(shot), target="/World/Ball")
     c = Controller(s, ViewState(named_camera("front"), (800, 600)), project=lambda p: p[:, :2] * 100)
     th = np.linspace(0, 2 * np.pi, 400)

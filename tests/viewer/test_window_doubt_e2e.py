@@ -14,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pxr import Gf, Usd, UsdGeom
 
 from support import need
 from usdretime.sketch import make_sketch, write_sketch
@@ -28,22 +27,9 @@ def _xdo(*args: str) -> None:
     subprocess.run(["xdotool", *args], check=True, timeout=5)
 
 
-def zigzag(tmp_path: Path) -> Path:
-    shot = tmp_path / "zigzag.usda"
-    st = Usd.Stage.CreateNew(str(shot))
-    st.SetTimeCodesPerSecond(24.0)
-    st.SetStartTimeCode(0.0)
-    st.SetEndTimeCode(48.0)
-    op = UsdGeom.Xform.Define(st, "/World/Ball").AddTranslateOp()
-    for i, t in enumerate([0.0, 8, 16, 24, 32, 40, 48]):
-        op.Set(Gf.Vec3d(float(i), 3.0 if i % 2 else 0.0, 0.0), float(t))
-    st.Save()
-    return shot
-
-
-def test_a_doubtful_take_is_drawn_doubtful_at_once_and_s_asks_before_writing(viewer_window, display, tmp_path):
+def test_a_doubtful_take_is_drawn_doubtful_at_once_and_s_asks_before_writing(viewer_window, display, tmp_path, make_zigzag_shot):
     need(shutil.which("xdotool") is not None, "xdotool is not installed")
-    shot = zigzag(tmp_path)
+    shot = make_zigzag_shot(tmp_path / "zigzag.usda")
     th = np.linspace(0, 2 * np.pi, 400)
     write_sketch(tmp_path / "circle.json", make_sketch(np.arange(400) / 120.0, 3 * np.cos(th), 3 * np.sin(th)))
     png = tmp_path / "doubt.png"
