@@ -5,12 +5,8 @@ any S), in keys rather than CLI options, and S opens a confirm that writes nothi
 
 from __future__ import annotations
 
-import os
 import shutil
 import subprocess
-import sys
-import time
-from pathlib import Path
 
 import numpy as np
 import pytest
