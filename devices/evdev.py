@@ -22,7 +22,7 @@ import time
 from dataclasses import dataclass, replace
 from typing import Callable, Mapping
 
-from usdretime.devices.samples import BUTTON_ERASER, BUTTON_SIDE, BUTTON_SIDE2, HOLD_PERIOD, PenSample, new_sample
+from usdretime.devices.samples import BUTTON_ERASER, BUTTON_SIDE, BUTTON_SIDE2, HOLD_AFTER, HOLD_PERIOD, PenSample, new_sample
 from usdretime.devices.source import QueueSource
 from usdretime.errors import DeviceError
 
@@ -251,16 +251,18 @@ class EvdevSource(QueueSource):
         realtime_priority()
         assert self.parser is not None
         held: PenSample | None = None  # the last sample, while its tip is down
+        resting = False  # a sample of the resting pen went out since the last report
         while True:
-            # the kernel drops a report that changes nothing, so a generic tablet's pen resting on it
-            # sends nothing; while the tip is down it is sampled where it rests every HOLD_PERIOD
-            wait = HOLD_PERIOD if (self._live and held is not None) else None
+            # the kernel drops a report that changes nothing, so a generic tablet's pen resting on it sends
+            # nothing; with the tip down and no report for HOLD_AFTER it is sampled where it rests every HOLD_PERIOD
+            wait = (HOLD_PERIOD if resting else HOLD_AFTER) if (self._live and held is not None) else None
             ready, _, _ = select.select([self._fd, self._stop_r], [], [], wait)
             if self._stop_r in ready:
                 return
             if not ready and held is not None:
                 held = replace(held, t=max(time.monotonic(), held.t))
                 self._queue.put(held)
+                resting = True
                 continue
             try:
                 data = os.read(self._fd, EVENT.size * 64)
@@ -277,7 +279,7 @@ class EvdevSource(QueueSource):
                 if held is not None and s.t < held.t:  # a report stamped just before a rest sample went out
                     s = replace(s, t=held.t)
                 self._queue.put(s)
-                held = s if s.down else None
+                held, resting = (s if s.down else None), False
 
     def stop(self) -> None:
         """End the reader thread and close the device."""

@@ -16,7 +16,7 @@ import sys
 import time
 from typing import Any, Callable
 
-from usdretime.devices.samples import BUTTON_SIDE, BUTTON_SIDE2, HOLD_PERIOD, PenSample
+from usdretime.devices.samples import BUTTON_SIDE, BUTTON_SIDE2, HOLD_AFTER, HOLD_PERIOD, PenSample
 from usdretime.devices.source import QueueSource
 from usdretime.errors import DeviceError
 
@@ -83,6 +83,7 @@ class PointerSource(QueueSource):
         self._prev: dict[str, Any] = {}
         self._last: tuple[float, float] | None = None  # the last cursor position GLFW reported (window pixels)
         self._last_t = 0.0  # when the last sample was queued
+        self._event_t = 0.0  # when GLFW last reported the pointer (a motion or a button)
 
     @property
     def in_stroke(self) -> bool:
@@ -150,7 +151,8 @@ class PointerSource(QueueSource):
                 return
 
     def keep_held(self) -> None:
-        """While the button is held and the pointer still, sample the held position every ``HOLD_PERIOD``.
+        """While the button is held and the pointer still (no report for ``HOLD_AFTER``), sample the held position
+        every ``HOLD_PERIOD``.
 
         X sends no motion while the pointer rests, so without this a take would end at the last move,
         not at the release, and a hold acted with the mouse still would be lost. Call it on the thread
@@ -159,7 +161,7 @@ class PointerSource(QueueSource):
         """
         if self._down and self._last is not None:
             t = time.monotonic()
-            if t - self._last_t >= HOLD_PERIOD:
+            if t - self._event_t >= HOLD_AFTER and t - self._last_t >= HOLD_PERIOD:
                 self._sample(t, *self._last)
 
     def _sample(self, t: float, x: float, y: float) -> None:
@@ -178,7 +180,7 @@ class PointerSource(QueueSource):
             prev(win, w, h)
 
     def _on_pos(self, win: Any, x: float, y: float) -> None:
-        t = time.monotonic()
+        t = self._event_t = time.monotonic()
         self._last = (x, y)
         self._sample(t, x, y)
         prev = self._prev.get("pos")
@@ -186,7 +188,7 @@ class PointerSource(QueueSource):
             prev(win, x, y)
 
     def _on_button(self, win: Any, button: int, action: int, mods: int) -> None:
-        t = time.monotonic()
+        t = self._event_t = time.monotonic()
         glfw = self._glfw
         pressed = action == glfw.PRESS
         if button == glfw.MOUSE_BUTTON_LEFT:

@@ -16,9 +16,11 @@ from usdretime.sketch import Sketch, make_sketch
 BUTTON_SIDE = 1  # first side switch (BTN_STYLUS) or, for a mouse, the right button
 BUTTON_SIDE2 = 2  # second side switch (BTN_STYLUS2) or the middle button
 BUTTON_ERASER = 4  # the eraser end is the tool in proximity
-# Seconds without a report after which a held, still pen is sampled again (a frame at 60 Hz). A mouse
-# or a generic tablet sends nothing while still, but a take is every instant from press to lift; a
-# moving mouse reports every 8 ms or less (125 Hz and up), so a gap this long is stillness.
+# A mouse or a generic tablet sends nothing while still, but a take is every instant from press to lift:
+# after HOLD_AFTER seconds without a report a held pen is taken to rest, and sampled where it rests every
+# HOLD_PERIOD (a frame at 60 Hz) until it moves or lifts. A moving mouse reports every 8 ms or less (125 Hz
+# and up); HOLD_AFTER is far above that, so a loaded machine's late events are never read as a rest.
+HOLD_AFTER = 0.05
 HOLD_PERIOD = 1 / 60
 
 

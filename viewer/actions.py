@@ -50,13 +50,14 @@ SHORTCUTS: tuple[tuple[str, str, str, str], ...] = (
     ("A", "", "add_feature", "add a feature on the curve under the pointer (or shift-click)"),
     ("U", "", "reset_features", "undo feature edits: find features again"),
     ("S", "", "save", "save the timing as a pass on top of the root"),
-    ("Z", "CTRL+SHIFT", "redo", "redo the last undone edit"),
-    ("Z", "CTRL", "undo", "undo the last edit of this session (take, markers, threshold, method, target, group); never a file"),
+    ("Z", "CTRL+SHIFT", "redo", "redo the last undone edit (a save is written again, or refused saying why)"),
+    ("Z", "CTRL", "undo", "undo the last edit of this session (take, markers, threshold, method, target, group); "
+     "over a save it asks whether to remove that pass"),
     ("DELETE", "CTRL", "remove_pass", "remove the newest pass from the root (asks; deletes its file only if this session wrote it)"),
     ("C", "", "chart", "show the timing chart"),
     ("N", "", "snap", "snap the new key times to whole frames (the CLI's --snap 1)"),
     ("T", "", "spacing", "per-frame spacing ticks on the path: old timing (grey) and new (orange)"),
-    ("SLASH", "SHIFT", "help", "this help (?)"),
+    ("SLASH", "SHIFT", "help", "this help"),
     ("H", "", "help", "this help"),
     ("Q", "", "quit", "quit (asks first while a take is in no pass: S saves, K keeps it for the next view, D discards)"),
 )
@@ -71,6 +72,12 @@ MOUSE_HELP = (
     ("click a joint", "act out that joint (a Skeleton target)"),
     ("drag the time slider", "scrub"),
     ("ctrl+N", "mute / unmute pass N"),
+)
+QUESTION_HELP = (  # the keys of the questions the viewer asks (each also has its buttons)
+    ("Y / Enter", "yes: remove the pass; undo a save and remove its pass; write a doubtful timing anyway"),
+    ("N", "no: keep the pass (undo a save but keep it); cancel a doubtful save"),
+    ("S / K / D", "quitting with takes in no pass: save the one on screen / keep them for the next view / discard them"),
+    ("Esc", "cancel the question"),
 )
 PICK_RADIUS = 8.0  # pixels
 NOT_EDITS = frozenset({"undo", "redo", "confirm_undo_save", "keep_undo_save"})  # they move through the history, not onto it
@@ -142,6 +149,7 @@ class Controller:
     def edit(self, label: str, fn: Callable[..., Any], *args: Any, merge: bool = False) -> None:
         """Run ``fn(*args)`` as one undoable step named ``label`` (``merge``: a run of them is one, as a slider drag)."""
         before = self.s.edit_state()
+        self.s.message = ""  # the status line says what this action did, never what an earlier one did
         try:
             fn(*args)
         except UsdRetimeError as e:

@@ -246,6 +246,18 @@ class ChartGeometry:
     top: float  # the speed axis' top (the fastest speed shown)
 
 
+CHART_OUTLIER = 3.0  # the speed axis reaches this many times the new timing's upper quartile, never below the old's top
+
+
+def speed_range(old: np.ndarray, new: np.ndarray | None) -> float:
+    """The chart's speed axis top: the shot's own top speed, or more for the new timing, but not for its outliers
+    (one key squeezed onto the next makes a speed far above the rest; it is clipped and said, not the scale)."""
+    top = float(np.max(old)) if len(old) else 0.0
+    if new is not None and len(new):
+        top = max(top, min(float(np.max(new)), CHART_OUTLIER * float(np.percentile(new, 75))))
+    return max(top, 1e-12)
+
+
 def chart_geometry(rect: Rect, path: Any, timing: Any | None) -> ChartGeometry:
     """The chart's layout for ``path`` and ``timing``: one time axis for old and new keys."""
     old = path.key_times
@@ -294,7 +306,7 @@ def chart_rows(rect: Rect, path: Any, timing: Any | None, tcps: float = 24.0, ho
     tm, v, tn, vn = speeds(path, timing.warp if timing is not None else None)
     v = v * tcps
     vn = vn * tcps if vn is not None else None
-    vmax = max(float(v.max()), float(vn.max()) if vn is not None else 0.0, 1e-12)
+    vmax = speed_range(v, vn)
     base, top = cg.base, cg.top
     x0, x1 = float(rect.tx(t0, t0, t1, pad)), float(rect.tx(t1, t0, t1, pad))
     parts.append(g.rects(np.array([[x0, base - 0.5]]), np.array([[x1, base + 0.5]]), (*OLD[:3], 0.6)))  # frame axis
@@ -303,7 +315,9 @@ def chart_rows(rect: Rect, path: Any, timing: Any | None, tcps: float = 24.0, ho
     parts.append(g.polyline(np.column_stack([rect.tx(xs, t0, t1, pad), base + ys / vmax * (top - base)]), 1.5, OLD))
     if vn is not None:
         xs2, ys2 = _steps(tn, vn, np.asarray(timing.warp(path.times)))
-        parts.append(g.polyline(np.column_stack([rect.tx(xs2, t0, t1, pad), base + ys2 / vmax * (top - base)]), 2.0, NEW))
+        parts.append(g.polyline(np.column_stack([rect.tx(xs2, t0, t1, pad), base + np.minimum(ys2, vmax) / vmax * (top - base)]), 2.0, NEW))
+        if float(vn.max()) > vmax:  # an outlier of the take (a key squeezed onto the next) is clipped, and said
+            parts.append(g.text(f"clipped: new speed peaks at {float(vn.max()):.3g}", (x1, top + 8), 7.0, NEW, anchor="right"))
     # axis titles and scales: frames along the bottom, speed up the left
     major, _, _ = ruler_ticks(t0, t1, x1 - x0)
     xm = rect.tx(major, t0, t1, pad)

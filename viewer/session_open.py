@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from usdretime import shots
-from usdretime.errors import UsageError
+from usdretime.errors import ShotError, UsageError
 from usdretime.sketch import Sketch, read_sketch
 from usdretime.viewer.models import Session, ShotModel
 
@@ -25,6 +25,16 @@ def is_builtin(shot: str | None) -> bool:
     return not (p.suffix or p.exists()) and name in shots.all_names()
 
 
+def not_a_shot(name: str) -> str:
+    """The one line for a SHOT that is neither a file nor a built-in name: the closest built-in names, and the rest."""
+    import difflib
+
+    names = shots.all_names()
+    close = difflib.get_close_matches(name, names, n=3, cutoff=0.5)
+    guess = f"did you mean {' or '.join(close)}? " if close else ""
+    return f"{name}: no such USD file, nor a built-in shot; {guess}(the built-in shots: {', '.join(names)})"
+
+
 def resolve_shot(shot: str | None, workdir: Path | None = None) -> tuple[Path, Any]:
     """A shot file, or a built-in shot's name (built into ``workdir`` or a temporary folder); and its ShotInfo.
 
@@ -33,6 +43,8 @@ def resolve_shot(shot: str | None, workdir: Path | None = None) -> tuple[Path, A
     name = shot or "ball"
     p = Path(name)
     if not is_builtin(shot):
+        if not (p.suffix or p.exists()):
+            raise ShotError(not_a_shot(name))
         return p, None
     d = workdir or Path(tempfile.mkdtemp(prefix=f"usdretime-{name}-"))
     built = d / f"{name}.usda"

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from usdretime.viewer.actions import MOUSE_HELP, SHORTCUTS, Controller
+from usdretime.viewer.actions import MOUSE_HELP, QUESTION_HELP, SHORTCUTS, Controller
 from usdretime.viewer.frame import PANEL_WIDTH  # the layout owns the panel's width
 from usdretime.viewer.models.match import BACKWARDS_ADVICE, available_methods
 from usdretime.viewer.words import renderable, viewer_words
@@ -20,7 +20,8 @@ TREE_INDENT = 12.0  # pixels per level of the prim tree
 
 def _key_label(key: str, mods: str) -> str:
     names = {"SLASH": "?", "EQUAL": "=", "MINUS": "-", "LEFT_BRACKET": "[", "RIGHT_BRACKET": "]", "PAGE_UP": "PgUp",
-             "PAGE_DOWN": "PgDn", "DELETE": "Del", "ESCAPE": "Esc", "SPACE": "Space", "LEFT": "Left", "RIGHT": "Right", "HOME": "Home", "TAB": "Tab"}
+             "PAGE_DOWN": "PgDn", "DELETE": "Del", "ESCAPE": "Esc", "SPACE": "Space", "LEFT": "Left", "RIGHT": "Right", "HOME": "Home",
+             "END": "End", "TAB": "Tab"}
     if key == "SLASH" and mods == "SHIFT":
         return "?"
     k = names.get(key, key)
@@ -75,12 +76,16 @@ def draw(imgui: Any, c: Controller) -> None:
     r = s.match.result
     if r is not None:
         if r.ok:
-            said = f"matched {len(r.path_features)} features ({r.timing.method}), {r.seconds * 1000:.0f} ms"
+            said = f"{r.counted()} by {r.timing.method}, {r.seconds * 1000:.0f} ms"
             if r.doubtful:
                 imgui.text_colored(DOUBT_COLOUR, f"doubtful: {said}")
                 imgui.text_wrapped(viewer_words(r.doubt or ""))
             else:
                 imgui.text_colored((0.4, 1.0, 0.55, 1.0) if r.checked else (0.75, 0.85, 0.75, 1.0), said)
+            for w in r.timing.warnings:  # the CLI's warnings stay here while the status line moves on
+                imgui.text_colored(DOUBT_COLOUR, "!")
+                imgui.same_line()
+                imgui.text_wrapped(viewer_words(w))
             if r.backwards:
                 imgui.text_colored(DOUBT_COLOUR, "backwards")
                 imgui.same_line()
@@ -275,7 +280,7 @@ def _help(imgui: Any, c: Controller, rects: list) -> None:
             imgui.text(_key_label(key, mods))
             imgui.table_next_column()
             imgui.text(text)
-        for what, text in MOUSE_HELP:
+        for what, text in MOUSE_HELP + QUESTION_HELP:
             imgui.table_next_row()
             imgui.table_next_column()
             imgui.text_disabled(what)

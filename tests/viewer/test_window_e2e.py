@@ -70,6 +70,21 @@ def acted_pointer(info) -> tuple[np.ndarray, np.ndarray]:
     return s, screen
 
 
+def held_still(sends: np.ndarray) -> np.ndarray:
+    """The (t, x, y) sends with the samples a recorder adds where the pointer rested between two of them (no move
+    for HOLD_AFTER, then every HOLD_PERIOD): X keeps the pointer where the last move left it until the next."""
+    from usdretime.devices.samples import HOLD_AFTER, HOLD_PERIOD
+
+    out = [sends[0]]
+    for a, b in zip(sends[:-1], sends[1:]):
+        t = a[0] + HOLD_AFTER
+        while t < b[0]:
+            out.append(np.array([t, a[1], a[2]]))
+            t += HOLD_PERIOD
+        out.append(b)
+    return np.array(out)
+
+
 def test_acting_out_the_ball_in_the_window_saves_a_pass_with_that_timing(display, tmp_path):
     need(shutil.which("xdotool") is not None, "xdotool is not installed")
     info, _ = shots.build("ball", tmp_path)
@@ -118,7 +133,7 @@ def test_acting_out_the_ball_in_the_window_saves_a_pass_with_that_timing(display
     # what the core makes of the logged sends (screen y is down: flip it)
     sends = np.array(sends)
     stage = open_stage(info.file)
-    acted = np.vstack([sends, released])
+    acted = held_still(np.vstack([sends, released]))
     sk = make_sketch(acted[:, 0] - acted[0, 0], acted[:, 1], -acted[:, 2])
     expected = time_keys(motion_path(stage, info.target), named_view("front"), sk, tcps=24.0).new_key_times
     assert len(pass_keys) == len(expected)

@@ -44,6 +44,11 @@ class MatchResult:
     def doubtful(self) -> bool:
         return self.doubt is not None
 
+    def counted(self) -> str:
+        """The features matched, counted as ``usdretime peaks`` and ``retime`` count them: between start and end."""
+        n = max(0, len(self.path_features) - 2)
+        return f"matched {n} feature(s) between start and end (markers 0-{len(self.path_features) - 1})"
+
 
 BACKWARDS_RATIO = 0.6  # the stroke is backwards when reversed it lies this much closer to the path than as drawn
 

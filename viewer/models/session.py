@@ -313,7 +313,7 @@ class Session:
             # what the CLI prints as warnings (an uncertain start, a hold not kept, an end left unmatched) is shown too
             said = "".join(f"; {w}" for w in r.timing.warnings)
             back = f"; {BACKWARDS_ADVICE}" if r.backwards else ""
-            self.message = f"matched {len(r.path_features)} features ({r.timing.method}); playing the new timing{back}{said}"
+            self.message = f"{r.counted()} by {r.timing.method}; playing the new timing{back}{said}"
         else:
             self.playback.set_warp(None, self.shot.start, self.shot.end)
             self.message = (f"{BACKWARDS_ADVICE}: " if r.backwards else "") + (r.error or "no match")
