@@ -78,10 +78,10 @@ def draw(imgui: Any, c: Controller) -> None:
         if r.ok:
             said = f"{r.counted()} by {r.timing.method}, {r.seconds * 1000:.0f} ms"
             if r.doubtful:
-                imgui.text_colored(DOUBT_COLOUR, f"doubtful: {said}")
+                _wrapped(imgui, DOUBT_COLOUR, f"doubtful: {said}")
                 imgui.text_wrapped(viewer_words(r.doubt or ""))
             else:
-                imgui.text_colored((0.4, 1.0, 0.55, 1.0) if r.checked else (0.75, 0.85, 0.75, 1.0), said)
+                _wrapped(imgui, (0.4, 1.0, 0.55, 1.0) if r.checked else (0.75, 0.85, 0.75, 1.0), said)
             for w in r.timing.warnings:  # the CLI's warnings stay here while the status line moves on
                 imgui.text_colored(DOUBT_COLOUR, "!")
                 imgui.same_line()
@@ -213,6 +213,13 @@ def _time_controls(imgui: Any, c: Controller, rects: list) -> None:
     if ch1 or ch2:
         c.set_play_range(start, end)
     imgui.end()
+
+
+def _wrapped(imgui: Any, colour: tuple[float, float, float, float], text: str) -> None:
+    """Coloured text that wraps at the panel's edge (``text_colored`` does not wrap, and ran past it)."""
+    imgui.push_style_color(imgui.Col_.text, colour)
+    imgui.text_wrapped(renderable(text))
+    imgui.pop_style_color()
 
 
 def _button_row(imgui: Any, c: Controller, controls: dict, buttons: tuple[tuple[str, str], ...]) -> None:
