@@ -219,6 +219,9 @@ class Picture:
         self.stage = stage
         self.meshes = g.scene_meshes(stage)
         self.scene = SceneRenderer(ctx, self.meshes)
+        from usdretime.viewer.skinning import Skinning
+
+        self.skinning = Skinning(stage, self.meshes)  # skinned meshes deform with the time shown
         self.static = OverlayBuffer(ctx)
         self.live = OverlayBuffer(ctx, 1024)
         self._cache = UsdGeom.XformCache()
@@ -230,6 +233,17 @@ class Picture:
             self._mats = (time, g.world_matrices(self.stage, [m.path for m in self.meshes], time, self._cache))
         return self._mats[1]
 
+    def _posed(self, time: float) -> np.ndarray:
+        """The world matrices at ``time``, with every skinned mesh deformed to ``time`` (drawn in its skeleton's space)."""
+        mats = self.matrices(time)
+        skinned = self.skinning.at(time) if self.skinning.items else []
+        if skinned:
+            mats = mats.copy()
+            for i, pos, nrm, world in skinned:
+                self.scene.update(i, pos, nrm)
+                mats[i] = world
+        return mats
+
     def bounds(self, time: float) -> tuple[np.ndarray, np.ndarray]:
         return g.scene_bounds(self.meshes, self.matrices(time))
 
@@ -240,9 +254,9 @@ class Picture:
         self.ctx.viewport = (x, y, w, h)
         mvp = camera.world_to_clip(layout.aspect)
         eye = camera.basis()[2]
-        self.scene.draw(mvp, self.matrices(time), eye=eye, highlight=highlight)
+        self.scene.draw(mvp, self._posed(time), eye=eye, highlight=highlight)
         if ghost_time is not None and only:
-            self.scene.draw(mvp, self.matrices(ghost_time), alpha=0.3, eye=eye, only=only)
+            self.scene.draw(mvp, self._posed(ghost_time), alpha=0.3, eye=eye, only=only)
         self.ctx.viewport = (0, 0, layout.size[0], layout.size[1])
 
     def release(self) -> None:

@@ -35,7 +35,7 @@ class MeshData:
     color: tuple[float, float, float]
 
 
-def _flat_normals(tri: np.ndarray) -> np.ndarray:
+def flat_normals(tri: np.ndarray) -> np.ndarray:
     a, b, c = tri[0::3], tri[1::3], tri[2::3]
     n = np.cross(b - a, c - a)
     ln = np.linalg.norm(n, axis=1, keepdims=True)
@@ -123,6 +123,12 @@ def mesh_triangles(points: np.ndarray, counts: Sequence[int], indices: Sequence[
     return np.asarray(points, dtype=np.float64)[np.concatenate(tris).reshape(-1)]
 
 
+def triangle_points(counts: Sequence[int], indices: Sequence[int], n_points: int) -> np.ndarray:
+    """The point index under each vertex of ``mesh_triangles``' triangles (so deformed points can be laid out the same)."""
+    ids = np.repeat(np.arange(n_points, dtype=np.float64)[:, None], 3, axis=1)
+    return mesh_triangles(ids, counts, indices)[:, 0].astype(np.int64)
+
+
 def _color_of(gprim: Any) -> tuple[float, float, float]:
     try:
         c = gprim.GetDisplayColorAttr().Get()
@@ -162,7 +168,7 @@ def tessellate(prim: Any, time: float | None = None) -> MeshData | None:
     if len(tri) == 0:
         return None
     pos = np.ascontiguousarray(tri, dtype=np.float32)
-    return MeshData(str(prim.GetPath()), pos, _flat_normals(pos.astype(np.float64)).astype(np.float32), _color_of(gp))
+    return MeshData(str(prim.GetPath()), pos, flat_normals(pos.astype(np.float64)).astype(np.float32), _color_of(gp))
 
 
 def scene_meshes(stage: Any) -> list[MeshData]:

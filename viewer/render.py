@@ -47,6 +47,10 @@ class SceneRenderer:
             self._bufs.append(buf)
             self._vaos.append(ctx.vertex_array(self.prog, [(buf, "3f 3f", "in_pos", "in_norm")]))
 
+    def update(self, index: int, positions: np.ndarray, normals: np.ndarray) -> None:
+        """New triangles for mesh ``index`` (the same count: a skinned mesh deformed), written over its buffer."""
+        self._bufs[index].write(np.hstack([positions, normals]).astype(np.float32).tobytes())
+
     def draw(self, mvp: np.ndarray, matrices: np.ndarray, *, alpha: float = 1.0, eye: Sequence[float] = (0, 0, 1),
              highlight: str | None = None, only: set[str] | None = None) -> None:
         """Draw every mesh (or those in ``only``) with its world matrix; ``alpha`` < 1 is the ghost."""

@@ -45,7 +45,8 @@ def draw(imgui: Any, c: Controller) -> None:
     imgui.push_item_width(-LABEL_ROOM)  # sliders and lists leave their labels room inside the panel
     shot = str(s.shot.file) if s.shot.file else "in-memory stage"
     imgui.text_wrapped(f"{shot}   view: {s.view_spec if isinstance(s.view_spec, str) else 'free camera'}")
-    imgui.text(f"target: {s.selection.target or '(click the geometry)'}")
+    joint = f"   joint: {s.selection.joint} (click another)" if s.selection.joint else ""
+    imgui.text_wrapped(f"target: {s.selection.target or '(click the geometry)'}{joint}")
     imgui.text_wrapped(f"group: {', '.join(s.selection.group)}{'' if s.selection.group_is_default else ' (chosen)'}")
     if imgui.small_button("next [Tab]"):
         c.do("next_target")
