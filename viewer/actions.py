@@ -27,6 +27,7 @@ SHORTCUTS: tuple[tuple[str, str, str, str], ...] = (
     ("SPACE", "", "play", "play or pause the preview"),
     ("L", "", "loop", "loop the preview"),
     ("G", "", "ghost", "ghost the original timing"),
+    ("O", "", "onion", "onion skin: the group at N frames before and after the playhead (N in the panel)"),
     ("LEFT", "", "step_back", "one frame back"),
     ("RIGHT", "", "step_fwd", "one frame on"),
     ("HOME", "", "rewind", "to the start of the playback range"),
@@ -178,7 +179,8 @@ class Controller:
                 "regions": self.v.regions, "controls": self.v.controls,
                 "key_times": s.path.key_times.tolist() if s.path is not None else None,
                 "new_key_times": s.timing.new_key_times.tolist() if s.timing is not None else None,
-                "options": s.options.to_record(), "time": s.playback.time, "playing": s.playback.playing, "play_range": [s.playback.start, s.playback.end],
+                "options": s.options.to_record(), "time": s.playback.time, "playing": s.playback.playing,
+                "onion": [t for t, _ in s.playback.onion_times()], "play_range": [s.playback.start, s.playback.end],
                 **self.picture_log()}
 
     def picture_log(self) -> dict:
@@ -249,6 +251,9 @@ class Controller:
 
     def a_ghost(self) -> None:
         self.s.playback.ghost = not self.s.playback.ghost
+
+    def a_onion(self) -> None:
+        self.s.playback.onion = not self.s.playback.onion
 
     def a_step_back(self) -> None:
         self.s.playback.playing = False

@@ -501,7 +501,7 @@ class App:
         """Everything a whole frame is drawn from, apart from the stroke in progress and the panels' hover state."""
         s, v = self.session, self.state
         return (v.revision, id(v.camera), v.chart, v.help, v.asking_quit, v.asking_undo_save is not None, v.asking_doubt, self.size,
-                s.playback.time, s.playback.ghost, s.playback.playing, id(s.shot.stage), s.message, s.capture.armed)
+                s.playback.time, s.playback.ghost, s.playback.onion, s.playback.onion_frames, s.playback.playing, id(s.shot.stage), s.message, s.capture.armed)
 
     def _draw_tail(self) -> None:
         """Draw the stroke's samples since the last frame over the back buffer, which still holds that frame."""
@@ -545,6 +545,9 @@ class App:
         ghost = pb.time if (s.timing is not None and pb.ghost) else None
         only = group_meshes(self.picture, s.selection.group) if ghost is not None else None
         self.picture.draw_scene(self.state.camera, lay, pb.stage_time(), ghost, only=only)
+        onion = pb.onion_times()
+        if onion:
+            self.picture.draw_onion(self.state.camera, lay, onion, group_meshes(self.picture, s.selection.group))
         self.picture.static.draw(self.size)
         if s.capture.in_stroke:
             if s.capture.revision != self._live_rev:

@@ -233,6 +233,21 @@ class Picture:
             self._mats = (time, g.world_matrices(self.stage, [m.path for m in self.meshes], time, self._cache))
         return self._mats[1]
 
+    def draw_onion(self, camera: Camera, layout: Layout, frames: list[tuple[float, float]], only: set[str] | None) -> None:
+        """The group (``only``) drawn faintly at each (stage time, opacity) of the onion skin, after the scene: depth-tested
+        against it but writing no depth, so a faint copy never hides the frame shown."""
+        x, y, w, h = layout.viewport
+        self.ctx.viewport = (x, y, w, h)
+        mvp, eye = camera.world_to_clip(layout.aspect), camera.basis()[2]
+        fbo = self.ctx.fbo
+        fbo.depth_mask = False
+        try:
+            for t, alpha in frames:
+                self.scene.draw(mvp, self._posed(t), alpha=alpha, eye=eye, only=only)
+        finally:
+            fbo.depth_mask = True
+        self.ctx.viewport = (0, 0, layout.size[0], layout.size[1])
+
     def _posed(self, time: float) -> np.ndarray:
         """The world matrices at ``time``, with every skinned mesh deformed to ``time`` (drawn in its skeleton's space)."""
         mats = self.matrices(time)

@@ -109,6 +109,9 @@ def draw(imgui: Any, c: Controller) -> None:
     ch, pb.loop = imgui.checkbox("loop [L]", pb.loop)
     imgui.same_line()
     ch2, pb.ghost = imgui.checkbox("ghost [G]", pb.ghost)
+    ch3, pb.onion = imgui.checkbox("onion [O]", pb.onion)
+    ch4, pb.onion_frames = imgui.slider_int("onion frames", pb.onion_frames, 1, 12)
+    ch2 = ch2 or ch3 or ch4
     changed, t = imgui.slider_float("time", pb.time, pb.start, max(pb.end, pb.start + 1e-3), "%.1f")
     if changed:
         pb.playing = False

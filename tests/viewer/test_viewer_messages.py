@@ -61,3 +61,14 @@ def test_the_readme_viewer_section_lists_every_key_mouse_action_and_question_key
         assert f"**{_key_label(key, mods)}**" in section and what.replace("|", "/") in section, (key, mods)
     for what, text_ in MOUSE_HELP + QUESTION_HELP:
         assert f"| {what}" in section and text_ in section, what
+
+
+def test_the_onion_skin_is_the_frames_around_the_playhead_inside_the_range_fading_with_distance():
+    from usdretime.viewer.models import Playback
+
+    pb = Playback(1.0, 30.0, 24.0, 2.0)
+    assert pb.onion_times() == []  # off
+    pb.onion, pb.onion_frames = True, 2
+    frames = pb.onion_times()
+    assert [t for t, _ in frames] == [4.0, 1.0, 3.0]  # 2 before is outside the range; farthest first
+    assert frames[0][1] < frames[-1][1]  # farther is fainter

@@ -18,6 +18,21 @@ class Playback:
     loop: bool = True
     ghost: bool = True
     warp: Any = None  # the TimeWarp being previewed, or None (the shot's own timing)
+    onion: bool = False  # onion skin: the group drawn faintly at the frames around the playhead
+    onion_frames: int = 3  # how many frames before and after
+
+    def onion_times(self) -> list[tuple[float, float]]:
+        """(stage time, opacity) of each onion-skin frame: new frames 1..N before and after the playhead (inside the
+        playback range), fainter the farther they are; empty when the onion skin is off."""
+        if not self.onion or self.onion_frames < 1:
+            return []
+        n = int(self.onion_frames)
+        out = []
+        for k in range(n, 0, -1):  # farthest first: nearer frames are drawn over them
+            for t in (self.time - k, self.time + k):
+                if self.start <= t <= self.end:
+                    out.append((self.stage_time(t), 0.28 * (1.0 - (k - 1) / n)))
+        return out
 
     def set_warp(self, warp: Any, old_start: float, old_end: float) -> None:
         """Preview ``warp``: the timeline becomes the new range; the clock starts at its beginning."""
