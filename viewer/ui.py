@@ -14,6 +14,7 @@ from usdretime.viewer.words import renderable, viewer_words
 
 DOUBT_COLOUR = (1.0, 0.72, 0.2, 1.0)  # amber, as the markers of a doubtful match (picture.DOUBT)
 LABEL_ROOM = 120  # pixels right of a slider or list for its label ("threshold [ ]", "blend (frames)")
+ONION_SLIDER = 80  # pixels: the onion skin's frame count, beside its checkbox
 TREE_HEIGHT = 150  # pixels: the prim tree scrolls beyond this
 TREE_INDENT = 12.0  # pixels per level of the prim tree
 
@@ -110,7 +111,9 @@ def draw(imgui: Any, c: Controller) -> None:
     imgui.same_line()
     ch2, pb.ghost = imgui.checkbox("ghost [G]", pb.ghost)
     ch3, pb.onion = imgui.checkbox("onion [O]", pb.onion)
-    ch4, pb.onion_frames = imgui.slider_int("onion frames", pb.onion_frames, 1, 12)
+    imgui.same_line()
+    imgui.set_next_item_width(ONION_SLIDER)
+    ch4, pb.onion_frames = imgui.slider_int("frames each side##onion", pb.onion_frames, 1, 12)
     ch2 = ch2 or ch3 or ch4
     changed, t = imgui.slider_float("time", pb.time, pb.start, max(pb.end, pb.start + 1e-3), "%.1f")
     if changed:
