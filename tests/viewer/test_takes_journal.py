@@ -100,15 +100,18 @@ def test_the_journal_holds_every_take_in_no_pass_and_reads_back(tmp_path, make_p
     assert s.journal.path == tmp_path / "shot.retimed.recovery.json"
 
 
-def test_the_journal_goes_to_the_state_folder_when_the_roots_folder_is_read_only(tmp_path, monkeypatch):
+def test_the_journal_goes_to_the_state_folder_when_the_roots_folder_cannot_be_written(tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path / "state"))
+    beside = recovery_path(tmp_path / "shot.retimed.usda")
+    assert beside == tmp_path / "shot.retimed.recovery.json"
+    gone = recovery_path(tmp_path / "not-there" / "shot.retimed.usda")  # a folder this user cannot write in
+    assert gone.parent == tmp_path / "state" / "usdretime" and gone.name.startswith("shot.retimed-")
+    assert gone != recovery_path(tmp_path / "elsewhere" / "shot.retimed.usda")  # one journal per root
     folder = tmp_path / "ro"
     folder.mkdir()
-    monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path / "state"))
     folder.chmod(stat.S_IRUSR | stat.S_IXUSR)
     try:
-        if os.access(folder, os.W_OK):  # root ignores permissions: nothing to check here
-            return
-        p = recovery_path(folder / "shot.retimed.usda")
-        assert p.parent == tmp_path / "state" / "usdretime" and p.name.startswith("shot.retimed-")
+        if not os.access(folder, os.W_OK):  # (a superuser may write anywhere: then the case above stands for it)
+            assert recovery_path(folder / "shot.retimed.usda").parent == tmp_path / "state" / "usdretime"
     finally:
         folder.chmod(stat.S_IRWXU)
