@@ -104,7 +104,8 @@ def record(tmp: Path) -> dict:
     proc.communicate(timeout=60)
     sk = read_sketch(out)
     held = _sent(log, wx, wy)
-    err = np.asarray(sk.t) + sk.info["t0_monotonic"] - np.array([t for t, *_ in held])
+    moved = np.r_[True, np.any(np.diff(sk.xy, axis=0) != 0, axis=1)]  # a sample of the pointer at rest repeats its place
+    err = (np.asarray(sk.t) + sk.info["t0_monotonic"])[moved] - np.array([t for t, *_ in held])
     return {"err": err, "base": np.array([lag for *_, lag in held])}
 
 
