@@ -7,6 +7,7 @@ every button has a shortcut and the help overlay (``?``) is generated from ``SHO
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
@@ -17,14 +18,16 @@ from usdretime.viewer.camera import Camera, named_camera, prim_camera
 from usdretime.viewer.frame import frame_positions, spacing_times
 from usdretime.viewer.models.match import available_methods
 from usdretime.viewer.models.selection import target_for
+from usdretime.viewer.words import viewer_words
 
 # (key as GLFW names it, modifiers, action, help)
 SHORTCUTS: tuple[tuple[str, str, str, str], ...] = (
-    ("R", "", "arm", "arm capture: the next pen-down..pen-up is a take"),
-    ("ESCAPE", "", "disarm", "disarm capture / close the help or a question"),
+    ("R", "", "arm", "ready to take (always: every drag in the view is a take; R stays for old habits)"),
+    ("ESCAPE", "", "disarm", "drop the stroke being drawn / close the help or a question"),
     ("SPACE", "", "play", "play or pause the preview"),
     ("L", "", "loop", "loop the preview"),
     ("G", "", "ghost", "ghost the original timing"),
+    ("O", "", "onion", "onion skin: the group at N frames before and after the playhead (N in the panel)"),
     ("LEFT", "", "step_back", "one frame back"),
     ("RIGHT", "", "step_fwd", "one frame on"),
     ("HOME", "", "rewind", "to the start of the playback range"),
@@ -48,20 +51,21 @@ SHORTCUTS: tuple[tuple[str, str, str, str], ...] = (
     ("A", "", "add_feature", "add a feature on the curve under the pointer (or shift-click)"),
     ("U", "", "reset_features", "undo feature edits: find features again"),
     ("S", "", "save", "save the timing as a pass on top of the root"),
-    ("Z", "CTRL+SHIFT", "redo", "redo the last undone edit"),
-    ("Z", "CTRL", "undo", "undo the last edit of this session (take, markers, threshold, method, target, group); never a file"),
+    ("Z", "CTRL+SHIFT", "redo", "redo the last undone edit (a save is written again, or refused saying why)"),
+    ("Z", "CTRL", "undo", "undo the last edit of this session (take, markers, threshold, method, target, group); "
+     "over a save it asks whether to remove that pass"),
     ("DELETE", "CTRL", "remove_pass", "remove the newest pass from the root (asks; deletes its file only if this session wrote it)"),
     ("C", "", "chart", "show the timing chart"),
     ("N", "", "snap", "snap the new key times to whole frames (the CLI's --snap 1)"),
     ("T", "", "spacing", "per-frame spacing ticks on the path: old timing (grey) and new (orange)"),
-    ("SLASH", "SHIFT", "help", "this help (?)"),
+    ("SLASH", "SHIFT", "help", "this help"),
     ("H", "", "help", "this help"),
-    ("Q", "", "quit", "quit (asks first while a take is not saved)"),
+    ("Q", "", "quit", "quit (asks first while a take is in no pass: S saves, K keeps it for the next view, D discards)"),
 )
 MOUSE_HELP = (
-    ("left drag", "perform (when armed) / orbit with Alt"),
-    ("right drag", "orbit"),
-    ("middle drag", "pan (or shift + right drag)"),
+    ("left drag", "a take: act out the motion (not from a marker, a joint or a panel)"),
+    ("alt + left drag", "orbit (or right drag)"),
+    ("middle drag", "pan (or alt + middle, shift + right drag)"),
     ("wheel", "zoom"),
     ("click marker", "remove that feature"),
     ("shift-click curve", "add a feature there"),
@@ -70,7 +74,14 @@ MOUSE_HELP = (
     ("drag the time slider", "scrub"),
     ("ctrl+N", "mute / unmute pass N"),
 )
+QUESTION_HELP = (  # the keys of the questions the viewer asks (each also has its buttons)
+    ("Y / Enter", "yes: remove the pass; undo a save and remove its pass; write a doubtful timing anyway"),
+    ("N", "no: keep the pass (undo a save but keep it); cancel a doubtful save"),
+    ("S / K / D", "quitting with takes in no pass: save the one on screen / keep them for the next view / discard them"),
+    ("Esc", "cancel the question"),
+)
 PICK_RADIUS = 8.0  # pixels
+NOT_EDITS = frozenset({"undo", "redo", "confirm_undo_save", "keep_undo_save"})  # they move through the history, not onto it
 MERGED = frozenset({"threshold_down", "threshold_up", "zoom_in", "zoom_out"})  # a run of these is one undo step
 
 
@@ -88,8 +99,14 @@ class ViewState:
     help: bool = False
     asking_quit: bool = False
     asking_remove: Any = None  # the PassEntry the "remove pass?" question is about
+    asking_doubt: str | None = None  # the reason a save's self-check doubts the timing: the confirm is open
+    asking_undo_save: Any = None  # the TakeRecord whose save an undo would go back over (its pass still on the root)
+    discard: bool = False  # the person chose to discard the takes not in a pass (the recovery journal goes too)
     quit: bool = False
     pointer: tuple[float, float] = (0.0, 0.0)  # window pixels, y up
+    regions: Any = None  # {name: (x, y from the top-left, w, h)} of the window's fixed regions (frame.Layout.regions)
+    controls: Any = None  # {label: (x, y from the top-left, w, h)} of each panel control as last drawn
+    handles: Any = None  # (n, 2) pixels of the markers and joints as last drawn: a press there picks, not takes
     panels: tuple[tuple[float, float, float, float], ...] = ()  # the panels' rects last drawn (x, y from top-left, w, h)
     shift: bool = False
     spacing: bool = True  # per-frame spacing ticks on the path (old timing and new)
@@ -111,7 +128,6 @@ class Controller:
         self.cameras = [str(p.GetPath()) for p in session.shot.stage.Traverse() if p.GetTypeName() == "Camera"]
         self.log: Callable[[dict], None] = lambda e: None
         self.logging = False  # whether actions log the state after them (the window's --log)
-        self.doubt_asked: int | None = None  # the timing revision whose doubtful save was shown once (S again writes it)
 
     def dirty(self) -> None:
         self.v.revision += 1
@@ -134,11 +150,12 @@ class Controller:
     def edit(self, label: str, fn: Callable[..., Any], *args: Any, merge: bool = False) -> None:
         """Run ``fn(*args)`` as one undoable step named ``label`` (``merge``: a run of them is one, as a slider drag)."""
         before = self.s.edit_state()
+        self.s.message = ""  # the status line says what this action did, never what an earlier one did
         try:
             fn(*args)
         except UsdRetimeError as e:
             self.s.message = str(e)
-        if label not in ("undo", "redo"):
+        if label not in NOT_EDITS:
             self.s.history.record(label, before, self.s.edit_state(), merge=merge)
         self.dirty()
         if self.logging:
@@ -150,13 +167,20 @@ class Controller:
         return {"target": s.selection.target, "joint": s.selection.joint, "joints_px": [list(j) for j in self.joints_px()],
                 "group": list(s.selection.group), "take": s.sketch is not None,
                 "unsaved": s.unsaved, "matched": bool(r is not None and r.ok), "asking_quit": self.v.asking_quit,
-                "asking_remove": self.v.asking_remove is not None, "quit": self.v.quit, "message": s.message,
+                "asking_remove": self.v.asking_remove is not None, "asking_doubt": self.v.asking_doubt,
+                "doubtful": bool(r is not None and r.doubtful), "backwards": bool(r is not None and r.backwards),
+                "asking_undo_save": self.v.asking_undo_save is not None,
+                "quit": self.v.quit, "message": s.message,
+                "takes": [[r.state, r.pass_number] for r in s.takes.records],
+                "journal": None if s.journal is None else [str(s.journal.path), s.journal.written],
                 "view": s.view_spec if isinstance(s.view_spec, str) else "free", "undo": len(s.history.undo_stack),
                 "redo": len(s.history.redo_stack), "method": s.match.method, "threshold": s.match.threshold,
                 "passes": [[e.number, str(e.path), e.muted] for e in s.passes.entries()],
+                "regions": self.v.regions, "controls": self.v.controls,
                 "key_times": s.path.key_times.tolist() if s.path is not None else None,
                 "new_key_times": s.timing.new_key_times.tolist() if s.timing is not None else None,
-                "options": s.options.to_record(), "time": s.playback.time, "playing": s.playback.playing, "play_range": [s.playback.start, s.playback.end],
+                "options": s.options.to_record(), "time": s.playback.time, "playing": s.playback.playing,
+                "onion": [t for t, _ in s.playback.onion_times()], "play_range": [s.playback.start, s.playback.end],
                 **self.picture_log()}
 
     def picture_log(self) -> dict:
@@ -207,13 +231,15 @@ class Controller:
     # -- capture and preview
     def a_arm(self) -> None:
         self.s.capture.arm()
-        self.s.playback.playing = False
-        self.s.message = "armed: press and draw the motion at the speed you imagine"
+        if not self.s.message:  # what the viewer already says (a recovered take, a match) stays
+            self.s.message = "drag in the view to act out the motion at the speed you imagine (no need to press R)"
 
     def a_disarm(self) -> None:
-        if self.v.help or self.v.asking_quit or self.v.asking_remove is not None:
-            self.v.help = self.v.asking_quit = False
-            self.v.asking_remove = None
+        v = self.v
+        if v.help or v.asking_quit or v.asking_remove is not None or v.asking_undo_save is not None or v.asking_doubt is not None:
+            v.help = v.asking_quit = False
+            v.asking_remove = v.asking_undo_save = v.asking_doubt = None
+            self.s.message = ""
             return
         self.s.capture.disarm()
 
@@ -225,6 +251,9 @@ class Controller:
 
     def a_ghost(self) -> None:
         self.s.playback.ghost = not self.s.playback.ghost
+
+    def a_onion(self) -> None:
+        self.s.playback.onion = not self.s.playback.onion
 
     def a_step_back(self) -> None:
         self.s.playback.playing = False
@@ -436,21 +465,52 @@ class Controller:
 
     # -- passes
     def a_save(self) -> None:
-        """S: save the take as a pass; a timing the self-check doubts shows why, and S again writes it anyway."""
-        accept = self.doubt_asked == self.s.timing_revision
+        """S: save the take as a pass; a timing the self-check doubts opens a confirm with the reason (Y writes it
+        anyway, Esc cancels) and writes nothing until then."""
         try:
-            p = self.s.save(accept_doubtful=accept)
+            p = self.s.save()
         except DoubtfulResult as e:
-            self.doubt_asked = self.s.timing_revision
-            self.s.message = f"{e} — press S again to write it anyway"
+            self.v.asking_doubt = viewer_words(e.check.message())
+            self.s.message = f"doubtful: {self.v.asking_doubt}; Y writes it anyway, Esc cancels"
             self.log({"event": "doubtful", "reason": str(e)})
             return
-        self.doubt_asked = None
         self.log({"event": "save", "pass": str(p)})
         self.v.asking_quit = False
 
+    def a_write_anyway(self) -> None:
+        """Y to the doubtful save's confirm: write the timing the self-check doubts, as the person decided."""
+        if self.v.asking_doubt is None:
+            return
+        self.v.asking_doubt = None
+        p = self.s.save(accept_doubtful=True)
+        self.log({"event": "save", "pass": str(p), "doubtful": True})
+        self.v.asking_quit = False
+
     def a_undo(self) -> None:
+        """Ctrl+Z; going back over a save whose pass is still on the root asks first whether to remove that pass."""
+        rec = self.s.undo_unsaves()
+        if rec is not None:
+            self.v.asking_undo_save = rec
+            self.s.message = (f"undo the save of pass {rec.pass_number} ({Path(rec.pass_path or '').name})? Y removes the pass "
+                              "and deletes its file (this session wrote it), and the take is back to save again; "
+                              "N keeps the pass and shows its take; Esc does nothing")
+            return
         self.s.undo()
+        self.frame_cb()
+
+    def a_confirm_undo_save(self) -> None:
+        """Y to "undo the save?": the pass leaves the root (its file deleted), its take is back, unsaved."""
+        self._answer_undo_save(remove_pass=True)
+
+    def a_keep_undo_save(self) -> None:
+        """N to "undo the save?": the pass stays on disk; its take is shown again, saved in it."""
+        self._answer_undo_save(remove_pass=False)
+
+    def _answer_undo_save(self, *, remove_pass: bool) -> None:
+        if self.v.asking_undo_save is None:
+            return
+        self.v.asking_undo_save = None
+        self.s.undo(remove_pass=remove_pass)
         self.frame_cb()
 
     def a_redo(self) -> None:
@@ -485,8 +545,14 @@ class Controller:
 
     # -- window
     def a_chart(self) -> None:
+        """C: show or hide the chart under the view; the camera keeps its framing (the path does not move)."""
+        from usdretime.viewer.frame import CHART_HEIGHT, TIMELINE_HEIGHT
+
+        h = self.v.size[1] - TIMELINE_HEIGHT  # the view's height without the chart
+        old, new = (h, h - CHART_HEIGHT) if not self.v.chart else (h - CHART_HEIGHT, h)
+        self.v.camera = self.v.camera.keep_top(old, new)
         self.v.chart = not self.v.chart
-        self.frame_cb()
+        self.sync_free_view()
 
     def a_snap(self) -> None:
         o = self.s.options
@@ -521,20 +587,33 @@ class Controller:
     def a_help(self) -> None:
         self.v.help = not self.v.help
 
+    def unsaved_count(self) -> int:
+        """The takes of this session in no pass on disk (the one on screen and any drawn over since)."""
+        return len([r for r in self.s.takes.records if not (r.safe and self.s._on_root(r))])
+
     def a_quit(self) -> None:
-        """Quit — but first ask when a timing has not been saved (S saves, D discards, Esc stays)."""
-        if self.s.unsaved and not self.v.asking_quit:
+        """Quit — but first ask while a take is in no pass on disk (S saves, K keeps them for the next view, D
+        discards, Esc stays)."""
+        if (self.s.unsaved or self.unsaved_count()) and not self.v.asking_quit:
             self.v.asking_quit = True
             return
         self.v.quit = True
 
     def a_discard_quit(self) -> None:
         self.v.quit = True
+        self.v.discard = True
+        self.v.asking_quit = False
+
+    def a_keep_quit(self) -> None:
+        """Quit keeping the unsaved takes in the recovery journal: the next view of the shot offers them."""
+        self.v.quit = True
         self.v.asking_quit = False
 
     def a_save_quit(self) -> None:
+        """S to the quit question: save and quit; a doubtful timing opens its confirm instead (the quit waits)."""
         self.a_save()
-        self.v.quit = True
+        self.v.asking_quit = False
+        self.v.quit = self.v.asking_doubt is None
 
     # -- pointer
     def click(self, p: tuple[float, float], *, shift: bool = False, pick_only: bool = False) -> None:
@@ -560,6 +639,17 @@ class Controller:
         hit = self.pick_mesh(p)
         if hit is not None:
             self.edit("target", self._pick, hit)
+
+    def handles_px(self) -> np.ndarray:
+        """(n, 2) window pixels (y up) of what a press picks instead of starting a take: markers and joints."""
+        r = self.s.match.result
+        pts: list[Any] = [(x, y) for _, x, y in self.joints_px()]
+        if r is not None:
+            path_px, sk_px = self.curves_px()
+            for feats, px in ((r.path_features, path_px), (r.sketch_features, sk_px)):
+                if px is not None and len(px):
+                    pts += [tuple(px[min(f.index, len(px) - 1)]) for f in feats]
+        return np.array(pts, dtype=np.float64).reshape(-1, 2)
 
     def joints_px(self) -> list[tuple[str, float, float]]:
         """A Skeleton target's joints at the shown time, in window pixels (y up); empty for other targets."""

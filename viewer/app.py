@@ -12,6 +12,7 @@ import argparse
 import collections
 import json
 import os
+import signal
 import sys
 import threading
 import time
@@ -26,11 +27,12 @@ from usdretime.viewer.models.capture import stroke_to_sketch
 from usdretime.viewer.models.match import warm_up
 from usdretime.viewer.session_open import is_builtin, open_session
 
+JOURNAL_EVERY = 1.0  # seconds: how often a long take in progress is journalled (pen-up always is)
 STROKE_FRAME = 1 / 60  # frame period while a stroke is drawn; between frames the loop only polls
 POLL_SLEEP = 0.0008  # seconds slept between polls during a stroke (≈ 1 kHz; the single-thread loop)
 SWITCH_INTERVAL = 0.0002  # seconds: how long the drawing thread may keep the GIL from the polling one
 ARMED_WAIT = 0.001  # seconds: the main thread's longest wait for events while a pen-down may come (1 kHz)
-IDLE_WAIT = 0.05  # seconds: the same when capture is not armed
+IDLE_WAIT = 0.05  # seconds: the same while the pointer is outside the window
 IDLE_REDRAW = 0.5  # seconds: the longest an unchanged picture goes undrawn (imgui's own timers, hover delays)
 
 
@@ -122,6 +124,10 @@ class App:
             raise UsdRetimeError("cannot open a window: no OpenGL 3.3 context on this display")
         if args.pos is not None:
             glfw.set_window_pos(self.win, *args.pos)
+        from usdretime.viewer.frame import MIN_WINDOW
+
+        # every region is laid out for windows down to MIN_WINDOW (a smaller one asked for keeps its size)
+        glfw.set_window_size_limits(self.win, min(w, MIN_WINDOW[0]), min(h, MIN_WINDOW[1]), glfw.DONT_CARE, glfw.DONT_CARE)
         glfw.make_context_current(self.win)
         glfw.swap_interval(0)
         self.ctx = moderngl.create_context()
@@ -138,6 +144,7 @@ class App:
         if isinstance(spec, str) and spec.startswith("/"):
             cam = prim_camera(session.shot.stage, spec, cam)
         self.state = ViewState(cam, self.size, chart=bool(getattr(args, "chart", False)))
+        self.state.regions = self.layout().regions()
         self.picture = Picture(self.ctx, session.shot.stage)
         self.ctrl = Controller(session, self.state, project=self.project, pick_mesh=self.pick_mesh, frame=self.frame_target)
         self.ctrl.log = self.log
@@ -149,6 +156,10 @@ class App:
         self._xy = (0.0, 0.0)  # the pointer in window pixels, y up (picking, drags)
         self._main_xy = (0.0, 0.0)  # the same as the main thread last saw it (before queued handlers ran)
         self._taking = False  # the left button went down as a pen-down: its release ends the take
+        self._lost_said = False  # the input device's loss was said
+        self._journal_at = time.perf_counter()  # when the recovery journal was last written
+        self.signalled: int | None = None  # the signal (SIGTERM, SIGHUP) that asked the viewer to stop
+        self._inside = True  # the pointer is over the window (a pen-down may come): the main thread waits in 1 ms slices
         self.threaded = False  # set by run() when a drawing thread is used
         self._events: collections.deque = collections.deque()  # (handler, args, kwargs) queued by the main thread
         self._wake = threading.Event()
@@ -189,7 +200,9 @@ class App:
     def layout(self) -> Any:
         from usdretime.viewer.frame import Layout
 
-        return Layout(self.size, chart=self.state.chart, timeline=True)
+        from usdretime.viewer.frame import PANEL_WIDTH
+
+        return Layout(self.size, chart=self.state.chart, timeline=True, panel=PANEL_WIDTH)
 
     def project(self, points: np.ndarray) -> np.ndarray:
         from usdretime.viewer.frame import project
@@ -212,21 +225,8 @@ class App:
         sk = self.session.sketch
         extra = room_above(self.session, self.state.camera) if sk is not None and (sk.info or {}).get("device") != "viewer" else None
         self.state.camera = framed_camera(self.session, self.state.camera, self.layout(), self.picture,
-                                          self.session.playback.stage_time(), extra, beside=self.panel_beside())
+                                          self.session.playback.stage_time(), extra)
         self.ctrl.sync_free_view() if hasattr(self, "ctrl") else None
-
-    def panel_beside(self) -> float:
-        """Pixels at the window's right the main panel covers (its last drawn place; before the first frame, its
-        default place); 0 when it was moved left, off the scene, or collapsed to its title bar."""
-        from usdretime.viewer.ui import PANEL_WIDTH
-
-        panels = self.state.panels
-        if not panels:
-            return PANEL_WIDTH + 16.0
-        x, y, w, h = panels[0]
-        if h < 40 or x + w < self.size[0] * 0.6:
-            return 0.0
-        return max(0.0, self.size[0] - x)
 
     # -- callbacks: imgui first, then the viewer unless imgui wants the input
     def _install_callbacks(self) -> None:
@@ -246,6 +246,7 @@ class App:
         glfw.set_framebuffer_size_callback(self.win, d(self._on_resize))
         glfw.set_window_close_callback(self.win, d(self._on_close))
         glfw.set_window_refresh_callback(self.win, d(self._on_refresh))  # uncovered: the window lost its picture
+        glfw.set_cursor_enter_callback(self.win, self._on_enter)
 
     # With a drawing thread, GLFW's callbacks (main thread, inside wait_events) only queue the
     # viewer's handlers; the drawing thread runs them at the start of its next frame, so the app's
@@ -292,9 +293,30 @@ class App:
             self._run(fn, a, kw)
 
     def _pen_gate(self, mods: int) -> bool:
-        """Whether a left press is a pen-down: capture is armed and the press is not on a panel (or an Alt-orbit)."""
-        return (self.session.capture.armed and not (mods & self.glfw.MOD_ALT) and not self.imgui.get_io().want_capture_mouse
-                and not self.ctrl.on_panel(self._main_xy))
+        """Whether a left press is a pen-down (the start of a take): every press in the view is, unless it has a
+        modifier (Alt orbits, Shift adds a feature), lands on a panel, or lands on a marker or joint (it picks)."""
+        from usdretime.viewer.actions import PICK_RADIUS
+
+        glfw = self.glfw
+        if mods & (glfw.MOD_ALT | glfw.MOD_SHIFT | glfw.MOD_CONTROL):
+            return False
+        p = self._main_xy
+        if self.imgui.get_io().want_capture_mouse or self.ctrl.on_panel(p) or self._on_panel_region(p):
+            return False
+        x, y, w, h = self.layout().viewport
+        if not (x <= p[0] < x + w and y <= p[1] < y + h):
+            return False  # the chart or the time slider
+        hs = self.state.handles
+        return hs is None or not len(hs) or float(np.min(np.hypot(hs[:, 0] - p[0], hs[:, 1] - p[1]))) > PICK_RADIUS * 1.5
+
+    def _on_panel_region(self, p: tuple[float, float]) -> bool:
+        """Whether window point ``p`` (y up) is in the side panel's region (or the transport's)."""
+        lay = self.layout()
+        return any(r.x <= p[0] < r.x + r.w and r.y <= p[1] < r.y + r.h for r in (lay.panel_rect(), lay.transport_rect()))
+
+    def _on_enter(self, win: Any, entered: int) -> None:
+        """The pointer entered or left the window (main thread, at once): while it is out no pen-down can come."""
+        self._inside = bool(entered)
 
     def _on_refresh(self, win: Any) -> None:
         """The window was uncovered and lost its picture: running a handler is enough, the next frame is whole."""
@@ -304,8 +326,14 @@ class App:
         self.ctrl.do("quit")
 
     def _on_resize(self, win: Any, w: int, h: int) -> None:
+        old_h = self.layout().viewport[3]
         self.size = (max(1, w), max(1, h))
         self.state.size = self.size
+        # the view's top edge and scale stay: what was on screen stays where it was, the view only shows more or less
+        self.state.camera = self.state.camera.keep_top(old_h, self.layout().viewport[3])
+        self.ctrl.sync_free_view()
+        self.state.regions = self.layout().regions()
+        self.log({"event": "resize", "size": list(self.size), "regions": self.state.regions})
         if hasattr(self.pen, "size"):  # a tablet or digitizer mapped onto the window
             self.pen.size = self.size
         self.ctrl.dirty()
@@ -319,7 +347,18 @@ class App:
             return
         self.state.shift = bool(mods & glfw.MOD_SHIFT)
         if self.state.asking_quit:
-            m = {glfw.KEY_S: "save_quit", glfw.KEY_D: "discard_quit", glfw.KEY_ESCAPE: "disarm", glfw.KEY_Q: "discard_quit"}
+            m = {glfw.KEY_S: "save_quit", glfw.KEY_D: "discard_quit", glfw.KEY_ESCAPE: "disarm", glfw.KEY_K: "keep_quit",
+                 glfw.KEY_Q: "keep_quit"}
+            if key in m:
+                self.ctrl.do(m[key])
+            return
+        if self.state.asking_doubt is not None:
+            m = {glfw.KEY_Y: "write_anyway", glfw.KEY_ENTER: "write_anyway", glfw.KEY_N: "disarm", glfw.KEY_ESCAPE: "disarm"}
+            if key in m:
+                self.ctrl.do(m[key])
+            return
+        if self.state.asking_undo_save is not None:
+            m = {glfw.KEY_Y: "confirm_undo_save", glfw.KEY_ENTER: "confirm_undo_save", glfw.KEY_N: "keep_undo_save", glfw.KEY_ESCAPE: "disarm"}
             if key in m:
                 self.ctrl.do(m[key])
             return
@@ -374,7 +413,7 @@ class App:
         glfw = self.glfw
         self.gui.mouse_button_callback(win, button, action, mods)
         pressed = action == glfw.PRESS
-        if pressed and (self.imgui.get_io().want_capture_mouse or self.ctrl.on_panel(self._xy)):
+        if pressed and (self.imgui.get_io().want_capture_mouse or self.ctrl.on_panel(self._xy) or self._on_panel_region(self._xy)):
             # a press on a panel is the panel's, even when the pointer arrived with it (imgui had not seen it hover)
             self.log({"event": "panel_press", "at": list(self._xy)})
             return
@@ -382,8 +421,8 @@ class App:
             if pressed and (getattr(self.pen, "in_stroke", False) if took is None else took):
                 self._taking = True  # the pointer source took it as pen-down: the take, not a click
                 return
-            if self._taking or self.session.capture.armed:
-                self._taking = self._taking and pressed
+            if self._taking:  # the take's release: the pen source ends it (a press that did not drag is a click there)
+                self._taking = pressed
                 return
             if pressed:
                 p = self._xy
@@ -437,6 +476,9 @@ class App:
         s = self.session
         stroke = s.capture.feed(samples)
         if stroke is None:
+            click = s.capture.take_click()
+            if click is not None:  # a press and release without a drag: it picks, as a click does
+                self.ctrl.click(click)
             return
         t_up = samples[-1].t
         view = s.view_spec if isinstance(s.view_spec, str) else {"matrix": [float(x) for x in s.view().matrix.reshape(-1)]}
@@ -458,8 +500,8 @@ class App:
     def _signature(self) -> tuple:
         """Everything a whole frame is drawn from, apart from the stroke in progress and the panels' hover state."""
         s, v = self.session, self.state
-        return (v.revision, id(v.camera), v.chart, v.help, v.asking_quit, self.size, s.playback.time, s.playback.ghost,
-                s.playback.playing, id(s.shot.stage), s.message, s.capture.armed)
+        return (v.revision, id(v.camera), v.chart, v.help, v.asking_quit, v.asking_undo_save is not None, v.asking_doubt, self.size,
+                s.playback.time, s.playback.ghost, s.playback.onion, s.playback.onion_frames, s.playback.playing, id(s.shot.stage), s.message, s.capture.armed)
 
     def _draw_tail(self) -> None:
         """Draw the stroke's samples since the last frame over the back buffer, which still holds that frame."""
@@ -487,12 +529,14 @@ class App:
             self.picture = Picture(ctx, s.shot.stage)
             self._stage_id = id(s.shot.stage)
         lay = self.layout()
+        self.state.regions = lay.regions()
         key = (self.state.revision, s.playback.time, self.size, self.state.chart, s.playback.ghost)
         if key != self._backdrop_key:
             # the overlay rows are rebuilt only when something changed; meshes stay uploaded
             self.picture.static.update(static_overlays(s, self.state.camera, lay, self.ctrl.sketch_px(), spacing=self.state.spacing,
                                                      chart_hover=self.state.chart_hover, controls=True))
             self._backdrop_key = key
+            self.state.handles = self.ctrl.handles_px()  # what a press picks instead of taking, where it is drawn
         # drawing the few gprims again measured cheaper on llvmpipe than blitting a cached 1280×720 frame
         # (2 ms against 5–16 ms), so each frame draws scene + overlays straight into the window
         ctx.screen.use()
@@ -501,6 +545,9 @@ class App:
         ghost = pb.time if (s.timing is not None and pb.ghost) else None
         only = group_meshes(self.picture, s.selection.group) if ghost is not None else None
         self.picture.draw_scene(self.state.camera, lay, pb.stage_time(), ghost, only=only)
+        onion = pb.onion_times()
+        if onion:
+            self.picture.draw_onion(self.state.camera, lay, onion, group_meshes(self.picture, s.selection.group))
         self.picture.static.draw(self.size)
         if s.capture.in_stroke:
             if s.capture.revision != self._live_rev:
@@ -592,8 +639,9 @@ class App:
                 # returns as soon as an event arrives on the socket, and the pointer source stamps it
                 # then; but an event another thread's X round trip read into Xlib's queue wakes
                 # nothing, so while a pen-down may come the wait is cut into 1 ms slices
-                armed = pointer and (self.session.capture.armed or self.pen.in_stroke)
+                armed = pointer and (self._inside or self.pen.in_stroke)
                 glfw.wait_events_timeout(ARMED_WAIT if armed else IDLE_WAIT)
+                self.pen.keep_held()  # here, where the pointer's callbacks run: its samples stay in order
         finally:
             self.state.quit = True
             self._wake.set()
@@ -636,13 +684,14 @@ class App:
             if self.threaded:
                 self._wait_frame(t_frame)
                 self._replay()
-                if self.state.quit:
+                if self.state.quit and not self.args.screenshot:  # with --screenshot the quitting frame is drawn and kept
                     break
             elif s.capture.in_stroke:
                 # keep polling the pointer at ~1 kHz until the next frame is due: stamps stay exact
                 deadline = t_frame + STROKE_FRAME
                 while True:
                     glfw.poll_events()
+                    self.pen.keep_held()
                     if time.perf_counter() >= deadline or not s.capture.in_stroke:
                         break
                     self._pen()
@@ -651,7 +700,9 @@ class App:
                 glfw.poll_events()
             else:
                 glfw.wait_events_timeout(1 / 30)
-            if self.pen.status == "lost":
+            self.pen.keep_held()
+            if self.pen.status == "lost" and not self._lost_said:
+                self._lost_said = True
                 s.message = f"input device lost: {self.pen.error}"
                 s.capture.disarm()
             self._pen()
@@ -682,6 +733,7 @@ class App:
             if self._pending_preview is not None:
                 self.log({"event": "preview", "latency": time.monotonic() - self._pending_preview, "ok": s.timing is not None})
                 self._pending_preview = None
+                self.journal()  # after the preview is on screen: the write never delays it
                 if self.args.record_to is not None:  # `record --shot`: the take is the sketch
                     from usdretime.viewer.record_window import write_recording
 
@@ -699,11 +751,40 @@ class App:
                             print(f"usdretime view: {e}", file=sys.stderr)
                             status = 1
                     self.state.quit = True
+            elif s.capture.in_stroke and time.perf_counter() - self._journal_at >= JOURNAL_EVERY:
+                self.journal(in_progress=True)  # a long take is kept every second while it is drawn
+            elif not s.capture.in_stroke and s.check_doubt():  # after the preview's frame: a doubt is drawn at once
+                self.ctrl.dirty()
+                r = s.match.result
+                self.log({"event": "checked", "doubtful": r.doubtful, "doubt": r.doubt, **self.ctrl.state_log()})
             if self.args.frames and frames >= self.args.frames:
                 break
         if frame_log:
             self.log({"event": "stroke_frames", "seconds": frame_log, "whole_before": list(whole_log), **self.strokes.stroke_ended()})
         return status
+
+    def in_progress(self) -> Any:
+        """The stroke being drawn as a Sketch (None when there is none or it is too short to be one)."""
+        cur = self.session.capture.recorder.current
+        if len(cur) < 2:
+            return None
+        try:
+            return stroke_to_sketch(cur, self.size, self.session.view_spec if isinstance(self.session.view_spec, str) else None)
+        except Exception:  # a stroke that is no sketch yet (too short): nothing to keep
+            return None
+
+    def journal(self, in_progress: bool = False) -> None:
+        """Write the recovery journal: every take not in a pass on disk, and with ``in_progress`` the stroke being drawn."""
+        self._journal_at = time.perf_counter()
+        self.session.write_journal(self.in_progress() if in_progress else None)
+        if self.session.journal is not None:
+            self.log({"event": "journal", "path": str(self.session.journal.path), "takes": self.session.journal.written})
+
+    def stop_on_signal(self, signum: int, frame: Any) -> None:
+        """SIGTERM or SIGHUP: stop the loop; ``run`` journals every unsaved take (and a stroke in progress) on the way out."""
+        self.signalled = signum
+        self.state.quit = True
+        self._wake.set()
 
     def screenshot(self, path: str) -> None:
         """Write the window's back buffer (this frame, panels included) as a PNG."""
@@ -738,12 +819,54 @@ def run(args: argparse.Namespace) -> int:
     if builtin:
         print(f"the built-in shot {args.shot or 'ball'} is {session.shot.file}"
               + ("" if recording else f"; passes go to {session.passes.root}"))
+    if not recording:
+        offer_recovered(session, sketch is None)
     if sketch is not None:
         session.take(sketch)
     app = App(session, args)
+    old = {sig: signal.signal(sig, app.stop_on_signal) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    status = 1
     try:
-        return app.run()
+        status = app.run()
     finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
+        if session.journal is not None:
+            if app.state.discard:
+                session.journal.write([])
+            else:
+                session.write_journal(app.in_progress() if app.signalled is not None else None)
         app.close()
         for p in sorted(session.passes.written):  # where the work went, said on quit
             print(f"saved {p} (root {session.passes.root})")
+        j = session.journal
+        if j is not None and j.written:
+            print(f"{j.written} take(s) in no pass are kept in {j.path}; the next 'usdretime view' of this shot offers them")
+    if app.signalled is not None:
+        print(f"usdretime view: stopped by {signal.Signals(app.signalled).name}", file=sys.stderr)
+        return 128 + app.signalled
+    return status
+
+
+def offer_recovered(session: Any, show: bool) -> None:
+    """Open the shot's recovery journal: the takes a stopped viewer kept come back (the newest on screen when ``show``)."""
+    from usdretime.viewer.models.recovery import Journal
+
+    session.journal = Journal(session.passes.root)
+    found = session.journal.read()
+    if not found:
+        return
+    for r in found:
+        session.takes.add(r.sketch, r.view, r.target, r.joint)
+    newest = found[-1]
+    if show:
+        if newest.target and newest.target != session.selection.target and session.shot.stage.GetPrimAtPath(newest.target):
+            session.set_target(newest.target)
+        if newest.joint and session.rig is not None:
+            session.set_joint(newest.joint)
+        if isinstance(newest.view, (str, dict)) and newest.view:
+            session.view_spec = newest.view
+        session.take(newest.sketch)
+    session.write_journal()
+    where = "the newest is on screen (S saves it)" if show else "shown after --sketch: they stay in the journal"
+    session.message = f"recovered {len(found)} take(s) in no pass from {session.journal.path.name}; {where}; " + session.message

@@ -20,15 +20,23 @@ from usdretime.viewer.camera import Camera, to_pixels
 CHART_HEIGHT = 190
 TIMELINE_HEIGHT = 58
 TIMELINE_CONTROLS = 300  # pixels at the timeline's right end: play/step buttons and the start/end fields
+PANEL_WIDTH = 330  # the window's side panel, right of the view and the chart, above the time slider
+MIN_WINDOW = (1000, 640)  # the smallest window every region is laid out for
 
 
 @frozen_dataclass(eq=False)
 class Layout:
-    """Where things go in a window or image of ``size`` pixels: the 3D viewport and the strips below it."""
+    """Where things go in a window or image of ``size`` pixels (y up): fixed regions that never overlap.
+
+    The time slider runs along the bottom, its transport (play, step, range) at its right end; the side panel
+    (``panel`` pixels wide; 0 for a picture without one) fills the right above it; the chart, when shown,
+    sits above the time slider left of the panel; the view takes what is left.
+    """
 
     size: tuple[int, int]
     chart: bool = False
     timeline: bool = False
+    panel: int = 0
 
     @property
     def strip(self) -> int:
@@ -36,8 +44,37 @@ class Layout:
 
     @property
     def viewport(self) -> tuple[int, int, int, int]:
-        """(x, y, w, h) of the scene, above the strips."""
-        return (0, self.strip, self.size[0], max(1, self.size[1] - self.strip))
+        """(x, y, w, h) of the scene, above the strips, left of the panel."""
+        return (0, self.strip, max(1, self.size[0] - self.panel), max(1, self.size[1] - self.strip))
+
+    def panel_rect(self) -> pic.Rect:
+        """The side panel: the window's right, above the time slider."""
+        below = TIMELINE_HEIGHT if self.timeline else 0
+        return pic.Rect(self.size[0] - self.panel, below, self.panel, self.size[1] - below)
+
+    def transport_rect(self) -> pic.Rect:
+        """The time slider's controls at its right end (to start, step, play, step, to end; the range)."""
+        return pic.Rect(self.size[0] - TIMELINE_CONTROLS, 0, TIMELINE_CONTROLS, TIMELINE_HEIGHT)
+
+    def regions(self) -> dict[str, tuple[float, float, float, float]]:
+        """Every region shown, as (x, y from the top-left, w, h): what the window logs and the panels are placed by."""
+        H = self.size[1]
+
+        def top_left(r: Any) -> tuple[float, float, float, float]:
+            return (float(r[0]), float(H - r[1] - r[3]), float(r[2]), float(r[3]))
+
+        out = {"view": top_left(self.viewport)}
+        if self.panel:
+            p = self.panel_rect()
+            out["panel"] = top_left((p.x, p.y, p.w, p.h))
+        if self.chart:
+            c = self.chart_rect()
+            out["chart"] = top_left((c.x, c.y, c.w, c.h))
+        if self.timeline:
+            t, c = self.timeline_track(), self.transport_rect()
+            out["timeline"] = top_left((t.x, t.y, t.w, t.h))
+            out["transport"] = top_left((c.x, c.y, c.w, c.h))
+        return out
 
     @property
     def aspect(self) -> float:
@@ -45,7 +82,7 @@ class Layout:
         return v[2] / v[3]
 
     def chart_rect(self) -> pic.Rect:
-        return pic.Rect(0, TIMELINE_HEIGHT if self.timeline else 0, self.size[0], CHART_HEIGHT)
+        return pic.Rect(0, TIMELINE_HEIGHT if self.timeline else 0, max(1, self.size[0] - self.panel), CHART_HEIGHT)
 
     def timeline_rect(self) -> pic.Rect:
         """The whole time slider strip (the controls included)."""
@@ -132,7 +169,7 @@ def static_overlays(session: Any, camera: Camera, layout: Layout, sketch_px: np.
         if r is not None and sketch_px is not None:
             if not session.capture.in_stroke:
                 parts.append(pic.stroke_rows(sketch_px, session_pressure(session, len(sketch_px))))
-            parts.append(pic.match_rows(path_px, r.path_features, sketch_px, r.sketch_features, r.ok))
+            parts.append(pic.match_rows(path_px, r.path_features, sketch_px, r.sketch_features, r.ok, r.doubtful))
         elif sketch_px is not None and not session.capture.in_stroke:
             parts.append(pic.stroke_rows(sketch_px, session_pressure(session, len(sketch_px))))
     if layout.chart and path is not None:
@@ -182,6 +219,9 @@ class Picture:
         self.stage = stage
         self.meshes = g.scene_meshes(stage)
         self.scene = SceneRenderer(ctx, self.meshes)
+        from usdretime.viewer.skinning import Skinning
+
+        self.skinning = Skinning(stage, self.meshes)  # skinned meshes deform with the time shown
         self.static = OverlayBuffer(ctx)
         self.live = OverlayBuffer(ctx, 1024)
         self._cache = UsdGeom.XformCache()
@@ -193,6 +233,32 @@ class Picture:
             self._mats = (time, g.world_matrices(self.stage, [m.path for m in self.meshes], time, self._cache))
         return self._mats[1]
 
+    def draw_onion(self, camera: Camera, layout: Layout, frames: list[tuple[float, float]], only: set[str] | None) -> None:
+        """The group (``only``) drawn faintly at each (stage time, opacity) of the onion skin, after the scene: depth-tested
+        against it but writing no depth, so a faint copy never hides the frame shown."""
+        x, y, w, h = layout.viewport
+        self.ctx.viewport = (x, y, w, h)
+        mvp, eye = camera.world_to_clip(layout.aspect), camera.basis()[2]
+        fbo = self.ctx.fbo
+        fbo.depth_mask = False
+        try:
+            for t, alpha in frames:
+                self.scene.draw(mvp, self._posed(t), alpha=alpha, eye=eye, only=only)
+        finally:
+            fbo.depth_mask = True
+        self.ctx.viewport = (0, 0, layout.size[0], layout.size[1])
+
+    def _posed(self, time: float) -> np.ndarray:
+        """The world matrices at ``time``, with every skinned mesh deformed to ``time`` (drawn in its skeleton's space)."""
+        mats = self.matrices(time)
+        skinned = self.skinning.at(time) if self.skinning.items else []
+        if skinned:
+            mats = mats.copy()
+            for i, pos, nrm, world in skinned:
+                self.scene.update(i, pos, nrm)
+                mats[i] = world
+        return mats
+
     def bounds(self, time: float) -> tuple[np.ndarray, np.ndarray]:
         return g.scene_bounds(self.meshes, self.matrices(time))
 
@@ -203,9 +269,9 @@ class Picture:
         self.ctx.viewport = (x, y, w, h)
         mvp = camera.world_to_clip(layout.aspect)
         eye = camera.basis()[2]
-        self.scene.draw(mvp, self.matrices(time), eye=eye, highlight=highlight)
+        self.scene.draw(mvp, self._posed(time), eye=eye, highlight=highlight)
         if ghost_time is not None and only:
-            self.scene.draw(mvp, self.matrices(ghost_time), alpha=0.3, eye=eye, only=only)
+            self.scene.draw(mvp, self._posed(ghost_time), alpha=0.3, eye=eye, only=only)
         self.ctx.viewport = (0, 0, layout.size[0], layout.size[1])
 
     def release(self) -> None:

@@ -19,10 +19,11 @@ STROKE = (1.0, 0.42, 0.62, 0.95)
 PATH_FEATURE = (0.35, 1.0, 0.55, 1.0)
 SKETCH_FEATURE = (0.35, 1.0, 0.55, 1.0)
 MISMATCH = (1.0, 0.3, 0.25, 1.0)
+DOUBT = (1.0, 0.72, 0.2, 1.0)  # amber: matched, but the self-check (what a save runs) doubts it
 PAIR = (1.0, 1.0, 1.0, 0.35)
 OLD = (0.62, 0.64, 0.7, 1.0)
 NEW = (1.0, 0.62, 0.2, 1.0)
-PANEL = (0.06, 0.065, 0.08, 0.86)
+PANEL = (0.06, 0.065, 0.08, 1.0)  # the strips (chart, time slider) are regions of their own: nothing shows through
 NOW = (1.0, 1.0, 1.0, 0.9)
 BONE = (0.85, 0.9, 1.0, 0.8)
 JOINT = (0.85, 0.9, 1.0, 1.0)
@@ -92,13 +93,14 @@ def decimate_for_display(px: np.ndarray, step: float = 0.75) -> np.ndarray:
 
 
 def match_rows(path_px: np.ndarray, path_features: Sequence[Any], sketch_px: np.ndarray | None,
-               sketch_features: Sequence[Any], ok: bool) -> np.ndarray:
-    """Numbered markers on both curves and a line joining each matched pair; red when they do not match.
+               sketch_features: Sequence[Any], ok: bool, doubtful: bool = False) -> np.ndarray:
+    """Numbered markers on both curves and a line joining each matched pair; red when they do not match, amber when
+    the self-check doubts the match.
 
     Numbers are those of ``usdretime peaks`` and ``--path-peaks/--sketch-peaks`` (0 is the start).
     """
-    pcol = PATH_FEATURE if ok else MISMATCH
-    scol = SKETCH_FEATURE if ok else MISMATCH
+    pcol = (DOUBT if doubtful else PATH_FEATURE) if ok else MISMATCH
+    scol = (DOUBT if doubtful else SKETCH_FEATURE) if ok else MISMATCH
     pf = np.array([path_px[f.index] for f in path_features]).reshape(-1, 2)
     parts = [g.numbered_markers(pf, pcol, MARKER_RADIUS, (0.0, -20.0), range(len(pf)))]
     if sketch_px is not None and len(sketch_px):
@@ -244,6 +246,18 @@ class ChartGeometry:
     top: float  # the speed axis' top (the fastest speed shown)
 
 
+CHART_OUTLIER = 3.0  # the speed axis reaches this many times the new timing's upper quartile, never below the old's top
+
+
+def speed_range(old: np.ndarray, new: np.ndarray | None) -> float:
+    """The chart's speed axis top: the shot's own top speed, or more for the new timing, but not for its outliers
+    (one key squeezed onto the next makes a speed far above the rest; it is clipped and said, not the scale)."""
+    top = float(np.max(old)) if len(old) else 0.0
+    if new is not None and len(new):
+        top = max(top, min(float(np.max(new)), CHART_OUTLIER * float(np.percentile(new, 75))))
+    return max(top, 1e-12)
+
+
 def chart_geometry(rect: Rect, path: Any, timing: Any | None) -> ChartGeometry:
     """The chart's layout for ``path`` and ``timing``: one time axis for old and new keys."""
     old = path.key_times
@@ -292,7 +306,7 @@ def chart_rows(rect: Rect, path: Any, timing: Any | None, tcps: float = 24.0, ho
     tm, v, tn, vn = speeds(path, timing.warp if timing is not None else None)
     v = v * tcps
     vn = vn * tcps if vn is not None else None
-    vmax = max(float(v.max()), float(vn.max()) if vn is not None else 0.0, 1e-12)
+    vmax = speed_range(v, vn)
     base, top = cg.base, cg.top
     x0, x1 = float(rect.tx(t0, t0, t1, pad)), float(rect.tx(t1, t0, t1, pad))
     parts.append(g.rects(np.array([[x0, base - 0.5]]), np.array([[x1, base + 0.5]]), (*OLD[:3], 0.6)))  # frame axis
@@ -301,7 +315,9 @@ def chart_rows(rect: Rect, path: Any, timing: Any | None, tcps: float = 24.0, ho
     parts.append(g.polyline(np.column_stack([rect.tx(xs, t0, t1, pad), base + ys / vmax * (top - base)]), 1.5, OLD))
     if vn is not None:
         xs2, ys2 = _steps(tn, vn, np.asarray(timing.warp(path.times)))
-        parts.append(g.polyline(np.column_stack([rect.tx(xs2, t0, t1, pad), base + ys2 / vmax * (top - base)]), 2.0, NEW))
+        parts.append(g.polyline(np.column_stack([rect.tx(xs2, t0, t1, pad), base + np.minimum(ys2, vmax) / vmax * (top - base)]), 2.0, NEW))
+        if float(vn.max()) > vmax:  # an outlier of the take (a key squeezed onto the next) is clipped, and said
+            parts.append(g.text(f"clipped: new speed peaks at {float(vn.max()):.3g}", (x1, top + 8), 7.0, NEW, anchor="right"))
     # axis titles and scales: frames along the bottom, speed up the left
     major, _, _ = ruler_ticks(t0, t1, x1 - x0)
     xm = rect.tx(major, t0, t1, pad)
