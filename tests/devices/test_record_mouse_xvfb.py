@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from usdretime.devices.samples import HOLD_PERIOD
 from usdretime.sketch import read_sketch
 
 pytestmark = pytest.mark.display
@@ -70,9 +71,10 @@ def test_record_mouse_writes_the_driven_stroke_with_its_send_times(display: str,
     assert np.allclose(sk.xy[moved], want, atol=1e-12), np.abs(sk.xy[moved] - want).max()  # every move, in order, where it was sent
     read_at = time.monotonic()
     every = np.asarray(sk.t) + sk.info["t0_monotonic"]
-    # the rest before the release is in the take, up to the release: its last sample is the release's own
+    # the rest before the release is in the take, up to the release: its last sample is the release's own, or a
+    # sample of the resting pointer at most HOLD_PERIOD before it (a release that soon after adds no sample)
     release = next(float(p) for kind, _t, _x, _y, _, p in sent if kind == "release")
-    assert release <= every[-1] <= read_at, (release, every[-1], read_at)
+    assert release - HOLD_PERIOD <= every[-1] <= read_at, (release, every[-1], read_at)
     assert len(sk.t) > n + 1, "the pointer resting before the release was not sampled"
     stamps = every[moved]
     pre = np.array([p for *_, p in held])

@@ -104,7 +104,8 @@ def test_a_doubtful_take_is_said_at_once_in_the_viewers_words_and_s_opens_a_conf
     before = sorted(p.name for p in tmp_path.iterdir())
     c.do("save")
     assert c.v.asking_doubt is not None and "nudged apart" in c.v.asking_doubt
-    assert "--" not in c.v.asking_doubt and "another method (M)" in c.v.asking_doubt  # keys, not CLI options
+    # keys, not CLI options; the matcher offered is the one that did not just run (auto used dp here)
+    assert "--" not in c.v.asking_doubt and "try method peaks (M)" in c.v.asking_doubt
     assert all(ord(ch) < 256 for ch in c.v.asking_doubt)  # the panel's font draws every character
     assert sorted(p.name for p in tmp_path.iterdir()) == before and s.unsaved
     c.do("disarm")  # Esc: cancel, still nothing written

@@ -34,7 +34,7 @@ def test_a_doubtful_take_is_drawn_doubtful_at_once_and_s_asks_before_writing(vie
     v.wait(lambda e: e["event"] == "ready", "ready")
     e = v.wait(lambda e: e["event"] == "checked", "the self-check after the preview")
     assert e["doubtful"] and e["matched"] and e["message"].startswith("doubtful:")
-    assert "another method (M)" in e["message"] and "--" not in e["message"]  # the keys that fix it, not CLI options
+    assert "try method peaks (M)" in e["message"] and "--" not in e["message"]  # the keys that fix it (the matcher that did not run), not CLI options
     markers = e["markers"]
     _xdo("mousemove", "200", "300")
     _xdo("key", "s")
