@@ -30,3 +30,30 @@ def record():
             (Path(out) / f"{name}.json").write_text(json.dumps(data, indent=1, default=str))
 
     return write
+
+
+@pytest.fixture
+def victim(tmp_path: Path):
+    """A folder beside the test's scratch folder holding files a stray write or delete would reach (a layer,
+    a pass-shaped file, a spreadsheet), hashed before the test and after: nothing outside may change."""
+    from reliability.common import hashes
+
+    v = tmp_path / "victim"
+    v.mkdir()
+    (v / "precious.usda").write_text("#usda 1.0\n")
+    (v / "budget.xlsx").write_bytes(b"PK\x03\x04 a spreadsheet")
+    (v / ".hidden.tmp-2019.txt").write_text("a user's own hidden file")
+    before = hashes(v)
+    yield v
+    assert hashes(v) == before, "a file outside the scratch folder changed"
+
+
+@pytest.fixture
+def work(tmp_path: Path, victim: Path):
+    """The scratch folder: the built-in ball shot (``ball.usda``, ``ball.sketch.json``) and nothing else."""
+    from usdretime import shots
+
+    w = tmp_path / "work"
+    w.mkdir()
+    shots.build("ball", w)
+    return w

@@ -8,7 +8,7 @@ is reloaded, so an open stage (the viewer's) sees the new content.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from pxr import Sdf, Tf
 
@@ -16,8 +16,9 @@ from usdretime.errors import WriteError
 from usdretime.io.atomic import reason, write_whole
 
 
-def write_layer(layer: Any, path: str | Path) -> None:
-    """Export the in-memory ``Sdf.Layer`` to ``path`` atomically, then refresh a cached copy of that file."""
+def write_layer(layer: Any, path: str | Path, *, before_replace: Callable[[Path], None] | None = None) -> None:
+    """Export the in-memory ``Sdf.Layer`` to ``path`` atomically, then refresh a cached copy of that file
+    (``before_replace``: as in :func:`usdretime.io.atomic.write_whole`)."""
 
     dest = Path(path)
 
@@ -27,7 +28,7 @@ def write_layer(layer: Any, path: str | Path) -> None:
         except Tf.ErrorException as e:
             raise WriteError(f"{dest}: cannot write the layer ({reason(e)}); nothing was written") from None
 
-    write_whole(dest, export, "the layer")
+    write_whole(dest, export, "the layer", before_replace=before_replace)
     cached = Sdf.Layer.Find(str(dest))
     if cached is not None and cached is not layer:
         cached.Reload(force=True)
