@@ -157,7 +157,7 @@ def test_a_layer_without_the_stack_record_is_not_a_root(tmp_path: Path) -> None:
         stack.load(d / "plain.usda")
     assert not stack.is_root(d / "plain.usda")
     r = run_cli("passes", d / "plain.usda")
-    assert_one_line_error(r, 1, "plain.usda is not a usdretime root", "--root plain.usda")
+    assert_one_line_error(r, 1, "plain.usda is not a usdretime root", "--root plain.retimed.usda")
 
 
 def test_a_pass_listed_with_a_damaged_record_shows_question_marks_and_why(tmp_path: Path) -> None:

@@ -216,14 +216,13 @@ def test_removing_all_passes_gives_the_shots_own_timing_and_keeps_files_unless_d
     root = d / "walk.root.usda"
     assert run_cli("passes", root, "remove", "3").code == 0
     assert (d / "walk.root.pass-003.usda").exists()
-    # a copied folder's passes name the root they were made on (their real path), so --delete refuses here
-    # and changes nothing: a pass is deleted only by the root it belongs to (issue 14)
+    # a pass names its root relative to itself, so in a copied folder the copy's root owns the copy's passes:
+    # --delete takes the copy's file and leaves the original folder's alone
     r = run_cli("passes", root, "remove", "2", "--delete")
-    assert r.code == 1 and "so it was not deleted and the root is unchanged" in r.err, r.err
-    assert (d / "walk.root.pass-002.usda").exists()
-    assert run_cli("passes", root, "remove", "2").code == 0
-    assert (d / "walk.root.pass-002.usda").exists()
+    assert r.code == 0, r.err
+    assert not (d / "walk.root.pass-002.usda").exists() and (three["dir"] / "walk.root.pass-002.usda").exists()
     assert run_cli("passes", root, "remove", "1").code == 0
+    assert (d / "walk.pass-a.usda").exists()
     assert _samples(root, LEFT + TRANSLATE) == three["own"][LEFT]
     assert _samples(root, RIGHT + TRANSLATE) == three["own"][RIGHT]
     r = run_cli("passes", root, "--json")

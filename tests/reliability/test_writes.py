@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import fcntl
+import hashlib
 import json
 import os
 import time
@@ -122,13 +123,13 @@ def test_uncommitted_pass_is_rolled_back_by_the_next_run(shot) -> None:
     rec["stack"]["number"] = 2
     layer.customLayerData = {RECORD_KEY: to_vt(rec)}
     layer.Export(str(orphan))
-    lock.pending_path(root).write_text(json.dumps({"pid": 999999, "pass": str(orphan.resolve()), "number": 2}))
-    temp = root.parent / f".root.pass-002.usda.tmp-999999.usda"
-    temp.write_text("#usda 1.0\n(")  # a half-written temporary of a dead writer
+    data = orphan.read_bytes()  # the journal records the pass's size and hash just before its rename
+    lock.pending_path(root).write_text(json.dumps({"pid": 999999, "root": root.name, "pass": orphan.name, "number": 2,
+                                                   "size": len(data), "sha256": hashlib.sha256(data).hexdigest()}))
     r = run_cli("retime", root, "--onto", "--target", target, "--sketch", sketch)
     assert r.code == 0, r.err
-    assert "stacked as pass 2" in r.out
-    assert not temp.exists() and not lock.pending_path(root).exists()
+    assert "stacked as pass 2" in r.out and "warning" not in r.err
+    assert not lock.pending_path(root).exists()
     assert [p.number for p in stack.load(root).passes] == [1, 2]
 
 
@@ -144,18 +145,6 @@ def test_rollback_deletes_only_a_pass_with_the_journalled_number(shot, tmp_path:
         pass
     assert victim.exists()
     assert not lock.pending_path(root).exists()
-
-
-def test_live_writers_temporaries_are_left_alone(tmp_path: Path) -> None:
-    from usdretime.io.atomic import clean_orphans
-
-    live = tmp_path / f".x.usda.tmp-{os.getpid()}.usda"
-    dead = tmp_path / ".x.usda.tmp-999999.abc123"
-    unrelated = tmp_path / ".x.usda.tmp-notapid"
-    for p in (live, dead, unrelated):
-        p.write_text("x")
-    assert clean_orphans(tmp_path) == [dead]
-    assert live.exists() and unrelated.exists()
 
 
 def test_refused_root_gets_no_lock_file(tmp_path: Path) -> None:

@@ -19,10 +19,14 @@ from __future__ import annotations
 import contextlib
 import errno
 import fcntl
+import hashlib
 import json
 import os
+import stat
+import sys
+import time
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
 from pxr import Sdf, Tf
 
@@ -152,17 +156,51 @@ def _is_pass_of(path: Path, root: Path, number: int) -> bool:
         rec = PassRecord.read(path, fresh=True)
     except RecordError:
         return False
-    return rec is not None and rec.stack is not None and rec.stack.names(root, number)
+    return rec is not None and rec.stack is not None and rec.stack.names(root, number, at=path)
+
+
+JOURNAL_MAX = 4096  # bytes of a journal read back: more is not a journal this tool wrote
+
+
+def _digest(path: Path) -> tuple[int, str]:
+    """A file's size and sha256, read without following a link."""
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0))
+    h, size = hashlib.sha256(), 0
+    with open(fd, "rb") as f:
+        while chunk := f.read(1 << 20):
+            h.update(chunk)
+            size += len(chunk)
+    return size, h.hexdigest()
+
+
+def _write_journal(root: Path, doc: dict[str, Any]) -> None:
+    try:  # the journal's own name is replaced, never written through a link planted there
+        write_text(pending_path(root), json.dumps(doc) + "\n", force=True, follow_link=False)
+    except WriteError as e:
+        why = str(e).rsplit(" (", 1)[-1].split(")")[0] if " (" in str(e) else "cannot write"
+        raise WriteError(f"{root}: cannot add a pass beside it ({why}); nothing was written") from None
+
+
+def _journal_name(root: Path, pass_path: Path) -> str:
+    """The pass as the journal names it: its file name when it sits in the root's folder, else its real path
+    (recovery trusts only the first)."""
+    r, p = real(root), Path(os.path.realpath(pass_path))
+    return p.name if p.parent == r.parent else str(p)
 
 
 def begin(root: Path, pass_path: Path, number: int) -> None:
     """Record that ``pass_path`` (pass ``number``) is about to be written for ``root``."""
-    doc = {"pid": os.getpid(), "root": str(real(root)), "pass": os.path.realpath(pass_path), "number": int(number)}
-    try:
-        write_text(pending_path(root), json.dumps(doc) + "\n", force=True)
-    except WriteError as e:
-        why = str(e).rsplit(" (", 1)[-1].split(")")[0] if " (" in str(e) else "cannot write"
-        raise WriteError(f"{root}: cannot add a pass beside it ({why}); nothing was written") from None
+    r = real(root)
+    _write_journal(root, {"pid": os.getpid(), "root": r.name, "pass": _journal_name(r, pass_path), "number": int(number)})
+
+
+def written(root: Path, pass_path: Path, number: int, tmp: Path) -> None:
+    """Record the size and hash of the complete pass about to be renamed into place: only a file with
+    exactly that content is ever rolled back."""
+    r = real(root)
+    size, sha = _digest(tmp)
+    _write_journal(root, {"pid": os.getpid(), "root": r.name, "pass": _journal_name(r, pass_path), "number": int(number),
+                          "size": size, "sha256": sha})
 
 
 def commit(root: Path) -> None:
@@ -171,44 +209,130 @@ def commit(root: Path) -> None:
         pending_path(root).unlink()
 
 
+def _read_journal(jp: Path) -> Any:
+    """The journal's JSON (None when there is none); never follows a link, never opens a FIFO or reads more
+    than a journal holds. Raises ValueError for anything that is not one."""
+    try:
+        st = os.lstat(jp)
+    except FileNotFoundError:
+        return None
+    if not stat.S_ISREG(st.st_mode) or st.st_size > JOURNAL_MAX:
+        raise ValueError("not a journal this tool wrote (a link, a FIFO, or too large)")
+    fd = os.open(jp, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
+    with open(fd, "rb") as f:
+        return json.loads(f.read(JOURNAL_MAX).decode("utf-8"))
+
+
+def _set_aside(jp: Path, why: str) -> str:
+    """Move a journal that cannot be trusted out of the way (kept for a person to read) and warn once."""
+    aside = jp.with_name(f"{jp.name}.set-aside-{time.strftime('%Y%m%dT%H%M%S')}-{os.getpid()}")
+    try:
+        os.rename(jp, aside)
+        where = f"set aside as {aside.name}"
+    except OSError:
+        where = "left where it is"
+    msg = f"{jp}: {why}; nothing was deleted, the journal is {where}"
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        print(f"warning: {msg}", file=sys.stderr)
+    return msg
+
+
+def _rollback_target(root: Path, doc: Any) -> tuple[Path | None, str]:
+    """The pass a journal may roll back, or None and why not ('' when the journal is simply done with: the
+    pass never reached its name, or the root names it)."""
+    if not isinstance(doc, dict):
+        return None, "the journal is not one this tool wrote"
+    owner, name, number = doc.get("root"), doc.get("pass"), doc.get("number")
+    if not isinstance(owner, str) or not isinstance(name, str) or isinstance(number, bool) or not isinstance(number, int):
+        return None, "the journal is not one this tool wrote"
+    if owner not in (root.name, str(root)):
+        return None, f"the journal is another root's ({owner[:200]!r}), copied or renamed beside {root.name}"
+    if os.sep in name or name in ("", ".", ".."):
+        return None, f"the journal names {name[:200]!r}, which is not a file in {root.parent}"
+    target = root.parent / name
+    if not os.path.lexists(target):
+        return None, ""  # killed before the pass's rename: nothing of it is in place
+    size, sha = doc.get("size"), doc.get("sha256")
+    if size is None and sha is None:
+        return None, ""  # the hash is recorded before the rename: without it the pass never reached its name
+    try:
+        named = _named_by_root(root)
+    except _Unknown:
+        return None, "the root's record is damaged, so which passes it names is unknown"
+    if named is not None and os.path.realpath(target) in named:
+        return None, ""  # committed: killed after the root's rename
+    st = os.lstat(target)
+    if not stat.S_ISREG(st.st_mode):
+        return None, f"{name} is not a regular file"
+    if st.st_size != size or _digest(target) != (size, sha):
+        return None, f"{name} is not the file the journal recorded (its size or content differs)"
+    if not _is_pass_of(target, root, number):
+        return None, f"{name}'s own record is not pass {number} of {root.name}"
+    if number < _next_number(root):
+        return None, f"pass {number} was numbered by {root.name} before (a kept or removed pass)"
+    return target, ""
+
+
+def _next_number(root: Path) -> int:
+    """The next pass number the root on disk would give (1 for a root not yet written)."""
+    try:
+        layer = Sdf.Layer.OpenAsAnonymous(str(root), True)
+    except Tf.ErrorException:
+        return 1
+    data = layer_record(layer) if layer is not None else None
+    if data is None:
+        return 1
+    try:
+        return StackRecord.from_data(data, root).next_number
+    except RecordError:
+        return MAX_NUMBER
+
+
+MAX_NUMBER = 1 << 62  # "every number was given": a root whose record cannot be read rolls nothing back
+
+
 def recover(root: Path) -> list[str]:
-    """Under the lock: roll back a pass a killed run wrote but never committed, and delete dead
-    writers' temporaries beside the root. Returns what was done (for tests and reports)."""
+    """Under the lock: roll back a pass a killed run wrote but never committed, and delete dead writers'
+    temporaries beside the root. Returns what was done (for tests and reports).
+
+    A journal is trusted only for a file in the root's folder whose size and sha256 are the ones it
+    recorded just before that file's rename, whose own record is that pass of this root, that the root on
+    disk neither names nor ever numbered; any other journal is set aside with a warning."""
     root = real(root)
     done = [f"removed temporary {p.name}" for p in clean_orphans(root.parent)]
     jp = pending_path(root)
-    if not jp.exists():
+    try:
+        doc = _read_journal(jp)
+    except (OSError, ValueError) as e:
+        done.append(_set_aside(jp, f"cannot read the journal ({e})"))
+        return done
+    if doc is None:
         return done
     try:
-        doc = json.loads(jp.read_text(encoding="utf-8"))
-        target = Path(str(doc["pass"]))
-        number = int(doc["number"])
-        if str(doc.get("root", root)) != str(root):
-            raise ValueError("another root's journal")  # copied or renamed beside this root: not ours to act on
-    except (OSError, ValueError, KeyError, TypeError, AttributeError):
-        doc, target, number = None, None, None
+        target, why = _rollback_target(root, doc)
+    except OSError as e:
+        target, why = None, f"cannot check the file it names ({e.strerror})"
     if target is not None:
         try:
-            named: set[str] | None = _named_by_root(root) or set()
-        except _Unknown:
-            named = None  # a damaged root record: which passes it names is unknown, so none is rolled back
-        if named is not None and os.path.realpath(target) not in named and target.is_file() and _is_pass_of(target, root, number):
-            # a complete pass the root never named: the run that wrote it died before committing
-            with contextlib.suppress(OSError):
-                target.unlink()
-                done.append(f"rolled back uncommitted pass {target.name}")
-        clean_orphans(target.parent)
+            target.unlink()
+            done.append(f"rolled back uncommitted pass {target.name}")
+        except OSError as e:
+            why = f"cannot roll back {target.name} ({e.strerror})"
+    if why:
+        done.append(_set_aside(jp, why))
+        return done
     with contextlib.suppress(OSError):
         jp.unlink()
     return done
 
 
 @contextlib.contextmanager
-def adding(root: Path, pass_path: Path, number: int) -> Iterator[None]:
-    """Around writing a pass and then the root: journal first; on failure roll the pass back."""
+def adding(root: Path, pass_path: Path, number: int) -> Iterator[Callable[[Path], None]]:
+    """Around writing a pass and then the root: journal first; yields the hook that records the pass's
+    hash just before its rename (``write_layer(..., before_replace=hook)``); on failure roll the pass back."""
     begin(root, pass_path, number)
     try:
-        yield
+        yield lambda tmp: written(root, pass_path, number, tmp)
     except BaseException:
         recover(root)  # the root write failed (or was interrupted): take the pass back out
         raise

@@ -43,7 +43,7 @@ from pxr import Sdf, Tf
 
 from usdretime.frozen import frozen_dataclass
 from usdretime.errors import InputError, ShotError, UsageError, WriteError
-from usdretime.io.atomic import is_regular, reason
+from usdretime.io.atomic import TEMP_RE, is_regular, reason
 from usdretime.passes import lock
 from usdretime.usd.export import write_layer
 from usdretime.usd.layers import check_writable, new_root_layer
@@ -51,6 +51,7 @@ from usdretime.usd.paths import relative_asset_path, resolve_asset, roots_contai
 from usdretime.usd.record import (
     USD_SUFFIXES,
     PassRecord,
+    STACK_KIND,
     RecordError,
     StackEntry,
     StackPlace,
@@ -450,12 +451,13 @@ def _push(st: Stack, tp: Any, p: Path, force: bool, base: Any | None = None, mad
             protected.append(st.root)
         check_writable(p, force, protected, files=passes)
     number = st.next_number
-    place = StackPlace(number, tuple(e.number for e in st.live()), os.path.realpath(st.root))  # the pass names its root
+    # the pass names its root relative to itself, as USD names assets: a copied or moved folder keeps its passes
+    place = StackPlace(number, tuple(e.number for e in st.live()), relative_asset_path(st.root, p.parent))
     record = replace(tp.record, stack=place)
     record.write(tp.layer)
     entry = PassEntry(number, relative_asset_path(p, st.root.parent), p.resolve())
-    with lock.adding(st.root, p, number):  # journalled: a kill between the two writes is rolled back
-        write_layer(tp.layer, p)  # the pass first: the root never names a missing file
+    with lock.adding(st.root, p, number) as journal:  # journalled: a kill between the two writes is rolled back
+        write_layer(tp.layer, p, before_replace=journal)  # the pass first: the root never names a missing file
         _save(replace(st, passes=st.passes + (entry,), next_number=number + 1), base, {entry.path: record})
     return entry
 
@@ -535,10 +537,17 @@ def _remove_locked(root: str | os.PathLike[str], number: int, delete: bool) -> P
             rec = pass_record(e.path)
         except RecordError:
             rec = None  # a damaged record is not pass ``number``'s: its file stays
-        if rec is None or rec.stack is None or not rec.stack.names(st.root, number):
+        if rec is None or rec.stack is None or not rec.stack.names(st.root, number, at=e.path):
             raise WriteError(
                 f"{e.path}: that file's own record is not pass {number} of {st.root}, so it was not deleted "
                 "and the root is unchanged; remove the pass without --delete"
+            )
+        others = roots_naming(e.path, st.root)
+        if others:
+            more = f" (and {len(others) - 1} more)" if len(others) > 1 else ""
+            raise WriteError(
+                f"{e.path}: the root {others[0]}{more} names this pass too, so it was not deleted and {st.root.name} is "
+                f"unchanged; remove the pass there first, or remove it here without --delete"
             )
     _save(replace(st, passes=tuple(p for p in st.passes if p.number != number)))
     if delete and e.path.exists():
@@ -547,6 +556,35 @@ def _remove_locked(root: str | os.PathLike[str], number: int, delete: bool) -> P
         except OSError as err:
             raise WriteError(f"{e.path}: pass {number} is out of the root but its file could not be deleted ({err.strerror})") from None
     return e
+
+
+def roots_naming(path: Path, besides: Path) -> list[Path]:
+    """The roots in ``path``'s folder, other than ``besides``, whose record names the file ``path`` as a pass
+    (by real path; only each layer's metadata is read)."""
+    folder, want, me = path.parent, os.path.realpath(path), os.path.realpath(besides)
+    try:
+        names = sorted(os.listdir(folder))
+    except OSError:
+        return []
+    out = []
+    for n in names:
+        f = folder / n
+        if not n.lower().endswith(USD_SUFFIXES) or TEMP_RE.match(n) or os.path.realpath(f) in (me, want) or not is_regular(f):
+            continue
+        try:
+            layer = Sdf.Layer.OpenAsAnonymous(str(f), True)
+        except Tf.ErrorException:
+            continue
+        data = layer_record(layer) if layer is not None else None
+        if not isinstance(data, Mapping) or data.get("kind") != STACK_KIND:
+            continue
+        try:
+            rec = StackRecord.from_data(data, f)
+        except RecordError:
+            continue
+        if any(os.path.realpath(resolve_asset(f, p.file)) == want for p in rec.passes):
+            out.append(f)
+    return out
 
 
 def undo(root: str | os.PathLike[str], *, delete: bool = False) -> PassEntry:

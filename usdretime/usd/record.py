@@ -206,16 +206,27 @@ class _Fields:
 
 @frozen_dataclass
 class StackPlace:
-    """Where a pass sits in its root: its number, the live passes it was retimed onto, and the root's
-    real path (empty in passes written before it was kept: then only the number identifies it)."""
+    """Where a pass sits in its root: its number, the live passes it was retimed onto, and its root, as an
+    asset path relative to the pass's own folder (``./shot.retimed.usda``, as USD records asset paths, so a
+    copied or moved shot folder keeps its passes); records written before that hold the root's absolute
+    real path, and older ones none (then only the number identifies it)."""
 
     number: int
     onto: tuple[int, ...] = ()
     root: str = field(default="", compare=False)  # whose pass it is, not where it sits
 
-    def names(self, root: str | os.PathLike[str], number: int) -> bool:
-        """Whether this is pass ``number`` of the root at ``root`` (compared by real path)."""
-        return self.number == number and (not self.root or self.root == os.path.realpath(root))
+    def names(self, root: str | os.PathLike[str], number: int, at: str | os.PathLike[str] | None = None) -> bool:
+        """Whether this is pass ``number`` of the root at ``root``, compared by real path; ``at`` is the pass's
+        own file, which a relative root is anchored at (without it, a relative root cannot be judged)."""
+        if self.number != number:
+            return False
+        if not self.root:
+            return True
+        if os.path.isabs(self.root):
+            return self.root == os.path.realpath(root)
+        if at is None:
+            return False
+        return os.path.realpath(os.path.join(os.path.dirname(os.path.realpath(at)), self.root)) == os.path.realpath(root)
 
 
 @frozen_dataclass(eq=False)
@@ -408,8 +419,9 @@ class StackRecord:
         record is refused in one line, never trusted to choose a file to write or delete)."""
         if not isinstance(data, Mapping) or data.get("kind") != STACK_KIND:
             raise RecordError(
-                f"{root} is not a usdretime root: it carries no usdretime stack record; make one with "
-                f"'usdretime retime SHOT -o PASS --root {root.name}'"
+                f"{root} is not a usdretime root: it carries no usdretime stack record; if it is a shot, make a root "
+                f"over it with 'usdretime retime {root.name} --target PRIM --sketch FILE -o {root.stem}.pass-001.usda "
+                f"--root {root.stem}.retimed.usda'"
             )
 
         def bad(what: str) -> RecordError:
