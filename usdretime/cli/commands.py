@@ -38,6 +38,8 @@ def view_arg(text: str) -> Any:
             return json.loads(t)
         except ValueError:
             raise argparse.ArgumentTypeError("a view given as JSON must be {\"matrix\": [16 numbers]}") from None
+        except RecursionError:
+            raise argparse.ArgumentTypeError("the view's JSON is nested too deeply to read; give {\"matrix\": [16 numbers]}") from None
     return t
 
 
@@ -271,7 +273,7 @@ def cmd_retime(args: argparse.Namespace) -> int:
     sketch = read_sketch(args.sketch)
     stage = open_stage(shot)
     tp = _retime_from_args(stage, sketch, args)
-    tp.save(out, root=root, shot=shot, force=args.force)
+    tp.save(out, root=root, shot=shot, force=args.force, inputs=[Path(args.sketch)])
     report(tp, out, root, as_json=args.json)
     return 0
 
@@ -340,7 +342,7 @@ def retime_onto(args: argparse.Namespace) -> int:
     from usdretime.passes.lock import root_lock  # deferred: loads pxr, which --help must not
     from usdretime.sketch import read_sketch  # deferred: loads numpy, which --help must not
     from usdretime.usd.stage import open_stage  # deferred: loads pxr, which --help must not
-    from usdretime.usd.layers import layer_files  # deferred: loads pxr, which --help must not
+    from usdretime.usd.layers import composed_of, layer_files  # deferred: loads pxr, which --help must not
 
     if args.root:
         raise UsageError("--root has no meaning with --onto: the new pass is stacked on ROOT itself")
@@ -357,7 +359,9 @@ def retime_onto(args: argparse.Namespace) -> int:
         # reload it into this stage, which then composes (reads) the new pass only to exit (+1.3 s); its
         # layers are kept, so the passes' records the root's write reads are not read from disk again (+1 s).
         layers = stage.GetUsedLayers(includeClipLayers=True)
-        made_of = layer_files(layers)  # open_stage loads every payload, as composed_of does
+        # open_stage loads every payload; what the root names without composing it (an unselected variant's
+        # asset, a missing sublayer) and the sketch are protected too
+        made_of = layer_files(layers) + composed_of(root) + [Path(args.sketch)]
         del stage
         entry = stack.add(root, tp, out, force=args.force, made_of=made_of)
         del layers

@@ -177,11 +177,13 @@ class TimingPass:
         root: str | Path | None = None,
         shot: str | Path | None = None,
         force: bool = False,
+        inputs: Sequence[str | Path] = (),
     ) -> tuple[Path, Path | None]:
-        """Write the pass to ``path`` and, if ``root`` is given, a root layer ``[pass, shot]`` beside it."""
+        """Write the pass to ``path`` and, if ``root`` is given, a root layer ``[pass, shot]`` beside it;
+        ``inputs`` (the sketch) are never overwritten, as no file the shot names is."""
         pass_path = Path(path)
         shot_path = Path(shot or self.shot) if (shot or self.shot) else None
-        protected = [shot_path] if shot_path else []
+        protected = ([shot_path] if shot_path else []) + [Path(p) for p in inputs]
         check_writable(pass_path, force, protected)
         if root is None:
             write_layer(self.layer, pass_path)

@@ -17,7 +17,7 @@ from typing import Any, Callable, Iterable, Mapping
 
 import numpy as np
 
-from pxr import Sdf, Tf, Usd
+from pxr import Sdf, Usd
 
 from usdretime.errors import WriteError
 from usdretime.usd.record import set_record
@@ -180,19 +180,13 @@ def new_pass_layer(meta: Mapping[str, Any], record: Mapping[str, Any]) -> Any:
 
 
 def composed_of(path: str | os.PathLike[str]) -> list[Path]:
-    """Every file the stage opened from ``path`` is made of, by real path: its layer stack and every
-    layer reached through references, payloads (all loaded) and value clips (``GetUsedLayers``)."""
+    """Every file the shot at ``path`` is made of or names, by real path, whether it composes, exists or
+    parses: its layer stack, references and payloads in every variant, value clips, packages, missing
+    sublayers (an output there would become part of the shot) and layers USD cannot read
+    (:func:`usdretime.usd.named.named_files`)."""
+    from usdretime.usd.named import named_files
 
-    p = Path(path)
-    if not p.is_file():
-        return [p]
-    try:
-        stage = Usd.Stage.Open(str(p), Usd.Stage.LoadAll)
-    except Tf.ErrorException:
-        return [p]
-    if stage is None:
-        return [p]
-    return [p, *stage_files(stage)]
+    return [Path(p) for p in named_files(path)]
 
 
 def stage_files(stage: Any) -> list[Path]:

@@ -103,6 +103,18 @@ def dense_times(key_times: np.ndarray, subdivisions: int) -> tuple[np.ndarray, n
     return dense, key_index
 
 
+MAX_TIME = 1e12  # time codes: beyond this, keys a frame apart are no longer distinct doubles after a retime
+
+
+def _sample_source(prim: Any, t: float) -> str:
+    """' (ATTR in LAYER)' for the attribute on ``prim`` or an ancestor with a time sample at ``t``, '' if none."""
+    for attr in xform_attributes(prim):
+        if t in attr.GetTimeSamples():
+            layers = [spec.layer.identifier for spec in attr.GetPropertyStack() if spec.HasInfo("timeSamples")]
+            return f" ({attr.GetPath()}{' in ' + layers[0] if layers else ''})"
+    return ""
+
+
 def motion_path(stage: Any, prim_path: str, *, subdivisions: int = 8) -> MotionPath:
     """The world-space motion path of the prim at ``prim_path``; errors when it has no animation."""
 
@@ -121,6 +133,10 @@ def motion_path(stage: Any, prim_path: str, *, subdivisions: int = 8) -> MotionP
         )
     if not np.all(np.isfinite(keys)):
         raise PrimError(f"target {prim_path}: a key time on its transform is not finite ({keys[~np.isfinite(keys)][0]:g}); fix that time sample")
+    if np.max(np.abs(keys)) > MAX_TIME:
+        t = float(keys[np.argmax(np.abs(keys))])
+        raise PrimError(f"target {prim_path}: a key time on its transform is {t:g}{_sample_source(prim, t)}; time codes beyond "
+                        f"±{MAX_TIME:g} carry no timing (neighbouring keys round together) — fix that time sample")
     times, key_index = dense_times(keys, subdivisions)
     positions = world_positions(stage, prim, times)
     if not np.all(np.isfinite(positions)):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from pathlib import Path
 from typing import Any
 
@@ -11,6 +12,7 @@ from pxr import Sdf, Tf, Usd, UsdGeom
 
 from usdretime.errors import PrimError, ShotError, UsageError
 from usdretime.io.atomic import is_regular
+from usdretime.usd.named import named_files, walk
 
 LAYER_METADATA = ("timeCodesPerSecond", "framesPerSecond", "upAxis", "metersPerUnit", "defaultPrim")
 
@@ -30,107 +32,32 @@ def open_stage(path: str | os.PathLike[str]) -> Any:
     try:
         layer = Sdf.Layer.FindOrOpen(str(p))
     except Tf.ErrorException as e:
-        raise ShotError(f"{p}: not a readable USD file ({_first_line(e)})") from None
+        why = usd_message(e, p)
+        if why != NOT_UTF8:
+            raise ShotError(f"{p}: not a readable USD file ({why})") from None
+        raise ShotError(first_bad_utf8(p) or f"{p}: holds text that is not valid UTF-8 (a damaged file); re-export it") from None
+    except UnicodeError:
+        raise ShotError(first_bad_utf8(p) or f"{p}: holds text that is not valid UTF-8 (a damaged file); re-export it") from None
     if layer is None:
         raise ShotError(f"{p}: not a readable USD file")
     held = check_layer_files(layer)  # noqa: F841 - holds the layers open until the stage has them
     try:
         stage = Usd.Stage.Open(layer)
     except Tf.ErrorException as e:
-        raise ShotError(f"{p}: cannot compose the stage ({_first_line(e)})") from None
+        raise ShotError(f"{p}: cannot compose the stage ({usd_message(e, p)})") from None
     check_stage(stage, str(p))
     return stage
 
 
 def check_layer_files(layer: Any) -> list[Any]:
-    """Refuse, before USD opens it, any layer this one reaches (sublayers, references, payloads, value clips,
-    and so on down) that is not a regular file: a FIFO would block the open forever, a device or folder is
-    no layer. Returns the layers opened on the way (hold them: the stage then finds them open)."""
-    seen: set[str] = set()
-    todo, held = [layer], []
-    while todo:
-        current = todo.pop()
-        arcs, clips = _named_layers(current)
-        for asset, opens in [(a, True) for a in arcs] + [(c, False) for c in clips]:
-            path = current.ComputeAbsolutePath(asset)
-            if not path or path in seen or "[" in path:  # a package's inner layer is read with its package
-                continue
-            seen.add(path)
-            if not os.path.lexists(path):
-                continue  # USD names a missing layer itself
-            if not is_regular(path):
-                raise ShotError(f"{current.identifier}: names {asset}, which is not a regular file (a FIFO, device or folder); "
-                                "usdretime does not open it — point the layer or clip at a USD file")
-            if not opens:
-                continue  # a clip is opened by USD when its values are read, not here
-            try:
-                sub = Sdf.Layer.FindOrOpen(path)
-            except Tf.ErrorException:
-                continue  # composition reports it as USD always does
-            if sub is not None:
-                held.append(sub)
-                todo.append(sub)
+    """Refuse, before USD opens it, any layer this one names (sublayers, references, payloads, value clips,
+    packages, expression-variable and search-path assets, and so on down: :mod:`usdretime.usd.named`) that is
+    not a regular file: a FIFO would block the open forever, a device or folder is no layer. Returns the
+    layers opened on the way (hold them: the stage then finds them open)."""
+    held: list[Any] = []
+    for _ in walk(layer, held=held):
+        pass
     return held
-
-
-def _named_layers(layer: Any) -> tuple[list[str], list[str]]:
-    """The asset paths of the layers ``layer`` composes (sublayers, references, payloads) and of its value clips.
-
-    Clips are no composition arc: ``GetCompositionAssetDependencies`` does not list them, and USD opens them
-    only when a value is read, where a FIFO hung ``peaks`` and ``retime``; UsdUtils lists them (it reads every
-    value, so a text layer whose bytes never say clip is spared it). A binary layer is first walked through
-    Python handles: on a damaged crate with an invalid prim spec both of USD's calls dereference it and abort
-    the whole process (found by the usdc fuzz at 1,000 cases), where a Python handle to it is only None.
-    """
-    if layer.anonymous or not layer.realPath:
-        return sorted(layer.GetCompositionAssetDependencies()), []
-    text = layer.GetFileFormat().formatId == "usda"
-    if not text and _has_invalid_prim_spec(layer):
-        raise ShotError(f"{layer.identifier}: the file is damaged (a prim spec USD cannot read); "
-                        "export it again from the application that wrote it")
-    arcs = sorted(layer.GetCompositionAssetDependencies())
-    if text and not _text_names_clips(layer.realPath):
-        return arcs, []
-    from pxr import UsdUtils  # here: 50-95 ms to import, and most shots never need it
-
-    try:
-        _subs, assets, _payloads = UsdUtils.ExtractExternalReferences(layer.identifier)
-    except Tf.ErrorException:
-        return arcs, []  # the layer's own errors are USD's to report
-    return arcs, sorted(a for a in set(assets) - set(arcs) if _is_layer_name(a))
-
-
-def _is_layer_name(asset: str) -> bool:
-    """Whether an asset path names a layer (its extension is a USD file format's), not a texture or the like."""
-    ext = os.path.splitext(asset)[1][1:]
-    return bool(ext) and Sdf.FileFormat.FindByExtension(ext) is not None
-
-
-def _has_invalid_prim_spec(layer: Any) -> bool:
-    """Whether any prim spec of ``layer`` (variants included) is one USD cannot hand out: 0.19 s on 20,000 prims."""
-    todo = [layer.pseudoRoot]
-    while todo:
-        spec = todo.pop()
-        if spec is None:
-            return True
-        for child in spec.nameChildren:
-            if child is None:
-                return True
-            todo.append(child)
-            if child.variantSets:
-                todo += [v.primSpec for vset in child.variantSets.values() for v in vset.variants.values()]
-    return False
-
-
-def _text_names_clips(path: str) -> bool:
-    """Whether a text layer's bytes hold the word clip (``clips``, ``clipSets``): the walk is needed only then."""
-    import mmap
-
-    try:
-        with open(path, "rb") as f, mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as m:
-            return m.find(b"clip") >= 0
-    except (OSError, ValueError):  # an empty file cannot be mapped; anything unreadable: check it the long way
-        return True
 
 
 def check_stage(stage: Any, source: str) -> None:
@@ -138,6 +65,84 @@ def check_stage(stage: Any, source: str) -> None:
     tcps = stage.GetTimeCodesPerSecond()
     if not math.isfinite(tcps) or tcps <= 0:
         raise ShotError(f"{source}: timeCodesPerSecond is {tcps:g}; it must be a positive number")
+
+
+NOT_UTF8 = "it holds text that is not valid UTF-8"
+_USD_ERROR = re.compile(r"Error in '[^']*' at line \d+ in file \S+ : ")
+_AT = re.compile(r"^'?(?P<file>.+?):(?P<line>\d+):(?P<col>\d+): (?P<what>.*?)'?$", re.S)
+
+
+def usd_message(e: BaseException, path: Path | None = None) -> str:
+    """USD's own words for an error, in one line: a parse error as 'line L, column C: what' (its file named
+    when it is not ``path``, the file the caller names itself); text that is not UTF-8 found and placed."""
+    try:
+        text = str(e)
+    except UnicodeError:
+        return NOT_UTF8
+    parts = [p.strip().strip("'").strip() for p in _USD_ERROR.split(text)]
+    messages = [" ".join(p.split()) for p in parts if p.strip("' \n\t")]
+    if not messages:
+        return _first_line(e)
+    first = messages[0]
+    m = _AT.match(first)
+    if m:
+        where = "" if path is not None and os.path.realpath(m.group("file")) == os.path.realpath(path) else f"{m.group('file')} "
+        return f"{where}line {m.group('line')}, column {m.group('col')}: {m.group('what')}"[:300]
+    return first[:300]
+
+
+def first_bad_utf8(path: str | os.PathLike[str]) -> str:
+    """'FILE: line L, column C holds bytes that are not UTF-8 ...' for the first text USD file among ``path``
+    and the layers it names whose bytes are not UTF-8; '' when there is none (or ``path`` is no USD file)."""
+    p = Path(path)
+    if p.suffix.lower() not in (".usda", ".usd", ".usdc", ".usdz") or not is_regular(p):
+        return ""
+    for f in named_files(p):
+        if not f.lower().endswith((".usda", ".usd")) or not is_regular(f):
+            continue
+        try:
+            data = Path(f).read_bytes()
+        except OSError:
+            continue
+        where = "" if data.startswith(b"PXR-USDC") else _bad_utf8_at(data)
+        if where:
+            return f"{f}: {where} holds bytes that are not UTF-8 text (USD reads only UTF-8); re-save the file as UTF-8"
+    if p.suffix.lower() == ".usdz":
+        return _bad_utf8_in_package(p) or f"{p}: the package holds text that is not valid UTF-8 (a damaged usdz); re-export it"
+    return ""
+
+
+def _bad_utf8_in_package(p: Path) -> str:
+    """first_bad_utf8 for the text layers inside a usdz (a zip of stored files)."""
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(p) as z, open(p, "rb") as f:
+            for info in z.infolist():
+                if not info.filename.lower().endswith(".usda") or info.compress_type != zipfile.ZIP_STORED or info.file_size > 1 << 30:
+                    continue
+                # read as USD does, from the stored bytes (a damaged entry fails zipfile's CRC check)
+                f.seek(info.header_offset)
+                head = f.read(30)
+                start = info.header_offset + 30 + int.from_bytes(head[26:28], "little") + int.from_bytes(head[28:30], "little")
+                f.seek(start)
+                where = _bad_utf8_at(f.read(info.file_size))
+                if where:
+                    return f"{p}[{info.filename}]: {where} holds bytes that are not UTF-8 text (a damaged usdz); re-export it"
+    except (OSError, zipfile.BadZipFile, ValueError):
+        pass
+    return ""
+
+
+def _bad_utf8_at(data: bytes) -> str:
+    """'line L, column C' of the first bytes of ``data`` that are not UTF-8; '' when all are."""
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        line = data.count(b"\n", 0, err.start) + 1
+        col = err.start - (data.rfind(b"\n", 0, err.start) + 1) + 1
+        return f"line {line}, column {col}"
+    return ""
 
 
 def _first_line(e: BaseException) -> str:
@@ -155,6 +160,8 @@ def get_prim(stage: Any, path: str, what: str = "prim") -> Any:
     if not isinstance(path, str) or not Sdf.Path.IsValidPathString(path) or not path.startswith("/"):
         raise UsageError(f"{what} {path!r} is not an absolute prim path (like /World/Ball)")
     sdf_path = Sdf.Path(path)
+    if sdf_path == Sdf.Path.absoluteRootPath:
+        raise UsageError(f"{what} '/' is the stage's root (the pseudo-root), not a prim; name a prim under it, like /World")
     if not sdf_path.IsPrimPath():
         raise UsageError(f"{what} {path!r} names a property, not a prim")
     prim = stage.GetPrimAtPath(sdf_path)

@@ -98,6 +98,9 @@ def named_view(name: str, up_axis: str = "Y") -> View:
     return ortho_view(name, *table[name])
 
 
+MAX_MATRIX = 1e6  # a world-to-clip matrix holds rotations, scales and offsets far below this
+
+
 def matrix_view(values: Any, name: str = "matrix") -> View:
     """A view from 16 numbers (world→clip, row-vector convention); perspective when the last column is not (0,0,0,1)."""
     try:
@@ -106,6 +109,10 @@ def matrix_view(values: Any, name: str = "matrix") -> View:
         raise UsageError("a view matrix must be 16 numbers") from None
     if not np.all(np.isfinite(m)):
         raise UsageError("a view matrix must hold finite numbers")
+    if np.max(np.abs(m)) > MAX_MATRIX:
+        i = int(np.argmax(np.abs(m)))
+        raise UsageError(f"a view matrix's number {i + 1} is {float(m.reshape(-1)[i]):g}; a view's numbers lie within "
+                         f"±{MAX_MATRIX:g} (larger ones overflow the projection) — give a world-to-clip matrix")
     persp = not np.allclose(m[:, 3], [0, 0, 0, 1])
     return View(name, m, perspective=persp)
 
