@@ -147,8 +147,8 @@ def test_output_cut_short_by_its_reader_ends_quietly_with_whole_files(tmp_path: 
     import sys
 
     # `usdretime demo | head -0`: the reader is gone before the demo prints (it is still importing
-    # USD); no traceback, status 1, the files whole. Unbuffered, the first print finds the pipe
-    # closed; buffered, the final flush does.
+    # USD); no traceback, status 0 (the work is done and its files whole), nothing said. Unbuffered, the
+    # first print finds the pipe closed; buffered, the final flush does.
     env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
     if not buffered:
         env["PYTHONUNBUFFERED"] = "1"
@@ -158,6 +158,7 @@ def test_output_cut_short_by_its_reader_ends_quietly_with_whole_files(tmp_path: 
     os.close(w)
     os.close(r)
     err = proc.stderr.read().decode()
-    assert proc.wait(60) == 1, err
+    assert proc.wait(60) == 0, err
+    assert err.strip() == "", err
     assert "Traceback" not in err and "BrokenPipe" not in err and "Exception ignored" not in err, err
     assert (tmp_path / "demo" / "ball.retimed.usda").exists() and (tmp_path / "demo" / "ball.pass.usda").exists()

@@ -108,13 +108,27 @@ def _usd_diagnostics(enabled: bool) -> Iterator[list[str]]:
         tmp.seek(0)
         text = tmp.read().decode("utf-8", "replace")
         tmp.close()
-        for line in text.splitlines():
-            line = _USD_PREFIX.sub("", line.strip())
-            if line and line not in caught:
-                caught.append(line)
+        for message in _diagnostics(text):
+            if message not in caught:
+                caught.append(message)
 
 
 _USD_PREFIX = re.compile(r"^(Warning|Coding Error|Runtime Error|Error|Status): in \S+ at line \d+ of \S+ -- ")
+
+
+def _diagnostics(text: str) -> list[str]:
+    """USD's diagnostics as one line each: a message starts with USD's prefix, and the lines after it up to
+    the next prefix are its continuation (a multi-line warning is one message, not fragments)."""
+    out: list[str] = []
+    for raw in text.splitlines():
+        line = raw.strip()
+        if not line:
+            continue
+        if _USD_PREFIX.match(line) or not out:
+            out.append(_USD_PREFIX.sub("", line))
+        else:
+            out[-1] = f"{out[-1]} {line}"
+    return [" ".join(m.split()) for m in out if m.strip()]
 
 
 def _hold_std_fds() -> None:
@@ -130,12 +144,14 @@ def _hold_std_fds() -> None:
                 os.close(new)
     if sys.stdout is None:
         sys.stdout = open(1, "w", closefd=False)
+    if sys.stderr is None:  # Python started with fd 2 closed: the messages (and the USD hook) need a stream
+        sys.stderr = open(2, "w", closefd=False, errors="backslashreplace")
 
 
 class _Stdout:
-    """stdout that never makes a finished command fail: a write that fails (stdout closed or on a full
-    device) is noted and the rest of the output dropped, so the work goes on and ends with its own status;
-    a reader that went away (EPIPE) still stops the command, as ``| head`` expects."""
+    """stdout that never makes a finished command fail: a write that fails (stdout closed, on a full device,
+    or a reader that went away, as ``| head -1`` does) is noted and the rest of the output dropped, so the
+    work goes on, its files are written whole, and the command ends with its own status."""
 
     def __init__(self, stream: Any) -> None:
         self._stream = stream
@@ -145,8 +161,6 @@ class _Stdout:
         if self.failed is None:
             try:
                 return self._stream.write(text)
-            except BrokenPipeError:
-                raise
             except OSError as e:
                 self.failed = e
         return len(text)
@@ -155,8 +169,6 @@ class _Stdout:
         if self.failed is None:
             try:
                 self._stream.flush()
-            except BrokenPipeError:
-                raise
             except OSError as e:
                 self.failed = e
 
@@ -169,6 +181,36 @@ def _short(text: str, limit: int = 400) -> str:
     that any terminal can print (undecodable bytes in a name are shown as U+FFFD)."""
     text = text.encode("utf-8", "surrogateescape").decode("utf-8", "replace").replace("\n", "\\n")
     return text if len(text) <= limit else f"{text[: limit - 40]}… ({len(text):,} characters)"
+
+
+def _not_utf8(text: str) -> bool:
+    """Whether a command-line argument held bytes that are not UTF-8 (Python keeps them as surrogates)."""
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return True
+    return False
+
+
+def _cwd_exists() -> bool:
+    try:
+        os.getcwd()
+    except OSError:
+        return False
+    return True
+
+
+def _bad_text_file(argv: Sequence[str]) -> str:
+    """The message for text in a file that is not UTF-8: the first USD file named on the command line (or a
+    layer it names) whose bytes are not UTF-8, with the line and column, else the files as a whole."""
+    from usdretime.usd.stage import first_bad_utf8  # pxr is loaded by now: a file was being read
+
+    for a in argv:
+        where = first_bad_utf8(a)
+        if where:
+            return where
+    return ("a file this command reads holds text that is not valid UTF-8 (a damaged file, or one saved in "
+            "another encoding); re-export it as UTF-8")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -186,10 +228,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"usdretime {args.command}: error: {_short(str(e))}", file=sys.stderr)
         return e.exit_code
     except UnicodeError:
-        # an argument (a prim path, a name) carries bytes that are not UTF-8: USD and the files take only UTF-8
-        print(f"usdretime {args.command}: error: an argument is not valid UTF-8 text; retype it (file names, prim paths "
-              "and views must be UTF-8)", file=sys.stderr)
-        return 2
+        if any(_not_utf8(a) for a in argv):
+            # an argument (a prim path, a name) carries bytes that are not UTF-8: USD and the files take only UTF-8
+            print(f"usdretime {args.command}: error: an argument is not valid UTF-8 text; retype it (file names, prim paths "
+                  "and views must be UTF-8)", file=sys.stderr)
+            return 2
+        print(f"usdretime {args.command}: error: {_short(_bad_text_file(argv))}", file=sys.stderr)
+        return 1
     except RecursionError:
         print(f"usdretime {args.command}: error: an argument or file is nested too deeply to read", file=sys.stderr)
         return 2
@@ -197,6 +242,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         # the reader of our output went away (`usdretime demo | head`): files are whole (writes are
         # atomic); stop quietly, and point stdout at /dev/null so the flush at exit cannot raise again
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
+    except FileNotFoundError as e:
+        if e.filename is None and not _cwd_exists():
+            print(f"usdretime {args.command}: error: the current folder no longer exists (it was deleted or moved); "
+                  "cd to a folder that does", file=sys.stderr)
+            return 1
+        name = _short(os.fsdecode(e.filename), 80) if e.filename is not None else "a path"
+        print(f"usdretime {args.command}: error: {name}: {reason(e)}; check the path", file=sys.stderr)
         return 1
     except OSError as e:
         # a name the OS refuses (ENAMETOOLONG, ELOOP...) met where a path is only looked at
@@ -219,7 +272,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if out.failed is not None:
             with contextlib.suppress(OSError):  # the same device again: nothing more is printed there
                 os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-    if out.failed is not None:
+    if out.failed is not None and not isinstance(out.failed, BrokenPipeError):  # a reader gone is no news
         print(f"usdretime {args.command}: done, but its output could not be written to stdout ({reason(out.failed)}); "
               "any files it wrote are whole", file=sys.stderr)
     for w in usd:

@@ -32,6 +32,8 @@ MAX_RATE = 2000.0
 digitizers send 100–200 a second, mice 1,000), so the matcher's work stays bounded by the stroke's length."""
 MAX_SAMPLES = 2_000_000
 """Samples a sketch may hold after that: 1,000 s at the highest rate, far past any performance."""
+MAX_ROWS = 2 * MAX_SAMPLES
+"""Samples a sketch file may hold before averaging, counted on its bytes before it is parsed."""
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -154,6 +156,8 @@ def make_sketch(
     starts = np.concatenate([[True], np.diff(tt) > 0])
     distinct = int(np.count_nonzero(starts))
     duration = float(tt[-1] - tt[0])
+    if distinct >= min_samples:  # before the averaging below merges stamps too close for it into one
+        _check_duration(duration, source)
     binned = duration > 0 and distinct > MAX_RATE * duration + 1
     if binned:
         starts = np.concatenate([[True], np.diff(np.floor((tt - tt[0]) * MAX_RATE)) > 0])
@@ -201,6 +205,14 @@ MAX_DURATION = 24 * 3600.0  # seconds
 MAX_COORD = 1e100  # beyond this, squared distances overflow float64
 
 
+def _check_duration(d: float, source: str) -> None:
+    if not (MIN_DURATION <= d <= MAX_DURATION):
+        raise SketchError(
+            f"{source}: the stroke lasts {d:g} s; a sketch's times are seconds and a performance lasts "
+            f"between {MIN_DURATION:g} s and {MAX_DURATION / 3600:g} h — check the time column's units"
+        )
+
+
 def _check_extent(cols: Mapping[str, np.ndarray | None], source: str) -> None:
     """Refuse a sketch whose numbers are finite but no performance (found by fuzzing: a 1e-300 s
     stroke overflowed the smoothing window, 1e300 positions overflowed distances)."""
@@ -208,12 +220,7 @@ def _check_extent(cols: Mapping[str, np.ndarray | None], source: str) -> None:
     assert tt is not None
     if tt.shape[0] < 2:
         return
-    d = float(tt[-1] - tt[0])
-    if not (MIN_DURATION <= d <= MAX_DURATION):
-        raise SketchError(
-            f"{source}: the stroke lasts {d:g} s; a sketch's times are seconds and a performance lasts "
-            f"between {MIN_DURATION:g} s and {MAX_DURATION / 3600:g} h — check the time column's units"
-        )
+    _check_duration(float(tt[-1] - tt[0]), source)
     for name in ("x", "y", "z"):
         c = cols[name]
         if c is not None and c.size and float(np.max(np.abs(c))) > MAX_COORD:
@@ -253,7 +260,11 @@ def _from_rows(rows: Sequence[Sequence[Any]], columns: Sequence[str] | None, sou
                     v = float(v)  # CSV cells arrive as text
                 except (TypeError, ValueError):
                     raise SketchError(f"{source}: sample {i} has {c} = {v!r}, which is not a number") from None
-            data[c].append(float(v))
+            try:
+                data[c].append(float(v))
+            except OverflowError:
+                raise SketchError(f"{source}: sample {i} has {c} = a {len(str(v))}-digit number, beyond any time or "
+                                  "position a float holds; fix that sample") from None
     return make_sketch(**data, source=source, **kw)  # type: ignore[arg-type]
 
 
@@ -311,11 +322,18 @@ def read_sketch(path: str | os.PathLike[str]) -> Sketch:
     if size > MAX_BYTES:
         raise SketchError(f"{p}: {size} bytes is too large for a sketch (limit {MAX_BYTES})")
     try:
-        text = p.read_text(encoding="utf-8-sig")  # spreadsheets save UTF-8 with a byte-order mark
-    except UnicodeDecodeError:
-        raise SketchError(f"{p}: not a text file; give a sketch .json or .csv") from None
+        data = p.read_bytes()
     except OSError as e:
         raise SketchError(f"{p}: cannot read the sketch ({e.strerror})") from None
+    rows = max(data.count(b"["), data.count(b"\n"))  # at least the samples it holds, whichever form it takes
+    if rows > MAX_ROWS:  # counted on the bytes: parsed, each sample costs ~8 times its text
+        raise SketchError(f"{p}: about {rows:,} samples is more than a sketch may hold ({MAX_ROWS:,}); record a shorter "
+                          "stroke, or only the part of the motion to retime (--range)")
+    try:
+        text = data.decode("utf-8-sig")  # spreadsheets save UTF-8 with a byte-order mark
+    except UnicodeDecodeError:
+        raise SketchError(f"{p}: not a text file; give a sketch .json or .csv") from None
+    del data
     if p.suffix.lower() == ".csv" or (p.suffix.lower() != ".json" and not text.lstrip().startswith(("{", "["))):
         return _read_csv(text, str(p))
     try:
