@@ -289,7 +289,7 @@ def _kept_mode(path: Path) -> tuple[int, tuple[int, int] | None]:
     return stat.S_IMODE(st.st_mode), (st.st_uid, st.st_gid)
 
 
-def _new_owner(folder: Path, path: Path) -> tuple[int, Path]:
+def _new_owner(folder: Path, path: Path, what: str) -> tuple[int, Path]:
     """A new owner for a temporary set of ``path``: its descriptor (flocked, its record written) and name.
 
     On Linux it is made nameless (``O_TMPFILE``), locked and written, and only then linked to its random
@@ -340,23 +340,23 @@ def _new_owner(folder: Path, path: Path) -> tuple[int, Path]:
         except FileExistsError:
             continue
         except OSError as e:
-            raise WriteError(f"{path}: cannot write ({reason(e)}); nothing was written") from None
+            raise WriteError(f"{path}: cannot write {what} ({reason(e)}); nothing was written") from None
     raise WriteError(f"{folder}: cannot make a temporary there (every name tried exists); nothing was written")
 
 
 @contextlib.contextmanager
-def _temporary(path: Path) -> Iterator[Path]:
+def _temporary(path: Path, what: str = "the file") -> Iterator[Path]:
     """A fresh temporary beside ``path``, made here (``O_EXCL``, no link followed) under a random name, with
     its owner held until the block ends; every file of the set is removed then (the renamed one is gone)."""
     folder = path.parent if str(path.parent) else Path(".")
     flags = os.O_RDWR | os.O_CREAT | os.O_EXCL | _O_NOFOLLOW | _O_CLOEXEC
-    fd, owner = _new_owner(folder, path)
+    fd, owner = _new_owner(folder, path, what)
     try:
         tmp = owner.with_name(owner.name + path.suffix)
         try:
             os.close(os.open(tmp, flags, 0o600))
         except OSError as e:
-            raise WriteError(f"{path}: cannot write ({reason(e)}); nothing was written") from None
+            raise WriteError(f"{path}: cannot write {what} ({reason(e)}); nothing was written") from None
         try:
             yield tmp
         finally:
@@ -407,7 +407,7 @@ def write_whole(
     folder = path.parent if str(path.parent) else Path(".")
     clean_orphans(folder)
     mode, owner = _kept_mode(path) if not os.path.islink(path) else (0o666 & ~_umask(), None)
-    with _temporary(path) as tmp:
+    with _temporary(path, what) as tmp:
         if not write(tmp):
             raise WriteError(f"{path}: cannot write {what}; nothing was written")
         try:

@@ -8,10 +8,13 @@ It is re-entrant within a process (the CLI takes it, then the stack API takes it
 
 Adding a pass writes two files: the pass, then the root that names it. Between the two renames a
 kill would leave a complete pass that no root names. So the writer first records its intent in
-``.<root name>.pending`` (the pass's path and number); the root's rename is the commit; and the next
-run, on taking the lock, rolls an uncommitted pass back (deletes it — only a file that carries the
-pass record with that number) and deletes the temporaries of dead writers. The set appears whole
-or not at all.
+``.<root name>.pending`` (the root's and the pass's file names and the pass's number), and just before
+the pass's rename its size and sha256; the root's rename is the commit; and the next run, on taking the
+lock, deletes the temporaries of dead writers and rolls an uncommitted pass back: it deletes only a file
+in the root's folder with exactly the recorded size and hash, whose own record is that pass of this
+root, and which the root on disk neither names nor ever numbered. A journal that proves less is set
+aside (``.<root name>.pending.set-aside-…``) with a warning and nothing is deleted. The set appears
+whole or not at all.
 """
 
 from __future__ import annotations
