@@ -80,6 +80,8 @@ def test_cli_edits_on_both_curves_are_what_the_pass_records(demo: Path, tmp_path
         (["--path-peaks=-3"], 1, ["add or remove features"]),
         (["--path-peaks", "+t999"], 1, ["time 999 is outside"]),
         (["--sketch-peaks", "bogus"], 2, ["--sketch-peaks", "'bogus'"]),
+        (["--path-peaks=+1e308,1e308"], 2, ["--path-peaks", "1e308", "finite number"]),
+        (["--sketch-peaks=+tnan"], 2, ["--sketch-peaks", "nan", "finite number"]),
     ],
 )
 def test_cli_bad_edits_fail_with_one_clear_line(demo: Path, tmp_path: Path, args: list, code: int, needles: list) -> None:
@@ -88,3 +90,15 @@ def test_cli_bad_edits_fail_with_one_clear_line(demo: Path, tmp_path: Path, args
         "-o", tmp_path / "p.usda", "--root", tmp_path / "r.usda", *args,
     )
     assert_one_line_error(run, code, *needles)
+
+
+def test_peaks_shows_the_features_the_edits_leave_as_retime_matches_them(demo: Path) -> None:
+    """``peaks --path-peaks/--sketch-peaks`` lists each curve's features with its edits applied, not the unedited ones."""
+    base = ("peaks", demo / "ball.usda", "--target", "/World/Ball", "--sketch", demo / "ball.sketch.json", "--json")
+    plain = run_cli(*base)
+    edited = run_cli(*base, "--path-peaks=-1", "--sketch-peaks=-2")
+    assert plain.code == 0 and edited.code == 0, edited.err
+    before, after = json.loads(plain.out), json.loads(edited.out)
+    assert len(after["path"]) == len(before["path"]) - 1 and after["path"][1] == before["path"][2]
+    assert len(after["sketch"]) == len(before["sketch"]) - 1 and after["sketch"][2] == before["sketch"][3]
+    assert after["match"] is False  # a different feature removed on each curve: their kinds no longer pair up

@@ -512,6 +512,17 @@ def cmd_peaks(args: argparse.Namespace) -> int:
         rows["sketch"] = [dict(f.to_dict(), time=float(sketch.t[f.index])) for f in sf]
         # start and end where retime puts them: where the pen leaves its rest and reaches the last one
         rows["sketch"][0]["time"], rows["sketch"][-1]["time"] = stroke.moving_times
+    if args.path_peaks or args.sketch_peaks:  # the features retime would match: each curve's, with its edits applied
+        from usdretime.timing.editing import apply_edits, parse_edits  # deferred: only for edits
+
+        pf = apply_edits(projected.positions, path.times, pf, parse_edits(args.path_peaks or "", "--path-peaks"), "--path-peaks on the motion path")
+        rows["path"] = [dict(f.to_dict(), time=float(path.times[f.index])) for f in pf]
+        if sf is not None:
+            sf = apply_edits(stroke.track, stroke.t, sf, parse_edits(args.sketch_peaks or "", "--sketch-peaks"), "--sketch-peaks on the sketch")
+            rows["sketch"] = [dict(f.to_dict(), time=float(stroke.t[f.index])) for f in sf]
+            rows["sketch"][0]["time"], rows["sketch"][-1]["time"] = stroke.moving_times
+        elif args.sketch_peaks:
+            raise UsageError("--sketch-peaks edits the sketch's features; give the sketch with --sketch")
     agree = features_agree(pf, sf) if sf is not None else None
     if args.json:
         print(json.dumps({"target": path.prim, "view": view.spec(), "threshold": args.threshold, **rows, "match": agree}, indent=2))

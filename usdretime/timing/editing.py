@@ -48,10 +48,10 @@ def parse_edits(text: str, option: str) -> list[Edit]:
             elif tok.startswith("+i"):
                 out.append(Edit("add", index=int(tok[2:])))
             elif tok.startswith("+t"):
-                out.append(Edit("add", time=float(tok[2:])))
+                out.append(Edit("add", time=_bounded(tok[2:], option, tok)))
             elif tok.startswith("+") and "," in tok:
                 x, y = tok[1:].split(",")
-                out.append(Edit("add", position=(float(x), float(y))))
+                out.append(Edit("add", position=(_bounded(x, option, tok), _bounded(y, option, tok))))
             else:
                 raise ValueError
         except ValueError:
@@ -59,6 +59,19 @@ def parse_edits(text: str, option: str) -> list[Edit]:
                 f"{option} {tok!r}: use -N (remove feature N), +iN (add at sample N), +tT (add at time T) or +X,Y (add nearest a point)"
             ) from None
     return out
+
+
+LARGEST_EDIT = 1e100
+"""The largest time or coordinate an edit may name: beyond it a distance to the curve overflows a float."""
+
+
+def _bounded(text: str, option: str, tok: str) -> float:
+    """``text`` as a float no larger than LARGEST_EDIT (a ValueError for what is not a number)."""
+    v = float(text)
+    if not abs(v) <= LARGEST_EDIT:  # also false for nan
+        raise UsageError(f"{option} {tok!r}: {text} is not a time or position on the curve; give a finite number "
+                         f"within ±{LARGEST_EDIT:g}")
+    return v
 
 
 def remove_feature(features: Sequence[Feature], number: int, curve: str = "curve") -> list[Feature]:
