@@ -1,6 +1,6 @@
 """``@frozen_dataclass``: ``@dataclass(frozen=True)`` with its methods made without ``exec``.
 
-Written by hand on purpose (issue 15): ``dataclasses`` writes each class's ``__init__``, ``__repr__``,
+Written by hand on purpose: ``dataclasses`` writes each class's ``__init__``, ``__repr__``,
 ``__eq__``, ``__hash__``, ``__setattr__`` and ``__delattr__`` as source text and compiles it, ~0.75 ms
 a class on Python 3.11-3.13. The core's 52 frozen results made that ~30 ms (170 M of the 450 M
 instructions a ``retime`` of the ball runs above ``import pxr.Usd, numpy``), at every start of every

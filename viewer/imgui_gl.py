@@ -1,7 +1,7 @@
 """Dear ImGui's platform and renderer halves for the viewer: GLFW input in, draw data out through moderngl.
 
 Hand-written, not imgui-bundle's ``python_backends.glfw_backend.GlfwRenderer``: that backend draws
-through PyOpenGL, whose import alone cost the viewer's start 0.3–0.7 s (issue 15, item 5), while
+through PyOpenGL, whose import alone costs the viewer's start 0.3–0.7 s, while
 the viewer already has moderngl loaded. Both halves are ports of imgui-bundle 1.93's pure-Python
 backends (``glfw_backend.py``, ``opengl_backend_programmable.py``, ``opengl_base_backend.py``) and,
 where those differ from Dear ImGui's own C++ backend (``imgui_impl_opengl3.cpp``), follow the C++

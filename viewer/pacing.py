@@ -1,7 +1,7 @@
 """How the window spends a frame while a stroke is drawn: only the stroke's new segments, when it can.
 
 A pen sample is stamped when its event is dispatched, so while the pen is down each frame's work
-must stay small (issue 5, item 2). When the window keeps its back buffer between swaps — Mesa's
+must stay small. When the window keeps its back buffer between swaps — Mesa's
 software rasterizers copy the back buffer out and keep it; GPUs usually flip — and nothing but the
 stroke changed since the last full frame, a frame draws only the samples that arrived since,
 over the picture already there: no clear, no scene, no panels.
@@ -32,8 +32,8 @@ class BackBufferProbe:
 
     Frame 1 ends with the bottom-left pixel cleared to one colour and frame 2 to another; before frame 3
     draws, that pixel of the back buffer is read. A back buffer that is copied out (age 1) then still
-    holds the second colour, a flipped pair the first, a deeper chain neither. Done before the first
-    frame, with two swaps of its own, it delayed the viewer's first frame by ~17 ms (issue 15, item 5).
+    holds the second colour, a flipped pair the first, a deeper chain neither. Run on frames of its own
+    instead (two swaps before the first frame), it would delay the first frame by ~17 ms.
     """
 
     marks: int = 0

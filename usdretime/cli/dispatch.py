@@ -4,7 +4,7 @@ Each module in ``PLUGINS`` has ``register(subparsers)`` that adds its subcommand
 ``handler(args) -> int`` default; heavy imports (pxr, GL, serial) happen inside handlers only, so
 ``usdretime --help`` is fast and the core never imports GL or serial. A command line that names a
 command builds only the plugins that add to it: the whole parser (13 parsers, 111 arguments) costs
-7-10 ms warm here, which every ``retime`` paid (issue 15).
+7-10 ms warm here, which every ``retime`` would pay.
 """
 
 from __future__ import annotations
@@ -284,8 +284,8 @@ def run() -> NoReturn:
     """The ``usdretime`` command: ``main()``, then end the process without tearing the interpreter down.
 
     After a stage has been opened, Python's and USD's teardown (the modules, the schema and plugin
-    registries' destructors) took 25-40 ms of a 0.4 s retime of the built-in ball, against 10 for
-    ``import pxr.Usd, numpy`` (issue 15). By then every file this tool wrote is whole and synced (writes
+    registries' destructors) takes 25-40 ms of a 0.4 s retime of the built-in ball, against 10 for
+    ``import pxr.Usd, numpy``. By then every file this tool wrote is whole and synced (writes
     are atomic), so the exit handlers run and the streams are flushed as Python's exit would, and only that
     teardown is skipped. A Python thread still running is left to Python's own exit, which waits for it."""
     code = main()

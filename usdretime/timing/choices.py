@@ -1,7 +1,7 @@
 """The matchers' names and the default noise threshold, in a module that imports nothing.
 
 The engine and the features re-export them; the CLI reads them here so building its parser
-(``usdretime --help``, a usage error) loads no numpy, dtaidistance or scipy (issue 15).
+(``usdretime --help``, a usage error) loads no numpy, dtaidistance or scipy.
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 """``median`` and ``percentile`` with numpy's values, without numpy's NaN check.
 
 ``np.median`` and ``np.percentile`` look for NaNs through ``np.ma``, which numpy imports on that first call:
-19 ms in a warm process, up to 95 ms in a fresh one, paid by every ``retime`` and by the viewer's first take
-(issue 15). The arrays here are finite (sketches and paths are validated on reading), so the check is left
+19 ms in a warm process, up to 95 ms in a fresh one, paid by every ``retime`` and by the viewer's first take.
+The arrays here are finite (sketches and paths are validated on reading), so the check is left
 out; the values are numpy's to the bit (the same partition and mean, the same virtual index and lerp), as
 tests/core/test_signal.py checks on random inputs.
 """

@@ -2,7 +2,7 @@
 
 Hand-written on purpose: any import from ``scipy.signal`` costs ~2 s on scipy 1.17 (it pulls in
 scipy.stats, scipy.interpolate and scipy.optimize), which every ``usdretime`` command, the viewer's
-start and every CLI test paid for these three functions (issue 15). They give scipy.signal's results
+start and every CLI test would pay for these three functions. They give scipy.signal's results
 (tests/core/test_signal.py checks them against scipy to 1e-12 on random inputs; scipy stays a test
 dependency for that): the same peaks, plateau midpoints and prominences exactly, the same filter
 values to rounding.

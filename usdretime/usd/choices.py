@@ -1,7 +1,7 @@
 """What ``--instances`` takes, in a module that imports nothing.
 
 The CLI's parser reads it here, so building the parser (``usdretime --help``, a usage error, every
-command's start) loads neither ``usdretime.usd.instances`` nor dataclasses (issue 15).
+command's start) loads neither ``usdretime.usd.instances`` nor dataclasses.
 """
 
 from __future__ import annotations
