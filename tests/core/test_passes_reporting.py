@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 from support import perform_on, run_cli
 
-from usdretime.usd.layers import progress_bar
+from usdretime.cli.progress import progress_bar
 
 
 def _instanced_shot(path: Path) -> None:

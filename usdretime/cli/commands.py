@@ -309,7 +309,7 @@ def cmd_retime(args: argparse.Namespace) -> int:
 
 def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
     """``retime`` with the options both ``retime`` forms share."""
-    from usdretime.usd.layers import progress_bar  # deferred: loads pxr, which --help must not
+    from usdretime.cli.progress import progress_bar
     from usdretime.passes.retime import retime  # deferred: loads pxr, which --help must not
     from usdretime.usd.edits import edit_on_stage  # deferred: loads pxr, which --help must not
 

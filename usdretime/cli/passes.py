@@ -106,7 +106,7 @@ def cmd_passes(args: argparse.Namespace) -> int:
 def cmd_bake(args: argparse.Namespace) -> int:
     """``bake ROOT -o OUT [--flatten]``: the root's resulting timing as one layer."""
     from usdretime.passes.bake import bake  # deferred: it loads pxr, which --help must not
-    from usdretime.usd.layers import progress_bar  # deferred: loads pxr, which --help must not
+    from usdretime.cli.progress import progress_bar
 
     res = bake(args.root, args.output, flatten=args.flatten, force=args.force, progress=progress_bar("bake", quiet=args.quiet))
     if res.flattened:

@@ -1,2 +1,2 @@
-"""USD in and out: stage, views and cameras, motion paths, targets, groups, instances, splines, sample
-reads and writes, the retime entry point and TimingPass."""
+"""USD in and out: stage, views and cameras, motion paths, targets, groups, instances, splines, and sample
+reads and writes. The retime entry point and TimingPass build on these in ``usdretime.passes``."""

@@ -25,7 +25,6 @@ from usdretime.usd.splines import warp_spline
 from usdretime.usd.stage import apply_metadata
 from usdretime.timing.warp import TimeWarp
 from usdretime.io.atomic import check_output
-import sys
 
 def composed_samples(attr: Any) -> tuple[list[float], list[Any]]:
     """An attribute's composed time samples and values through ``attr.Get`` (value clips need this)."""
@@ -205,8 +204,8 @@ def check_writable(path: Path, force: bool, protected: Iterable[Path] = (), *, f
     themselves), a symlink out of the folder, or a non-USD name; an existing file only with ``force``.
 
     ``files`` is for the passes usdretime writes itself: what an old file at a pass's path is made of does
-    not matter, since the pass replaces it with a layer that composes nothing, and opening it to find out
-    read a 960,000-sample .usda pass twice on every ``retime --force`` over it (+2.3 s, +135 MiB)."""
+    not matter, since the pass replaces it with a layer that composes nothing; opening it to find out would
+    read a large old pass (a 960,000-sample .usda: seconds and ~135 MiB) on every ``retime --force`` over it."""
 
     made_of: list[Path] = [Path(f) for f in files]
     for p in protected:
@@ -229,36 +228,3 @@ def new_root_layer(meta: Mapping[str, Any], sublayers: list[str], start: float, 
     root.startTimeCode = float(start)
     root.endTimeCode = float(end)
     return root
-
-
-PROGRESS_MIN = 100_000  # samples: smaller passes finish before a bar is worth drawing
-BAR_CELLS = 25  # characters in the progress bar (4 % each)
-
-
-def progress_bar(label: str = "writing", *, quiet: bool = False, stream: Any = None, minimum: int = PROGRESS_MIN) -> Callable[[int], Progress | None]:
-    """A factory ``(total) -> tick or None`` drawing a bar on stderr for passes over ``minimum``
-    samples; None when ``quiet``, the pass is small, or the stream is not a terminal."""
-
-    out = stream if stream is not None else sys.stderr
-
-    def start(total: int) -> Progress | None:
-        if quiet or total <= minimum or not (hasattr(out, "isatty") and out.isatty()):
-            return None
-        state = {"done": 0, "shown": -1}
-
-        def tick(n: int) -> None:
-            state["done"] += n
-            pct = min(100, int(100 * state["done"] / total))
-            if pct == state["shown"]:
-                return
-            state["shown"] = pct
-            done = pct * BAR_CELLS // 100
-            bar = "#" * done + "." * (BAR_CELLS - done)
-            out.write(f"\r{label} [{bar}] {pct:3d}%  {state['done']:,}/{total:,} samples")
-            if state["done"] >= total:
-                out.write("\n")
-            out.flush()
-
-        return tick
-
-    return start
