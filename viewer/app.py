@@ -179,6 +179,16 @@ class App:
         self.log({"event": "ready", "size": list(self.size), "renderer": self.ctx.info["GL_RENDERER"],
                   "glfw": loaded_glfw_libraries(), "window_pos": list(glfw.get_window_pos(self.win)), **self.ctrl.state_log()})
 
+    def _log_labels(self, backdrop: np.ndarray) -> None:
+        """Log the feature labels' rectangles and the backdrop's when they change (the label placement test reads them)."""
+        from usdretime.viewer.frame import label_rects
+
+        rects = label_rects(self.session, self.state.camera, self.layout(), self.ctrl.sketch_px(), backdrop)
+        got = (np.round(rects, 1).tolist(), np.round(backdrop, 1).tolist())
+        if got != getattr(self, "_labels_logged", None):
+            self._labels_logged = got
+            self.log({"event": "labels", "rects": got[0], "backdrop": got[1]})
+
     # -- geometry helpers for the controller
     def take_world(self, sketch: Any) -> np.ndarray | None:
         """World points under the take's samples, on the plane through the path's middle facing the camera.
@@ -518,7 +528,7 @@ class App:
 
     def _draw(self) -> None:
         from usdretime.viewer import picture as pic
-        from usdretime.viewer.frame import group_meshes, static_overlays
+        from usdretime.viewer.frame import backdrop_rects, group_meshes, static_overlays
         from usdretime.viewer.render import BACKGROUND
 
         s, ctx = self.session, self.ctx
@@ -533,9 +543,12 @@ class App:
         key = (self.state.revision, s.playback.time, self.size, self.state.chart, s.playback.ghost)
         if key != self._backdrop_key:
             # the overlay rows are rebuilt only when something changed; meshes stay uploaded
+            backdrop = backdrop_rects(self.picture, s, self.state.camera, lay, s.playback.stage_time()) if s.match.result is not None else None
             self.picture.static.update(static_overlays(s, self.state.camera, lay, self.ctrl.sketch_px(), spacing=self.state.spacing,
-                                                     chart_hover=self.state.chart_hover, controls=True))
+                                                     chart_hover=self.state.chart_hover, controls=True, backdrop=backdrop))
             self._backdrop_key = key
+            if self.ctrl.logging and backdrop is not None:
+                self._log_labels(backdrop)
             self.state.handles = self.ctrl.handles_px()  # what a press picks instead of taking, where it is drawn
         # drawing the few gprims again measured cheaper on llvmpipe than blitting a cached 1280×720 frame
         # (2 ms against 5–16 ms), so each frame draws scene + overlays straight into the window

@@ -145,10 +145,11 @@ def spacing_px(session: Any, camera: Camera, layout: Layout) -> tuple[np.ndarray
 
 def static_overlays(session: Any, camera: Camera, layout: Layout, sketch_px: np.ndarray | None,
                     path_ghost: bool = False, spacing: bool = True, chart_hover: int | None = None,
-                    controls: bool = False) -> np.ndarray:
+                    controls: bool = False, backdrop: np.ndarray | None = None) -> np.ndarray:
     """Path, key dots, per-frame spacing ticks, matched features and (when shown) the timeline and chart —
     everything but the live stroke. ``controls``: the window draws the time slider's controls itself (imgui), so
-    the frame and range written in their place for a picture without them (render) are left out."""
+    the frame and range written in their place for a picture without them (render) are left out. ``backdrop``: the
+    scene's rectangles in pixels (``backdrop_rects``) the feature labels keep clear of."""
     parts = []
     path = session.path
     bones = bones_px(session, camera, layout)
@@ -169,7 +170,9 @@ def static_overlays(session: Any, camera: Camera, layout: Layout, sketch_px: np.
         if r is not None and sketch_px is not None:
             if not session.capture.in_stroke:
                 parts.append(pic.stroke_rows(sketch_px, session_pressure(session, len(sketch_px))))
-            parts.append(pic.match_rows(path_px, r.path_features, sketch_px, r.sketch_features, r.ok, r.doubtful))
+            x, y, w, h = layout.viewport
+            parts.append(pic.match_rows(path_px, r.path_features, sketch_px, r.sketch_features, r.ok, r.doubtful,
+                                        backdrop, (x, y, x + w, y + h)))
         elif sketch_px is not None and not session.capture.in_stroke:
             parts.append(pic.stroke_rows(sketch_px, session_pressure(session, len(sketch_px))))
     if layout.chart and path is not None:
@@ -189,6 +192,18 @@ def static_overlays(session: Any, camera: Camera, layout: Layout, sketch_px: np.
         parts.append(g.text(f"frame {pb.time:.0f}", (cx, full.y + full.h * 0.68), 9.0, pic.NOW, anchor="left"))
         parts.append(g.text(f"range {pb.start:.0f} - {pb.end:.0f}", (cx, full.y + full.h * 0.28), 8.0, pic.OLD, anchor="left"))
     return g.concat(parts)
+
+
+def label_rects(session: Any, camera: Camera, layout: Layout, sketch_px: np.ndarray | None,
+                backdrop: np.ndarray | None = None) -> np.ndarray:
+    """The feature labels' rectangles (x0, y0, x1, y1, y up) as ``static_overlays`` draws them (the --log shows them)."""
+    r = session.match.result
+    if session.path is None or r is None or sketch_px is None:
+        return np.zeros((0, 4))
+    path_px = project(camera, layout, session.path.positions)
+    pf, sf = pic.feature_spots(path_px, r.path_features, sketch_px, r.sketch_features)
+    x, y, w, h = layout.viewport
+    return pic.label_centers(path_px, pf, sketch_px, sf, backdrop, (x, y, x + w, y + h))[1]
 
 
 def bones_px(session: Any, camera: Camera, layout: Layout) -> tuple[tuple[str, ...], np.ndarray, np.ndarray] | None:
@@ -280,6 +295,32 @@ class Picture:
         self.live.release()
 
 
+BACKDROP_MOST = 0.25  # of the view's area: a mesh covering more (a floor, a wall) is not one a label can go around
+
+
+def backdrop_rects(picture: Picture, session: Any, camera: Camera, layout: Layout, time: float) -> np.ndarray:
+    """The screen rectangles (x0, y0, x1, y1, y up) of the scene's meshes outside the group at stage ``time``: the
+    projected corners of each one's box. A mesh in front of the camera only, and none larger than BACKDROP_MOST."""
+    from usdretime.viewer.camera import to_pixels
+
+    moving = group_meshes(picture, session.selection.group)
+    x, y, w, h = layout.viewport
+    mvp = camera.world_to_clip(layout.aspect)
+    out = []
+    for m, mat in zip(picture.meshes, picture.matrices(time)):
+        if m.path in moving or not len(m.positions):
+            continue
+        lo, hi = m.positions.min(axis=0).astype(np.float64), m.positions.max(axis=0).astype(np.float64)
+        corners = np.array([[(lo, hi)[i][0], (lo, hi)[j][1], (lo, hi)[k][2]] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+        px, front = to_pixels(mvp, corners @ mat[:3, :3] + mat[3, :3], (w, h))
+        if not front.all():
+            continue
+        r = np.concatenate([px.min(axis=0) + (x, y), px.max(axis=0) + (x, y)])
+        if (r[2] - r[0]) * (r[3] - r[1]) <= BACKDROP_MOST * w * h:
+            out.append(r)
+    return np.array(out).reshape(-1, 4)
+
+
 def group_meshes(picture: Picture, roots: tuple[str, ...]) -> set[str]:
     """The mesh paths under the group roots (the ghost shows only what the timing moves)."""
     out = set()
@@ -337,7 +378,8 @@ def render_offscreen(ctx: Any, session: Any, camera: Camera, size: tuple[int, in
         if session.timing is not None and time is not None:
             ghost, only = float(time), group_meshes(picture, session.selection.group)
         picture.draw_scene(camera, layout, t, ghost, only=only)
-        picture.static.update(static_overlays(session, camera, layout, sketch_px))
+        backdrop = backdrop_rects(picture, session, camera, layout, t) if session.match.result is not None else None
+        picture.static.update(static_overlays(session, camera, layout, sketch_px, backdrop=backdrop))
         picture.static.draw(size)
         if ms is not None:
             resolve(ctx, ms, out.fbo)

@@ -390,23 +390,41 @@ def text(s: str, at: Sequence[float], height: float, rgba: Color, anchor: str = 
     return rects(lo, lo + cell, rgba)
 
 
+def text_size(s: str, height: float) -> tuple[float, float]:
+    """The (width, height) in pixels that ``text`` draws ``s`` at ``height``."""
+    cell = height / 5.0
+    return max(0.0, len(s) * 4 * cell - cell), float(height)
+
+
+LABEL_HEIGHT = 11.0  # pixels: a feature number's height
+
+
+def marker_groups(centers: np.ndarray, radius: float, numbers: Sequence[int] | None = None) -> tuple[np.ndarray, list[str]]:
+    """The labelled spots of ``numbered_markers``: each group's centre (G, 2) and its label ("3", "2-4", "2,5")."""
+    c = np.asarray(centers, dtype=np.float64).reshape(-1, 2)
+    nums = list(numbers) if numbers is not None else list(range(1, len(c) + 1))
+    groups = coincident(c, radius * 0.5)
+    return c[[gr[0] for gr in groups]].reshape(-1, 2), [_label([nums[i] for i in gr]) for gr in groups]
+
+
 def numbered_markers(
     centers: np.ndarray,
     rgba: Color,
     radius: float = 9.0,
     label_offset: Sequence[float] = (0.0, 18.0),
     numbers: Sequence[int] | None = None,
+    label_at: np.ndarray | None = None,
 ) -> np.ndarray:
     """Feature markers: a ring at each centre and its number beside it (1-based order along the curve).
 
-    Markers on one spot (a hold) are drawn once, labelled with their range ("2-4") or list ("2,5").
+    Markers on one spot (a hold) are drawn once, labelled with their range ("2-4") or list ("2,5"). The labels'
+    centres are ``label_at`` (one a group of ``marker_groups``), else each spot plus ``label_offset``.
     """
     c = np.asarray(centers, dtype=np.float64).reshape(-1, 2)
-    nums = list(numbers) if numbers is not None else list(range(1, len(c) + 1))
+    spots, labels = marker_groups(c, radius, numbers)
+    at = np.asarray(label_at, dtype=np.float64).reshape(-1, 2) if label_at is not None else spots + np.asarray(label_offset, dtype=np.float64)
     parts = [rings(c, radius - 2.5, radius, rgba)]
-    for group in coincident(c, radius * 0.5):
-        p = c[group[0]]
-        parts.append(text(_label([nums[i] for i in group]), (p[0] + label_offset[0], p[1] + label_offset[1]), 11.0, rgba))
+    parts += [text(s, at[k], LABEL_HEIGHT, rgba) for k, s in enumerate(labels)]
     return np.concatenate(parts) if parts else EMPTY
 
 

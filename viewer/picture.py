@@ -92,24 +92,64 @@ def decimate_for_display(px: np.ndarray, step: float = 0.75) -> np.ndarray:
     return np.flatnonzero(first)
 
 
+LABEL_SIDE = 20.0  # pixels from a marker to its label's centre when nothing is in the way (path below, sketch above)
+
+
 def match_rows(path_px: np.ndarray, path_features: Sequence[Any], sketch_px: np.ndarray | None,
-               sketch_features: Sequence[Any], ok: bool, doubtful: bool = False) -> np.ndarray:
+               sketch_features: Sequence[Any], ok: bool, doubtful: bool = False,
+               backdrop: np.ndarray | None = None, bounds: Sequence[float] | None = None) -> np.ndarray:
     """Numbered markers on both curves and a line joining each matched pair; red when they do not match, amber when
     the self-check doubts the match.
 
-    Numbers are those of ``usdretime peaks`` and ``--path-peaks/--sketch-peaks`` (0 is the start).
+    Numbers are those of ``usdretime peaks`` and ``--path-peaks/--sketch-peaks`` (0 is the start). The labels are
+    placed clear of both curves, every marker, each other and the ``backdrop`` rectangles (x0, y0, x1, y1) where
+    a spot inside ``bounds`` is free.
     """
     pcol = (DOUBT if doubtful else PATH_FEATURE) if ok else MISMATCH
     scol = (DOUBT if doubtful else SKETCH_FEATURE) if ok else MISMATCH
-    pf = np.array([path_px[f.index] for f in path_features]).reshape(-1, 2)
-    parts = [g.numbered_markers(pf, pcol, MARKER_RADIUS, (0.0, -20.0), range(len(pf)))]
-    if sketch_px is not None and len(sketch_px):
-        idx = [min(f.index, len(sketch_px) - 1) for f in sketch_features]
-        sf = np.array([sketch_px[i] for i in idx]).reshape(-1, 2)
+    pf, sf = feature_spots(path_px, path_features, sketch_px, sketch_features)
+    (p_at, s_at), _ = label_centers(path_px, pf, sketch_px, sf, backdrop, bounds)
+    parts = [g.numbered_markers(pf, pcol, MARKER_RADIUS, numbers=range(len(pf)), label_at=p_at)]
+    if sf is not None:
         if ok and len(sf) == len(pf):
             parts.insert(0, g.segments(pf, sf, 1.0, PAIR))
-        parts.append(g.numbered_markers(sf, scol, MARKER_RADIUS, (0.0, 20.0), range(len(sf))))
+        parts.append(g.numbered_markers(sf, scol, MARKER_RADIUS, numbers=range(len(sf)), label_at=s_at))
     return g.concat(parts)
+
+
+def feature_spots(path_px: np.ndarray, path_features: Sequence[Any], sketch_px: np.ndarray | None,
+                  sketch_features: Sequence[Any]) -> tuple[np.ndarray, np.ndarray | None]:
+    """The matched features' pixels on the path (F, 2) and on the sketch (None without a drawn sketch)."""
+    pf = np.array([path_px[f.index] for f in path_features]).reshape(-1, 2)
+    if sketch_px is None or not len(sketch_px):
+        return pf, None
+    return pf, np.array([sketch_px[min(f.index, len(sketch_px) - 1)] for f in sketch_features]).reshape(-1, 2)
+
+
+def label_centers(path_px: np.ndarray, pf: np.ndarray, sketch_px: np.ndarray | None, sf: np.ndarray | None,
+                  backdrop: np.ndarray | None = None, bounds: Sequence[float] | None = None
+                  ) -> tuple[tuple[np.ndarray, np.ndarray], np.ndarray]:
+    """Where the path's and the sketch's feature labels go (one centre a labelled spot of ``g.marker_groups``), and
+    every label's rectangle (x0, y0, x1, y1), the path's first."""
+    from usdretime.viewer.labels import place_labels
+
+    sets = [(pf, -LABEL_SIDE)] + ([(sf, LABEL_SIDE)] if sf is not None else [])
+    spots, sizes, pref, counts = [], [], [], []
+    for centers, side in sets:
+        at, labels = g.marker_groups(centers, MARKER_RADIUS, range(len(centers)))
+        spots.append(at)
+        sizes += [g.text_size(s, g.LABEL_HEIGHT) for s in labels]
+        pref += [(0.0, side)] * len(labels)
+        counts.append(len(labels))
+    rings = np.concatenate([c for c, _ in sets]).reshape(-1, 2)
+    blocks = [np.column_stack([rings - MARKER_RADIUS, rings + MARKER_RADIUS])]
+    if backdrop is not None:
+        blocks.append(np.asarray(backdrop, dtype=np.float64).reshape(-1, 4))
+    lines = [path_px] + ([sketch_px] if sketch_px is not None else [])
+    placed = place_labels(np.concatenate(spots).reshape(-1, 2), np.array(sizes).reshape(-1, 2), np.array(pref).reshape(-1, 2),
+                          MARKER_RADIUS, lines, np.concatenate(blocks), bounds)
+    half = np.array(sizes).reshape(-1, 2) / 2
+    return (placed[:counts[0]], placed[counts[0]:]), np.column_stack([placed - half, placed + half])
 
 
 def place_sketch(sketch_xy: np.ndarray, box_lo: np.ndarray, box_hi: np.ndarray) -> np.ndarray:
