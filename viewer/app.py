@@ -26,6 +26,7 @@ from usdretime.viewer.camera import from_pixels
 from usdretime.viewer.models.capture import stroke_to_sketch
 from usdretime.viewer.models.match import warm_up
 from usdretime.viewer.session_open import is_builtin, open_session
+from usdretime.viewer.window import load_glfw, open_window, write_screen
 
 JOURNAL_EVERY = 1.0  # seconds: how often a long take in progress is journalled (pen-up always is)
 STROKE_FRAME = 1 / 60  # frame period while a stroke is drawn; between frames the loop only polls
@@ -49,13 +50,6 @@ def render_thread_wanted(glfw: Any) -> bool:
         return False
     get_platform = getattr(glfw, "get_platform", None)
     return get_platform is not None and get_platform() == getattr(glfw, "PLATFORM_X11", -1)
-
-
-def load_glfw() -> Any:
-    """Import imgui-bundle, then glfw (bound to imgui-bundle's libglfw): exactly one GLFW in the process."""
-    from usdretime.devices.pointer import import_glfw
-
-    return import_glfw()
 
 
 def loaded_glfw_libraries() -> list[str]:
@@ -90,12 +84,12 @@ class EventLog:
 class App:
     """The window and everything drawn in it for one Session."""
 
-    def __init__(self, session: Any, args: argparse.Namespace) -> None:
+    def __init__(self, session: Any, args: argparse.Namespace, window: Any = None, log: EventLog | None = None) -> None:
+        """Open the window (or take ``window``, already open: the chooser's) and everything drawn in it; ``log``:
+        the --log already open (the chooser's events stay in it)."""
         import moderngl
         from imgui_bundle import imgui
 
-        from usdretime.errors import UsdRetimeError
-        from usdretime.devices.pointer import init_glfw
         from usdretime.viewer.actions import Controller, ViewState
         from usdretime.viewer.camera import named_camera, prim_camera
         from usdretime.viewer.frame import Picture
@@ -105,29 +99,12 @@ class App:
 
         glfw = self.glfw = load_glfw()
         self.imgui = imgui
-        failed = init_glfw(glfw)
-        if failed is not None:
-            raise UsdRetimeError(f"cannot open a window: {failed} (run it where there is a display, or use 'usdretime render' for a picture)")
-        glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
-        glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
-        glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
-        glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
-        glfw.window_hint(glfw.RESIZABLE, True)
-        if args.pos is not None:
-            glfw.window_hint(glfw.POSITION_X, args.pos[0]) if hasattr(glfw, "POSITION_X") else None
-            glfw.window_hint(glfw.POSITION_Y, args.pos[1]) if hasattr(glfw, "POSITION_Y") else None
-        w, h = args.size
         shot = session.shot.file.name if session.shot.file else "shot"
-        self.win = glfw.create_window(w, h, f"usdretime — {shot}", None, None)
-        if not self.win:
-            glfw.terminate()
-            raise UsdRetimeError("cannot open a window: no OpenGL 3.3 context on this display")
-        if args.pos is not None:
-            glfw.set_window_pos(self.win, *args.pos)
-        from usdretime.viewer.frame import MIN_WINDOW
-
-        # every region is laid out for windows down to MIN_WINDOW (a smaller one asked for keeps its size)
-        glfw.set_window_size_limits(self.win, min(w, MIN_WINDOW[0]), min(h, MIN_WINDOW[1]), glfw.DONT_CARE, glfw.DONT_CARE)
+        if window is None:
+            self.win = open_window(glfw, args, f"usdretime — {shot}")
+        else:  # the chooser's window, handed on: the shot opens where it was picked
+            self.win = window
+            glfw.set_window_title(self.win, f"usdretime — {shot}")
         glfw.make_context_current(self.win)
         glfw.swap_interval(0)
         self.ctx = moderngl.create_context()
@@ -136,7 +113,7 @@ class App:
         self.gui = ImguiGlfw(self.win, self.ctx, glfw, imgui)
         self.session = session
         self.args = args
-        self.log = EventLog(args.log)
+        self.log = log if log is not None else EventLog(args.log)
         fb = glfw.get_framebuffer_size(self.win)
         self.size = (int(fb[0]), int(fb[1]))
         spec = session.view_spec
@@ -801,11 +778,7 @@ class App:
 
     def screenshot(self, path: str) -> None:
         """Write the window's back buffer (this frame, panels included) as a PNG."""
-        from usdretime.viewer.png import write_png
-
-        raw = self.ctx.screen.read(viewport=(0, 0, *self.size), components=3, alignment=1)
-        img = np.frombuffer(raw, dtype=np.uint8).reshape(self.size[1], self.size[0], 3)[::-1]
-        write_png(path, img)
+        write_screen(self.ctx, self.size, path)
 
     def _release_gl(self) -> None:
         """Free the GL objects (on the thread whose context is current), once."""
@@ -825,18 +798,39 @@ class App:
 def run(args: argparse.Namespace) -> int:
     """``usdretime view``: open the window and run until quit."""
     out = Path(args.out) if args.out else None
-    builtin = is_builtin(args.shot)  # before it is built: then a file of that name exists
-    # a built-in shot is built where the user can see it: --out, else the current folder
-    session, sketch = open_session(args, out, build_dir=out or Path.cwd())
-    recording = args.record_to is not None
-    if builtin:
-        print(f"the built-in shot {args.shot or 'ball'} is {session.shot.file}"
-              + ("" if recording else f"; passes go to {session.passes.root}"))
-    if not recording:
-        offer_recovered(session, sketch is None)
-    if sketch is not None:
-        session.take(sketch)
-    app = App(session, args)
+    window, log = None, None
+    if args.shot is None and args.record_to is None:  # no SHOT: the chooser of the built-in shots, in the viewer's window
+        from usdretime.viewer.chooser import ChooserWindow
+
+        log = EventLog(args.log)
+        chooser = ChooserWindow(args, log)
+        picked = chooser.run()
+        if picked is None:
+            chooser.close()
+            log.close()
+            return 0
+        args.shot, window = picked.name, chooser.hand_over()
+    try:
+        builtin = is_builtin(args.shot)  # before it is built: then a file of that name exists
+        # a built-in shot is built where the user can see it: --out, else the current folder
+        session, sketch = open_session(args, out, build_dir=out or Path.cwd())
+        recording = args.record_to is not None
+        if builtin:
+            print(f"the built-in shot {args.shot or 'ball'} is {session.shot.file}"
+                  + ("" if recording else f"; passes go to {session.passes.root}"))
+        if not recording:
+            offer_recovered(session, sketch is None)
+        if sketch is not None:
+            session.take(sketch)
+        app = App(session, args, window, log)
+    except BaseException:
+        if window is not None:  # the chooser's window, not yet the viewer's: closed with the one line said
+            app_glfw = load_glfw()
+            app_glfw.destroy_window(window)
+            app_glfw.terminate()
+        if log is not None:
+            log.close()
+        raise
     old = {sig: signal.signal(sig, app.stop_on_signal) for sig in (signal.SIGTERM, signal.SIGHUP)}
     status = 1
     try:

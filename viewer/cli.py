@@ -45,8 +45,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     common.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH", help="window or image size (default 1280x720)")
 
     v = sub.add_parser("view", parents=[common], help="open the viewer: act out the timing, inspect the match, save passes",
-                       description="Open a shot (default: the built-in bouncing ball) in the viewer window. Press ? for the keys.")
-    v.add_argument("shot", nargs="?", metavar="SHOT", help="a USD shot file or a built-in shot name (default: ball)")
+                       description="Open a shot in the viewer window (with no SHOT: a list of the built-in shots to pick from). "
+                       "Press ? for the keys.")
+    v.add_argument("shot", nargs="?", metavar="SHOT", help="a USD shot file or a built-in shot name (none: pick one from a list)")
     v.add_argument("--device", default="mouse", metavar="DEV", help="mouse | tablet[:/dev/input/eventN] | serial:PORT[,protocol=P][,baud=N]")
     v.add_argument("--out", metavar="DIR", help="where passes and the root are written (default: beside the shot)")
     v.add_argument("--pos", type=_pos, metavar="X,Y", help="window position on the screen (for tests and recordings)")
