@@ -26,43 +26,36 @@ def rect_at(center: Sequence[float], size: Sequence[float]) -> np.ndarray:
 
 def overlap_area(rect: np.ndarray, others: np.ndarray) -> np.ndarray:
     """The area ``rect`` shares with each of ``others`` (M, 4)."""
-    o = np.asarray(others, dtype=np.float64).reshape(-1, 4)
-    w = np.minimum(rect[2], o[:, 2]) - np.maximum(rect[0], o[:, 0])
-    h = np.minimum(rect[3], o[:, 3]) - np.maximum(rect[1], o[:, 1])
-    return np.clip(w, 0.0, None) * np.clip(h, 0.0, None)
+    return overlap_areas(np.asarray(rect, dtype=np.float64).reshape(1, 4), others)[0]
 
 
-def segments_crossing(rect: np.ndarray, a: np.ndarray, b: np.ndarray) -> int:
-    """How many of the segments a[i]→b[i] pass through ``rect`` (Liang–Barsky clipping, all segments at once)."""
-    a = np.asarray(a, dtype=np.float64).reshape(-1, 2)
-    b = np.asarray(b, dtype=np.float64).reshape(-1, 2)
-    if not len(a):
-        return 0
-    d = b - a
-    t0, t1 = np.zeros(len(a)), np.ones(len(a))
-    ok = np.ones(len(a), dtype=bool)
-    for p, q in ((-d[:, 0], a[:, 0] - rect[0]), (d[:, 0], rect[2] - a[:, 0]), (-d[:, 1], a[:, 1] - rect[1]), (d[:, 1], rect[3] - a[:, 1])):
-        flat = np.abs(p) < 1e-12
-        ok &= ~(flat & (q < 0))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            r = np.where(flat, 0.0, q / np.where(flat, 1.0, p))
-        t0 = np.where(~flat & (p < 0), np.maximum(t0, r), t0)
-        t1 = np.where(~flat & (p > 0), np.minimum(t1, r), t1)
-    return int(np.count_nonzero(ok & (t0 <= t1)))
+def overlap_areas(rects: np.ndarray, others: np.ndarray) -> np.ndarray:
+    """The area each of ``rects`` (R, 4) shares with each of ``others`` (M, 4): (R, M)."""
+    r = np.asarray(rects, dtype=np.float64).reshape(-1, 1, 4)
+    o = np.asarray(others, dtype=np.float64).reshape(1, -1, 4)
+    w = np.minimum(r[..., 2], o[..., 2]) - np.maximum(r[..., 0], o[..., 0])
+    h = np.minimum(r[..., 3], o[..., 3]) - np.maximum(r[..., 1], o[..., 1])
+    return np.maximum(w, 0.0) * np.maximum(h, 0.0)
 
 
 def candidates(anchor: Sequence[float], size: Sequence[float], preferred: Sequence[float], clear: float) -> np.ndarray:
     """Label centres to try around a marker at ``anchor``: ``preferred`` (an offset) first, then above, below, right,
-    left and the diagonals, each far enough that the label keeps ``clear`` pixels from the marker's centre."""
-    w, h = float(size[0]) / 2, float(size[1]) / 2
-    p = np.asarray(anchor, dtype=np.float64)
-    out = [p + np.asarray(preferred, dtype=np.float64)]
-    for k in REACH:
-        for d in DIRECTIONS:
-            c = clear + GAP + 1.0
-            reach = np.array([(c + w) * d[0], (c + h) * d[1]]) if d[0] and d[1] else d * (c + (w if d[0] else h))
-            out.append(p + reach * k)
-    return np.array(out)
+    left and the diagonals, each far enough that the label keeps ``clear`` pixels (and GAP) from the marker's centre."""
+    reach = (clear + GAP + 1.0) + np.asarray(size, dtype=np.float64) / 2
+    around = (np.asarray(REACH)[:, None, None] * DIRECTIONS[None] * reach).reshape(-1, 2)
+    return np.asarray(anchor, dtype=np.float64) + np.vstack([np.asarray(preferred, dtype=np.float64)[None], around])
+
+
+def dense_points(polyline: np.ndarray, step: float = 2.0) -> np.ndarray:
+    """The polyline's points with more put in so that none is farther than ``step`` pixels from the next: a rectangle
+    a segment crosses holds one of them once grown by ``step``."""
+    p = np.asarray(polyline, dtype=np.float64).reshape(-1, 2)
+    if len(p) < 2:
+        return p
+    n = np.maximum(1, np.ceil(np.hypot(*np.diff(p, axis=0).T) / step)).astype(np.int64)
+    seg = np.repeat(np.arange(len(p) - 1), n)
+    f = (np.arange(len(seg)) - np.repeat(np.cumsum(n) - n, n)) / np.repeat(n, n)
+    return np.vstack([p[seg] + (p[seg + 1] - p[seg]) * f[:, None], p[-1:]])
 
 
 def place_labels(anchors: np.ndarray, sizes: np.ndarray, preferred: np.ndarray, clear: float,
@@ -77,38 +70,32 @@ def place_labels(anchors: np.ndarray, sizes: np.ndarray, preferred: np.ndarray, 
     sizes = np.asarray(sizes, dtype=np.float64).reshape(-1, 2)
     preferred = np.asarray(preferred, dtype=np.float64).reshape(-1, 2)
     blocks = np.asarray(obstacles, dtype=np.float64).reshape(-1, 4) if obstacles is not None else np.zeros((0, 4))
-    segs = [(pl[:-1], pl[1:]) for pl in (np.asarray(q, dtype=np.float64).reshape(-1, 2) for q in polylines) if len(pl) > 1]
-    placed: list[np.ndarray] = []
+    pts = np.vstack([dense_points(q) for q in polylines] or [np.zeros((0, 2))])
+    pts = pts[np.argsort(pts[:, 0], kind="stable")]  # by x: each label looks only at the points in its columns
+    placed = np.zeros((0, 4))
     out = np.zeros_like(anchors)
+    pad = np.array([-GAP, -GAP, GAP, GAP])
+    box = np.asarray(bounds, dtype=np.float64).reshape(1, 4) if bounds is not None else None
     for i in range(len(anchors)):
         tries = candidates(anchors[i], sizes[i], preferred[i], clear)
-        near = _near(segs, tries.min(axis=0) - sizes[i] - GAP, tries.max(axis=0) + sizes[i] + GAP)
-        best, best_cost = tries[0], np.inf
-        for c in tries:
-            r = rect_at(c, sizes[i])
-            grown = r + np.array([-GAP, -GAP, GAP, GAP])
-            cost = float(overlap_area(grown, blocks).sum()) if len(blocks) else 0.0
-            if placed:
-                cost += float(overlap_area(grown, np.array(placed)).sum()) * 4.0  # labels on labels read worst
-            cost += sum(segments_crossing(grown, a, b) for a, b in near) * 50.0
-            if bounds is not None:
-                inside = overlap_area(r, np.asarray(bounds, dtype=np.float64).reshape(1, 4))[0]
-                cost += ((r[2] - r[0]) * (r[3] - r[1]) - inside) * 8.0
-            if cost <= 0.0:
-                best = c
-                break
-            if cost < best_cost:
-                best, best_cost = c, cost
-        out[i] = best
-        placed.append(rect_at(best, sizes[i]))
+        half = sizes[i] / 2
+        rects = np.column_stack([tries - half, tries + half])
+        grown = rects + pad
+        cost = overlap_areas(grown, blocks).sum(axis=1) if len(blocks) else np.zeros(len(tries))
+        if len(placed):
+            cost += overlap_areas(grown, placed).sum(axis=1) * 4.0  # labels on labels read worst
+        lo, hi = grown[:, :2].min(axis=0), grown[:, 2:].max(axis=0)
+        cols = pts[np.searchsorted(pts[:, 0], lo[0]):np.searchsorted(pts[:, 0], hi[0], side="right")]
+        near = cols[(cols[:, 1] >= lo[1]) & (cols[:, 1] <= hi[1])]  # a long stroke is tested only where the label may go
+        if len(near):
+            inside = ((near[None, :, 0] >= grown[:, None, 0]) & (near[None, :, 0] <= grown[:, None, 2])
+                      & (near[None, :, 1] >= grown[:, None, 1]) & (near[None, :, 1] <= grown[:, None, 3]))
+            cost += inside.sum(axis=1) * 50.0
+        if box is not None:
+            cost += (sizes[i][0] * sizes[i][1] - overlap_areas(rects, box)[:, 0]) * 8.0
+        free = np.flatnonzero(cost <= 0.0)
+        k = int(free[0]) if len(free) else int(np.argmin(cost))
+        out[i] = tries[k]
+        placed = np.vstack([placed, rects[k]])
     return out
 
-
-def _near(segs: list[tuple[np.ndarray, np.ndarray]], lo: np.ndarray, hi: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
-    """The segments whose bounding boxes meet the box lo..hi (a long stroke is tested only where the label may go)."""
-    out = []
-    for a, b in segs:
-        keep = (np.minimum(a, b) <= hi).all(axis=1) & (np.maximum(a, b) >= lo).all(axis=1)
-        if keep.any():
-            out.append((a[keep], b[keep]))
-    return out

@@ -130,9 +130,16 @@ def label_centers(path_px: np.ndarray, pf: np.ndarray, sketch_px: np.ndarray | N
                   backdrop: np.ndarray | None = None, bounds: Sequence[float] | None = None
                   ) -> tuple[tuple[np.ndarray, np.ndarray], np.ndarray]:
     """Where the path's and the sketch's feature labels go (one centre a labelled spot of ``g.marker_groups``), and
-    every label's rectangle (x0, y0, x1, y1), the path's first."""
+    every label's rectangle (x0, y0, x1, y1), the path's first. The last answer is kept: while the preview plays
+    nothing it depends on moves, and each frame's overlays ask again."""
     from usdretime.viewer.labels import place_labels
 
+    def raw(a: Any) -> Any:
+        return None if a is None else np.ascontiguousarray(a, dtype=np.float64).tobytes()
+
+    key = (raw(path_px), raw(pf), raw(sketch_px), raw(sf), raw(backdrop), None if bounds is None else tuple(bounds))
+    if _LABELS_KEPT and _LABELS_KEPT[0] == key:
+        return _LABELS_KEPT[1]
     sets = [(pf, -LABEL_SIDE)] + ([(sf, LABEL_SIDE)] if sf is not None else [])
     spots, sizes, pref, counts = [], [], [], []
     for centers, side in sets:
@@ -149,7 +156,12 @@ def label_centers(path_px: np.ndarray, pf: np.ndarray, sketch_px: np.ndarray | N
     placed = place_labels(np.concatenate(spots).reshape(-1, 2), np.array(sizes).reshape(-1, 2), np.array(pref).reshape(-1, 2),
                           MARKER_RADIUS, lines, np.concatenate(blocks), bounds)
     half = np.array(sizes).reshape(-1, 2) / 2
-    return (placed[:counts[0]], placed[counts[0]:]), np.column_stack([placed - half, placed + half])
+    got = (placed[:counts[0]], placed[counts[0]:]), np.column_stack([placed - half, placed + half])
+    _LABELS_KEPT[:] = [key, got]
+    return got
+
+
+_LABELS_KEPT: list = []  # label_centers' last (inputs, answer)
 
 
 def place_sketch(sketch_xy: np.ndarray, box_lo: np.ndarray, box_hi: np.ndarray) -> np.ndarray:

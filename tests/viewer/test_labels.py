@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from usdretime.viewer import geometry as g
 from usdretime.viewer import picture as pic
-from usdretime.viewer.labels import candidates, overlap_area, place_labels, rect_at, segments_crossing
+from usdretime.viewer.labels import candidates, dense_points, overlap_area, place_labels, rect_at
 
 SIZE = (6.6, 11.0)  # one digit at 11 pixels
 CLEAR = 9.0
@@ -33,7 +33,9 @@ def test_a_label_whose_preferred_spot_is_on_a_backdrop_rect_moves_to_a_free_one(
 def test_a_label_moves_off_a_curve_drawn_through_its_preferred_spot():
     line = np.array([[0.0, 80.0], [200.0, 80.0]])
     c = _place((100.0, 100.0), polylines=[line])
-    assert segments_crossing(rect_at(c, SIZE), line[:-1], line[1:]) == 0
+    x0, y0, x1, y1 = rect_at(c, SIZE)
+    along = np.column_stack([np.linspace(0, 200, 2001), np.full(2001, 80.0)])
+    assert not ((along[:, 0] >= x0) & (along[:, 0] <= x1) & (along[:, 1] >= y0) & (along[:, 1] <= y1)).any()
     assert not np.allclose(c, (100.0, 80.0))
 
 
@@ -62,11 +64,12 @@ def test_a_label_stays_inside_the_bounds_when_a_spot_inside_is_free():
     assert r[0] >= 0.0 and r[1] >= 0.0 and r[2] <= 400.0 and r[3] <= 300.0
 
 
-def test_segments_crossing_counts_segments_through_a_rect_and_not_those_beside_it():
-    rect = np.array([0.0, 0.0, 10.0, 10.0])
-    a = np.array([[-5.0, 5.0], [5.0, 5.0], [-5.0, -5.0], [20.0, 0.0], [-5.0, 12.0]])
-    b = np.array([[15.0, 5.0], [6.0, 6.0], [-1.0, 20.0], [30.0, 10.0], [15.0, 12.0]])
-    assert segments_crossing(rect, a, b) == 2  # through it, inside it; not beside, right of, or above it
+def test_dense_points_keep_the_polylines_points_and_leave_no_gap_wider_than_the_step():
+    line = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 7.0], [10.0, 7.0], [-3.0, 20.0]])
+    pts = dense_points(line, 2.0)
+    assert np.allclose(pts[0], line[0]) and np.allclose(pts[-1], line[-1])
+    assert all(np.hypot(*(pts - p).T).min() < 1e-9 for p in line)  # every corner is kept
+    assert np.hypot(*np.diff(pts, axis=0).T).max() <= 2.0 + 1e-9
 
 
 @settings(max_examples=60, deadline=None)

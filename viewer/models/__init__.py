@@ -8,6 +8,7 @@
     passes.PassesModel     the passes of the root this session writes: save, undo the last, mute
     takes.Takes            every take of the session and its state: drawn, saved as pass N, or its pass removed
     recovery.Journal       the recovery file of the takes in no pass (pen-up, every second of a long take, signals)
+    chooser.Chooser        the built-in shots `view` lists when no SHOT is given: highlighted, picked or closed
     session.Session        wires them: pen-up → match → timing → preview; undo/redo; what quitting must ask about
 
 Only ``Session``, ``PassesModel`` and ``Journal`` touch files: passes when asked to save or remove, the journal
