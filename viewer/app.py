@@ -803,7 +803,11 @@ def run(args: argparse.Namespace) -> int:
         from usdretime.viewer.chooser import ChooserWindow
 
         log = EventLog(args.log)
-        chooser = ChooserWindow(args, log)
+        try:
+            chooser = ChooserWindow(args, log)
+        except BaseException:
+            log.close()
+            raise
         picked = chooser.run()
         if picked is None:
             chooser.close()

@@ -62,8 +62,13 @@ class ChooserWindow:
     def run(self) -> ShotChoice | None:
         """Draw the list until a shot is picked (returned) or the chooser is closed (None)."""
         glfw = self.glfw
+        drawn = 0
         while not self.model.done:
             self.frame()
+            drawn += 1
+            if self.args.frames and drawn >= self.args.frames:  # --frames: a scripted look at the list, nothing picked
+                self.model.cancel()
+                break
             glfw.wait_events_timeout(IDLE_WAIT)
             if glfw.window_should_close(self.win):
                 glfw.set_window_should_close(self.win, False)

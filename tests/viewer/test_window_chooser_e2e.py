@@ -4,8 +4,10 @@ click on a name (xdotool) opens that shot in the same window, as `usdretime view
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -79,3 +81,23 @@ def test_the_keyboard_picks_in_the_chooser_too(viewer_window, display, tmp_path)
     _xdo("key", "Down", "Down", "Return")
     assert v.wait(lambda e: e["event"] == "chosen", "the pick")["name"] == shots.all_names()[2]
     assert v.wait(lambda e: e["event"] == "ready", "the shot opened")["target"] == shots.SHOTS[shots.all_names()[2]].TARGET
+
+
+def test_frames_ends_the_chooser_with_nothing_picked_and_its_screenshot_written(viewer_window, display, tmp_path):
+    png = tmp_path / "chooser.png"
+    v = viewer_window(["--out", str(tmp_path), "--frames", "3", "--screenshot", str(png)], tmp_path / "viewer.jsonl", display)
+    v.wait(lambda e: e["event"] == "chooser", "the chooser")
+    v.proc.wait(60)
+    assert v.proc.returncode == 0, v.proc.stderr.read().decode()[-2000:]
+    assert read_png(png).shape[:2] == (640, 1000)
+    assert not list(tmp_path.glob("*.usda"))
+
+
+def test_the_chooser_without_a_display_is_one_line_and_status_1(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    r = subprocess.run([sys.executable, "-m", "usdretime.cli", "view", "--out", str(tmp_path)], env=env, capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 1
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "cannot open a window" in lines[0] and "Traceback" not in r.stderr, r.stderr
+    assert not list(tmp_path.iterdir())
