@@ -796,7 +796,7 @@ class App:
 
 
 def run(args: argparse.Namespace) -> int:
-    """``usdretime view``: open the window and run until quit."""
+    """``usdretime view``: open the window (with no SHOT, first the chooser of the built-in shots) and run until quit."""
     out = Path(args.out) if args.out else None
     window, log = None, None
     if args.shot is None and args.record_to is None:  # no SHOT: the chooser of the built-in shots, in the viewer's window
