@@ -229,12 +229,13 @@ def pick_mesh(meshes: Sequence[MeshData], matrices: np.ndarray, mvp: np.ndarray,
         d20 = (v2 * v0).sum(1)
         d21 = (v2 * v1).sum(1)
         den = d00 * d11 - d01 * d01
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore"):  # a triangle seen edge-on has den 0: u, v NaN, no hit
             u = (d11 * d20 - d01 * d21) / den
             v = (d00 * d21 - d01 * d20) / den
-        hit = ok & (np.abs(den) > 1e-12) & (u >= 0) & (v >= 0) & (u + v <= 1)
+            hit = ok & (np.abs(den) > 1e-12) & (u >= 0) & (v >= 0) & (u + v <= 1)
+            depth = z[0::3] * (1 - u - v) + z[2::3] * u + z[1::3] * v
         if hit.any():
-            zz = (z[0::3] * (1 - u - v) + z[2::3] * u + z[1::3] * v)[hit].min()
+            zz = depth[hit].min()
             if zz < best_z:
                 best, best_z = m.path, zz
     return best
