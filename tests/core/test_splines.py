@@ -178,7 +178,8 @@ def test_retime_through_the_cli_keeps_every_spline_shape_on_the_composed_root(tm
     r = run_cli("retime", shot, "--target", "/Rig", "--sketch", sketch, "-o", tmp_path / "p.usda", "--root", tmp_path / "root.usda")
     assert r.code == 0, r.err
     root = Usd.Stage.Open(str(tmp_path / "root.usda"))
-    w = WARP.from_dict(from_vt(Usd.Stage.Open(str(tmp_path / "p.usda")).GetRootLayer().customLayerData["usdretime"])["warp"])
+    knots = from_vt(Usd.Stage.Open(str(tmp_path / "p.usda")).GetRootLayer().customLayerData["usdretime"])["warp"]
+    w = type(WARP)(np.asarray(knots["old"], dtype=np.float64), np.asarray(knots["new"], dtype=np.float64))  # as recorded
     assert np.max(np.abs(w.new - WARP.new)) < 0.5  # the performer's timing came through
     for path, typ in SPLINED.items():
         a_old, a_new = stage.GetAttributeAtPath(path), root.GetAttributeAtPath(path)

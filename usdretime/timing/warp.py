@@ -72,10 +72,6 @@ class TimeWarp:
     def to_dict(self) -> dict[str, list[float]]:
         return {"old": self.old.tolist(), "new": self.new.tolist()}
 
-    @classmethod
-    def from_dict(cls, d: dict) -> "TimeWarp":
-        return cls(np.asarray(d["old"], dtype=np.float64), np.asarray(d["new"], dtype=np.float64))
-
     def is_identity(self, tol: float = 1e-9) -> bool:
         return bool(np.all(np.abs(self.new - self.old) <= tol))
 

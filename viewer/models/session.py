@@ -148,16 +148,6 @@ class Session:
             self.match.reset_edits()  # marker edits belong to the old target's path
             self._rematch(time.perf_counter())
 
-    def forget_take(self) -> None:
-        """Drop the current sketch and match (an undoable edit: the take comes back with Ctrl+Z)."""
-        self.sketch = self.take_view = self.take_world = None
-        self.match.result = None
-        self.match.reset_edits()
-        self.playback.set_warp(None, self.shot.start, self.shot.end)
-        self.capture.last = ()
-        self.capture.revision += 1
-        self.saved_revision = self.timing_revision
-
     def view(self) -> Any:
         """The camera's core View (a named view, a camera prim, or the free camera's matrix): where a new take is drawn."""
         return self.view_spec if isinstance(self.view_spec, View) else resolve_view(self.shot.stage, self.view_spec)
