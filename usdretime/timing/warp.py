@@ -45,7 +45,7 @@ class TimeWarp:
 
     def __call__(self, t: float | np.ndarray) -> np.ndarray | float:
         """Map old times to new times."""
-        return _apply(self.old, self.new, t)
+        return apply_knots(self.old, self.new, t)
 
     def inverse(self) -> "TimeWarp":
         """The warp from new time back to old time (exact: the same knots, swapped)."""
@@ -76,10 +76,14 @@ class TimeWarp:
         return bool(np.all(np.abs(self.new - self.old) <= tol))
 
 
-def _apply(old: np.ndarray, new: np.ndarray, t: float | np.ndarray) -> np.ndarray | float:
+def apply_knots(old: np.ndarray, new: np.ndarray, t: float | np.ndarray) -> np.ndarray | float:
+    """The warp through knots (``old``, ``new``) at ``t``: one ``np.interp`` inside the knots, a shift by the
+    nearest end's offset (slope 1) outside them. ``TimeWarp.__call__``; the layer writer calls it straight
+    for each attribute's sample times."""
     scalar = np.ndim(t) == 0
     tt = np.asarray(t, dtype=np.float64)
     out = np.interp(tt, old, new)
-    out = np.where(tt < old[0], tt + (new[0] - old[0]), out)
-    out = np.where(tt > old[-1], tt + (new[-1] - old[-1]), out)
+    if tt.size and (tt.min() < old[0] or tt.max() > old[-1]):
+        out = np.where(tt < old[0], tt + (new[0] - old[0]), out)
+        out = np.where(tt > old[-1], tt + (new[-1] - old[-1]), out)
     return float(out) if scalar else out

@@ -23,7 +23,7 @@ from usdretime.errors import WriteError
 from usdretime.usd.record import set_record
 from usdretime.usd.splines import warp_spline
 from usdretime.usd.stage import apply_metadata
-from usdretime.timing.warp import TimeWarp
+from usdretime.timing.warp import TimeWarp, apply_knots
 from usdretime.io.atomic import check_output
 
 def composed_samples(attr: Any) -> tuple[list[float], list[Any]]:
@@ -118,7 +118,7 @@ def write_warped(
             key = tuple(times)
             new_times = warped.get(key)
             if new_times is None:
-                new_times = warped[key] = _apply_warp(old, new, times)
+                new_times = warped[key] = np.asarray(apply_knots(old, new, times)).tolist()
                 if len(warped) > 64:  # many distinct timings: stop remembering them
                     warped.clear()
             for t, v in zip(new_times, values):
@@ -140,7 +140,7 @@ def write_warped(
                 continue
             times, values = read_samples(r.attr)
             _attr_spec(layer, r.attr, r.path)
-            new_times = np.asarray(_apply_warp(old, new, times), dtype=np.float64)
+            new_times = np.asarray(apply_knots(old, new, times), dtype=np.float64)
             inv = r.offset.GetInverse()
             if not inv.IsIdentity():
                 new_times = new_times * inv.scale + inv.offset
@@ -151,16 +151,6 @@ def write_warped(
             if progress is not None:
                 progress(len(times))
     return n_attrs, count
-
-
-def _apply_warp(old: np.ndarray, new: np.ndarray, times: list[float]) -> list[float]:
-    """``TimeWarp.__call__`` inlined for the hot loop (one np.interp, no wrapper), as plain floats."""
-    tt = np.asarray(times, dtype=np.float64)
-    out = np.interp(tt, old, new)
-    if tt.size and (tt[0] < old[0] or tt[-1] > old[-1]):
-        out = np.where(tt < old[0], tt + (new[0] - old[0]), out)
-        out = np.where(tt > old[-1], tt + (new[-1] - old[-1]), out)
-    return out.tolist()
 
 
 def new_pass_layer(meta: Mapping[str, Any], record: Mapping[str, Any]) -> Any:
