@@ -317,7 +317,9 @@ def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
         raise UsageError("--taps times the path's own features; leave out --path-peaks/--sketch-peaks (or change --threshold)")
     options = timing_options(args)
     if options.key_range is not None and (args.path_peaks or args.sketch_peaks):
-        raise UsageError("--path-peaks/--sketch-peaks edit the whole path's features; they cannot be combined with --range yet")
+        from usdretime.timing.shaping import RANGE_WITH_EDITS
+
+        raise UsageError(RANGE_WITH_EDITS)
     edited = edit_on_stage(
         stage, args.target, sketch, view=args.view, threshold=args.threshold,
         path_edits=args.path_peaks, sketch_edits=args.sketch_peaks, point=args.point, joint=args.joint,

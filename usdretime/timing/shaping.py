@@ -56,6 +56,10 @@ class TimingOptions:
         return rec
 
 
+RANGE_WITH_EDITS = "--path-peaks/--sketch-peaks edit the whole path's features; they cannot be combined with --range yet"
+"""The refusal of a range retime with edited features (the CLI gives it before it resolves the edits)."""
+
+
 def shaped_timing(path: ProjectedPath, stroke: Stroke, match: MatchOptions, options: TimingOptions) -> Timing:
     """:func:`~usdretime.timing.engine.time_path` with ``options`` applied; the keys outside a range get warped times too."""
     # deferred: a range's and a snap's code (~5 ms of imports) load only when a timing is shaped (options.active())
@@ -66,7 +70,7 @@ def shaped_timing(path: ProjectedPath, stroke: Stroke, match: MatchOptions, opti
     r, part = None, path
     if options.key_range is not None:
         if match.correspondence is not None:
-            raise UsageError("--path-peaks/--sketch-peaks edit the whole path's features; they cannot be combined with --range yet")
+            raise UsageError(RANGE_WITH_EDITS)
         r = keys_in_range(path.key_times, *options.key_range, path.prim)
         if options.blend:
             check_blend(options.blend, r, path.key_times)
