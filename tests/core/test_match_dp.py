@@ -252,11 +252,12 @@ def test_cli_retime_says_which_matcher_was_used_and_why(tmp_path: Path, shots_di
     assert "dp" in json.dumps(dict(rec), default=str)
 
 
-def test_dps_match_of_a_stroke_to_a_path_is_made_once_and_the_self_check_reuses_it() -> None:
+def test_dps_match_of_a_stroke_to_a_path_is_made_once_and_the_self_check_reuses_it(monkeypatch) -> None:
     # auto's choice, the self-check and its peaks-against-dp figure each ask for dp's match of the same stroke and
-    # path: the warpings run once for it (a new stroke, or another path, matches afresh)
+    # path: it is made once (on the track's own length and on the length measured with dividers, the closer fit
+    # taken), and a new stroke, or another path, matches afresh
     from usdretime.passes.retime import project_path, sketch_stroke
-    from usdretime.timing import dp
+    from usdretime.timing import matching
     from usdretime.timing.check import check_timing
     from usdretime.timing.engine import MatchOptions, time_path
     from usdretime.timing.matching import dp_correspondence
@@ -264,17 +265,18 @@ def test_dps_match_of_a_stroke_to_a_path_is_made_once_and_the_self_check_reuses_
     c = case("bouncing", seed=1, tilt=15.0)
     path = project_path(c.path, FRONT, TCPS)
     stroke = sketch_stroke(c.sketch, FRONT)
-    runs = lambda: sum(dp.WARPINGS_RUN.values())  # noqa: E731
-    before = runs()
+    calls: list[int] = []
+    real = matching.match_dp
+    monkeypatch.setattr(matching, "match_dp", lambda *a, **k: calls.append(1) or real(*a, **k))
     first = dp_correspondence(path, stroke, 0.04)
-    once = runs() - before
+    assert len(calls) == 2  # the track's own length and the length measured with dividers
     options = MatchOptions(method="auto", threshold=0.04)
     check_timing(path, stroke, time_path(path, stroke, options), options)
-    # one match more: the self-check's second reading of dp, on the stroke's length measured with dividers
-    assert once > 0 and runs() - before == 2 * once
+    # one match more: the self-check's second reading of dp, on the length dp's match did not take
+    assert len(calls) == 3
     assert dp_correspondence(path, stroke, 0.04) is first
     again = dp_correspondence(path, sketch_stroke(c.sketch, FRONT), 0.04)
-    assert runs() - before == 3 * once
+    assert len(calls) == 5
     np.testing.assert_array_equal(again.seconds, first.seconds)
 
 

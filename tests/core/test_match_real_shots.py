@@ -280,9 +280,10 @@ def test_a_fast_acted_dolly_is_matched_on_a_track_smoothed_over_its_noise_not_tr
 
 
 def test_dp_trimming_a_jitter_sized_overrun_where_peaks_disagrees_by_frames_is_doubted_with_peaks_to_try() -> None:
-    # the same dolly (40 % of its length, whole pixels) matched on its usual track alone, as before dp could take the
-    # wider one: dp trims a 6 % overrun the jitter made and every key after it is up to 20 frames early; peaks, matching
-    # the same features, is within a frame of the truth, and the check says so
+    # the same dolly (40 % of its length, whole pixels) matched on its usual track and length alone, as before dp could
+    # take the wider track or the length measured with dividers: dp trims a 6 % overrun the jitter made and every key
+    # after it is up to 20 frames early; peaks, matching the same features, is within a frame of the truth, and the
+    # check says so
     import dataclasses
 
     from usdretime.passes.retime import project_path, sketch_stroke
@@ -293,7 +294,7 @@ def test_dp_trimming_a_jitter_sized_overrun_where_peaks_disagrees_by_frames_is_d
     tm = target_motion(st, "/World/Cam", view="front")
     path = project_path(tm.path, tm.view, TCPS)
     stroke = sketch_stroke(sk, tm.view)
-    usual = dataclasses.replace(stroke, _shapes=[], _features={}, _matches={})
+    usual = dataclasses.replace(stroke, dividers=False, _shapes=[], _divided=[], _features={}, _matches={})
     usual._shapes.append(None)  # no wider track to try
     options = MatchOptions(method="auto")
     timing = time_path(path, usual, options)

@@ -87,15 +87,18 @@ def test_a_combined_result_that_lies_with_dp_where_peaks_slides_along_a_flat_ape
     assert err.mean() < 0.9 and err.max() < 1.6, (err.mean(), err.max())
 
 
-def test_dp_placing_a_key_frames_from_its_reading_on_the_length_without_jitter_is_refused() -> None:
-    # the ball acted twice slower than it is keyed, 0.05 % jitter at 120 Hz: at the tops of its last bounces the pen is
-    # slow for its noise, the track's jitter doubles the length there, and dp, resampling by that length, puts a key
-    # 4 frames off with nothing else to say so
-    stage, target, sk, new = _slow_ball(10.0, 120.0, 0.0005, 2)
+@pytest.mark.parametrize(("seconds", "other"), [
+    (20.0, "measured without what its jitter adds"),  # dp matched the length as drawn
+    (10.0, "as drawn, with what its jitter adds"),  # dp matched the length measured with dividers (it fits far closer)
+])
+def test_dp_placing_a_key_frames_from_its_reading_on_the_other_length_is_refused(seconds: float, other: str) -> None:
+    # the ball acted two and four times slower than it is keyed, 0.05 % jitter at 120 Hz: at the tops of its last
+    # bounces the pen is slow for its noise, the track's jitter doubles the length there, and dp's readings on the
+    # length as drawn and on the length without what the jitter adds place a key 3-6 frames apart
+    stage, target, sk, _ = _slow_ball(seconds, 120.0, 0.0005, 2)
     with pytest.raises(DoubtfulResult) as e:
         retime(stage, target, sk, view="front")
     kept = retime(stage, target, sk, view="front", accept_doubtful=True)
     apart = kept.check.figures["dp vs dp without jitter's length (frames)"]
     assert apart > DISAGREE_FRAMES and "jitter's length" in [d.check for d in kept.check.doubts]
-    assert f"dp places a key {apart:.1f} frames from where it does on the sketch's length measured without" in str(e.value)
-    assert np.max(np.abs(kept.new_key_times - new)) > DISAGREE_FRAMES  # what it would have written
+    assert f"dp places a key {apart:.1f} frames from where it does on the sketch's length {other}" in str(e.value)

@@ -66,10 +66,14 @@ def test_the_ball_acted_over_100_s_at_1000_hz_drops_almost_none_of_its_length(ba
     assert stroke.still[-1] > 0.97 * stroke.arclength[-1]
 
 
+@pytest.mark.parametrize("rate", [120.0, 1000.0])
 @pytest.mark.parametrize("seed", [1, 2, 3])
-def test_the_ball_acted_at_its_own_speed_lands_within_a_third_of_a_frame_on_average_and_a_frame_at_worst(ball, seed: int) -> None:
+def test_the_ball_acted_at_its_own_speed_lands_within_a_third_of_a_frame_on_average_and_a_frame_at_worst(ball, seed: int, rate: float) -> None:
+    # at 1,000 Hz the track keeps more of the jitter's length where the pen is slow for its noise: on the track's own
+    # length dp put the worst key 1.26-1.37 frames off; its shape on the length measured with dividers fits the path
+    # at half the residual, and dp matches on that
     stage, target, _, _ = ball
-    sk, new = _acted(ball, 5.0, 120.0, 0.0005, seed)
+    sk, new = _acted(ball, 5.0, rate, 0.0005, seed)
     tp = retime(stage, target, sk, view="front")
     err = np.abs(tp.new_key_times - new)
     assert err.mean() <= 0.3 and err.max() <= 1.0, (err.mean(), err.max())

@@ -22,7 +22,7 @@ from usdretime.timing.curve import diagonal
 from usdretime.timing.engine import MatchOptions, Timing, time_path
 from usdretime.timing.matching import COMBINED, dp_correspondence
 from usdretime.timing.path import ProjectedPath
-from usdretime.timing.stroke import Stroke, divided, noise_kind
+from usdretime.timing.stroke import Stroke, as_drawn, divided, noise_kind
 from usdretime.timing.features import features_agree
 
 NUDGED_SHARE = 0.05
@@ -199,14 +199,17 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
     readings = _readings(path, stroke, options) if combined else {}
     if timing.method in ("dp", COMBINED) and options.correspondence is None and not shape_doubted:
         first = timing if timing.method == "dp" else readings.get("dp")
-        second = _timed_as(path, divided(stroke), options, "dp")
+        # the reading on the other length: without what the jitter adds, or, where dp's match took that, as drawn
+        on_divided = stroke.dividers and dp.shape is stroke.divided_shape
+        second = _timed_as(path, as_drawn(stroke) if on_divided else divided(stroke), options, "dp")
         if first is not None and second is not None:
             apart = _largest_gap(first, second)
             figures["dp vs dp without jitter's length (frames)"] = apart
             if apart > DISAGREE_FRAMES:
                 doubts.append(Doubt(
                     "jitter's length", f"dp places a key {apart:.1f} frames from where it does on the sketch's length "
-                    "measured without what its jitter adds (the pen is slow for its noise)",
+                    + ("as drawn, with what its jitter adds" if on_divided else "measured without what its jitter adds")
+                    + " (the pen is slow for its noise)",
                     "act the motion faster, or zoom the view in so it covers more of the screen",
                 ))
     if combined and len(readings) == 2:

@@ -70,7 +70,7 @@ class DPResult:
     correspondence: Correspondence
     match: DPMatch
     seconds: np.ndarray
-    shape: Shape  # the track dp matched (the stroke's own, or one smoothed wider: Stroke.wider_shape)
+    shape: Shape  # the track dp matched (the stroke's own, one smoothed wider: Stroke.wider_shape, or Stroke.divided_shape)
 
 
 END_NOISE = 4.0
@@ -136,6 +136,11 @@ def _dp_correspondence(path: ProjectedPath, stroke: Stroke, threshold: float) ->
         m_wide = _match_shape(path, stroke, wider)
         if m_wide.extra() is None:
             shape, m = wider, m_wide
+    # where the pen is slow for its noise the jitter piles length up and the shape resampled by it bends; on the length
+    # measured with dividers it fits the path closer, and dp takes that match inside the span (see _divided_match)
+    divided = _divided_match(path, stroke, shape, m)
+    if divided is not None:
+        shape, m = stroke.divided_shape, divided[0]
     a, b = stroke.span
     sp = shape.span_normalized
     ps = path.normalized
@@ -146,6 +151,8 @@ def _dp_correspondence(path: ProjectedPath, stroke: Stroke, threshold: float) ->
             by_index[i] = Feature(i, ("key",), float(ps[i]))
     path_feats = [by_index[i] for i in sorted(by_index)]
     target = m.sketch_at(np.array([f.s for f in path_feats]))
+    if divided is not None:  # the path's ends where the match on the track's own length puts them
+        target[[0, -1]] = _carried(divided[1], divided[2], shape, stroke, np.array([path_feats[0].s, path_feats[-1].s]))
     idx = a + sketch_index_at(sp, target)
     # ends the sketch does not overrun are its own ends, so map_keys trims the performer's rests there
     if target[0] <= m.snap[0]:
@@ -161,6 +168,38 @@ def _dp_correspondence(path: ProjectedPath, stroke: Stroke, threshold: float) ->
     seconds = np.interp(target, sp[keep], t[keep])
     seconds[[0, -1]] = stroke.t[idx[[0, -1]]]  # ends: map_keys' rest trimming
     return DPResult(corr, m, np.maximum.accumulate(seconds), shape)
+
+
+DIVIDED_RESIDUAL_SHARE = 0.8
+"""dp matches the moving span on its length measured with dividers (``Stroke.divided_shape``) where the shape so
+resampled lies closer to the path than this share of its residual on the track's own length. The ball acted over
+5-10 s under 0.05-0.1 % jitter reaches 0.51-0.76 there and lands closer (its worst key 1.3 frames off at 1,000 Hz on
+its own length, 0.4-0.7 on the divided one); the accuracy and matching suites' strokes reach 0.69, and at 0.8 every
+case of them holds or improves its mean key error."""
+
+
+def _divided_match(path: ProjectedPath, stroke: Stroke, shape: Shape, m: DPMatch) -> tuple[DPMatch, DPMatch, Shape] | None:
+    """dp's match on the length measured with dividers, with the match and track it replaces, where it fits the path's
+    shape clearly closer than ``m`` on ``shape`` (DIVIDED_RESIDUAL_SHARE); None where it does not, or may not be tried."""
+    if not stroke.dividers or not stroke.jitter > 0:
+        return None
+    divided = stroke.divided_shape
+    if float(divided.span_arclength[-1]) == float(shape.span_arclength[-1]):
+        return None  # no length to take away: the same match
+    m_div = _match_shape(path, stroke, divided)
+    return (m_div, m, shape) if m_div.residual < DIVIDED_RESIDUAL_SHARE * m.residual else None
+
+
+def _carried(m: DPMatch, shape: Shape, onto: Shape, stroke: Stroke, s: np.ndarray) -> np.ndarray:
+    """Where ``m`` (on ``shape``'s arclength) puts path arclengths ``s`` on the sketch, as normalized arclength of ``onto``:
+    the same sketch instants. The ends stay where the match on the track's own length puts them: the length measured
+    with dividers differs most where the pen creeps in and out, and an early start read on it moves the whole take
+    (the looping path drawn early and over, tilted: every key 1.3 frames late)."""
+    a, b = stroke.span
+    t = stroke.t[a : b + 1]
+    sp, to = shape.span_normalized, onto.span_normalized
+    k1, k2 = rising(sp), rising(to)
+    return np.interp(np.interp(m.sketch_at(s), sp[k1], t[k1]), t[k2], to[k2])
 
 
 def choose(path: ProjectedPath, stroke: Stroke, *, method: str, threshold: float) -> Choice:

@@ -442,9 +442,15 @@ def divided_arclength(xy: np.ndarray, noise: float, window: int = 1) -> np.ndarr
 def divided(stroke: "Stroke") -> "Stroke":
     """The stroke with its moving span's arclength measured with dividers (:func:`divided_arclength`), for a second
     reading of dp's match: its shape, resampled by that length, carries no length the jitter added."""
-    a, b = stroke.span
-    s = divided_arclength(stroke.track[a : b + 1], stroke.jitter, stroke.window)
-    return replace(stroke, span_arclength=s, span_normalized=normalized(s), _shapes=[], _features={}, _matches={})
+    shape = stroke.divided_shape
+    return replace(stroke, span_arclength=shape.span_arclength, span_normalized=shape.span_normalized, dividers=False,
+                   _shapes=[], _divided=[], _features={}, _matches={})
+
+
+def as_drawn(stroke: "Stroke") -> "Stroke":
+    """The stroke matched by dp on its track's own arclength only (never on the length measured with dividers): the
+    self-check's second reading where dp's match took the divided length."""
+    return replace(stroke, dividers=False, _shapes=[], _divided=[], _features={}, _matches={})
 
 
 def still_arclength(xy: np.ndarray, runs: tuple[Dwell, ...] | list[Dwell]) -> np.ndarray:
@@ -549,7 +555,9 @@ class Stroke:
     rounding: float = 0.0  # the noise a grid's rounding puts in ``raw`` (``rests.rounding_noise``; 0 off a grid)
     shape_seconds: float = 0.0  # the span of the smoothing of the wider track dp may match (``wider_shape``; 0: none)
     first_phase: float = FIRST_PHASE  # the noise deviations of motion ``motion``'s end fits read (onset.fit_motion)
+    dividers: bool = True  # whether dp may match the moving span on its length measured with dividers (divided_shape)
     _shapes: list[Shape | None] = field(default_factory=list, repr=False)
+    _divided: list[Shape] = field(default_factory=list, repr=False)
     _features: dict[float, list[Feature]] = field(default_factory=dict, repr=False)
     _matches: dict[tuple[str, float], tuple[Any, Any]] = field(default_factory=dict, repr=False)
 
@@ -577,6 +585,17 @@ class Stroke:
                 s = arclength(track[a : b + 1])
                 self._shapes.append(Shape(window, track, s, normalized(s)))
         return self._shapes[0]
+
+    @property
+    def divided_shape(self) -> Shape:
+        """The stroke's own track with its moving span's arclength measured with dividers (:func:`divided_arclength`),
+        which carries almost none of the length the jitter adds where the pen is slow for its noise; made when first
+        asked for."""
+        if not self._divided:
+            a, b = self.span
+            s = divided_arclength(self.track[a : b + 1], self.jitter, self.window)
+            self._divided.append(Shape(self.window, self.track, s, normalized(s)))
+        return self._divided[0]
 
     @property
     def shift(self) -> int:
@@ -668,7 +687,7 @@ def with_motion(stroke: Stroke, motion: Motion) -> Stroke:
     span_s = arclength(stroke.track[a : b + 1])
     return replace(
         stroke, rests=rests, still=still, parameter=parameter, span=(a, b), span_arclength=span_s,
-        span_normalized=normalized(span_s), motion=motion, _shapes=[], _features={}, _matches={},
+        span_normalized=normalized(span_s), motion=motion, _shapes=[], _divided=[], _features={}, _matches={},
     )
 
 
