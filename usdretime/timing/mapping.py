@@ -213,8 +213,8 @@ def map_keys(path: ProjectedPath, stroke: Stroke, correspondence: Correspondence
             near = [] if end_rest is None else [end_rest]
         if near:
             # the longest stillness there: a sample or two where the leaving pen slows below the dwell's speed are
-            # dwells too, a little further on and so nearer the anchor's arclength (the built-in walk, seed 4: one
-            # such, 0 s long, was taken for the 0.5 s plant of a foot and the hold lost its length, 13.8 frames)
+            # dwells too, a little further on and so nearer the anchor's arclength, but a near one a few ms long
+            # must not stand in for the half-second plant of a foot beside it, so length comes before nearness
             d = max(near, key=lambda d: (min(d.t1, after) - max(d.t0, before), -abs(d.s - sigma)))
             t0, t1 = max(d.t0, before), min(d.t1, after)
         else:

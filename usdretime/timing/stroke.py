@@ -226,7 +226,7 @@ SLOW_MOVE_SHARE = 0.33
 """Where the jitter a resting pen shows within SPEED_WINDOW explains the pen's typical speed (three quarters of the
 stroke would read as rest), the speed is measured over a window wide enough to bring that down to this share of the
 typical speed: a slow, steady move (a camera move acted at its real speed, 17 px/s under 0.5 px of jitter) gets
-further than any jitter over a longer time, and read over 50 ms the whole stroke was one rest (issue 13, item 7)."""
+further than any jitter over a longer time, while over 50 ms the whole stroke would read as one rest."""
 
 SLOW_SPEED_SHARE = 1.0
 """A stroke is a slow move when a still pen's jitter within SPEED_WINDOW explains more than this share of its typical speed."""
@@ -237,9 +237,9 @@ SLOW_MOVE_MAX_WINDOW = 0.5
 
 SLOW_SMOOTH_NOISES = 16.0
 """A move slower than its jitter (see SLOW_SPEED_SHARE) is smoothed over the time its typical speed takes to cross
-this many jitter deviations: over 35 ms, 0.5 px of jitter on a 17 px/s camera move was most of the track's length,
-which then grew with time, not distance, and dp read the dolly as 5 % longer than its path (every key after the
-trim up to 40 frames early); over 0.36 s its keys land within 0.4-0.6 frame on average."""
+this many jitter deviations: over 35 ms, 0.5 px of jitter on a 17 px/s camera move is most of the track's length,
+which then grows with time, not distance (dp would read the dolly as 5 % longer than its path); over 0.36 s its
+keys land within 0.4-0.6 frame on average."""
 
 SLOW_SMOOTH_MAX = 1.0
 """The widest smoothing (seconds) a slow move gets."""
