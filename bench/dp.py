@@ -1,4 +1,4 @@
-"""Bench the dp matcher (issue 3): 2,000 × 2,000 samples, alignment included, against two baselines.
+"""Bench the dp matcher: 2,000 × 2,000 samples, alignment included, against two baselines.
 
 Prints the median time of ``usdretime.timing.dp.match_dp``; the ratio to dtaidistance's own full warping
 path on the same aligned curves (measured in this run); the ratio to a straightforward O(n·m²)

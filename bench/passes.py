@@ -11,7 +11,7 @@ of the shot's own spec, then ``SetTimeSample`` per sample (the issue's "~1 M/s a
 compared with a fresh process that only opens the stage and reads every sample once.
 Targets: >= 4x faster than (a), within 1.3x of (b), peak below 2x the read-only peak.
 
-Whole processes (issue 15, item 2), in the same run: ``usdretime retime`` on the group (imports,
+Whole processes, in the same run: ``usdretime retime`` on the group (imports,
 open, match, write, export of the pass and root) against (a') a plain Usd-API script as a user would
 write it (open the stage, an EditContext on a new layer, ``Get`` each sample and ``Set`` it at the
 warped time, save) and (b') a bare script (open, one ``GetInfo('timeSamples')`` per attribute,

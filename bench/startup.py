@@ -1,4 +1,4 @@
-"""Benchmark how fast ``usdretime`` starts, as whole processes (not a timed test; issue 15, item 1).
+"""Benchmark how fast ``usdretime`` starts, as whole processes (not a timed test).
 
     python bench/startup.py [--runs 11]
 
@@ -7,7 +7,7 @@ load hits every row alike: ``usdretime --help``, a usage error (``retime --bogus
 the built-in ball, each against the floor a Python tool on USD cannot beat, ``python -c "import
 pxr.Usd, numpy"``. Aims: --help and the usage error <= 1.0x the floor, retime <= 1.5x; and the viewer
 opening the ball and showing its first frame (``view --frames 1``, under Xvfb, started here when DISPLAY
-is unset) <= 2x retime (issue 15, item 5).
+is unset) <= 2x retime.
 The load average (os.getloadavg) is printed beside the figures. "paired" is the median of each round's
 own ratio to the floor run just before it, which the aims are judged by: on this shared machine the floor's
 median moved 0.36-0.50 s between runs minutes apart, and each round's pair moves together.

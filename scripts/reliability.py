@@ -148,7 +148,7 @@ def table(records: dict, outcomes: dict[str, str]) -> list[tuple[str, str, str, 
         ("test_a_pass_record_with_escapes", "Pass record with terminal escapes and wrong types", "listed (text and JSON) with control characters removed and bad fields shown as '?'"),
         ("test_sketch_and_shot_contents_are_never_executed", "Sketch whose view/info hold code and foreign output paths", "nothing executed; only the named outputs written"),
         ("test_a_shot_that_pretends_to_be_a_root", "A root whose record points passes into another folder", "the new pass goes beside the root named on the command line"),
-        # issue 14: one rule for every file written, identity by the real file, bounded work, honest status
+        # one rule for every file written, identity by the real file, bounded work, honest status
         ("test_force_never_overwrites_a_layer_the_shot_is_made_of", "`--force` naming a layer the shot is made of (sublayer, reference, payload) as `-o` or `--root`",
          "exit 1, one line 'that is one of your own layers'; every file here and outside byte-identical"),
         ("test_onto_and_bake_never_overwrite", "`--onto -o` / `bake -o` naming the shot's sublayer or an earlier pass, with `--force`",

@@ -1,4 +1,4 @@
-"""Seeded synthetic performances with a known timing, for the matching suites (issue 3).
+"""Seeded synthetic performances with a known timing, for the matching suites.
 
 Paths are keyed polylines (bouncing, looping, stepping with a hold); a performance is made by
 ``usdretime.synth.perform`` on the path — or on the path extended before its start / past its end

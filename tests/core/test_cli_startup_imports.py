@@ -1,4 +1,4 @@
-"""``usdretime --help`` and a usage error load none of the heavy libraries (issue 15, item 1).
+"""``usdretime --help`` and a usage error load none of the heavy libraries.
 
 Building the parser used to import scipy.signal (~2 s), numpy, dtaidistance and the whole timing
 engine; every command, the viewer's start and each CLI test paid for it. This checks which modules
@@ -84,7 +84,7 @@ def test_retime_loads_no_scipy() -> None:
 
 
 # What a plain retime (a shot file, no skeleton, no --range/--snap/--path-peaks) has no use for: each is
-# loaded only when asked for, and together they were ~30 ms of every retime's start (issue 15, item 1).
+# loaded only when asked for, and together they were ~30 ms of every retime's start.
 UNUSED_BY_A_PLAIN_RETIME = {
     "pxr.UsdSkel",  # only for a prim that can be part of a character (usdretime.usd.skel_types)
     "usdretime.usd.skel",

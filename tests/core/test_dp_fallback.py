@@ -1,4 +1,4 @@
-"""dp without dtaidistance (issue 11): the pure-numpy warping gives dtaidistance's paths, and a Python
+"""dp without dtaidistance: the pure-numpy warping gives dtaidistance's paths, and a Python
 where dtaidistance cannot be imported retimes the accuracy cases to the same key times.
 
 A DCC's Python may hold only pxr, numpy and scipy (``pip install --no-deps``); ``usdretime.timing.dp`` then

@@ -1,4 +1,4 @@
-"""``@frozen_dataclass`` behaves as ``@dataclass(frozen=True)`` (issue 15: it makes the same methods without exec).
+"""``@frozen_dataclass`` behaves as ``@dataclass(frozen=True)``: the same methods, made without exec.
 
 Random classes (required fields, defaults, factories, fields left out of ``__init__``, ``repr``/``compare``/
 ``hash`` options, a ``__post_init__``) are made both ways and used the same ways: construction with random

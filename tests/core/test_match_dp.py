@@ -1,4 +1,4 @@
-"""The dp matcher and --match auto (issue 3): tilted, early, overshooting performances land within a frame."""
+"""The dp matcher and --match auto: tilted, early, overshooting performances land within a frame."""
 
 from __future__ import annotations
 

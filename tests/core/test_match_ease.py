@@ -1,4 +1,4 @@
-"""Easing between sparse keys (issue 3 item 6): --ease follows the sketch's speed and keeps the path."""
+"""Easing between sparse keys: --ease follows the sketch's speed and keeps the path."""
 
 from __future__ import annotations
 

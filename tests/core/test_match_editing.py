@@ -1,4 +1,4 @@
-"""Peak editing (issue 3): the API the viewer calls, and --path-peaks / --sketch-peaks on the CLI."""
+"""Peak editing: the API the viewer calls, and --path-peaks / --sketch-peaks on the CLI."""
 
 from __future__ import annotations
 

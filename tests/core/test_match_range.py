@@ -1,4 +1,4 @@
-"""Partial retime (issue 3 item 4): --range with ripple, --no-ripple and --blend; API and CLI."""
+"""Partial retime: --range with ripple, --no-ripple and --blend; API and CLI."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Snapping (issue 3 item 5): --snap [STEP] rounds the new key times, in order, reporting collisions."""
+"""Snapping: --snap [STEP] rounds the new key times, in order, reporting collisions."""
 
 from __future__ import annotations
 

@@ -88,7 +88,7 @@ def three(tmp_path_factory: pytest.TempPathFactory) -> dict:
     r = run_cli("retime", shot, "--target", LEFT, "--group", LEFT, "--view", "side",
                 "--sketch", _sketch(shot, LEFT, 1.5, d / "a1.json"), "-o", d / "walk.pass-a.usda", "--root", root)
     assert r.code == 0, r.err
-    # the right foot's small hip-bob extrema read best from the front (matching is issue 3's)
+    # the right foot's small hip-bob extrema read best from the front
     r = run_cli("retime", root, "--onto", "--target", RIGHT, "--group", RIGHT, "--view", "front",
                 "--sketch", _sketch(root, RIGHT, 0.7, d / "b.json", "front"))
     assert r.code == 0, r.err

@@ -1,4 +1,4 @@
-"""usdretime.timing.signal gives scipy.signal's results (issue 15): the numpy peak finder, prominences
+"""usdretime.timing.signal gives scipy.signal's results: the numpy peak finder, prominences
 and Savitzky–Golay filter stand in for scipy.signal, whose import costs ~2 s. scipy is a test
 dependency for this comparison only."""
 

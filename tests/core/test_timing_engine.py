@@ -1,4 +1,4 @@
-"""The timing engine (issue 12, item 1): pxr-free, a stroke prepared once per timing, small signatures,
+"""The timing engine: pxr-free, a stroke prepared once per timing, small signatures,
 and a prepared stroke that holds what the stroke functions compute on their own."""
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
-"""``usdretime shots`` lists the built-in shots, and their names work as the SHOT of peaks and retime (issue 17
-item 9), built into the current folder as ``view`` builds them; a real file of that name stays the file."""
+"""``usdretime shots`` lists the built-in shots, and their names work as the SHOT of peaks and retime,
+built into the current folder as ``view`` builds them; a real file of that name stays the file."""
 
 from __future__ import annotations
 

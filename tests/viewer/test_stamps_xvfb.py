@@ -1,4 +1,4 @@
-"""The viewer's pen stamps while a stroke is drawn (issue 5 item 2 in the real window, issue 6).
+"""The viewer's pen stamps while a stroke is drawn.
 
 The real viewer runs under Xvfb at 1280×720 on a built-in shot, armed, and the XTest driver of the
 devices tests (python-xlib; each event's send time logged after its flush, plus a round trip) presses,

@@ -1,4 +1,4 @@
-"""The viewer draws its panels without PyOpenGL (issue 15, item 5).
+"""The viewer draws its panels without PyOpenGL.
 
 imgui-bundle's own backend draws through PyOpenGL, whose import alone was 0.3–0.7 s of the viewer's
 start; the viewer draws ImGui through moderngl instead (viewer/imgui_gl.py). This checks which

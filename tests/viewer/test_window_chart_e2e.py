@@ -1,4 +1,4 @@
-"""End to end under Xvfb (issue 17 item 8): the timing chart read like a graph editor, in the real window.
+"""End to end under Xvfb: the timing chart read like a graph editor, in the real window.
 
 With the chart open and a matched take, the pointer over a key's tick reads out that key's old → new frame;
 N snaps the new key times to whole frames (the CLI's --snap 1) and again unsnaps them, as one undo step

@@ -1,4 +1,4 @@
-"""End to end under Xvfb (issue 17 item 9): the scene is framed in the space beside the panel, not under it.
+"""End to end under Xvfb: the scene is framed in the space beside the panel, not under it.
 
 The ball's path opens wholly left of the panel and centred in that space; F frames it there again once the
 panel is drawn. The state is read from the viewer's --log, never waited for on the clock.

@@ -1,4 +1,4 @@
-"""End to end under Xvfb (issue 16 item 4): a Skeleton target in the real viewer window, driven by xdotool.
+"""End to end under Xvfb: a Skeleton target in the real viewer window, driven by xdotool.
 
 ``view --target SKELETON`` acts out the joint that travels farthest (as ``retime`` does) and ``--joint``
 another; the skeleton's bones are drawn at the current time (their pixels move when the playhead steps);

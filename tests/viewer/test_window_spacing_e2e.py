@@ -1,4 +1,4 @@
-"""End to end under Xvfb (issue 17 item 7): per-frame spacing ticks on the path, for the old timing and the new.
+"""End to end under Xvfb: per-frame spacing ticks on the path, for the old timing and the new.
 
 In the real window with a matched take, a tick sits on the drawn path at every whole frame of the shot's
 timing and at every whole frame of the new one; between two keys there are as many new ticks as the new

@@ -1,4 +1,4 @@
-"""End to end under Xvfb (issue 17 item 6): the time slider as animators know it, in the real window.
+"""End to end under Xvfb: the time slider as animators know it, in the real window.
 
 A drag along the slider scrubs to the frame under the pointer (where the ruler numbers it), the controls at
 its right end rewind, and the keys step, go to the end and play. Every step waits on the state the viewer logs, never on the clock.

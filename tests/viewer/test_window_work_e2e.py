@@ -1,4 +1,4 @@
-"""End to end under Xvfb (issue 17): the real viewer window driven by xdotool never loses work.
+"""End to end under Xvfb: the real viewer window driven by xdotool never loses work.
 
 Ctrl+Z leaves a pass the CLI wrote on disk; removing a pass asks; a take survives a view change and an
 orbit; Q with a take asks; a root that holds passes opens showing its timing and S stacks exactly what
