@@ -139,18 +139,14 @@ def test_not_a_root_suggests_a_root_beside_the_shot(work: Path) -> None:
     assert_one_line_error(r, 1, "not a usdretime root", "--root ball.retimed.usda")
 
 
-def test_a_sketch_with_too_many_samples_is_refused_before_it_is_parsed(tmp_path: Path, monkeypatch) -> None:
-    """Counted on its bytes: the refusal costs at most about twice the file's size (tracemalloc's peak), never
-    the ~8x a parse would (a 10^7-sample file is refused the same way, by MAX_ROWS)."""
+def _refused_within_twice_its_size(f: Path, monkeypatch) -> None:
+    """``f`` read with MAX_ROWS at 50,000 is refused as too many samples, at a tracemalloc peak under 2.2x its size."""
     import tracemalloc
 
     from usdretime.errors import SketchError
     from usdretime.sketch import model
 
     monkeypatch.setattr(model, "MAX_ROWS", 50_000)
-    rows = ",\n".join(f"[{i / 1000:.3f}, {i % 97}, {i % 89}]" for i in range(100_000))
-    f = tmp_path / "long.json"
-    f.write_text('{"samples": [\n' + rows + "\n]}\n")
     size = f.stat().st_size
     tracemalloc.start()
     try:
@@ -160,29 +156,25 @@ def test_a_sketch_with_too_many_samples_is_refused_before_it_is_parsed(tmp_path:
     finally:
         tracemalloc.stop()
     assert peak < 2.2 * size, (peak, size)
+
+
+def test_a_sketch_with_too_many_samples_is_refused_before_it_is_parsed(tmp_path: Path, monkeypatch) -> None:
+    """Counted on its bytes: the refusal costs at most about twice the file's size (tracemalloc's peak), never
+    the ~8x a parse would (a 10^7-sample file is refused the same way, by MAX_ROWS)."""
+    rows = ",\n".join(f"[{i / 1000:.3f}, {i % 97}, {i % 89}]" for i in range(100_000))
+    f = tmp_path / "long.json"
+    f.write_text('{"samples": [\n' + rows + "\n]}\n")
+    _refused_within_twice_its_size(f, monkeypatch)
 
 
 def test_a_sketch_written_as_usdretime_writes_it_with_too_many_samples_is_refused_as_it_streams(tmp_path: Path, monkeypatch) -> None:
     """The layout dumps_sketch writes is read a chunk at a time; its rows are counted as they come, so an oversized
     one is refused within about twice the file's size too, with the same words."""
-    import tracemalloc
-
     import numpy as np
 
-    from usdretime.errors import SketchError
-    from usdretime.sketch import dumps_sketch, make_sketch, model
+    from usdretime.sketch import dumps_sketch, make_sketch
 
-    n = 100_000
-    t = np.arange(n) / 1000.0
+    t = np.arange(100_000) / 1000.0
     f = tmp_path / "long.json"
     f.write_text(dumps_sketch(make_sketch(t, np.sin(t), np.cos(t))))
-    monkeypatch.setattr(model, "MAX_ROWS", 50_000)
-    size = f.stat().st_size
-    tracemalloc.start()
-    try:
-        with pytest.raises(SketchError, match="more than a sketch may hold"):
-            model.read_sketch(f)
-        peak = tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
-    assert peak < 2.2 * size, (peak, size)
+    _refused_within_twice_its_size(f, monkeypatch)
