@@ -85,3 +85,19 @@ def _umask() -> int:
     mask = os.umask(0o022)
     os.umask(mask)
     return mask
+
+
+def test_links_planted_where_a_pid_named_png_temporary_would_go_leave_the_outside_file_alone(work: Path, victim: Path) -> None:
+    """``render``'s PNG is written through the same temporaries: links at the names a pid-named one would take
+    send nothing outside, and the picture lands in the folder as a regular PNG."""
+    from support import need
+
+    target = victim / "budget.xlsx"
+    for pid in _next_pids(1000):
+        for name in (f".pic.png.tmp-{pid}.png", f".pic.png.tmp-{pid}"):
+            (work / name).symlink_to(target)
+    r = run_cli("render", "ball.usda", "--target", "/World/Ball", "--size", "160x100", "-o", "pic.png", cwd=work)
+    need(r.code == 0 or "EGL" not in r.err, f"no EGL OpenGL context ({r.err.strip()})")
+    assert r.code == 0, r.err
+    pic = work / "pic.png"
+    assert not pic.is_symlink() and pic.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
