@@ -11,12 +11,14 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from support import need
+from usdretime.devices.samples import HOLD_PERIOD
 from usdretime.sketch import read_sketch
 
 pytestmark = [pytest.mark.display, pytest.mark.slow]
@@ -51,6 +53,7 @@ def test_record_on_a_shot_draws_the_path_to_trace_and_writes_the_first_stroke(di
     assert proc.returncode == 0, stderr.decode()
     said = stdout.decode()
     assert f"the built-in shot ball is {tmp_path / 'ball.usda'}" in said
+    read_at = time.monotonic()
     sk = read_sketch(out)
     assert f"recorded {len(sk.t)} samples" in said and str(out) in said
     sent = [line.split() for line in (tmp_path / "sent.txt").read_text().splitlines() if line]
@@ -60,8 +63,10 @@ def test_record_on_a_shot_draws_the_path_to_trace_and_writes_the_first_stroke(di
     assert moved.sum() == len(held) == n + 1
     want = np.array([(x / SIZE[0], (SIZE[1] - y) / SIZE[0]) for x, y in held])  # window pixels / max(extent), y up
     assert np.allclose(sk.xy[moved], want, atol=1e-12)
-    release = next(float(t) for kind, t, *_ in sent if kind == "release")
-    assert abs(sk.t[-1] + sk.info["t0_monotonic"] - release) <= 0.1  # the take lasts to the release
+    # the take lasts to the release: its last sample is the release's own (stamped after the driver's clock read
+    # before sending it), or a sample of the resting pointer at most HOLD_PERIOD before it; none after the read
+    release = next(float(pre) for kind, _t, _x, _y, _, pre in sent if kind == "release")
+    assert release - HOLD_PERIOD <= sk.t[-1] + sk.info["t0_monotonic"] <= read_at, (release, sk.t[-1] + sk.info["t0_monotonic"], read_at)
     assert sk.view == "front" and sk.info["device"] == "mouse" and sk.info["target"] == "/World/Ball"
     # the screen: the path (and its key dots) is there before the press; the stroke lies over it while held
     before = np.load(snap.with_name("screen.before.npy"))[: SIZE[1], : SIZE[0]].astype(int)
