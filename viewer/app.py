@@ -325,6 +325,20 @@ class App:
             self.pen.size = self.size
         self.ctrl.dirty()
 
+    def _question_keys(self) -> dict[int, str] | None:
+        """The open question's keys and the action each answers with (None when no question is open)."""
+        glfw, v = self.glfw, self.state
+        esc, yes, enter, no = glfw.KEY_ESCAPE, glfw.KEY_Y, glfw.KEY_ENTER, glfw.KEY_N
+        if v.asking_quit:
+            return {glfw.KEY_S: "save_quit", glfw.KEY_D: "discard_quit", esc: "disarm", glfw.KEY_K: "keep_quit", glfw.KEY_Q: "keep_quit"}
+        if v.asking_doubt is not None:
+            return {yes: "write_anyway", enter: "write_anyway", no: "disarm", esc: "disarm"}
+        if v.asking_undo_save is not None:
+            return {yes: "confirm_undo_save", enter: "confirm_undo_save", no: "keep_undo_save", esc: "disarm"}
+        if v.asking_remove is not None:
+            return {yes: "confirm_remove", enter: "confirm_remove", esc: "disarm", no: "disarm"}
+        return None
+
     def _on_key(self, win: Any, key: int, scancode: int, action: int, mods: int) -> None:
         from usdretime.viewer.actions import SHORTCUTS
 
@@ -333,26 +347,10 @@ class App:
         if action == glfw.RELEASE or self.imgui.get_io().want_text_input:
             return
         self.state.shift = bool(mods & glfw.MOD_SHIFT)
-        if self.state.asking_quit:
-            m = {glfw.KEY_S: "save_quit", glfw.KEY_D: "discard_quit", glfw.KEY_ESCAPE: "disarm", glfw.KEY_K: "keep_quit",
-                 glfw.KEY_Q: "keep_quit"}
-            if key in m:
-                self.ctrl.do(m[key])
-            return
-        if self.state.asking_doubt is not None:
-            m = {glfw.KEY_Y: "write_anyway", glfw.KEY_ENTER: "write_anyway", glfw.KEY_N: "disarm", glfw.KEY_ESCAPE: "disarm"}
-            if key in m:
-                self.ctrl.do(m[key])
-            return
-        if self.state.asking_undo_save is not None:
-            m = {glfw.KEY_Y: "confirm_undo_save", glfw.KEY_ENTER: "confirm_undo_save", glfw.KEY_N: "keep_undo_save", glfw.KEY_ESCAPE: "disarm"}
-            if key in m:
-                self.ctrl.do(m[key])
-            return
-        if self.state.asking_remove is not None:
-            m = {glfw.KEY_Y: "confirm_remove", glfw.KEY_ENTER: "confirm_remove", glfw.KEY_ESCAPE: "disarm", glfw.KEY_N: "disarm"}
-            if key in m:
-                self.ctrl.do(m[key])
+        answers = self._question_keys()
+        if answers is not None:  # a question is open: only its answers' keys count
+            if key in answers:
+                self.ctrl.do(answers[key])
             return
         if mods & glfw.MOD_CONTROL and glfw.KEY_1 <= key <= glfw.KEY_9:
             self.ctrl.toggle_mute(key - glfw.KEY_0)

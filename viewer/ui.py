@@ -304,6 +304,15 @@ def _help(imgui: Any, c: Controller, rects: list) -> None:
     imgui.end()
 
 
+def _answers(imgui: Any, c: Controller, answers: tuple[tuple[str, str], ...]) -> None:
+    """A question's answers as one row of buttons, each running its action when clicked."""
+    for i, (label, action) in enumerate(answers):
+        if i:
+            imgui.same_line()
+        if imgui.button(label):
+            c.do(action)
+
+
 def _quit(imgui: Any, c: Controller, rects: list) -> None:
     v = c.v
     imgui.set_next_window_pos((v.size[0] / 2 - 170, v.size[1] / 2 - 50), imgui.Cond_.always)
@@ -318,14 +327,7 @@ def _quit(imgui: Any, c: Controller, rects: list) -> None:
     if c.s.unsaved and imgui.button("save and quit [S]"):
         c.do("save_quit")
     imgui.same_line()
-    if imgui.button("keep for the next view [K]"):
-        c.do("keep_quit")
-    imgui.same_line()
-    if imgui.button("discard [D]"):
-        c.do("discard_quit")
-    imgui.same_line()
-    if imgui.button("stay [Esc]"):
-        c.do("disarm")
+    _answers(imgui, c, (("keep for the next view [K]", "keep_quit"), ("discard [D]", "discard_quit"), ("stay [Esc]", "disarm")))
     imgui.end()
 
 
@@ -338,11 +340,7 @@ def _remove(imgui: Any, c: Controller, rects: list) -> None:
     mine = e.path.resolve() in c.s.passes.written
     imgui.text(f"Remove pass {e.number} ({e.path.name}) from {c.s.passes.root.name}?")
     imgui.text("Its file is deleted: this session wrote it." if mine else "Its file stays on disk (this session did not write it).")
-    if imgui.button("remove [Y]"):
-        c.do("confirm_remove")
-    imgui.same_line()
-    if imgui.button("keep [Esc]"):
-        c.do("disarm")
+    _answers(imgui, c, (("remove [Y]", "confirm_remove"), ("keep [Esc]", "disarm")))
     imgui.end()
 
 
@@ -353,14 +351,8 @@ def _undo_save(imgui: Any, c: Controller, rects: list) -> None:
     imgui.begin("undo the save?", None, imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_move)
     _note_rect(imgui, rects)
     imgui.text(f"The take is saved as pass {r.pass_number}.")
-    if imgui.button("remove the pass, take back [Y]"):
-        c.do("confirm_undo_save")
-    imgui.same_line()
-    if imgui.button("keep the pass [N]"):
-        c.do("keep_undo_save")
-    imgui.same_line()
-    if imgui.button("cancel [Esc]"):
-        c.do("disarm")
+    _answers(imgui, c, (("remove the pass, take back [Y]", "confirm_undo_save"), ("keep the pass [N]", "keep_undo_save"),
+                        ("cancel [Esc]", "disarm")))
     imgui.end()
 
 
@@ -372,9 +364,5 @@ def _doubt(imgui: Any, c: Controller, rects: list) -> None:
     imgui.begin("the result looks doubtful", None, imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize)
     _note_rect(imgui, rects)
     imgui.text_wrapped(renderable(v.asking_doubt or ""))
-    if imgui.button("write it anyway [Y]"):
-        c.do("write_anyway")
-    imgui.same_line()
-    if imgui.button("cancel [Esc]"):
-        c.do("disarm")
+    _answers(imgui, c, (("write it anyway [Y]", "write_anyway"), ("cancel [Esc]", "disarm")))
     imgui.end()
