@@ -15,10 +15,6 @@ from readme_examples import pytest_collect_file  # noqa: E402,F401
 _xvfb: subprocess.Popen | None = None
 
 
-def in_ci() -> bool:
-    return os.environ.get("CI", "").lower() in ("1", "true", "yes")
-
-
 def _start_xvfb() -> None:
     """Start Xvfb on a free display (so the GLFW and xdotool tests have a real X server)."""
     global _xvfb
