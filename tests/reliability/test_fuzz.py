@@ -310,6 +310,30 @@ def test_truncated_or_corrupt_usdc_says_one_line(ball, usdc_bytes, capfd, tmp_pa
     assert_clean_outcome(run, before, d)
 
 
+@FUZZ_SETTINGS
+@given(seed=st.integers(0, 2**31 - 1))
+def test_a_shot_acted_from_its_own_path_is_written_with_every_key_in_its_place_or_refused_in_one_line(capfd, tmp_path_factory, seed) -> None:
+    # shots the tool can match (tests/random_shots.py), so the fuzz reaches the writing path as often as the refusals
+    from pxr import Usd
+
+    from random_shots import TARGET, build
+    from usdretime.sketch import write_sketch
+
+    d = tmp_path_factory.mktemp("rk", numbered=True)
+    take = build(seed, d)
+    write_sketch(d / "take.json", take.sketch)
+    before = _snapshot(d)
+    run = cli_inproc(capfd, "retime", take.file, "--target", TARGET, "--sketch", d / "take.json", "-o", d / "out.usda", "--quiet")
+    _count("random-shots:" + ("ok" if run.code == 0 else "refused"))
+    if assert_clean_outcome(run, before, d) != "ok":
+        return
+    stages = Usd.Stage.Open(str(take.file)), Usd.Stage.Open(str(d / "shot.retimed.usda"))
+    shot, kept = (stage.GetAttributeAtPath(TARGET + ".xformOp:translate") for stage in stages)
+    old, new = shot.GetTimeSamples(), kept.GetTimeSamples()
+    assert len(new) == len(old) and all(b > a for a, b in zip(new, new[1:])), (old, new)
+    assert [kept.Get(t) for t in new] == [shot.Get(t) for t in old]  # the timing changed, never a place
+
+
 @pytest.mark.parametrize(
     "case, make, needle",
     [
@@ -427,6 +451,7 @@ COUNTED = {
     "test_truncated_or_corrupt_usdc_says_one_line": "retime-usdc",
     "test_parsers_take_any_bytes_cut_anywhere": "serial-bytes",
     "test_garbage_answers_to_the_model_query_never_raise": "serial-answers",
+    "test_a_shot_acted_from_its_own_path_is_written_with_every_key_in_its_place_or_refused_in_one_line": "random-shots",
 }
 """Each counting fuzz test and the name it counts its cases under (``_count``; "name:ok" and "name:refused" add up)."""
 
@@ -438,3 +463,5 @@ def test_zz_every_fuzz_test_that_ran_tried_its_whole_budget(request, record) -> 
     tried = {name: sum(n for k, n in COUNTS.items() if k.split(":")[0] == counted) for name, counted in COUNTED.items() if name in ran}
     short = {name: n for name, n in tried.items() if n < FUZZ}
     assert not short, f"fuzz tests that tried fewer than {FUZZ} cases: {short}"
+    if "random-shots" in {COUNTED[name] for name in ran if name in COUNTED}:  # the writing path is really reached
+        assert COUNTS.get("random-shots:ok", 0) >= 0.8 * FUZZ, COUNTS
