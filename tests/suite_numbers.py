@@ -170,7 +170,7 @@ def _ball_case(stage: Any, sketch: Any, truth: np.ndarray, known: np.ndarray | N
     from usdretime.timing.shaping import TimingOptions
 
     opts = TimingOptions(**options)
-    return Case(lambda m: retime(stage, BALL, sketch, match=m, options=opts), truth, known)
+    return Case(lambda m: retime(stage, BALL, sketch, match=m, shaping=opts), truth, known)
 
 
 def range_cases() -> dict[str, Case]:
@@ -322,18 +322,17 @@ def targets_cases() -> dict[str, Case]:
 
 def editing_cases(tmp: Path) -> dict[str, Case]:
     """test_match_editing.py: the demo ball with feature 3 removed from both curves (--path-peaks=-3 --sketch-peaks=-3)."""
-    from usdretime.usd.edits import edit_on_stage
-    from usdretime.timing.features import DEFAULT_THRESHOLD
     from usdretime.passes.retime import retime
+    from usdretime.timing.editing import PeakEdits
     from usdretime.shots import SHOTS, build
     from usdretime.sketch import read_sketch
     from usdretime.usd.stage import open_stage
 
     info, sketch_path = build("ball", tmp / "demo")
     stage, sk = open_stage(info.file), read_sketch(sketch_path)
-    edited = edit_on_stage(stage, info.target, sk, threshold=DEFAULT_THRESHOLD, path_edits="-3", sketch_edits="-3")
+    edits = PeakEdits(path="-3", sketch="-3")
     _, truth = SHOTS["ball"].intended()
-    return {"ball, feature 3 removed on both curves": Case(lambda m: retime(stage, info.target, sk, correspondence=edited, match=m), truth)}
+    return {"ball, feature 3 removed on both curves": Case(lambda m: retime(stage, info.target, sk, match=m, edits=edits), truth)}
 
 
 def _table(cases: dict[str, Case]) -> dict[str, Any]:

@@ -13,7 +13,7 @@ at ``start − lead_in`` and the last at ``start + duration + lead_out`` (both r
 
 from __future__ import annotations
 
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence, TypedDict, Unpack
 
 import numpy as np
 
@@ -211,35 +211,68 @@ def _hand_clock(r: np.ndarray, xy: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(rate * dt)])
 
 
+@frozen_dataclass(eq=False)
+class Performance:
+    """How the pen acts a timing (see :func:`perform`): its sample ``rate``; the drawing's ``scale``, ``offset`` and
+    ``tilt_deg`` against the path; hand ``wobble`` and sensor ``jitter`` (RMS, as fractions of the drawn path's
+    bounding-box diagonal); the ``seed``; the rests before and after the motion (``lead_in``, ``lead_out``); the sketch
+    time the motion ``start``s at; an ``ease``; and the sketch's ``view`` and provenance ``info``."""
+
+    rate: float = 120.0
+    scale: float = 1.0
+    offset: Sequence[float] = (0.0, 0.0)
+    tilt_deg: float = 0.0
+    wobble: float = 0.0
+    jitter: float = 0.0
+    seed: int = 0
+    lead_in: float = 0.0
+    lead_out: float = 0.0
+    start: float | None = None
+    ease: Ease | None = None
+    view: Any = None
+    info: Mapping[str, Any] | None = None
+
+
+class PerformanceKeywords(TypedDict, total=False):
+    """:class:`Performance`'s fields as plain keywords of :func:`perform`."""
+
+    rate: float
+    scale: float
+    offset: Sequence[float]
+    tilt_deg: float
+    wobble: float
+    jitter: float
+    seed: int
+    lead_in: float
+    lead_out: float
+    start: float | None
+    ease: Ease | None
+    view: Any
+    info: Mapping[str, Any] | None
+
+
 def perform(
     times: np.ndarray,
     xy: np.ndarray,
     timing: Callable[[Any], Any],
     *,
     tcps: float,
-    rate: float = 120.0,
-    scale: float = 1.0,
-    offset: Sequence[float] = (0.0, 0.0),
-    tilt_deg: float = 0.0,
-    wobble: float = 0.0,
-    jitter: float = 0.0,
-    seed: int = 0,
-    lead_in: float = 0.0,
-    lead_out: float = 0.0,
-    start: float | None = None,
-    ease: Ease | None = None,
-    view: Any = None,
-    info: Mapping[str, Any] | None = None,
+    performance: Performance | None = None,
+    **keywords: Unpack[PerformanceKeywords],
 ) -> Sketch:
-    """Act out ``timing`` along the projected path ``(times, xy)``: a seeded, time-stamped pen sketch.
+    """Act out ``timing`` along the projected path ``(times, xy)``: a seeded, time-stamped pen sketch, acted as
+    ``performance`` says (or its fields given as keywords: ``perform(..., jitter=0.001, seed=3)``).
 
-    ``wobble`` and ``jitter`` are RMS amplitudes as fractions of the drawn path's bounding-box
-    diagonal (path diagonal × ``scale``): wobble is smooth 2–4 Hz drift of the stroke (it slows with
-    the pen and stops while the pen rests, so holds stay dwells), jitter white sensor noise.
-    ``start`` is the sketch time at which the pen begins to move (default ``lead_in``, so the
-    recording starts at 0 s). ``ease`` slows the pen in and out (see :class:`Ease`; the keys are then
-    reached at ``ease.key_times(new key times)``). ``info`` is merged into the provenance the sketch records.
+    Wobble is smooth 2–4 Hz drift of the stroke (it slows with the pen and stops while the pen rests, so holds
+    stay dwells), jitter white sensor noise. ``start`` is the sketch time at which the pen begins to move (default
+    ``lead_in``, so the recording starts at 0 s). ``ease`` slows the pen in and out (see :class:`Ease`; the keys
+    are then reached at ``ease.key_times(new key times)``). ``info`` is merged into the provenance the sketch records.
     """
+    if performance is not None and keywords:
+        raise TypeError(f"{', '.join(sorted(keywords))}: given both as keyword(s) and in the Performance passed")
+    pf = performance if performance is not None else Performance(**keywords)
+    rate, scale, offset, tilt_deg, wobble, jitter = pf.rate, pf.scale, pf.offset, pf.tilt_deg, pf.wobble, pf.jitter
+    seed, lead_in, lead_out, start, ease, view, info = pf.seed, pf.lead_in, pf.lead_out, pf.start, pf.ease, pf.view, pf.info
     if not rate > 0:
         raise ValueError("rate must be positive")
     if lead_in < 0 or lead_out < 0:
@@ -319,27 +352,58 @@ def perform(
     )
 
 
+@frozen_dataclass(eq=False)
+class Tapping:
+    """How the pen taps a timing (see :func:`tap`): its sample ``rate``; each tap's ``hold`` (s) and its RMS
+    ``spread`` against the beat (s); the ``seed``; the recording before the first tap and after the last
+    (``lead_in``, ``lead_out``); the point the pen hovers ``at``; and the sketch's ``view`` and provenance ``info``."""
+
+    rate: float = 120.0
+    hold: float = 0.08
+    spread: float = 0.0
+    seed: int = 0
+    lead_in: float = 0.5
+    lead_out: float = 0.5
+    at: Sequence[float] = (0.5, 0.5)
+    view: Any = None
+    info: Mapping[str, Any] | None = None
+
+
+class TappingKeywords(TypedDict, total=False):
+    """:class:`Tapping`'s fields as plain keywords of :func:`tap`."""
+
+    rate: float
+    hold: float
+    spread: float
+    seed: int
+    lead_in: float
+    lead_out: float
+    at: Sequence[float]
+    view: Any
+    info: Mapping[str, Any] | None
+
+
 def tap(
     feature_times: Sequence[float] | np.ndarray,
     timing: Callable[[Any], Any],
     *,
     tcps: float,
-    rate: float = 120.0,
-    hold: float = 0.08,
-    spread: float = 0.0,
-    seed: int = 0,
-    lead_in: float = 0.5,
-    lead_out: float = 0.5,
-    at: Sequence[float] = (0.5, 0.5),
-    view: Any = None,
-    info: Mapping[str, Any] | None = None,
+    tapping: Tapping | None = None,
+    **keywords: Unpack[TappingKeywords],
 ) -> Sketch:
-    """Tap out ``timing``: one pen-down of ``hold`` seconds at the new time of each old ``feature_times``.
+    """Tap out ``timing``: one pen-down of ``hold`` seconds at the new time of each old ``feature_times``, tapped
+    as ``tapping`` says (or its fields given as keywords).
 
     ``spread`` is the RMS error (seconds) of a human tap against the beat; the pen hovers at ``at``
     between taps (``down`` 0) and the recording runs ``lead_in`` before the first tap and ``lead_out``
     after the last. Sketch time of the first feature is ``lead_in``.
     """
+    if tapping is not None and keywords:
+        raise TypeError(f"{', '.join(sorted(keywords))}: given both as keyword(s) and in the Tapping passed")
+    tp = tapping if tapping is not None else Tapping(**keywords)
+    rate, hold, spread, seed, lead_in, lead_out, at, view, info = (
+        tp.rate, tp.hold, tp.spread, tp.seed, tp.lead_in, tp.lead_out, tp.at, tp.view, tp.info
+    )
     if not rate > 0 or not hold > 0:
         raise ValueError("rate and hold must be positive")
     ft = np.asarray(feature_times, dtype=np.float64)

@@ -86,7 +86,7 @@ def test_missing_and_binary_files_get_one_line(tmp_path: Path) -> None:
 def test_write_then_read_round_trips_json_and_csv(tmp_path: Path) -> None:
     rng = np.random.default_rng(3)
     t = np.cumsum(rng.uniform(0.001, 0.02, 50))
-    s = make_sketch(t, rng.normal(size=50), rng.normal(size=50), rng.uniform(0, 1, 50), view="top")
+    s = make_sketch(t, rng.normal(size=50), rng.normal(size=50), pressure=rng.uniform(0, 1, 50), view="top")
     for name in ("s.json", "s.csv"):
         back = read_sketch(write_sketch(tmp_path / name, s))
         assert np.array_equal(back.t, s.t) and np.array_equal(back.x, s.x) and np.array_equal(back.pressure, s.pressure)

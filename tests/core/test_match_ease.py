@@ -77,7 +77,7 @@ def test_ease_follows_the_performed_speed_and_every_added_sample_lies_on_the_pat
     timing = eased(KEYS, known_keys)
     sketch = perform_part(stage, 0, 48, timing, seed=6)
     plain = retime(stage, BALL, sketch)
-    tp = retime(stage, BALL, sketch, options=TimingOptions(ease=True))
+    tp = retime(stage, BALL, sketch, shaping=TimingOptions(ease=True))
     assert tp.new_key_times == pytest.approx(plain.new_key_times, abs=1e-9)  # keys are where they were
     u = np.setdiff1d(np.linspace(0, 48, 97), KEYS)  # between the keys
     err_plain = np.mean(np.abs(plain.warp(u) - timing(u)))
@@ -111,7 +111,7 @@ def test_ease_keeps_a_group_with_an_animated_parent_in_sync() -> None:
     path = motion_path(stage, "/World/Rig/Ball")
     v = resolve_view(stage, "front")
     sketch = perform(path.times, v.project(path.positions), eased(path.key_times, path.key_times * 0.8), tcps=24.0, seed=7, jitter=0.0005)
-    tp = retime(stage, "/World/Rig/Ball", sketch, options=TimingOptions(ease=True))
+    tp = retime(stage, "/World/Rig/Ball", sketch, shaping=TimingOptions(ease=True))
     st = composed(stage, tp.layer)
     rig_times = st.GetAttributeAtPath("/World/Rig.xformOp:translate").GetTimeSamples()
     assert len(rig_times) > 3  # the parent got in-betweens too

@@ -30,7 +30,7 @@ def sketch(stage):
 
 
 def test_keys_after_the_range_ripple_by_its_change_in_duration(stage, sketch) -> None:
-    tp = retime(stage, BALL, sketch, options=TimingOptions(key_range=(12, 36)))
+    tp = retime(stage, BALL, sketch, shaping=TimingOptions(key_range=(12, 36)))
     new = tp.new_key_times
     assert new[:3] == pytest.approx(KEYS[:3], abs=1e-9)  # before and at the range's start: unchanged
     assert np.mean(np.abs(new[2:7] - KNOWN)) < 0.5  # inside: the performed timing
@@ -41,7 +41,7 @@ def test_keys_after_the_range_ripple_by_its_change_in_duration(stage, sketch) ->
 
 
 def test_no_ripple_squeezes_the_new_timing_into_the_old_range(stage, sketch) -> None:
-    tp = retime(stage, BALL, sketch, options=TimingOptions(key_range=(12, 36), ripple=False))
+    tp = retime(stage, BALL, sketch, shaping=TimingOptions(key_range=(12, 36), ripple=False))
     new = tp.new_key_times
     assert new[[0, 1, 2, 6, 7, 8]] == pytest.approx(KEYS[[0, 1, 2, 6, 7, 8]], abs=1e-9)
     squeezed = 12 + (KNOWN - 12) * 24 / 22  # the performed proportions over the old 24 frames
@@ -49,7 +49,7 @@ def test_no_ripple_squeezes_the_new_timing_into_the_old_range(stage, sketch) -> 
 
 
 def test_the_pass_records_the_options_and_the_range_features_in_whole_path_indices(stage, sketch) -> None:
-    tp = retime(stage, BALL, sketch, options=TimingOptions(key_range=(12, 36), blend=3.0))
+    tp = retime(stage, BALL, sketch, shaping=TimingOptions(key_range=(12, 36), blend=3.0))
     rec = from_vt(tp.layer.customLayerData[RECORD_KEY])
     assert rec["options"]["key_range"] == [12.0, 36.0] and rec["options"]["blend"] == 3.0 and rec["options"]["ripple"] == 1
     path_idx = [f["index"] for f in rec["features"]["path"]]
@@ -57,8 +57,8 @@ def test_the_pass_records_the_options_and_the_range_features_in_whole_path_indic
 
 
 def test_blend_meets_slope_one_at_both_ends_and_keeps_the_timing_outside_its_windows(stage, sketch) -> None:
-    plain = retime(stage, BALL, sketch, options=TimingOptions(key_range=(12, 36))).warp
-    w = retime(stage, BALL, sketch, options=TimingOptions(key_range=(12, 36), blend=4.0)).warp
+    plain = retime(stage, BALL, sketch, shaping=TimingOptions(key_range=(12, 36))).warp
+    w = retime(stage, BALL, sketch, shaping=TimingOptions(key_range=(12, 36), blend=4.0)).warp
     slopes = w.slopes()
     assert np.all(slopes > 0)
     assert w.slope_at(12.0) == pytest.approx(1.0, abs=0.01) and w.slope_at(36.0, "left") == pytest.approx(1.0, abs=0.01)
@@ -87,14 +87,14 @@ def test_two_blended_partial_passes_meet_without_a_jump_in_speed(tmp_path: Path)
     jumps = {}
     for frames in (0.0, 4.0):
         opts = TimingOptions(key_range=(0, 24), blend=frames)
-        a = retime(open_stage(shot), BALL, first, options=opts)
+        a = retime(open_stage(shot), BALL, first, shaping=opts)
         root = tmp_path / f"root{frames:g}.usda"
         a.save(tmp_path / f"a{frames:g}.usda", root=root, shot=shot, force=True)
         composed = open_stage(root)
         end = float(a.warp(48.0))
         meet = float(a.warp(24.0))
         later = perform_part(composed, meet, end, meet + np.array([0.0, 10.0, 22.0, 28.0, 33.0]), seed=3)  # slow: ~1.7
-        b = retime(composed, BALL, later, options=TimingOptions(key_range=(meet, end), blend=frames))
+        b = retime(composed, BALL, later, shaping=TimingOptions(key_range=(meet, end), blend=frames))
         both = b.warp.compose(a.warp)
         jumps[frames] = abs(both.slope_at(24.0, "right") - both.slope_at(24.0, "left"))
         steps = np.abs(np.diff([both.slope_at(t) for t in np.linspace(24.0 - frames, 24.0 + frames, 81)]))

@@ -47,7 +47,7 @@ def test_retime_snaps_a_partial_range_and_reports_the_collision() -> None:
     stage = ball_stage()
     known = np.array([12.0, 12.3, 12.6, 20.0, 30.0])  # keys 2 and 3 both round to 12..13
     sketch = perform_part(stage, 12, 36, known, seed=4)
-    tp = retime(stage, BALL, sketch, options=TimingOptions(key_range=(12, 36), snap=1.0))
+    tp = retime(stage, BALL, sketch, shaping=TimingOptions(key_range=(12, 36), snap=1.0))
     new = tp.new_key_times
     assert np.all(new == np.round(new)) and np.all(np.diff(new) >= 1)
     assert new[:3].tolist() == [0.0, 6.0, 12.0] and new[3] == 13.0 and new[4] == 14.0

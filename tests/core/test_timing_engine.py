@@ -89,7 +89,7 @@ def test_time_keys_prepares_the_stroke_once_and_each_stroke_quantity_once(
     rests = _counting(monkeypatch, stroke_mod, "find_rests")
     window = _counting(monkeypatch, stroke_mod, "_window")
     speed = _counting(monkeypatch, stroke_mod, "pen_speed")
-    timing = retime_mod.time_keys(tm.path, tm.view, sketch, tcps=stage.GetTimeCodesPerSecond(), options=options)
+    timing = retime_mod.time_keys(tm.path, tm.view, sketch, tcps=stage.GetTimeCodesPerSecond(), shaping=options)
     assert len(timing.new_key_times) == len(tm.path.key_times)
     # ease times the keys and then every dense sample: two engine calls, one stroke
     assert (len(prepared), len(noise), len(rests), len(window), len(speed)) == (1, 1, 1, 1, 1)

@@ -80,7 +80,7 @@ def test_the_panels_timing_options_give_retimes_timing_and_undo_and_refuse_as_th
     o = c.s.options
     assert o.key_range == (11.0, 21.0) and o.ease and o.snap == 1.0 and c.s.timing is not None
     tp = retime(c.s.shot.stage, "/World/Dot", sketch, view=c.s.match_view(), match=c.s.match.method,
-                threshold=c.s.match.threshold, options=o)
+                threshold=c.s.match.threshold, shaping=o)
     assert np.allclose(c.s.timing.new_key_times, tp.timing.new_key_times, atol=1e-9)  # what `retime --range --ease --snap 1` gives
     assert not np.allclose(c.s.timing.new_key_times, whole)
     for _ in range(3):

@@ -77,7 +77,8 @@ def test_a_mismatch_says_what_differs_and_editing_fixes_it(make_peak_stage):
 
 
 def test_viewer_edits_give_the_correspondence_the_cli_peaks_options_give(make_peak_stage):
-    from usdretime.usd.edits import edit_on_stage
+    from usdretime.passes.retime import retime
+    from usdretime.timing.editing import PeakEdits
 
     stage = make_peak_stage()
     sketch = one_peak_sketch(121, peaks=2)
@@ -88,8 +89,8 @@ def test_viewer_edits_give_the_correspondence_the_cli_peaks_options_give(make_pe
     path_xy, _ = s.match.curves(s.path, s.view(), s.sketch)
     s.match.add("path", 4, path_xy)
     s.match.remove("path", 1)  # the new feature at sample 4 is now number 1
-    cli = edit_on_stage(stage, "/World/Dot", sketch, view="front", threshold=s.match.threshold,
-                        path_edits="+i4 -1", sketch_edits="-3 -2")
+    cli = retime(stage, "/World/Dot", sketch, view="front", match="peaks", threshold=s.match.threshold,
+                 edits=PeakEdits(path="+i4 -1", sketch="-3 -2"), accept_doubtful=True).correspondence
     assert [f.index for f in s.match.path_edit] == [f.index for f in cli.path]
     assert [f.index for f in s.match.sketch_edit] == [f.index for f in cli.sketch]
     assert s.rematch().result.ok

@@ -174,6 +174,18 @@ def add_timing_options(p: argparse.ArgumentParser) -> None:
     )
 
 
+def match_options(args: argparse.Namespace) -> Any:
+    """The ``MatchOptions`` the command line asks for: matcher, threshold, fit, taps and the feature edits."""
+    from usdretime.timing.engine import MatchOptions  # deferred: loads numpy, which --help must not
+
+    edits = None
+    if args.path_peaks or args.sketch_peaks:
+        from usdretime.timing.editing import PeakEdits  # deferred: only for edits
+
+        edits = PeakEdits(args.path_peaks or "", args.sketch_peaks or "")
+    return MatchOptions(method=args.match, threshold=args.threshold, fit=args.fit, taps=True if args.taps else None, edits=edits)
+
+
 def timing_options(args: argparse.Namespace) -> Any:
     """The ``TimingOptions`` the command line asks for (range parsed and checked here)."""
     from usdretime.timing.shaping import TimingOptions  # deferred: loads numpy, which --help must not
@@ -308,41 +320,31 @@ def cmd_retime(args: argparse.Namespace) -> int:
 
 
 def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
-    """``retime`` with the options both ``retime`` forms share."""
+    """``retime`` with the options both ``retime`` forms share, built once, one value per concern."""
     from usdretime.cli.progress import progress_bar
+    from usdretime.passes.options import Acting, Writing  # deferred: loads numpy, which --help must not
     from usdretime.passes.retime import retime  # deferred: loads pxr, which --help must not
-    from usdretime.usd.edits import edit_on_stage  # deferred: loads pxr, which --help must not
 
     if args.taps and (args.path_peaks or args.sketch_peaks):
         raise UsageError("--taps times the path's own features; leave out --path-peaks/--sketch-peaks (or change --threshold)")
-    options = timing_options(args)
-    if options.key_range is not None and (args.path_peaks or args.sketch_peaks):
+    shaping = timing_options(args)
+    if shaping.key_range is not None and (args.path_peaks or args.sketch_peaks):
         from usdretime.timing.shaping import RANGE_WITH_EDITS
 
         raise UsageError(RANGE_WITH_EDITS)
-    edited = edit_on_stage(
-        stage, args.target, sketch, view=args.view, threshold=args.threshold,
-        path_edits=args.path_peaks, sketch_edits=args.sketch_peaks, point=args.point, joint=args.joint,
-    )
     return retime(
         stage,
         args.target,
         sketch,
-        correspondence=edited,
-        group=args.group,
-        view=args.view,
-        match=args.match,
-        threshold=args.threshold,
-        fit=args.fit,
-        instances=getattr(args, "instances", "skip"),
-        progress=progress_bar("retime", quiet=args.quiet),
-        options=options,
-        point=args.point,
-        taps=True if args.taps else None,
-        joint=args.joint,
-        accept_doubtful=args.accept_doubtful or args.check,
-        start=args.start,
-        end=args.end,
+        match=match_options(args),
+        shaping=shaping,
+        acting=Acting(view=args.view, point=args.point, joint=args.joint, start=args.start, end=args.end),
+        writing=Writing(
+            group=args.group,
+            instances=getattr(args, "instances", "skip"),
+            progress=progress_bar("retime", quiet=args.quiet),
+            accept_doubtful=args.accept_doubtful or args.check,
+        ),
     )
 
 
@@ -458,7 +460,7 @@ def report(tp: Any, out: Path, root: Path | None, *, as_json: bool = False) -> N
             "pass": str(out),
             "root": str(root) if root else None,
             "warnings": list(tp.warnings),
-            "options": dict(tp.timing.options),
+            "options": tp.timing.shaping.to_record() if tp.timing.shaping is not None else {},
             "messages": list(tp.timing.messages),
         }
         print(json.dumps(doc, indent=2))
@@ -482,12 +484,11 @@ def report(tp: Any, out: Path, root: Path | None, *, as_json: bool = False) -> N
 def cmd_peaks(args: argparse.Namespace) -> int:
     from usdretime.timing.features import features_agree  # deferred: loads numpy, which --help must not
     from usdretime.timing.path import check_moves  # deferred: loads numpy, which --help must not
-    from usdretime.timing.stroke import prepare_stroke  # deferred: loads numpy, which --help must not
     from usdretime.timing.ends import read_ends  # deferred: loads numpy, which --help must not
-    from usdretime.passes.retime import project_path  # deferred: loads pxr, which --help must not
+    from usdretime.passes.retime import project_path, sketch_stroke  # deferred: loads pxr, which --help must not
     from usdretime.sketch import read_sketch  # deferred: loads numpy, which --help must not
     from usdretime.usd.stage import open_stage  # deferred: loads pxr, which --help must not
-    from usdretime.usd.targets import sketch_points, target_motion  # deferred: loads pxr, which --help must not
+    from usdretime.usd.targets import target_motion  # deferred: loads pxr, which --help must not
 
     from usdretime.cli.shots import resolve_shot_arg  # a built-in shot's name is built into the current folder
 
@@ -508,23 +509,24 @@ def cmd_peaks(args: argparse.Namespace) -> int:
     rows = {"path": [dict(f.to_dict(), time=float(path.times[f.index])) for f in pf]}
     sf = None
     if sketch is not None:
-        # smoothed once and its ends read for this path, as retime does
-        stroke = read_ends(projected, prepare_stroke(sketch.t, sketch_points(sketch, view), sketch.down), args.start, args.end)
+        # prepared once and its ends read for this path, as retime does (features are of positions: never taps)
+        stroke = read_ends(projected, sketch_stroke(sketch, view, taps=False), args.start, args.end)
         sf = stroke.features(args.threshold)
         rows["sketch"] = [dict(f.to_dict(), time=float(sketch.t[f.index])) for f in sf]
         # start and end where retime puts them: where the pen leaves its rest and reaches the last one
         rows["sketch"][0]["time"], rows["sketch"][-1]["time"] = stroke.moving_times
     if args.path_peaks or args.sketch_peaks:  # the features retime would match: each curve's, with its edits applied
-        from usdretime.timing.editing import apply_edits, parse_edits  # deferred: only for edits
+        from usdretime.timing.editing import PeakEdits, apply_edits, edited_features, parse_edits  # deferred: only for edits
 
-        pf = apply_edits(projected.positions, path.times, pf, parse_edits(args.path_peaks or "", "--path-peaks"), "--path-peaks on the motion path")
-        rows["path"] = [dict(f.to_dict(), time=float(path.times[f.index])) for f in pf]
         if sf is not None:
-            sf = apply_edits(stroke.track, stroke.t, sf, parse_edits(args.sketch_peaks or "", "--sketch-peaks"), "--sketch-peaks on the sketch")
+            pf, sf = edited_features(projected, stroke, args.threshold, PeakEdits(args.path_peaks or "", args.sketch_peaks or ""))
             rows["sketch"] = [dict(f.to_dict(), time=float(stroke.t[f.index])) for f in sf]
             rows["sketch"][0]["time"], rows["sketch"][-1]["time"] = stroke.moving_times
         elif args.sketch_peaks:
             raise UsageError("--sketch-peaks edits the sketch's features; give the sketch with --sketch")
+        else:
+            pf = apply_edits(projected.positions, path.times, pf, parse_edits(args.path_peaks, "--path-peaks"), "--path-peaks on the motion path")
+        rows["path"] = [dict(f.to_dict(), time=float(path.times[f.index])) for f in pf]
     agree = features_agree(pf, sf) if sf is not None else None
     if args.json:
         print(json.dumps({"target": path.prim, "view": view.spec(), "threshold": args.threshold, **rows, "match": agree}, indent=2))

@@ -15,21 +15,23 @@ Runs in any Python that has ``pxr`` — usd-core, Houdini's, Maya's. The CLI is 
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Sequence, Unpack
 
 import numpy as np
 
 from usdretime.frozen import frozen_dataclass
 from usdretime.passes import stack
+from usdretime.passes.options import Acting, Keywords, Options, Writing, gather
 
 from usdretime.errors import SketchError, UsageError
 from usdretime.timing.engine import METHODS as METHODS  # the matchers' names, for the CLI and the viewer
 from usdretime.timing.check import DoubtfulResult, SelfCheck, check_timing
 from usdretime.timing.engine import MatchOptions, Timing, time_path
-from usdretime.timing.ends import AUTO, Reading, read_ends
-from usdretime.timing.features import DEFAULT_THRESHOLD, Correspondence
+from usdretime.timing.ends import read_ends
+from usdretime.timing.features import Correspondence
 from usdretime.timing.path import ProjectedPath
 from usdretime.timing.shaping import TimingOptions, shaped_timing
 from usdretime.timing.stroke import Stroke, prepare_stroke
@@ -78,67 +80,74 @@ def sketch_stroke(sketch: Sketch, view: View, *, taps: bool | None = None, corre
     return prepare_stroke(sketch.t, raw, sketch.down)
 
 
+def prepare(path: MotionPath, view: View, sketch: Sketch, tcps: float, options: Options) -> tuple[ProjectedPath, Stroke, Options]:
+    """The path projected into ``view`` and the sketch's stroke prepared once, and :func:`read_on` of that pair: what
+    :func:`time_prepared` and the self-check read."""
+    match = options.match
+    projected = project_path(path, view, tcps)
+    # an edited match is of the pen's positions: a sketch without them is not read as taps (positions zeros) but refused
+    stroke = sketch_stroke(sketch, view, taps=False if match.edits is not None else match.taps, correspondence=match.correspondence)
+    return read_on(projected, stroke, options)
+
+
+def read_on(projected: ProjectedPath, stroke: Stroke, options: Options) -> tuple[ProjectedPath, Stroke, Options]:
+    """The prepared pair with the stroke's motion ends read as ``options.acting`` says (usdretime.timing.ends), and
+    the options with any feature edits made into the correspondence they give on that pair, as the viewer's are."""
+    match = options.match
+    if match.edits is not None:
+        from usdretime.timing.editing import edited_correspondence, edited_features  # deferred: only for edits
+
+        corr = edited_correspondence(*edited_features(projected, stroke, match.threshold, match.edits))
+        options = dataclasses.replace(options, match=dataclasses.replace(match, correspondence=corr, edits=None))
+    return projected, read_ends(projected, stroke, options.acting.start, options.acting.end), options
+
+
+def time_prepared(projected: ProjectedPath, stroke: Stroke, options: Options) -> Timing:
+    """The engine's timing of a prepared path and stroke (usdretime.timing.engine), shaped when ``options.shaping``
+    is given (usdretime.timing.shaping); no USD writes."""
+    if options.shaping is not None:
+        return shaped_timing(projected, stroke, options.match, options.shaping)
+    return time_path(projected, stroke, options.match)
+
+
+def check_prepared(projected: ProjectedPath, stroke: Stroke, timing: Timing, options: Options) -> SelfCheck:
+    """The self-check of ``timing`` (usdretime.timing.check): its figures and doubts. It matches again (dp, and peaks
+    where dp trimmed a small overrun), so it is kept apart from :func:`time_prepared`, which the viewer's live preview
+    calls on every pen-up; a shaped, edited or tapped timing gets the checks that apply to it."""
+    full = options.shaping is None and options.match.correspondence is None and timing.method != "taps"
+    return check_timing(projected, stroke, timing, options.match, full=full)
+
+
 def time_keys(
     path: MotionPath,
     view: View,
     sketch: Sketch,
     *,
     tcps: float,
-    method: str = "auto",
-    threshold: float = DEFAULT_THRESHOLD,
-    fit: bool = False,
-    correspondence: Correspondence | None = None,
-    taps: bool | None = None,
-    options: TimingOptions | None = None,
+    match: MatchOptions | str | None = None,
+    shaping: TimingOptions | None = None,
     prepared: tuple[ProjectedPath, Stroke] | None = None,
-    start: Reading = AUTO,
-    end: Reading = AUTO,
+    **keywords: Unpack[Keywords],
 ) -> Timing:
     """Match the sketch to the path in ``view`` and give every key its new stage time (no USD writes).
 
-    ``taps``: True reads the sketch as taps (usdretime.timing.taps), False never, None when it looks like taps;
-    ``options``: range, snap and ease (usdretime.timing.shaping). The path is projected and the stroke
-    prepared once here (or given as ``prepared``, by :func:`project_path` and :func:`sketch_stroke`, when the
-    caller has used them already); ``start`` and ``end``: how the motion's ends are read (usdretime.timing.ends);
-    the engine (usdretime.timing.engine) does the rest."""
-    projected, stroke = prepared or (project_path(path, view, tcps), sketch_stroke(sketch, view, taps=taps, correspondence=correspondence))
-    stroke = read_ends(projected, stroke, start, end)
-    match = MatchOptions(method=method, threshold=threshold, fit=fit, taps=taps, correspondence=correspondence)
-    return _timed(projected, stroke, match, options)
-
-
-def _timed(projected: ProjectedPath, stroke: Stroke, match: MatchOptions, options: TimingOptions | None) -> Timing:
-    """The engine's timing of the prepared path and stroke, shaped when ``options`` are active."""
-    if options is not None and options.active():
-        return shaped_timing(projected, stroke, match, options)
-    return time_path(projected, stroke, match)
+    ``match`` and ``shaping`` as :func:`retime` takes them, or their fields as keywords: ``method``, ``threshold``,
+    ``fit``, ``taps`` (True reads the sketch as taps, usdretime.timing.taps; False never; None when it looks like
+    taps), ``correspondence``, ``edits``, and ``start`` and ``end`` (how the motion's ends are read). ``prepared``: the
+    pair :func:`project_path` and :func:`sketch_stroke` gave, when the caller has them already (:func:`read_on` reads it)."""
+    opts = gather(match, shaping, keywords=keywords)
+    projected, stroke, opts = prepare(path, view, sketch, tcps, opts) if prepared is None else read_on(*prepared, opts)
+    return time_prepared(projected, stroke, opts)
 
 
 def checked_time_keys(
-    path: MotionPath,
-    view: View,
-    sketch: Sketch,
-    *,
-    tcps: float,
-    method: str = "auto",
-    threshold: float = DEFAULT_THRESHOLD,
-    fit: bool = False,
-    correspondence: Correspondence | None = None,
-    taps: bool | None = None,
-    options: TimingOptions | None = None,
-    start: Reading = AUTO,
-    end: Reading = AUTO,
+    path: MotionPath, view: View, sketch: Sketch, *, tcps: float, options: Options | None = None, **keywords: Unpack[Keywords]
 ) -> tuple[Timing, SelfCheck]:
-    """:func:`time_keys` and the timing's self-check (usdretime.timing.check): its figures and doubts.
-
-    The check matches again (dp, and peaks where dp trimmed a small overrun), so it is kept out of
-    :func:`time_keys`, which the viewer's live preview calls on every pen-up."""
-    projected = project_path(path, view, tcps)
-    stroke = read_ends(projected, sketch_stroke(sketch, view, taps=taps, correspondence=correspondence), start, end)
-    match = MatchOptions(method=method, threshold=threshold, fit=fit, taps=taps, correspondence=correspondence)
-    timing = _timed(projected, stroke, match, options)
-    full = not (options is not None and options.active()) and correspondence is None and timing.method != "taps"
-    return timing, check_timing(projected, stroke, timing, match, full=full)
+    """:func:`time_keys` under ``options`` (or their fields as keywords) and the timing's self-check
+    (:func:`check_prepared`), over one prepared path and stroke."""
+    projected, stroke, opts = prepare(path, view, sketch, tcps, options if options is not None else gather(keywords=keywords))
+    timing = time_prepared(projected, stroke, opts)
+    return timing, check_prepared(projected, stroke, timing, opts)
 
 
 @frozen_dataclass(eq=False)
@@ -235,23 +244,18 @@ def retime(
     target: str,
     sketch: Sketch,
     *,
-    group: Sequence[str] | None = None,
-    view: Any = None,
-    match: str = "auto",
-    threshold: float = DEFAULT_THRESHOLD,
-    fit: bool = False,
-    correspondence: Correspondence | None = None,
-    instances: str = "skip",
-    progress: Any = None,
-    point: int | None = None,
-    taps: bool | None = None,
-    options: Any = None,
-    joint: str | None = None,
-    accept_doubtful: bool = False,
-    start: Reading = AUTO,
-    end: Reading = AUTO,
+    match: MatchOptions | str | None = None,
+    shaping: TimingOptions | None = None,
+    acting: Acting | None = None,
+    writing: Writing | None = None,
+    **keywords: Unpack[Keywords],
 ) -> TimingPass:
     """Retime ``target``'s group on ``stage`` from ``sketch``; returns the pass, not yet saved.
+
+    The options are one value per concern (usdretime.passes.options): ``match`` (a ``MatchOptions``, or just the
+    matcher's name), ``shaping`` (range, snap, ease), ``acting`` (view, point, joint, start, end) and ``writing``
+    (group, instances, progress, accept_doubtful); or their fields as keywords, as
+    ``retime(stage, target, sketch, match="dp", threshold=0.1, fit=True)``.
 
     ``instances`` says what to do with prims inside instances (``skip``: they are listed in
     ``skipped``; ``prototype``: retimed at their prototype's source when it is in the stage's own
@@ -269,25 +273,23 @@ def retime(
     ``accept_doubtful``, which keeps it with the doubt among the warnings; ``check`` on the pass holds the figures.
     """
 
+    opts = gather(match, shaping, acting, writing, keywords)
+    act, out = opts.acting, opts.writing
     root_id = stage.GetRootLayer().identifier
     check_stage(stage, root_id or "stage")
-    tm = target_motion(stage, target, view=view, sketch_view=sketch.view, point=point, joint=joint)
+    tm = target_motion(stage, target, view=act.view, sketch_view=sketch.view, point=act.point, joint=act.joint)
     warnings: list[str] = list(tm.warnings)
     v, path = tm.view, tm.path
-    tcps = stage.GetTimeCodesPerSecond()
-    timing, self_check = checked_time_keys(
-        path, v, sketch, tcps=tcps, method=match, threshold=threshold, fit=fit, correspondence=correspondence, taps=taps,
-        options=options, start=start, end=end,
-    )
-    if self_check.doubtful and not accept_doubtful:
+    timing, self_check = checked_time_keys(path, v, sketch, tcps=stage.GetTimeCodesPerSecond(), options=opts)
+    if self_check.doubtful and not out.accept_doubtful:
         raise DoubtfulResult(self_check)
     warnings.extend(timing.warnings)
     if self_check.doubtful:
         warnings.append(written_anyway(self_check))
-    roots = list(group) if group else ([tm.target.prim] if tm.target.attribute else default_group(stage, tm.target.prim))
+    roots = list(out.group) if out.group else ([tm.target.prim] if tm.target.attribute else default_group(stage, tm.target.prim))
     if not tm.target.attribute:  # an attribute's value does not depend on its ancestors' motion
         warnings.extend(group_warnings(stage, tm.target.prim, roots))
-    attrs = collect(stage, roots, instances=instances)
+    attrs = collect(stage, roots, instances=out.instances)
     meta = shot_metadata(stage)
     old_range = shot_range(stage, timing.old_key_times, attrs.sampled)
     start, end = (float(timing.warp(x)) for x in old_range)
@@ -295,14 +297,14 @@ def retime(
         created=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         shot=root_id,
         target=path.prim,
-        point=None if point is None else int(point),
+        point=None if act.point is None else int(act.point),
         joint=tm.target.joint,
         group=tuple(attrs.roots),
         view=v.spec(),
         method=timing.method,
         match_reason=timing.reason,
-        threshold=float(threshold),
-        fit=bool(fit),
+        threshold=float(opts.match.threshold),
+        fit=bool(opts.match.fit),
         features=timing.correspondence.to_dict(),
         warp=timing.warp,
         old_keys=timing.old_key_times,
@@ -313,10 +315,10 @@ def retime(
         sketch=_sketch_record(sketch),
         # written at the prototype's source, not under the group (--instances prototype)
         prototype_sources=tuple(sorted({str(r.path) for r in attrs.redirected})),
-        options=dict(timing.options, messages=list(timing.messages)) if timing.options else None,
+        options=dict(timing.shaping.to_record(), messages=list(timing.messages)) if timing.shaping else None,
     )
     layer = new_pass_layer(meta, record.to_data())
-    tick = progress(attrs.samples) if progress is not None else None
+    tick = out.progress(attrs.samples) if out.progress is not None else None
     n_attrs, n_samples = write_warped(
         layer, attrs.sampled, attrs.splined, timing.warp, progress=tick, redirects=attrs.redirected
     )

@@ -13,7 +13,7 @@ import math
 import os
 from dataclasses import field
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping, Sequence, TypedDict, Unpack
 
 import numpy as np
 
@@ -93,27 +93,38 @@ def _num(v: float) -> float | int:
     return int(v) if float(v).is_integer() and abs(v) < 2**53 else float(v)
 
 
+class OptionalColumns(TypedDict, total=False):
+    """The columns a sketch may have beside t, x and y (None: the sketch has no such column)."""
+
+    pressure: Sequence[float] | np.ndarray | None
+    down: Sequence[float] | np.ndarray | None
+    z: Sequence[float] | np.ndarray | None
+
+
 def make_sketch(
     t: Sequence[float] | np.ndarray,
     x: Sequence[float] | np.ndarray,
     y: Sequence[float] | np.ndarray,
-    pressure: Sequence[float] | np.ndarray | None = None,
-    down: Sequence[float] | np.ndarray | None = None,
-    z: Sequence[float] | np.ndarray | None = None,
     *,
     view: Any = None,
     info: Mapping[str, Any] | None = None,
     source: str = "sketch",
     min_samples: int = 2,
+    **columns: Unpack[OptionalColumns],
 ) -> Sketch:
     """Validate columns into a Sketch: finite numbers, times never going back, equal times merged.
 
-    ``source`` names the file in error messages. Samples sharing a time are merged into one (their
-    mean position; pen down if any was down), because two positions at one instant carry no timing.
+    ``columns``: ``pressure``, ``down`` and ``z``, where the sketch has them. ``source`` names the file in error
+    messages. Samples sharing a time are merged into one (their mean position; pen down if any was down), because two
+    positions at one instant carry no timing.
     """
     cols: dict[str, np.ndarray | None] = {}
     n = None
-    for name, values in (("t", t), ("x", x), ("y", y), ("pressure", pressure), ("down", down), ("z", z)):
+    unknown = set(columns) - set(OptionalColumns.__annotations__)
+    if unknown:
+        raise TypeError(f"make_sketch: unexpected column keyword(s): {', '.join(sorted(unknown))}")
+    given = {"t": t, "x": x, "y": y, **{c: columns.get(c) for c in ("pressure", "down", "z")}}
+    for name, values in given.items():
         if values is None:
             cols[name] = None
             continue

@@ -1,7 +1,7 @@
 """Peak editing (the paper's section 5): add and remove features on either curve, then match them in order.
 
 A small pure API the viewer calls and the CLI's ``--path-peaks`` / ``--sketch-peaks`` parse into
-(``usdretime.usd.edits`` applies them to a stage's target):
+(:class:`PeakEdits`, applied by :func:`edited_features` to the prepared path and stroke, as the viewer edits them):
 features are numbered as ``usdretime peaks`` prints them (0 is the start, the last is the end; only
 the ones between can be removed); a feature is added at a sample index, at a time (stage time on
 the path, sketch seconds on the sketch) or at the sample nearest a view-plane position.
@@ -14,7 +14,7 @@ the path, sketch seconds on the sketch) or at the sample nearest a view-plane po
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
@@ -22,6 +22,10 @@ from usdretime.frozen import frozen_dataclass
 from usdretime.errors import MatchError, UsageError
 from usdretime.timing.curve import normalized_arclength
 from usdretime.timing.features import Correspondence, Feature
+
+if TYPE_CHECKING:
+    from usdretime.timing.path import ProjectedPath
+    from usdretime.timing.stroke import Stroke
 
 EDITED = "edited"
 """The kind of a feature a person added, and the method of a correspondence built from edited features."""
@@ -134,3 +138,19 @@ def edited_correspondence(path: Sequence[Feature], sketch: Sequence[Feature]) ->
             f"{len(sketch) - 2}; add or remove features until they pair up"
         )
     return Correspondence(tuple(path), tuple(sketch), EDITED)
+
+
+@frozen_dataclass
+class PeakEdits:
+    """The command line's feature edits, as typed: ``--path-peaks`` and ``--sketch-peaks`` (see the module docstring)."""
+
+    path: str = ""
+    sketch: str = ""
+
+
+def edited_features(path: "ProjectedPath", stroke: "Stroke", threshold: float, edits: PeakEdits) -> tuple[list[Feature], list[Feature]]:
+    """Each curve's features at ``threshold`` with its edits applied: the projected path's and the prepared stroke's
+    track's (the features ``usdretime peaks`` numbers and the engine matches)."""
+    pf = apply_edits(path.positions, path.times, path.features(threshold), parse_edits(edits.path, "--path-peaks"), "--path-peaks on the motion path")
+    sf = apply_edits(stroke.track, stroke.t, stroke.features(threshold), parse_edits(edits.sketch, "--sketch-peaks"), "--sketch-peaks on the sketch")
+    return pf, sf

@@ -4,8 +4,7 @@ mapping and the warp are its steps; shaping (``usdretime.timing.shaping``) runs 
 
 from __future__ import annotations
 
-from dataclasses import field
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -22,17 +21,23 @@ from usdretime.timing.stroke import Stroke, coarse_timing
 from usdretime.timing.taps import tap_timing
 from usdretime.timing.warp import TimeWarp
 
+if TYPE_CHECKING:
+    from usdretime.timing.editing import PeakEdits
+    from usdretime.timing.shapes import TimingOptions
+
 
 @frozen_dataclass
 class MatchOptions:
     """How to match a stroke to a path: the matcher, its noise threshold, whether to fit the old key range,
-    taps (True: read as taps, False: never, None: when it looks like taps), or a correspondence given outright."""
+    taps (True: read as taps, False: never, None: when it looks like taps), a correspondence given outright, or
+    feature edits (usdretime.timing.editing) that make one from each curve's features."""
 
     method: str = "auto"
     threshold: float = DEFAULT_THRESHOLD
     fit: bool = False
     taps: bool | None = None
     correspondence: Correspondence | None = None
+    edits: PeakEdits | None = None
 
 
 @frozen_dataclass(eq=False)
@@ -49,7 +54,7 @@ class Timing:
     warnings: tuple[str, ...] = ()
     holds: tuple[tuple[int, int], ...] = ()
     reason: str = ""  # which matcher made the correspondence and why (auto's choice)
-    options: dict[str, Any] = field(default_factory=dict)  # range/ripple/blend/snap/ease (usdretime.timing.shaping)
+    shaping: TimingOptions | None = None  # the range/ripple/blend/snap/ease that shaped it (usdretime.timing.shaping)
     messages: tuple[str, ...] = ()  # what the options did, for stdout (e.g. keys snap moved past a collision)
     inbetweens: np.ndarray | None = None  # --ease: old times whose values are added at their eased new times
     nudged: tuple[int, ...] = ()  # keys that fell on one instant and were nudged apart (see mapping.strictly_increasing)

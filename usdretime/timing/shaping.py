@@ -9,51 +9,15 @@ ease between them (easing moves nothing at a key, so it comes last). Shaping run
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
 
 import numpy as np
 
-from usdretime.frozen import frozen_dataclass
 from usdretime.errors import UsageError
 from usdretime.timing.ease import reparam
 from usdretime.timing.engine import MatchOptions, Timing, time_path
+from usdretime.timing.shapes import TimingOptions as TimingOptions  # the shaping's options, where the engine reads them
 from usdretime.timing.path import ProjectedPath
 from usdretime.timing.stroke import Stroke
-
-
-@frozen_dataclass
-class TimingOptions:
-    """What to do with a timing after the match (all off by default: the whole shot, as matched)."""
-
-    key_range: tuple[float, float] | None = None  # stage times START, END
-    ripple: bool = True  # keys after the range shift by its change in duration (else: squeeze into it)
-    blend: float = 0.0  # frames inside each end of the range over which the slope meets 1
-    snap: float | None = None  # round new key times to multiples of this many frames
-    ease: bool = False  # in-betweens that follow the sketch's speed between keys
-
-    def active(self) -> bool:
-        return self.key_range is not None or self.blend != 0 or self.snap is not None or self.ease or not self.ripple
-
-    def check(self) -> None:
-        """Refuse option combinations that mean nothing (one line each, usage errors)."""
-        if self.key_range is None and not self.ripple:
-            raise UsageError("--no-ripple needs --range (to keep the whole shot's first and last key, use --fit)")
-        if self.key_range is None and self.blend:
-            raise UsageError("--blend needs --range: it blends a partial retime into the timing on either side")
-        if self.snap is not None:
-            from usdretime.timing.snap import check_step  # deferred, as in shaped_timing
-
-            check_step(self.snap)
-
-    def to_record(self) -> dict[str, Any]:
-        rec: dict[str, Any] = {"ripple": self.ripple, "ease": self.ease}
-        if self.key_range is not None:
-            rec["key_range"] = [float(self.key_range[0]), float(self.key_range[1])]
-        if self.blend:
-            rec["blend"] = float(self.blend)
-        if self.snap is not None:
-            rec["snap"] = float(self.snap)
-        return rec
 
 
 RANGE_WITH_EDITS = "--path-peaks/--sketch-peaks edit the whole path's features; they cannot be combined with --range yet"
@@ -105,7 +69,7 @@ def shaped_timing(path: ProjectedPath, stroke: Stroke, match: MatchOptions, opti
         key_seconds=seconds,
         warp=warp,
         holds=tuple((i + first, j + first) for i, j in base.holds),
-        options=options.to_record(),
+        shaping=options,
         messages=tuple(messages),
         inbetweens=inbetweens,
     )

@@ -129,7 +129,7 @@ class MatchModel:
             sf = self.sketch_edit if self.sketch_edit is not None else stroke.features(self.threshold)
             corr = edited_correspondence(pf, sf) if edited else None  # the CLI's --path-peaks/--sketch-peaks way
             timing = time_keys(path, view, sketch, tcps=tcps, method=self.method, threshold=self.threshold, correspondence=corr,
-                               options=options if options is not None and options.active() else None, prepared=(projected, stroke))
+                               shaping=options, prepared=(projected, stroke))
         except UsdRetimeError as e:
             advice = BACKWARDS_ADVICE if backwards else _advice(pf, sf)
             self.result = MatchResult(None, tuple(pf), tuple(sf), str(e), advice, edited, time.perf_counter() - t0, backwards)

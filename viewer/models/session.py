@@ -334,7 +334,7 @@ class Session:
         corr = r.timing.correspondence if r.edited else None
         tp = retime(self.shot.stage, self.selection.target, self.sketch, group=list(self.selection.group),
                     view=self.match_view(), match=self.match.method, threshold=self.match.threshold,
-                    correspondence=corr, options=self.options if self.options.active() else None,
+                    correspondence=corr, shaping=self.options,
                     joint=self.selection.joint, accept_doubtful=accept_doubtful)
         p = self.passes.save(tp, path)
         newest = self.passes.newest()
