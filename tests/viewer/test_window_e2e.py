@@ -24,6 +24,7 @@ from support import need
 from usdretime import shots
 from usdretime.passes.retime import time_keys
 from usdretime.sketch import make_sketch
+from usdretime.usd.record import PassRecord
 from usdretime.usd.views import named_view
 from usdretime.usd.motion import motion_path
 from usdretime.usd.stage import open_stage
@@ -70,21 +71,6 @@ def acted_pointer(info) -> tuple[np.ndarray, np.ndarray]:
     return s, screen
 
 
-def held_still(sends: np.ndarray) -> np.ndarray:
-    """The (t, x, y) sends with the samples a recorder adds where the pointer rested between two of them (no move
-    for HOLD_AFTER, then every HOLD_PERIOD): X keeps the pointer where the last move left it until the next."""
-    from usdretime.devices.samples import HOLD_AFTER, HOLD_PERIOD
-
-    out = [sends[0]]
-    for a, b in zip(sends[:-1], sends[1:]):
-        t = a[0] + HOLD_AFTER
-        while t < b[0]:
-            out.append(np.array([t, a[1], a[2]]))
-            t += HOLD_PERIOD
-        out.append(b)
-    return np.array(out)
-
-
 def test_acting_out_the_ball_in_the_window_saves_a_pass_with_that_timing(display, tmp_path):
     need(shutil.which("xdotool") is not None, "xdotool is not installed")
     info, _ = shots.build("ball", tmp_path)
@@ -115,9 +101,7 @@ def test_acting_out_the_ball_in_the_window_saves_a_pass_with_that_timing(display
             _xdo("mousemove", str(int(round(x))), str(int(round(y))))
             sends.append(((a + time.monotonic()) / 2, x, y))
         time.sleep(0.05)
-        a = time.monotonic()
         _xdo("mouseup", "1")
-        released = ((a + time.monotonic()) / 2, *sends[-1][1:])  # the pointer rests where it was until the release
         (tmp_path / "xdotool-sends.json").write_text(json.dumps(sends))
         proc.wait(timeout=60)
         err = proc.stderr.read().decode()
@@ -130,14 +114,14 @@ def test_acting_out_the_ball_in_the_window_saves_a_pass_with_that_timing(display
     root = Usd.Stage.Open(str(tmp_path / "ball.retimed.usda"))  # the root the viewer stacked the pass on
     assert out.name in " ".join(root.GetRootLayer().subLayerPaths)
     pass_keys = np.array(root.GetPrimAtPath(info.target).GetAttribute("xformOp:translate").GetTimeSamples())
-    # what the core makes of the logged sends (screen y is down: flip it)
+    # the viewer hands the core its take: the pass holds what the core makes of the take the pass records
     sends = np.array(sends)
     stage = open_stage(info.file)
-    acted = held_still(np.vstack([sends, released]))
-    sk = make_sketch(acted[:, 0] - acted[0, 0], acted[:, 1], -acted[:, 2])
+    taken = PassRecord.read(out).sketch
+    sk = make_sketch(taken["t"], taken["x"], taken["y"], down=taken.get("down"))
     expected = time_keys(motion_path(stage, info.target), named_view("front"), sk, tcps=24.0).new_key_times
-    assert len(pass_keys) == len(expected)
-    assert np.max(np.abs(pass_keys - expected)) <= 1.0, ("acted", pass_keys - expected)  # the viewer hands the core its take
+    assert len(pass_keys) == len(expected) and len(sk) > 0.8 * len(sends)
+    np.testing.assert_allclose(pass_keys, expected, atol=1e-6)
     # the truth: when the pointer the test sent passed each key. Each move carried the intended timing's position at
     # its scheduled second and went out when it did (on a loaded machine up to 100 ms late: a process start), so a key
     # meant at second s_k was acted at the send time the schedule reached s_k. Whole-pixel positions and a process per
