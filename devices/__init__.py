@@ -11,10 +11,10 @@ The one interface (for the viewer and ``usdretime record``)
                                                  GLFW window (the viewer's), else it opens its own
     tablet[:/dev/input/eventN]                   Linux evdev pen tablet with pressure (first pen
                                                  device found when no path is given)
-    serial:PORT[,protocol=isdv4|wacom4|summa][,baud=N]
-                                                 serial digitizer; PORT a device path or a pyserial
-                                                 URL (socket://, loop://, spy://); baud= turns the
-                                                 speed fallback off (summa: 9600 8O1 only)
+    serial:PORT[,protocol=NAME][,baud=N]          serial digitizer; PORT a device path or a pyserial
+                                                 URL (socket://, loop://, spy://); NAME one of
+                                                 ``protocols.REGISTRY`` (isdv4, the default, wacom4,
+                                                 summa); baud= turns the speed fallback off
 
 Every source (``source.QueueSource``) has:
 
@@ -47,8 +47,10 @@ Every source (``source.QueueSource``) has:
 ``StrokeRecorder`` cuts a sample stream into pen-down..pen-up strokes; ``stroke_sketch`` turns a
 stroke into a ``usdretime.sketch.Sketch`` (DESIGN.md's format, positions / max(extent)).
 
-Modules: ``samples`` (PenSample, strokes), ``parsing`` (the parsers' common buffer), ``isdv4``,
-``wacom4`` and ``summa`` (pure ``feed(bytes)`` parsers and encoders), ``serialport`` (pyserial reader),
+Modules: ``samples`` (PenSample, strokes), ``parsing`` (the parsers' common buffer), ``protocols``
+(the serial protocols' registry and descriptor), ``isdv4``, ``wacom4`` and ``summa`` (one module per
+protocol: its pure ``feed(bytes)`` parser, sans-IO handshake, simulated device and encoder),
+``serialport`` (pyserial reader that carries out a handshake's steps),
 ``evdev`` (Linux input_event reader), ``pointer`` (GLFW capture), ``simulate`` (digitizer
 simulator), ``record`` (one-stroke loop), ``source`` (the interface, specs), ``factory`` (``open_device``),
 ``cli``.

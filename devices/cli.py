@@ -9,12 +9,12 @@ import argparse
 import sys
 from typing import TYPE_CHECKING, Any, Callable, Sequence
 
+from usdretime.devices import protocols
+from usdretime.devices.source import spec_help
 from usdretime.errors import DeviceError, UsageError
 
 if TYPE_CHECKING:
     from pathlib import Path
-
-SPEC_HELP = "mouse | tablet[:/dev/input/eventN] | serial:PORT[,protocol=isdv4|wacom4|summa][,baud=N]"
 
 
 def register(sub: Any) -> None:
@@ -29,7 +29,7 @@ def register(sub: Any) -> None:
             "speed fallback off."
         ),
     )
-    rec.add_argument("--device", required=True, metavar="SPEC", help=SPEC_HELP)
+    rec.add_argument("--device", required=True, metavar="SPEC", help=spec_help())
     rec.add_argument("-o", "--output", required=True, metavar="SKETCH", help="sketch file to write (.json or .csv)")
     rec.add_argument("--force", action="store_true", help="overwrite an existing sketch file")
     rec.add_argument("--wait", type=float, default=30.0, metavar="S", help="seconds to wait for pen-down (30)")
@@ -50,11 +50,11 @@ def register(sub: Any) -> None:
             "answer the protocol's handshake and play a stroke as the protocol's bytes at its baud rate."
         ),
     )
-    sim.add_argument("--protocol", choices=("isdv4", "wacom4", "summa"), default="isdv4")
+    sim.add_argument("--protocol", choices=protocols.names(), default=protocols.DEFAULT)
     sim.add_argument("--sketch", metavar="FILE", help="stroke to play (sketch units: 0..1, y up); default: a synthetic one")
     sim.add_argument("--fit", action="store_true", help="scale the sketch's bounding box into the device area")
     sim.add_argument("--rate", type=float, metavar="HZ", help="the device's sample rate (200 synthetic; a sketch's own)")
-    sim.add_argument("--baud", type=int, metavar="N", help="the device's speed (isdv4: 38400, wacom4 and summa: 9600)")
+    sim.add_argument("--baud", type=int, metavar="N", help="the device's speed (default: the protocol's first, as the reader tries it)")
     sim.add_argument("--tcp", type=int, nargs="?", const=0, metavar="PORT", help="serve on a TCP port (socket://) instead of a pty")
     sim.add_argument("--log", metavar="FILE", help="write each packet's send time (JSON lines, monotonic seconds)")
     sim.add_argument("--hang-after", type=int, metavar="N", help="stop sending after N tip-down packets (test an unplug)")

@@ -1,6 +1,8 @@
 """Wacom ISDV4 ("W8001" Tablet PC digitizers): a pure byte parser, and the encoder the simulator uses.
 
-No IO here (h11's way): ``Isdv4Parser.feed(bytes)`` returns the pen samples the bytes completed.
+No IO here (h11's way): ``Isdv4Parser.feed(bytes)`` returns the pen samples the bytes completed,
+``handshake`` yields the steps of the init for the serial reader to carry out, and ``SimulatedIsdv4``
+answers commands with bytes; ``PROTOCOL`` (read through ``protocols.REGISTRY``) names them all.
 
 Layout, from the Linux kernel's ``drivers/input/touchscreen/wacom_w8001.c`` (``parse_pen_data``) and
 xf86-input-wacom's ``src/isdv4.h`` (``isdv4ParseCoordinateData``, ``isdv4ParseQuery``):
@@ -33,7 +35,9 @@ import re
 import struct
 from dataclasses import dataclass
 
+from usdretime.devices import protocols
 from usdretime.devices.parsing import ByteParser
+from usdretime.devices.protocols import PLAY, QUIET, Handshake, Send, SerialProtocol
 from usdretime.devices.samples import BUTTON_ERASER, BUTTON_SIDE, PenSample, new_sample
 
 CMD_STOP = b"0"
@@ -222,3 +226,63 @@ def encode_query(query: Isdv4Query) -> bytes:
             query.version & 0x7F,
         )
     )
+
+
+def handshake(parser: Isdv4Parser, *, baud: int, settle: float) -> Handshake:
+    """isdv4.c's init at one speed: stop, ask '*', and on an answer (which sets the parser's ranges) start."""
+    yield from protocols.quiet(CMD_STOP, settle)
+    parser.query = None
+    yield Send(CMD_QUERY)
+    if not (yield from protocols.answer(parser, lambda: parser.query is not None)):
+        return False
+    yield Send(CMD_START)
+    return True
+
+
+def info(parser: Isdv4Parser) -> dict[str, object]:
+    """What the digitizer's query reply said: its pressure range and firmware version."""
+    if parser.query is None:
+        return {}
+    return {"max_pressure": parser.max_pressure, "firmware": parser.query.version}
+
+
+# the simulated device: an ISDV4 Tablet PC digitizer without tilt
+SIMULATED_QUERY = Isdv4Query(max_x=26312, max_y=16520, max_pressure=1023, tilt_x_max=0, tilt_y_max=0, version=0x20C)
+
+
+class SimulatedIsdv4:
+    """The digitizer's command side: '0' stop, '*' the query reply, '1' start; every command is one byte."""
+
+    area = (SIMULATED_QUERY.max_x, SIMULATED_QUERY.max_y, SIMULATED_QUERY.max_pressure)
+
+    def receive(self, data: bytes) -> list[bytes | str]:
+        out: list[bytes | str] = []
+        for c in data:
+            if c == CMD_STOP[0]:
+                out.append(QUIET)
+            elif c == CMD_QUERY[0]:
+                out.append(encode_query(SIMULATED_QUERY))
+            elif c == CMD_START[0]:
+                out.append(PLAY)
+        return out
+
+
+def _encode(x: int, y: int, pressure: int, tip: bool, proximity: bool) -> bytes:
+    return encode_pen(x, y, pressure, tip=tip, proximity=proximity)
+
+
+PROTOCOL = SerialProtocol(
+    name="isdv4",
+    bauds=BAUD_RATES,
+    packet_length=PEN_LENGTH,
+    bits_per_byte=10,  # 8N1: start, 8 data, stop
+    parity="N",
+    rtscts=False,
+    stop=CMD_STOP,
+    ask="'*' query",
+    parser=Isdv4Parser,
+    handshake=handshake,
+    info=info,
+    device=SimulatedIsdv4,
+    encode=_encode,
+)

@@ -24,21 +24,11 @@ from typing import IO, Sequence
 import numpy as np
 
 from usdretime.frozen import frozen_dataclass
-from usdretime.devices import isdv4, summa, wacom4
+from usdretime.devices import protocols
+from usdretime.devices.protocols import PLAY, QUIET
 from usdretime.devices.samples import realtime_priority
-from usdretime.devices.serialport import LINES
 from usdretime.errors import UsageError
 from usdretime.sketch import Sketch
-
-# the simulated devices: an ISDV4 Tablet PC digitizer, a Wacom Digitizer II (ROM 1.4, 8-bit pressure)
-# and an 18 x 12 inch Summagraphics MM tablet at 500 lpi (xf86Summa's default resolution). Neither
-# summa driver quotes a firmware ID (both only print it), so the simulated one says what it is.
-ISDV4_QUERY = isdv4.Isdv4Query(max_x=26312, max_y=16520, max_pressure=1023, tilt_x_max=0, tilt_y_max=0, version=0x20C)
-WACOM4_MODEL = b"~#UD-1212-R,V1.4\r"
-WACOM4_CONFIG = b"~RE202C900,002,02,1270,1270\r"
-WACOM4_MAX = (15240, 15240)
-SUMMA_FIRMWARE = b"usdretime simulated MM 1812\r"
-SUMMA_MAX = (18 * summa.RESOLUTION, 12 * summa.RESOLUTION)
 
 
 @frozen_dataclass
@@ -54,12 +44,8 @@ class DevicePoint:
 
 
 def device_area(protocol: str) -> tuple[int, int, int]:
-    """(max x, max y, max pressure) of the simulated device."""
-    if protocol == "isdv4":
-        return ISDV4_QUERY.max_x, ISDV4_QUERY.max_y, ISDV4_QUERY.max_pressure
-    if protocol == "summa":
-        return SUMMA_MAX[0], SUMMA_MAX[1], 1  # no pressure: the tip is down or not
-    return WACOM4_MAX[0], WACOM4_MAX[1], 255
+    """(max x, max y, max pressure) of the simulated device (max pressure 1: the tip is down or not)."""
+    return protocols.get(protocol).device.area
 
 
 def synthetic_sketch_columns(rate: float = 200.0, seconds: float = 1.5) -> tuple[np.ndarray, ...]:
@@ -112,15 +98,6 @@ def stroke_points(
     ]
 
 
-def encode(protocol: str, pt: DevicePoint) -> bytes:
-    """The packet for one point in the protocol's bytes."""
-    if protocol == "isdv4":
-        return isdv4.encode_pen(pt.x, pt.y, pt.pressure, tip=pt.down, proximity=pt.proximity)
-    if protocol == "summa":
-        return summa.encode_packet(pt.x, pt.y, tip=pt.down, proximity=pt.proximity)
-    return wacom4.encode_packet(pt.x, pt.y, pt.pressure if pt.proximity else 0, tip=pt.down, proximity=pt.proximity)
-
-
 def with_hover(points: Sequence[DevicePoint], n: int = 10) -> list[DevicePoint]:
     """Add hovering packets (in range, tip up) before and after the stroke, then one out of range.
 
@@ -153,7 +130,8 @@ class Simulator:
     ) -> None:
         self.protocol = protocol
         self.points = list(points)
-        self.line = LINES[protocol]
+        self.line = protocols.get(protocol)
+        self.device = self.line.device()
         self.baud = baud or self.line.bauds[0]
         self.line_time = self.line.packet_time(self.baud)
         self.log = log
@@ -163,7 +141,6 @@ class Simulator:
         self.fd = -1
         self._slave = -1
         self._is_pty = False
-        self._cmd = bytearray()
         self._queue: list[tuple[float, bytes, DevicePoint | None]] = []
         self._played = False
         self._down_sent = 0
@@ -259,62 +236,13 @@ class Simulator:
     def _commands(self, data: bytes) -> None:
         if not self._line_ok():
             return  # at the wrong speed or parity the device sees framing errors, and answers nothing
-        if self.protocol == "summa":
-            self._summa_commands(data)
-            return
-        if self.protocol == "isdv4":
-            for c in data:
-                if c == ord("0"):
-                    self._queue.clear()
-                elif c == ord("*"):
-                    self._send(isdv4.encode_query(ISDV4_QUERY))
-                elif c == ord("1"):
-                    self._play()
-            return
-        buf = self._cmd
-        buf += data
-        while buf:
-            if buf.startswith(b"~#"):
-                del buf[:2]
-                self._send(WACOM4_MODEL)
-            elif b"\r" in buf:
-                line = bytes(buf[: buf.index(b"\r")])
-                del buf[: len(line) + 1]
-                if line == b"~R":
-                    self._send(WACOM4_CONFIG)
-                elif line == b"~C":
-                    self._send(b"~C%d,%d\r" % WACOM4_MAX)
-                elif line == b"ST":
-                    self._play()
-                elif line == b"SP":
-                    self._queue.clear()
-            else:
-                if len(buf) > 64:
-                    buf.clear()
-                break
-
-    def _summa_commands(self, data: bytes) -> None:
-        """The MM commands xf86SumOpen sends; "z" and "I" take the next byte, the rest are one byte."""
-        buf = self._cmd
-        buf += data
-        i = 0
-        while i < len(buf):
-            c = buf[i : i + 1]
-            if c in (b"z", summa.CMD_INCREMENT):
-                if i + 1 == len(buf):
-                    break  # its argument is still on the way
-                if buf[i : i + 2] == summa.CMD_FIRMWARE_ID:
-                    self._send(SUMMA_FIRMWARE)
-                i += 2  # "zb" binary, "I" + increment: the only format and increment simulated
-                continue
-            if c == b"\0" or c == summa.CMD_PROMPT_MODE:  # reset, or prompt mode: quiet
-                self._queue.clear()
-            elif c == summa.CMD_CONFIG:  # after a resolution letter; one resolution is simulated
-                self._send(summa.encode_config(*SUMMA_MAX))
-            elif c == summa.CMD_STREAM_MODE:
+        for answer in self.device.receive(data):
+            if isinstance(answer, bytes):
+                self._send(answer)
+            elif answer == PLAY:
                 self._play()
-            i += 1  # spaces (auto-baud), "0", "b", "F", "P" and resolution letters need no answer
-        del buf[:i]
+            elif answer == QUIET:
+                self._queue.clear()
 
     def _play(self) -> None:
         if self._played and not self.repeat:
@@ -323,13 +251,14 @@ class Simulator:
         start = time.monotonic() + 0.05
         last = start - self.line_time
         queue: list[tuple[float, bytes, DevicePoint | None]] = []
+        pack = self.line.encode
         if self.garbage:  # bytes without the sync bit: never a packet, always skipped
             rng = np.random.default_rng(5)
             queue.append((start, bytes(rng.integers(0, 0x80, self.garbage).tolist()), None))
             last = start + self.garbage * self.line.bits_per_byte / self.baud
         for pt in self.points:
             due = max(start + pt.t, last + self.line_time)
-            queue.append((due, encode(self.protocol, pt), pt))
+            queue.append((due, pack(pt.x, pt.y, pt.pressure, pt.down, pt.proximity), pt))
             last = due
         self._queue = queue
 

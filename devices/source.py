@@ -13,14 +13,19 @@ from __future__ import annotations
 
 import queue
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from usdretime.frozen import frozen_dataclass
-from usdretime.devices.samples import PenSample
+from usdretime.devices import protocols
 from usdretime.errors import DeviceError, UsageError
 
-PROTOCOLS = ("isdv4", "wacom4", "summa")
-SPEC_HELP = "mouse | tablet[:/dev/input/eventN] | serial:PORT[,protocol=isdv4|wacom4|summa][,baud=N]"
+if TYPE_CHECKING:  # the samples module loads numpy (through the sketch); the CLI's help reads spec_help from here
+    from usdretime.devices.samples import PenSample
+
+
+def spec_help() -> str:
+    """The ``--device`` syntax, with every registered serial protocol."""
+    return f"mouse | tablet[:/dev/input/eventN] | serial:PORT[,protocol={'|'.join(protocols.names())}][,baud=N]"
 
 
 @frozen_dataclass
@@ -29,7 +34,7 @@ class DeviceSpec:
 
     kind: str  # "mouse", "tablet" or "serial"
     path: str | None = None  # event device or serial port / pyserial URL
-    protocol: str = "isdv4"
+    protocol: str = protocols.DEFAULT
     baud: int | None = None  # None: try the protocol's speeds in turn
 
 
@@ -41,17 +46,17 @@ def parse_spec(spec: str) -> DeviceSpec:
     if kind == "tablet":
         return DeviceSpec("tablet", rest or None)
     if kind != "serial":
-        raise UsageError(f"unknown device {spec!r}; give {SPEC_HELP}")
+        raise UsageError(f"unknown device {spec!r}; give {spec_help()}")
     # a pyserial URL may itself hold commas? It does not (its options follow "?"), so split on them
     port, *opts = rest.split(",")
     if not port:
         raise UsageError(f"device {spec!r} names no port; give serial:/dev/ttyS0 or serial:socket://host:port")
-    protocol, baud = "isdv4", None
+    protocol, baud = protocols.DEFAULT, None
     for opt in opts:
         key, eq, value = opt.partition("=")
         if key == "protocol" and eq:
-            if value not in PROTOCOLS:
-                raise UsageError(f"unknown protocol {value!r} in {spec!r}; known: {', '.join(PROTOCOLS)}")
+            if value not in protocols.REGISTRY:
+                raise UsageError(f"unknown protocol {value!r} in {spec!r}; known: {', '.join(protocols.names())}")
             protocol = value
         elif key == "baud" and eq:
             if not value.isdigit() or int(value) <= 0:

@@ -1,6 +1,8 @@
 """Summagraphics MM-series serial tablets (SummaSketch, and Genius/AceCad tablets in MM mode): pure parser and encoder.
 
-No IO here: ``SummaParser.feed(bytes)`` returns the pen samples the bytes completed.
+No IO here: ``SummaParser.feed(bytes)`` returns the pen samples the bytes completed, ``handshake``
+yields xf86SumOpen's steps for the serial reader, ``SimulatedSumma`` answers commands with bytes;
+``PROTOCOL`` names them all.
 
 Layout and init, from XFree86's ``xf86Summa.c`` (jonathangray/openbsd-XF4,
 xc/programs/Xserver/hw/xfree86/input/summa/xf86Summa.c: the packet comment in ``xf86SumReadInput``,
@@ -41,8 +43,11 @@ from __future__ import annotations
 
 import re
 import struct
+from typing import Generator
 
+from usdretime.devices import protocols
 from usdretime.devices.parsing import ByteParser
+from usdretime.devices.protocols import PLAY, QUIET, Handshake, Pause, ReadWaiting, Refused, Send, SerialProtocol, Step
 from usdretime.devices.samples import BUTTON_SIDE, BUTTON_SIDE2, PenSample, new_sample
 
 RESET = b" " * 10 + b"\0"  # spaces for a tablet that auto-bauds, then NUL: reset
@@ -210,3 +215,112 @@ def encode_packet(
 def encode_config(max_x: int, max_y: int) -> bytes:
     """The 5-byte packet a tablet answers "a" with (an in-range header, no buttons)."""
     return encode_packet(max_x, max_y)
+
+
+def handshake(parser: SummaParser, *, baud: int, settle: float) -> Handshake:
+    """xf86SumOpen's init: reset, prompt mode, firmware ID, config (max x, max y), then the stream modes.
+
+    A tablet that does not answer "z?" (xf86Summa's "Compatible" ones) is still taken when it
+    answers the config query: only that one is needed. ``settle`` is not used: the MM's own reset
+    wait stands in for it.
+    """
+    yield Send(RESET, flush=True)
+    yield Pause(RESET_WAIT)
+    yield from protocols.quiet(CMD_PROMPT_MODE, 0.02)  # a streaming tablet may finish a packet
+    parser.expect_firmware_id()
+    yield Send(CMD_FIRMWARE_ID)
+    yield from protocols.answer(parser, lambda: parser.firmware is not None)  # optional answer
+    parser.expect_config()
+    before = (parser.skipped, parser.packets)
+    yield Send(config_request())
+    if not (yield from protocols.answer(parser, lambda: parser.config is not None)):
+        return False
+    noise = yield from _noise(parser, before)
+    if noise:
+        # any 5 bytes after a header byte make a config packet, so a line of noise (another
+        # device, the wrong speed) gets this far; a tablet in prompt mode answers and is quiet
+        return Refused(f"the answers to the summa queries are not a tablet's ({noise}); "
+                       f"is a Summagraphics MM tablet on this port at {baud} baud, 8O1?")
+    yield Send(setup_command() + CMD_PROMPT)
+    return True
+
+
+def _noise(parser: SummaParser, before: tuple[int, int]) -> Generator[Step, bytes | None, str | None]:
+    """What shows the answers to be noise, or None: non-text firmware, an empty tablet, or bytes besides the config.
+
+    ``before``: the parser's (skipped, packets) when the config was asked for.
+    """
+    assert parser.config is not None
+    if parser.firmware is not None and not (parser.firmware.isascii() and parser.firmware.isprintable()):
+        return f"firmware ID {parser.firmware[:20]!a} is not text"
+    if 0 in parser.config:
+        return f"config says the tablet is {parser.config[0]}×{parser.config[1]}"
+    yield Pause(ANSWER_QUIET)
+    late = yield ReadWaiting()
+    if late:
+        parser.feed(late)
+    extra = parser.skipped - before[0] + (parser.packets - before[1]) * PACKET_LENGTH + parser.pending
+    if extra:
+        return f"{extra} more bytes around the config answer, in prompt mode"
+    return None
+
+
+def info(parser: SummaParser) -> dict[str, object]:
+    """What the tablet's firmware ID said, and the resolution it was set to."""
+    return {"firmware": parser.firmware, "resolution_lpi": RESOLUTION}
+
+
+# the simulated device: an 18 x 12 inch MM tablet at 500 lpi (xf86Summa's default resolution). Neither
+# summa driver quotes a firmware ID (both only print it), so the simulated one says what it is.
+SIMULATED_FIRMWARE = b"usdretime simulated MM 1812\r"
+SIMULATED_MAX = (18 * RESOLUTION, 12 * RESOLUTION)
+
+
+class SimulatedSumma(protocols.BufferedDevice):
+    """The tablet's command side for what xf86SumOpen sends; "z" and "I" take the next byte, the rest are one byte."""
+
+    area = (SIMULATED_MAX[0], SIMULATED_MAX[1], 1)  # no pressure: the tip is down or not
+
+    def _commands(self, buf: bytearray, out: list[bytes | str]) -> None:
+        i = 0
+        while i < len(buf):
+            c = buf[i : i + 1]
+            if c in (b"z", CMD_INCREMENT):
+                if i + 1 == len(buf):
+                    break  # its argument is still on the way
+                if buf[i : i + 2] == CMD_FIRMWARE_ID:
+                    out.append(SIMULATED_FIRMWARE)
+                i += 2  # "zb" binary, "I" + increment: the only format and increment simulated
+                continue
+            if c == b"\0" or c == CMD_PROMPT_MODE:  # reset, or prompt mode: quiet
+                out.append(QUIET)
+            elif c == CMD_CONFIG:  # after a resolution letter; one resolution is simulated
+                out.append(encode_config(*SIMULATED_MAX))
+            elif c == CMD_STREAM_MODE:
+                out.append(PLAY)
+            i += 1  # spaces (auto-baud), "0", "b", "F", "P" and resolution letters need no answer
+        del buf[:i]
+
+
+def _encode(x: int, y: int, pressure: int, tip: bool, proximity: bool) -> bytes:
+    return encode_packet(x, y, tip=tip, proximity=proximity)
+
+
+PROTOCOL = SerialProtocol(
+    name="summa",
+    bauds=BAUD_RATES,
+    packet_length=PACKET_LENGTH,
+    bits_per_byte=BITS_PER_BYTE,
+    # XON/XOFF is not turned on: pyserial's xonxoff also sets IXON, and the tty would then eat every
+    # coordinate byte that happens to be 0x11 or 0x13. xf86Summa's "Xoff" is IXOFF only (its pre-4.0
+    # code: c_iflag = IXOFF), the host pausing the tablet, which a prompt reader never needs.
+    parity="O",
+    rtscts=False,
+    stop=CMD_PROMPT_MODE,
+    ask="'z?' firmware ID and 'a' config queries",
+    parser=SummaParser,
+    handshake=handshake,
+    info=info,
+    device=SimulatedSumma,
+    encode=_encode,
+)

@@ -25,6 +25,9 @@ from linuxwacom-0.9.9, and ``wacom_handle_packet``):
     Digitizer II ("UD") up to ROM 1.2; the Graphire's eraser is button bit 0x08, others' 0x04.
 
 "OC1" puts the origin at the upper left; samples here are y up (``max_y - y``).
+
+No IO here: ``Wacom4Parser.feed(bytes)`` returns samples, ``handshake`` yields the init's steps for the
+serial reader, ``SimulatedWacom4`` answers commands with bytes; ``PROTOCOL`` names them all.
 """
 
 from __future__ import annotations
@@ -32,7 +35,9 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
+from usdretime.devices import protocols
 from usdretime.devices.parsing import ByteParser
+from usdretime.devices.protocols import PLAY, QUIET, Handshake, Send, SerialProtocol
 from usdretime.devices.samples import BUTTON_ERASER, BUTTON_SIDE, BUTTON_SIDE2, PenSample, new_sample
 
 REQUEST_MODEL = b"~#"
@@ -226,3 +231,79 @@ def encode_packet(
             z & 0x7F,
         )
     )
+
+
+def handshake(parser: Wacom4Parser, *, baud: int, settle: float) -> Handshake:
+    """wacom_serial4.c's init at one speed: stop, "~#" (required), "~R" and "~C" (optional), then setup and start."""
+    yield from protocols.quiet(COMMAND_STOP, settle)
+    parser.responses.clear()
+    yield Send(REQUEST_MODEL)
+    if not (yield from protocols.answer(parser, lambda: any(r[1:2] == b"#" for r in parser.responses))):
+        if parser.flush_response() is None or parser.model is None:  # a PenPartner sends no "\r"
+            return False
+    for request, kind in ((REQUEST_CONFIG, b"R"), (REQUEST_MAX, b"C")):
+        yield Send(request)
+        yield from protocols.answer(parser, lambda kind=kind: any(r[1:2] == kind for r in parser.responses))  # optional
+    yield Send(COMMAND_SETUP + COMMAND_START)
+    return True
+
+
+def info(parser: Wacom4Parser) -> dict[str, object]:
+    """What the tablet's "~#" answer said: its model, ROM version and the pressure range they imply."""
+    if parser.model is None:
+        return {}
+    return {"model": parser.model.name, "rom": ".".join(map(str, parser.model.version)), "max_pressure": parser.max_pressure}
+
+
+# the simulated device: a Wacom Digitizer II, ROM 1.4 (8-bit pressure)
+SIMULATED_MODEL = b"~#UD-1212-R,V1.4\r"
+SIMULATED_CONFIG = b"~RE202C900,002,02,1270,1270\r"
+SIMULATED_MAX = (15240, 15240)
+
+
+class SimulatedWacom4(protocols.BufferedDevice):
+    """The tablet's command side: "~#" answered at once, "~R", "~C", "ST", "SP" when their "\r" comes."""
+
+    area = (SIMULATED_MAX[0], SIMULATED_MAX[1], 255)
+
+    def _commands(self, buf: bytearray, out: list[bytes | str]) -> None:
+        while buf:
+            if buf.startswith(REQUEST_MODEL):
+                del buf[:2]
+                out.append(SIMULATED_MODEL)
+            elif b"\r" in buf:
+                line = bytes(buf[: buf.index(b"\r")])
+                del buf[: len(line) + 1]
+                if line == REQUEST_CONFIG[:-1]:
+                    out.append(SIMULATED_CONFIG)
+                elif line == REQUEST_MAX[:-1]:
+                    out.append(b"~C%d,%d\r" % SIMULATED_MAX)
+                elif line == COMMAND_START[:-1]:
+                    out.append(PLAY)
+                elif line == COMMAND_STOP[:-1]:
+                    out.append(QUIET)
+            else:
+                if len(buf) > 64:
+                    buf.clear()
+                break
+
+
+def _encode(x: int, y: int, pressure: int, tip: bool, proximity: bool) -> bytes:
+    return encode_packet(x, y, pressure if proximity else 0, tip=tip, proximity=proximity)
+
+
+PROTOCOL = SerialProtocol(
+    name="wacom4",
+    bauds=BAUD_RATES,
+    packet_length=PACKET_LENGTH,
+    bits_per_byte=10,  # 8N1: start, 8 data, stop
+    parity="N",
+    rtscts=True,  # Protocol IV tablets use RTS/CTS
+    stop=COMMAND_STOP,
+    ask="'~#' model query",
+    parser=Wacom4Parser,
+    handshake=handshake,
+    info=info,
+    device=SimulatedWacom4,
+    encode=_encode,
+)

@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 from support import assert_one_line_error, run_cli
 
-from usdretime.devices.simulate import SUMMA_FIRMWARE, Simulator, device_area
+from usdretime.devices.simulate import Simulator, device_area
+from usdretime.devices.summa import SIMULATED_FIRMWARE as SUMMA_FIRMWARE
 from usdretime.sketch import make_sketch, read_sketch, write_sketch
 
 
