@@ -22,9 +22,9 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 source "$here/scripts/setup.sh"
 cd "$here"
-# The static checks first (seconds each; a failure stops here): the import layers (import-linter, on the
-# distribution's layout so viewer and devices are checked), ruff, and mypy on the core.
-python scripts/lint_imports.py
+# The static checks first (seconds each; a failure stops here): the import layers (import-linter; usdretime/
+# holds viewer and devices as links, so they are checked too), ruff, and mypy on the core.
+lint-imports --no-cache
 ruff check
 mypy
 exec python -m pytest "$@"

@@ -1,15 +1,16 @@
-"""The import layering holds (import-linter's contracts in pyproject.toml), on the distribution's layout.
+"""The import layering holds (import-linter's contracts in pyproject.toml), on the folder tools read.
 
-The contracts are run by scripts/lint_imports.py, which lays usdretime out as installed (viewer and
-devices inside it) and calls the venv's lint-imports; these tests run it under plain pytest too, prove
-that the layout really puts viewer and devices under the contracts (a probe import in a copy breaks
-them), and look for import cycles between single modules, which import-linter's package-level
-acyclic_siblings contract cannot see (a package's __init__ and the modules under it).
+usdretime/viewer and usdretime/devices are links to the top-level viewer/ and devices/ folders, so the
+usdretime/ folder is laid out as the installed distribution and lint-imports (grimp) reads it as it
+is. These tests run the contracts under plain pytest, prove that the links really put viewer and
+devices under the contracts (a probe import in a copy breaks them), and look for import cycles
+between single modules, which import-linter's package-level acyclic_siblings contract cannot see (a
+package's __init__ and the modules under it).
 """
 
 from __future__ import annotations
 
-import importlib.util
+import os
 import shutil
 import subprocess
 import sys
@@ -17,51 +18,46 @@ import textwrap
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
-SCRIPT = REPO / "scripts" / "lint_imports.py"
+LINT_IMPORTS = Path(sys.executable).parent / "lint-imports"
 
 
-def _lint_imports_module():
-    spec = importlib.util.spec_from_file_location("lint_imports", SCRIPT)
-    assert spec and spec.loader
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-lint = _lint_imports_module()
+def lint_imports(args: list[str], cwd: Path = REPO) -> subprocess.CompletedProcess[str]:
+    """lint-imports with the repository's contracts, reading the usdretime/ folder under ``cwd``."""
+    cmd = [str(LINT_IMPORTS), "--no-cache", "--no-logo", "--config", str(REPO / "pyproject.toml"), *args]
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    return subprocess.run(cmd, cwd=cwd, env=env, text=True, capture_output=True, check=False)
 
 
 def test_lint_imports_is_installed_beside_the_interpreter() -> None:
-    assert lint.LINT_IMPORTS.exists(), f"{lint.LINT_IMPORTS}: install the test extra (pip install -e '.[test]')"
+    assert LINT_IMPORTS.exists(), f"{LINT_IMPORTS}: install the test extra (pip install -e '.[test]')"
 
 
 def test_every_import_contract_is_kept() -> None:
-    result = lint.run([])
+    result = lint_imports([])
     assert result.returncode == 0, result.stdout + result.stderr
     assert ", 0 broken." in result.stdout
 
 
-def test_the_staged_layout_holds_viewer_and_devices_inside_usdretime(tmp_path: Path) -> None:
-    stage = lint.stage_distribution(tmp_path)
-    assert (stage / "usdretime" / "viewer" / "app.py").resolve() == REPO / "viewer" / "app.py"
-    assert (stage / "usdretime" / "devices" / "source.py").resolve() == REPO / "devices" / "source.py"
-    assert (stage / "usdretime" / "usd" / "retime.py").resolve() == REPO / "usdretime" / "usd" / "retime.py"
+def test_the_usdretime_folder_holds_viewer_and_devices_as_links_to_the_top_level_folders() -> None:
+    for package in ("viewer", "devices"):
+        link = REPO / "usdretime" / package
+        assert link.is_symlink() and link.resolve() == REPO / package
+    assert (REPO / "usdretime" / "viewer" / "app.py").resolve() == REPO / "viewer" / "app.py"
 
 
-def _stage_with_probe(tmp_path: Path, package: str, files: dict[str, str]) -> Path:
-    """The distribution staged with ``package`` (viewer or devices) replaced by a copy holding ``files``."""
-    copy = tmp_path / "src" / package
-    shutil.copytree(REPO / package, copy, ignore=shutil.ignore_patterns("__pycache__"))
+def _copy_with_probe(tmp_path: Path, package: str, files: dict[str, str]) -> Path:
+    """A copy of the three folders (the links kept, so they point into the copy) with ``files`` added to ``package``."""
+    ignore = shutil.ignore_patterns("__pycache__")
+    for folder in ("usdretime", "viewer", "devices"):
+        shutil.copytree(REPO / folder, tmp_path / folder, symlinks=True, ignore=ignore)
     for name, text in files.items():
-        (copy / name).write_text(textwrap.dedent(text))
-    mapping = lint.package_dirs()
-    mapping[f"usdretime.{package}"] = copy
-    return lint.stage_distribution(tmp_path / "stage", mapping)
+        (tmp_path / package / name).write_text(textwrap.dedent(text))
+    return tmp_path  # lint-imports puts its working folder first on sys.path, ahead of the editable install
 
 
 def test_a_device_importing_pxr_or_usd_breaks_its_contracts(tmp_path: Path) -> None:
-    stage = _stage_with_probe(tmp_path, "devices", {"probe.py": "import pxr\nimport usdretime.usd.stage\n"})
-    result = lint.run(["--contract", "devices-no-pxr", "--contract", "devices-use-sketch"], stage=stage)
+    copy = _copy_with_probe(tmp_path, "devices", {"probe.py": "import pxr\nimport usdretime.usd.stage\n"})
+    result = lint_imports(["--contract", "devices-no-pxr", "--contract", "devices-use-sketch"], cwd=copy)
     assert result.returncode == 1, result.stdout + result.stderr
     assert "usdretime.devices.probe -> pxr" in result.stdout
     assert "usdretime.devices.probe -> usdretime.usd.stage" in result.stdout
@@ -70,8 +66,8 @@ def test_a_device_importing_pxr_or_usd_breaks_its_contracts(tmp_path: Path) -> N
 
 def test_a_cycle_in_the_viewer_breaks_the_acyclic_contract(tmp_path: Path) -> None:
     probes = {"probe_a.py": "from usdretime.viewer import probe_b\n", "probe_b.py": "from usdretime.viewer import probe_a\n"}
-    stage = _stage_with_probe(tmp_path, "viewer", probes)
-    result = lint.run(["--contract", "acyclic"], stage=stage)
+    copy = _copy_with_probe(tmp_path, "viewer", probes)
+    result = lint_imports(["--contract", "acyclic"], cwd=copy)
     assert result.returncode == 1, result.stdout + result.stderr
     assert "No cycles are allowed in usdretime.viewer." in result.stdout
 
@@ -118,8 +114,7 @@ for c in cycles:
 
 def test_no_two_modules_of_the_distribution_import_each_other(tmp_path: Path) -> None:
     # grimp ships no cycle search between single modules, so a strongly-connected-components pass over its graph;
-    # run in the staged folder (a fresh interpreter) so grimp reads viewer and devices too
-    stage = lint.stage_distribution(tmp_path)
-    result = subprocess.run([sys.executable, "-c", CYCLES], cwd=stage, capture_output=True, text=True, check=False)
+    # (a fresh interpreter; grimp reads viewer and devices through usdretime/'s links)
+    result = subprocess.run([sys.executable, "-c", CYCLES], cwd=tmp_path, capture_output=True, text=True, check=False)
     assert result.returncode == 0, result.stderr
     assert result.stdout == "", "import cycles:\n" + result.stdout
