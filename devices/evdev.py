@@ -19,9 +19,10 @@ import select
 import struct
 import threading
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Callable, Mapping
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.devices.samples import BUTTON_ERASER, BUTTON_SIDE, BUTTON_SIDE2, HOLD_AFTER, HOLD_PERIOD, PenSample, new_sample
 from usdretime.devices.source import QueueSource
 from usdretime.errors import DeviceError
@@ -51,7 +52,7 @@ EVIOCGKEY = _ioc(2, 0x18, (KEY_MAX + 7) // 8)
 EVIOCGBIT_ABS = _ioc(2, 0x20 + EV_ABS, 8)
 
 
-@dataclass(frozen=True, slots=True)
+@frozen_dataclass
 class AbsInfo:
     """One absolute axis as the kernel describes it."""
 

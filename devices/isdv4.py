@@ -33,8 +33,8 @@ from __future__ import annotations
 
 import re
 import struct
-from dataclasses import dataclass
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.devices import protocols
 from usdretime.devices.parsing import ByteParser
 from usdretime.devices.protocols import PLAY, QUIET, Handshake, Send, SerialProtocol
@@ -64,7 +64,7 @@ _PROXIMITY = tuple(bool(b & 0x20) for b in range(256))  # data[0] -> pen in rang
 _BUTTONS = tuple((BUTTON_SIDE if b & 0x02 else 0) | (BUTTON_ERASER if b & 0x04 else 0) for b in range(8))
 
 
-@dataclass(frozen=True, slots=True)
+@frozen_dataclass
 class Isdv4Query:
     """What the digitizer said about itself in its query reply."""
 

@@ -20,8 +20,9 @@ the bytes to answer with and ``PLAY`` / ``QUIET`` where the stroke starts or sto
 from __future__ import annotations
 
 import importlib
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Callable, Generator, Protocol, Union
+
+from usdretime.frozen import frozen_dataclass
 
 if TYPE_CHECKING:
     from usdretime.devices.parsing import ByteParser
@@ -47,7 +48,7 @@ def get(name: str) -> SerialProtocol:
 
 
 # -- the handshake's steps: what the reader does for it --------------------------------------------------
-@dataclass(frozen=True, slots=True)
+@frozen_dataclass
 class Send:
     """Write ``data`` to the device; ``flush``: wait until it has left (before a pause that needs it gone)."""
 
@@ -55,19 +56,19 @@ class Send:
     flush: bool = False
 
 
-@dataclass(frozen=True, slots=True)
+@frozen_dataclass
 class Pause:
     """Let ``seconds`` pass (a device that was told to stop finishes its packet; a reset takes effect)."""
 
     seconds: float
 
 
-@dataclass(frozen=True, slots=True)
+@frozen_dataclass
 class Discard:
     """Throw away whatever the device sent so far (the host's input buffer)."""
 
 
-@dataclass(frozen=True, slots=True)
+@frozen_dataclass
 class Receive:
     """Wait for the device's next bytes and send them in; ``None`` is sent when the answer's time is out.
 
@@ -78,12 +79,12 @@ class Receive:
     new: bool = True
 
 
-@dataclass(frozen=True, slots=True)
+@frozen_dataclass
 class ReadWaiting:
     """Send in what the device has sent and the host not read yet (``b""`` when nothing), without waiting."""
 
 
-@dataclass(frozen=True, slots=True)
+@frozen_dataclass
 class Refused:
     """The handshake's decision that what answered is not the protocol's device: ``reason`` says why (one line)."""
 
@@ -149,7 +150,7 @@ class BufferedDevice:
         raise NotImplementedError
 
 
-@dataclass(frozen=True, slots=True)
+@frozen_dataclass
 class SerialProtocol:
     """Everything the reader, the CLI and the simulator know about one serial protocol."""
 

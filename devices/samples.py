@@ -24,6 +24,8 @@ HOLD_AFTER = 0.05
 HOLD_PERIOD = 1 / 60
 
 
+# The one record in the project not made with usdretime.frozen.frozen_dataclass: the parsers make one per
+# packet, and new_sample fills its slots through their descriptors (docs/DESIGN.md, "Records").
 @dataclass(frozen=True, slots=True)
 class PenSample:
     """One time-stamped pen state: where, how hard, and which switches, as the device reported it."""

@@ -33,8 +33,8 @@ serial reader, ``SimulatedWacom4`` answers commands with bytes; ``PROTOCOL`` nam
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
 
+from usdretime.frozen import frozen_dataclass
 from usdretime.devices import protocols
 from usdretime.devices.parsing import ByteParser
 from usdretime.devices.protocols import PLAY, QUIET, Handshake, Send, SerialProtocol
@@ -58,7 +58,7 @@ _RESYNC = re.compile(rb"[~\x80-\xff]")  # where a packet or a response can start
 _VERSION = re.compile(rb"V(\d+)\.(\d+)")
 
 
-@dataclass(frozen=True, slots=True)
+@frozen_dataclass
 class Wacom4Model:
     """What the tablet said to "~#": its two-letter model code, ROM version, and the pressure bits it implies."""
 
