@@ -104,8 +104,8 @@ def test_an_answer_cut_in_two_reads_is_waited_for_within_the_same_time() -> None
 def test_a_silent_device_is_no_answer_and_is_never_started(name: str) -> None:
     c = Converse(name, silent)
     assert c.outcome is False
-    start = {"isdv4": b"1", "wacom4": b"ST\r", "summa": b"@"}[name]
-    assert not any(start in s for s in c.sent[1:])  # after the first command (a reset may hold any byte)
+    device = protocols.get(name).device()  # what the protocol's own device makes of everything the host sent
+    assert c.sent and PLAY not in [a for sent in c.sent for a in device.receive(sent)]
 
 
 def test_wacom4_penpartner_model_without_cr_is_taken_when_its_time_runs_out() -> None:
@@ -130,7 +130,8 @@ def test_summa_noise_around_the_config_is_refused_with_the_speed_as_a_value() ->
     assert isinstance(c.outcome, Refused)
     assert "10 more bytes around the config answer" in c.outcome.reason and "9600 baud, 8O1" in c.outcome.reason
     assert ReadWaiting() in c.steps  # the late bytes were looked for, not waited for
-    assert not any(b"@" in s for s in c.sent[1:])  # never put in stream mode
+    device = summa.SimulatedSumma()
+    assert PLAY not in [a for sent in c.sent for a in device.receive(sent)]  # never put in stream mode
 
 
 # -- a protocol added by one registry line -------------------------------------------------------------
