@@ -3,7 +3,8 @@
 
 The shapes: a joint of a skinned mesh exported in centimetres and Z-up (a Y-up rig under a rotated, scaled root),
 a joint of a two-key skeleton as in UsdSkel's bake-skinning tests, a sphere moved by a matrix xformOp, a vertex of
-a points prim, and a 50 s clip keyed every frame on a joint of a whole-body animation. Key times land within 0.5
+a points prim, a camera dolly exported from Maya (centimetres, Z-up, a key every frame, ending on held keys), and a
+50 s clip keyed every frame on a joint of a whole-body animation. Key times land within 0.5
 frame on average (1.25 with the rest and ease) and 2 at worst of the known timing, or the result is refused, or
 warned with a reading that holds the truth.
 """
@@ -50,12 +51,12 @@ def skinned_cm_zup():
     return st, skel, {"joint": "Hand"}, "front"
 
 
-def whole_body_clip(seconds: float = 50.0):
+def whole_body_clip(seconds: float = 50.0, fps: float = TCPS):
     """A 20-joint body walking 30 cm/s for ``seconds``, every joint swinging, its SkelAnimation keyed every frame
-    (mocap's layout); acted at the left hand."""
-    n = int(seconds * TCPS)
+    at ``fps`` (mocap's layout); acted at the left hand."""
+    n = int(round(seconds * fps))
     keys = np.arange(0.0, n + 1.0)
-    st = new_stage(end=float(keys[-1]))
+    st = new_stage(tcps=fps, end=float(keys[-1]))
     sr = UsdSkel.Root.Define(st, "/Body")
     names = ["Hips"]
     for side in ("L", "R"):
@@ -99,7 +100,7 @@ def whole_body_clip(seconds: float = 50.0):
     rng = np.random.default_rng(29)
     ph = rng.uniform(0, 2 * np.pi, len(names))
     for t in keys.tolist():
-        s = t / TCPS
+        s = t / fps
         hips = rest[0].ExtractTranslation() + Gf.Vec3d(30 * s, 3 * np.sin(2 * np.pi * s), 0)
         trs = [Gf.Vec3f(*(hips if i == 0 else rest[i].ExtractTranslation())) for i in range(len(names))]
         rots = []
@@ -165,6 +166,14 @@ def points_vertex():
     return st, "/World/Spray", {"point": 3}, "front"
 
 
+def maya_dolly():
+    """A camera keyed every frame in centimetres, Z-up, trucking 8 m with a 60 cm crane over 100 frames and holding its
+    last 20 keys (the dolly of test_take_ends), as Maya exports a camera move."""
+    from core.test_take_ends import _dolly
+
+    return _dolly(), "/World/Cam", {}, "front"
+
+
 def _acted(build, styled: bool, seed: int = 3):
     """The shot, its target and options, a performance of the known timing (with the rest and ease when ``styled``)
     and the key times it means."""
@@ -173,7 +182,8 @@ def _acted(build, styled: bool, seed: int = 3):
     timing = mild(tm.path.key_times)
     new = np.asarray(timing(tm.path.key_times), dtype=np.float64)
     ease = Ease("cosine", "cosine") if styled else None
-    sk = perform(tm.path.times, tm.view.project(tm.path.positions), timing, tcps=TCPS, seed=seed, jitter=0.001, lead_in=0.3 if styled else 0.0, ease=ease)
+    sk = perform(tm.path.times, tm.view.project(tm.path.positions), timing, tcps=st.GetTimeCodesPerSecond(), seed=seed, jitter=0.001,
+                 lead_in=0.3 if styled else 0.0, ease=ease)
     return st, target, kw, view, sk, (ease.key_times(new) if ease else new)
 
 
@@ -184,6 +194,7 @@ CASES = [
     (two_key_bake, True),
     (matrix_op, False),
     (points_vertex, False),
+    (maya_dolly, False),
 ]
 
 
@@ -206,32 +217,64 @@ def test_shot_values_units_and_up_axis_come_through_a_centimetre_z_up_export(tmp
     assert layer.GetTimeCodesPerSecond() == TCPS
 
 
-@pytest.mark.parametrize("styled", [False, True])
-def test_a_50_s_clip_keyed_every_frame_is_refused_by_auto_with_a_reason_that_holds_and_dp_times_it_or_says_where_not(styled: bool) -> None:
-    # the hand's path has no feature above the threshold (its swing is 3 % of a 15 m walk), so auto keeps peaks,
-    # which maps arclength alone; the self-check sees peaks frames from dp and refuses: what it would have written
-    # is as far off as the refusal says
-    st, target, kw, view, sk, truth = _acted(whole_body_clip, styled)
+def test_a_50_s_clip_keyed_every_frame_is_timed_by_its_shape_where_arclength_alone_is_frames_off() -> None:
+    # the hand's path has no feature above the threshold (its swing is 3 % of a 15 m walk): spacing the keys by
+    # arclength between the ends (peaks) puts some 10 frames from where the shape puts them, so auto takes dp
+    st, target, kw, view, sk, truth = _acted(whole_body_clip, False)
+    assert len(truth) == 1201
+    tp = retime(st, target, sk, view=view, **kw)
+    assert tp.timing.method == "dp" and "no feature above the threshold" in tp.timing.reason, tp.timing.reason
+    apart = float(tp.timing.reason.split("puts one ")[1].split(" frames")[0])
+    peaks = retime(st, target, sk, view=view, match="peaks", accept_doubtful=True, **kw)
+    assert apart > 3.0 and np.max(np.abs(peaks.new_key_times - truth)) > 0.8 * apart  # arclength alone is that far off
+    err = np.abs(tp.new_key_times - truth)
+    # the pen moves on to its last sample, slow for its noise (a frame's motion within 0.74 of a deviation): the end
+    # is read as a rest of 0.3 s, said in a warning whose other reading (--end last) holds the truth
+    end = next(w for w in tp.warnings if w.startswith("the sketch's end is uncertain"))
+    later = float(end.split("would then be up to ")[1].split(" frames later")[0])
+    assert err.mean() <= 0.5 and err.max() <= max(2.0, 1.05 * later), (err.mean(), err.max(), later)
+    last = retime(st, target, sk, view=view, end="last", **kw)
+    err = np.abs(last.new_key_times - truth)
+    assert err.mean() <= 0.5 and err.max() <= 2.0, (err.mean(), err.max())
+
+
+def _refused_as_far_off_as_its_two_dp_readings(build):
+    """The shot acted with the rest and ease: refused because dp's two readings place a key frames apart, and kept,
+    at least that far off at its worst key. The kept result and its key errors."""
+    st, target, kw, view, sk, truth = _acted(build, True)
     with pytest.raises(DoubtfulResult) as e:
         retime(st, target, sk, view=view, **kw)
     kept = retime(st, target, sk, view=view, accept_doubtful=True, **kw)
-    off = kept.check.figures["peaks vs dp (frames)"]
-    assert f"peaks places a key {off:.1f} frames from where the sketch's shape puts it" in str(e.value)
-    assert np.max(np.abs(kept.new_key_times - truth)) > 0.8 * off  # the reason is true: keys that far off
-    assert len(truth) == 1201
-    if not styled:  # dp lands within half a frame on average; its last keys are where the stop is uncertain, and said so
-        dp = retime(st, target, sk, view=view, match="dp", **kw)
-        err = dp.new_key_times - truth
-        assert np.abs(err).mean() <= 0.5, (np.abs(err).mean(), np.abs(err).max())
-        assert any(w.startswith("the sketch's end is uncertain") for w in dp.warnings), dp.warnings
-        return
-    # eased over the first 12 s, the start cannot be told from the noise: dp is refused too, and kept, it is further
-    # off than its doubt says, with a start warning whose other reading holds the truth
-    with pytest.raises(DoubtfulResult):
-        retime(st, target, sk, view=view, match="dp", **kw)
-    dp = retime(st, target, sk, view=view, match="dp", accept_doubtful=True, **kw)
-    err = dp.new_key_times - truth
-    assert np.max(np.abs(err)) > max(v for k, v in dp.check.figures.items() if k.startswith("dp vs dp"))
-    start = next(w for w in dp.warnings if w.startswith("the sketch's start is uncertain"))
+    apart = kept.check.figures["dp vs dp without jitter's length (frames)"]
+    assert f"dp places a key {apart:.1f} frames from where it does" in str(e.value)
+    err = kept.new_key_times - truth
+    assert apart > 3.0 and np.max(np.abs(err)) > apart, (apart, np.max(np.abs(err)))
+    return kept, err
+
+
+def test_a_50_s_clip_eased_over_12_s_after_a_rest_is_refused_as_far_off_as_it_says() -> None:
+    # eased over its first and last quarter, the start creeps for seconds under the noise: auto times the shape (dp),
+    # whose two readings place a key frames apart, and it is refused; kept, it is further off than its doubt says,
+    # with a start warning whose other reading holds the truth
+    kept, err = _refused_as_far_off_as_its_two_dp_readings(whole_body_clip)
+    assert kept.timing.method == "dp"
+    start = next(w for w in kept.warnings if w.startswith("the sketch's start is uncertain"))
     later = float(start.split("every key would then be up to ")[1].split(" frames later")[0])
     assert 0.0 < -np.median(err) <= later, (np.median(err), start)
+
+
+def test_a_dolly_ending_on_held_keys_acted_with_a_rest_and_ease_is_refused_as_far_off_as_it_says() -> None:
+    # the ease slows the pen over the last quarter of the take, which holds the last 20 keys: the pen stands still
+    # from its arrival to the lift, so where the eased timing puts each held key is nowhere in the sketch (a still
+    # pen's hold is spread from arrival to lift); the self-check's two dp readings lie frames apart and it refuses,
+    # and what it would have written is at least that far off
+    _refused_as_far_off_as_its_two_dp_readings(maya_dolly)
+    st, target, kw, view, sk, truth = _acted(maya_dolly, True)
+    held = truth[100:-1]  # the known times of the held keys crowd toward the lift, as the ease slows the pen
+    steps = np.diff(held)
+    assert steps[-1] > 1.5 * steps[0], steps
+    # the pen is still over them: it moves no further than its noise from its arrival until the lift
+    tm = target_motion(st, target, view=view, **kw)
+    arrive = sk.t[0] + 0.3 + (truth[100] - truth[0]) / TCPS
+    xy = np.stack([sk.x, sk.y], axis=1)[sk.t > arrive + 0.05]
+    assert np.max(np.linalg.norm(xy - xy.mean(axis=0), axis=1)) < 6 * 0.001 * np.hypot(*np.ptp(tm.view.project(tm.path.positions), axis=0))

@@ -79,13 +79,15 @@ def test_no_doubt_suggests_the_matcher_that_just_ran(method: str) -> None:
     assert hints > 0  # some doubt did name a matcher to try
 
 
-def test_auto_using_peaks_on_a_featureless_stroke_is_told_to_try_dp_not_auto() -> None:
+def test_auto_on_a_featureless_stroke_whose_arclength_is_frames_from_its_shape_takes_dp_and_peaks_is_told_to_try_it() -> None:
     st = _straight_dolly()
     _, sk = _acted(st, "/World/Cam", lambda k: np.where(k <= 100, k * 1.08, 108 + (k - 100) * 1.5), 1)
     tm = target_motion(st, "/World/Cam", view="front")
-    timing, check = checked_time_keys(tm.path, tm.view, sk, tcps=TCPS)
-    assert timing.method == "peaks" and [d.check for d in check.doubts] == ["off shape"], (timing.method, check.message())
-    assert check.doubts[0].hint == "try --match dp"
+    timing, _ = checked_time_keys(tm.path, tm.view, sk, tcps=TCPS)
+    assert timing.method == "dp" and "no feature above the threshold" in timing.reason, timing.reason
+    timing, check = checked_time_keys(tm.path, tm.view, sk, tcps=TCPS, method="peaks")
+    assert [d.check for d in check.doubts] == ["off shape"], check.message()
+    assert check.doubts[0].hint == "try --match auto or dp"
 
 
 def test_a_prim_that_only_turns_is_told_to_act_a_vertex_or_an_attribute_not_another_view(tmp_path) -> None:

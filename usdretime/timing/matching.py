@@ -31,7 +31,7 @@ from usdretime.errors import MatchError
 from usdretime.timing.curve import diagonal, interp_rows, rising
 from usdretime.timing.dp import DPMatch, match_dp
 from usdretime.timing.features import Correspondence, Feature, features_agree, match_peaks
-from usdretime.timing.mapping import feature_times
+from usdretime.timing.mapping import Corners, feature_times, map_keys
 from usdretime.timing.path import ProjectedPath
 from usdretime.timing.stroke import END_SNAP, SPEED_WINDOW, Shape, Stroke
 
@@ -43,6 +43,14 @@ AUTO_DRIFT = 0.01
 
 Peaks place features exactly where the pen turns; but a wobble that moves a flat extremum, or a
 tilt that moves every one, puts a peak where the shape does not agree — dp is then the safer bet."""
+
+
+FEATURELESS_APART_FRAMES = 3.0
+"""On a path with no feature above the threshold auto keeps peaks (the keys spaced by arclength between the sketch's
+ends) unless dp, matching the whole shape, places a key more than this many frames from it: the self-check's bound
+for peaks against dp (``check.DISAGREE_FRAMES``), beyond which it doubts such a peaks result. A joint of a 50 s
+clip keyed every frame, its wiggles all below the threshold on a 15 m walk, reached 11 frames there (dp 0.2 frame
+off on average); the accuracy and matching suites' featureless strokes stay under it."""
 
 
 @frozen_dataclass
@@ -233,7 +241,17 @@ def choose(path: ProjectedPath, stroke: Stroke, *, method: str, threshold: float
             secs,
         )
     agree = f"both curves have {len(pf) - 2} feature(s) agreeing in kind, each within {100 * worst:.1f}% of where the shapes match"
-    if len(pf) == 2:  # no feature to weigh: a featureless stroke gives dp only its ends to align by
+    if len(pf) == 2:  # no feature to weigh: peaks maps arclength between the ends, dp the whole shape
+        apart = _featureless_gap(path, stroke, peaks, res)
+        if apart > FEATURELESS_APART_FRAMES:
+            return Choice(
+                dp,
+                "dp",
+                f"auto chose dp: the path has no feature above the threshold, and spacing the keys by arclength "
+                f"alone puts one {apart:.1f} frames from where the sketch's shape puts it ({rotation})",
+                notes,
+                secs,
+            )
         return Choice(peaks, "peaks", f"auto chose peaks: {agree} ({rotation})")
     both = combine(path, stroke, peaks, res)
     return Choice(
@@ -338,6 +356,13 @@ def peak_drift(stroke: Stroke, peaks: Correspondence, dp: DPResult) -> tuple[flo
         return 0.0, 0
     k = int(np.argmax(gap))
     return float(gap[k]), k + 1
+
+
+def _featureless_gap(path: ProjectedPath, stroke: Stroke, peaks: Correspondence, dp: DPResult) -> float:
+    """The largest gap (frames) between the key times of a featureless peaks match and of dp's."""
+    by_length = map_keys(path, stroke, peaks, feature_times(stroke, list(peaks.sketch))).seconds
+    by_shape = map_keys(path, stroke, dp.correspondence, Corners.times_only(dp.seconds, stroke.raw.shape[1])).seconds
+    return float(np.max(np.abs(by_length - by_shape))) * path.tcps
 
 
 def _disagreement(pf: Sequence[Feature], sf: Sequence[Feature]) -> str:
