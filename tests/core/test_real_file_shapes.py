@@ -238,6 +238,17 @@ def test_a_50_s_clip_keyed_every_frame_is_timed_by_its_shape_where_arclength_alo
     assert err.mean() <= 0.5 and err.max() <= 2.0, (err.mean(), err.max())
 
 
+def test_auto_keeps_peaks_on_a_featureless_path_whose_arclength_agrees_with_its_shape() -> None:
+    # the two-key joint's tip sweeps one smooth arc: no feature, and spacing its keys by arclength lands where dp's
+    # shape match puts them (well within the 3 frames at which auto would take dp)
+    st, target, kw, view, sk, truth = _acted(two_key_bake, False)
+    tp = retime(st, target, sk, view=view, **kw)
+    dp = retime(st, target, sk, view=view, match="dp", **kw)
+    assert tp.timing.method == "peaks" and tp.timing.reason.startswith("auto chose peaks"), tp.timing.reason
+    assert np.max(np.abs(tp.new_key_times - dp.new_key_times)) <= 3.0
+    assert np.max(np.abs(tp.new_key_times - truth)) <= 0.5
+
+
 def _refused_as_far_off_as_its_two_dp_readings(build):
     """The shot acted with the rest and ease: refused because dp's two readings place a key frames apart, and kept,
     at least that far off at its worst key. The kept result and its key errors."""
