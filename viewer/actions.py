@@ -80,6 +80,16 @@ QUESTION_HELP = (  # the keys of the questions the viewer asks (each also has it
     ("S / K / D", "quitting with takes in no pass: save the one on screen / keep them for the next view / discard them"),
     ("Esc", "cancel the question"),
 )
+# each question's answers, in button order: (button label, keys as GLFW names them, action); the first key is the
+# one the button names ("remove [Y]"), the others answer the same (Enter for yes, N for no)
+ANSWERS: dict[str, tuple[tuple[str, tuple[str, ...], str], ...]] = {
+    "quit": (("save and quit", ("S",), "save_quit"), ("keep for the next view", ("K", "Q"), "keep_quit"),
+             ("discard", ("D",), "discard_quit"), ("stay", ("ESCAPE",), "disarm")),
+    "doubt": (("write it anyway", ("Y", "ENTER"), "write_anyway"), ("cancel", ("ESCAPE", "N"), "disarm")),
+    "undo_save": (("remove the pass, take back", ("Y", "ENTER"), "confirm_undo_save"), ("keep the pass", ("N",), "keep_undo_save"),
+                  ("cancel", ("ESCAPE",), "disarm")),
+    "remove": (("remove", ("Y", "ENTER"), "confirm_remove"), ("keep", ("ESCAPE", "N"), "disarm")),
+}
 PICK_RADIUS = 8.0  # pixels
 NOT_EDITS = frozenset({"undo", "redo", "confirm_undo_save", "keep_undo_save"})  # they move through the history, not onto it
 MERGED = frozenset({"threshold_down", "threshold_up", "zoom_in", "zoom_out"})  # a run of these is one undo step
@@ -586,6 +596,27 @@ class Controller:
 
     def a_help(self) -> None:
         self.v.help = not self.v.help
+
+    def question(self) -> str | None:
+        """The question open (a key of ``ANSWERS``), or None: the one whose buttons are drawn and whose keys count."""
+        v = self.v
+        if v.asking_quit:
+            return "quit"
+        if v.asking_doubt is not None:
+            return "doubt"
+        if v.asking_undo_save is not None:
+            return "undo_save"
+        if v.asking_remove is not None:
+            return "remove"
+        return None
+
+    def answers(self) -> tuple[tuple[str, tuple[str, ...], str], ...]:
+        """The open question's answers as its buttons show them and its keys give them: "save and quit" only while the
+        take on screen is in no pass (there is nothing to save otherwise)."""
+        name = self.question()
+        if name is None:
+            return ()
+        return tuple(a for a in ANSWERS[name] if a[2] != "save_quit" or self.s.unsaved)
 
     def unsaved_count(self) -> int:
         """The takes of this session in no pass on disk (the one on screen and any drawn over since)."""

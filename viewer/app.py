@@ -326,18 +326,11 @@ class App:
         self.ctrl.dirty()
 
     def _question_keys(self) -> dict[int, str] | None:
-        """The open question's keys and the action each answers with (None when no question is open)."""
-        glfw, v = self.glfw, self.state
-        esc, yes, enter, no = glfw.KEY_ESCAPE, glfw.KEY_Y, glfw.KEY_ENTER, glfw.KEY_N
-        if v.asking_quit:
-            return {glfw.KEY_S: "save_quit", glfw.KEY_D: "discard_quit", esc: "disarm", glfw.KEY_K: "keep_quit", glfw.KEY_Q: "keep_quit"}
-        if v.asking_doubt is not None:
-            return {yes: "write_anyway", enter: "write_anyway", no: "disarm", esc: "disarm"}
-        if v.asking_undo_save is not None:
-            return {yes: "confirm_undo_save", enter: "confirm_undo_save", no: "keep_undo_save", esc: "disarm"}
-        if v.asking_remove is not None:
-            return {yes: "confirm_remove", enter: "confirm_remove", esc: "disarm", no: "disarm"}
-        return None
+        """The open question's keys and the action each answers with (None when no question is open): the same
+        table its buttons are drawn from (``Controller.answers``)."""
+        if self.ctrl.question() is None:
+            return None
+        return {getattr(self.glfw, f"KEY_{k}"): action for _, keys, action in self.ctrl.answers() for k in keys}
 
     def _on_key(self, win: Any, key: int, scancode: int, action: int, mods: int) -> None:
         from usdretime.viewer.actions import SHORTCUTS

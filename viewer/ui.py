@@ -304,12 +304,17 @@ def _help(imgui: Any, c: Controller, rects: list) -> None:
     imgui.end()
 
 
-def _answers(imgui: Any, c: Controller, answers: tuple[tuple[str, str], ...]) -> None:
-    """A question's answers as one row of buttons, each running its action when clicked."""
-    for i, (label, action) in enumerate(answers):
+def _answers(imgui: Any, c: Controller) -> None:
+    """The open question's answers as one row of buttons (``Controller.answers``: the table its keys come from too),
+    each labelled with its key and running its action when clicked; each button's rect is noted under its label."""
+    controls = c.v.controls if c.v.controls is not None else {}
+    for i, (label, keys, action) in enumerate(c.answers()):
         if i:
             imgui.same_line()
-        if imgui.button(label):
+        text = f"{label} [{_key_label(keys[0], '')}]"
+        clicked = imgui.button(text)
+        _note_control(imgui, controls, text)
+        if clicked:
             c.do(action)
 
 
@@ -324,10 +329,7 @@ def _quit(imgui: Any, c: Controller, rects: list) -> None:
     if n:
         where = c.s.journal.path if c.s.journal is not None else "the recovery journal"
         imgui.text_wrapped(f"{n} take(s) of this session are in no pass; K keeps them in {where} for the next view.")
-    if c.s.unsaved and imgui.button("save and quit [S]"):
-        c.do("save_quit")
-    imgui.same_line()
-    _answers(imgui, c, (("keep for the next view [K]", "keep_quit"), ("discard [D]", "discard_quit"), ("stay [Esc]", "disarm")))
+    _answers(imgui, c)
     imgui.end()
 
 
@@ -340,7 +342,7 @@ def _remove(imgui: Any, c: Controller, rects: list) -> None:
     mine = e.path.resolve() in c.s.passes.written
     imgui.text(f"Remove pass {e.number} ({e.path.name}) from {c.s.passes.root.name}?")
     imgui.text("Its file is deleted: this session wrote it." if mine else "Its file stays on disk (this session did not write it).")
-    _answers(imgui, c, (("remove [Y]", "confirm_remove"), ("keep [Esc]", "disarm")))
+    _answers(imgui, c)
     imgui.end()
 
 
@@ -351,8 +353,7 @@ def _undo_save(imgui: Any, c: Controller, rects: list) -> None:
     imgui.begin("undo the save?", None, imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_move)
     _note_rect(imgui, rects)
     imgui.text(f"The take is saved as pass {r.pass_number}.")
-    _answers(imgui, c, (("remove the pass, take back [Y]", "confirm_undo_save"), ("keep the pass [N]", "keep_undo_save"),
-                        ("cancel [Esc]", "disarm")))
+    _answers(imgui, c)
     imgui.end()
 
 
@@ -364,5 +365,5 @@ def _doubt(imgui: Any, c: Controller, rects: list) -> None:
     imgui.begin("the result looks doubtful", None, imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize)
     _note_rect(imgui, rects)
     imgui.text_wrapped(renderable(v.asking_doubt or ""))
-    _answers(imgui, c, (("write it anyway [Y]", "write_anyway"), ("cancel [Esc]", "disarm")))
+    _answers(imgui, c)
     imgui.end()

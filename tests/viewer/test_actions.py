@@ -123,3 +123,34 @@ def test_a_stroke_drawn_from_the_paths_end_to_its_start_is_called_backwards(make
     assert r.backwards and "backwards" in c.s.message and c.state_log()["backwards"]
     c.s.take(make_sketch(np.linspace(0, 1, 61), x, 2 - np.abs(x - 1) * 2))
     assert not c.s.match.result.backwards and "backwards" not in c.s.message
+
+
+def test_each_questions_buttons_and_keys_come_from_one_table(make_peak_stage):
+    # the window answers a key with the action of the button that names it (and the button's other keys), and a
+    # button is drawn for each action the keys give: no key without its button, no label naming another key
+    from types import SimpleNamespace
+
+    from usdretime.viewer.actions import ANSWERS
+    from usdretime.viewer.app import App
+    from usdretime.viewer.window import load_glfw
+
+    glfw = load_glfw()
+    c = controller(make_peak_stage())
+    x = np.linspace(0, 2, 61)
+    c.s.take(make_sketch(np.linspace(0, 1, 61), x, 2 - np.abs(x - 1) * 2))  # a take on screen: "save and quit" is offered
+    app = SimpleNamespace(glfw=glfw, ctrl=c, state=c.v)
+    assert App._question_keys(app) is None  # no question open
+    opened = {"quit": {"asking_quit": True}, "doubt": {"asking_doubt": "why"}, "undo_save": {"asking_undo_save": object()},
+              "remove": {"asking_remove": object()}}
+    for name, fields in opened.items():
+        c.v = ViewState(named_camera("front"), (800, 600), **fields)
+        app.state = c.v
+        assert c.question() == name and c.answers() == ANSWERS[name]
+        keys = App._question_keys(app)
+        assert keys == {getattr(glfw, f"KEY_{k}"): action for _, ks, action in ANSWERS[name] for k in ks}
+        assert set(keys.values()) == {action for _, _, action in c.answers()}
+    assert keys[glfw.KEY_Y] == "confirm_remove" and keys[glfw.KEY_ESCAPE] == "disarm"
+    c.s.sketch = None  # no take on screen: the quit question neither shows "save and quit" nor answers S with it
+    c.v = ViewState(named_camera("front"), (800, 600), asking_quit=True)
+    app.state = c.v
+    assert "save_quit" not in App._question_keys(app).values() and [a for _, _, a in c.answers()][0] == "keep_quit"

@@ -116,3 +116,29 @@ def test_text_is_drawn_from_the_atlas_imgui_asks_for_and_a_new_size_adds_its_gly
     rows, cols = np.nonzero(large.max(axis=2) > 128)
     assert rows.max() - rows.min() > 2 * (int(np.nonzero(lit)[0].max()) - int(np.nonzero(lit)[0].min()))
     assert all(t.status == imgui.ImTextureStatus.ok for t in imgui.get_platform_io().textures if t.status != imgui.ImTextureStatus.destroyed)
+
+
+def test_the_quit_question_with_no_take_on_screen_puts_its_answers_on_their_own_row_below_its_text(gl_ctx, gui, make_peak_stage) -> None:
+    # a take in no pass, none on screen (as after its pass was removed): the question has no "save and quit", and
+    # its first answer starts a row of its own under the text instead of sitting beside it
+    from usdretime.sketch import make_sketch
+    from usdretime.viewer.actions import Controller, ViewState
+    from usdretime.viewer.camera import named_camera
+    from usdretime.viewer.models import Session, ShotModel
+    from usdretime.viewer.ui import _quit
+
+    imgui, renderer = gui
+    s = Session(ShotModel(make_peak_stage()), target="/World/Dot")
+    x = np.linspace(0, 2, 61)
+    s.take(make_sketch(np.linspace(0, 1.5, 61), x, 2 - np.abs(x - 1) * 2))
+    s.sketch = None
+    c = Controller(s, ViewState(named_camera("front"), (W, H), asking_quit=True, controls={}), project=lambda p: p[:, :2])
+    assert not s.unsaved and c.unsaved_count() == 1
+    rects: list = []
+    draw(gl_ctx, imgui, renderer, 1, lambda im: _quit(im, c, rects))
+    (wx, wy, _, _), pad = rects[0], imgui.get_style().window_padding
+    keep = c.v.controls["keep for the next view [K]"]
+    assert keep[0] == wx + pad.x  # the row's start, not after the text
+    assert keep[1] > wy + pad.y + 2 * imgui.get_text_line_height()  # below the title bar and the text's line
+    assert "save and quit [S]" not in c.v.controls
+    assert list(c.v.controls) == ["keep for the next view [K]", "discard [D]", "stay [Esc]"]
