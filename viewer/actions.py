@@ -52,11 +52,13 @@ SHORTCUTS: tuple[tuple[str, str, str, str], ...] = (
     ("U", "", "reset_features", "undo feature edits: find features again"),
     ("S", "", "save", "save the timing as a pass on top of the root"),
     ("Z", "CTRL+SHIFT", "redo", "redo the last undone edit (a save is written again, or refused saying why)"),
-    ("Z", "CTRL", "undo", "undo the last edit of this session (take, markers, threshold, method, target, group); "
+    ("Z", "CTRL", "undo", "undo the last edit of this session (take, markers, threshold, method, target, group, reading); "
      "over a save it asks whether to remove that pass"),
     ("DELETE", "CTRL", "remove_pass", "remove the newest pass from the root (asks; deletes its file only if this session wrote it)"),
     ("C", "", "chart", "show the timing chart"),
     ("N", "", "snap", "snap the new key times to whole frames (the CLI's --snap 1)"),
+    ("E", "", "reading", "an uncertain start or end (both readings on the time slider): switch to the other reading, "
+     "or back (the CLI's --start/--end)"),
     ("T", "", "spacing", "per-frame spacing ticks on the path: old timing (grey) and new (orange)"),
     ("SLASH", "SHIFT", "help", "this help"),
     ("H", "", "help", "this help"),
@@ -189,9 +191,20 @@ class Controller:
                 "regions": self.v.regions, "controls": self.v.controls,
                 "key_times": s.path.key_times.tolist() if s.path is not None else None,
                 "new_key_times": s.timing.new_key_times.tolist() if s.timing is not None else None,
+                "readings": self.readings_log(),
                 "options": s.options.to_record(), "time": s.playback.time, "playing": s.playback.playing,
                 "onion": [t for t, _ in s.playback.onion_times()], "play_range": [s.playback.start, s.playback.end],
                 **self.picture_log()}
+
+    def readings_log(self) -> dict | None:
+        """Both readings of an uncertain start or end as plain values (None: the take has one reading)."""
+        rd = self.s.readings
+        if rd is None:
+            return None
+        other = rd.unchosen
+        return {"ends": [list(e) for e in rd.ends], "using_other": rd.other_in_use, "in_use": rd.words()[0],
+                "not_in_use": rd.words()[1], "said": rd.said(), "refused": rd.refused, "pending": rd.pending,
+                "other_key_times": None if other is None else other.new_key_times.tolist()}
 
     def picture_log(self) -> dict:
         """Where the path, the take and the markers are in window pixels (y up), and the panels' rects."""
@@ -590,6 +603,10 @@ class Controller:
             return f"key {i}: frame {old:g}"
         new = float(t.new_key_times[i])
         return f"key {i}: frame {old:g} -> {new:.2f} ({new - old:+.2f})"
+
+    def a_reading(self) -> None:
+        """E: the take's uncertain start or end read the other way, or back; the preview, keys, check and S follow."""
+        self.s.switch_reading()
 
     def a_spacing(self) -> None:
         self.v.spacing = not self.v.spacing

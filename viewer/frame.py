@@ -101,6 +101,16 @@ def timeline_span(session: Any) -> tuple[float, float]:
     return min(pb.start, float(path.key_times[0])), max(pb.end, float(path.key_times[-1]))
 
 
+def other_reading(session: Any) -> tuple[np.ndarray, str, str] | None:
+    """The keys' new times under the reading not in use of an uncertain start or end, the words of the reading in
+    use and of the other; None when the take has one reading (or its other cannot be timed)."""
+    rd = session.readings
+    if rd is None or rd.unchosen is None:
+        return None
+    in_use, other = rd.words()
+    return np.asarray(rd.unchosen.new_key_times, dtype=np.float64), in_use, other
+
+
 def project(camera: Camera, layout: Layout, points: np.ndarray) -> np.ndarray:
     """World points → window pixels (y up) inside the layout's scene viewport."""
     x, y, w, h = layout.viewport
@@ -176,15 +186,17 @@ def static_overlays(session: Any, camera: Camera, layout: Layout, sketch_px: np.
         elif sketch_px is not None and not session.capture.in_stroke:
             parts.append(pic.stroke_rows(sketch_px, session_pressure(session, len(sketch_px))))
     if layout.chart and path is not None:
-        parts.append(pic.chart_rows(layout.chart_rect(), path, session.timing, session.shot.tcps, chart_hover))
+        parts.append(pic.chart_rows(layout.chart_rect(), path, session.timing, session.shot.tcps, chart_hover,
+                                    other_reading(session)))
     if layout.timeline and path is not None:
         pb = session.playback
         t = session.timing
         t0, t1 = timeline_span(session)
         full = layout.timeline_rect()
         parts.append(g.rects(np.array([[full.x, full.y]]), np.array([[full.x + full.w, full.y + full.h]]), pic.PANEL))
+        other = other_reading(session)
         parts.append(pic.timeline_rows(layout.timeline_track(), path.key_times, t.new_key_times if t is not None else None,
-                                       pb.time, t0, t1, (pb.start, pb.end)))
+                                       pb.time, t0, t1, (pb.start, pb.end), None if other is None else other[0]))
     if layout.timeline and path is not None and not controls:
         # what the window's controls show there, for a picture without them (render): the frame and the range
         full, pb = layout.timeline_rect(), session.playback

@@ -23,6 +23,7 @@ DOUBT = (1.0, 0.72, 0.2, 1.0)  # amber: matched, but the self-check (what a save
 PAIR = (1.0, 1.0, 1.0, 0.35)
 OLD = (0.62, 0.64, 0.7, 1.0)
 NEW = (1.0, 0.62, 0.2, 1.0)
+OTHER = (0.78, 0.55, 1.0, 1.0)  # lilac: the keys under the reading not in use of an uncertain start or end
 PANEL = (0.06, 0.065, 0.08, 1.0)  # the strips (chart, time slider) are regions of their own: nothing shows through
 NOW = (1.0, 1.0, 1.0, 0.9)
 BONE = (0.85, 0.9, 1.0, 0.8)
@@ -224,16 +225,27 @@ def ruler_ticks(t0: float, t1: float, pixels: float) -> tuple[np.ndarray, np.nda
     return major, minor, step
 
 
+def timeline_row_ys(rect: Rect, other: bool = False) -> dict[str, float]:
+    """The y (pixels, up) of the time slider's key rows: old and new, and ``other`` (the keys under the reading not in
+    use of an uncertain start or end) below them when there is one."""
+    below = rect.y + rect.h - RULER - rect.y  # the height under the ruler
+    if not other:
+        return {"old": rect.y + below * 0.68, "new": rect.y + below * 0.26}
+    return {"old": rect.y + below * 0.78, "new": rect.y + below * 0.47, "other": rect.y + below * 0.16}
+
+
 def timeline_rows(rect: Rect, old_keys: np.ndarray, new_keys: np.ndarray | None, now: float, t0: float, t1: float,
-                  play: tuple[float, float] | None = None) -> np.ndarray:
-    """The time slider as animators know it: a frame ruler with numbers, two labelled rows of key ticks (OLD, the
-    shot's; NEW, the take's), the playback range ``play`` brighter, and the playhead with its frame number."""
+                  play: tuple[float, float] | None = None, other_keys: np.ndarray | None = None) -> np.ndarray:
+    """The time slider as animators know it: a frame ruler with numbers, labelled rows of key ticks (OLD, the
+    shot's; NEW, the take's; OTHER, the take's under the other reading of an uncertain start or end, when given),
+    the playback range ``play`` brighter, and the playhead with its frame number."""
     pad = TIMELINE_PAD
     parts = [g.rects(np.array([[rect.x, rect.y]]), np.array([[rect.x + rect.w, rect.y + rect.h]]), PANEL)]
     top = rect.y + rect.h
     ruler_y = top - RULER
-    row_old = rect.y + (ruler_y - rect.y) * 0.68
-    row_new = rect.y + (ruler_y - rect.y) * 0.26
+    ys = timeline_row_ys(rect, other_keys is not None)
+    row_old, row_new = ys["old"], ys["new"]
+    half = 5.0 if other_keys is None else 4.0  # three rows share the height two had
     x0, x1 = float(rect.tx(t0, t0, t1, pad)), float(rect.tx(t1, t0, t1, pad))
     if play is not None:
         a, b = (float(rect.tx(v, t0, t1, pad)) for v in play)
@@ -245,11 +257,14 @@ def timeline_rows(rect: Rect, old_keys: np.ndarray, new_keys: np.ndarray | None,
     parts.append(_ticks(xm, ruler_y + 3.5, 3.5, 1.0, OLD))
     for x, f in zip(xm.tolist(), major.tolist()):
         parts.append(g.text(f"{f:.0f}", (x + 3, top - 5.5), 7.0, OLD, anchor="left"))
-    for y, label, col, keys in ((row_old, "old", OLD, old_keys), (row_new, "new", NEW, new_keys)):
+    rows = [(row_old, "old", OLD, old_keys), (row_new, "new", NEW, new_keys)]
+    if other_keys is not None:
+        rows.append((ys["other"], "other", OTHER, other_keys))
+    for y, label, col, keys in rows:
         parts.append(g.text(label, (rect.x + 6, y), 7.0, col, anchor="left"))
         parts.append(g.rects(np.array([[x0, y - 0.5]]), np.array([[x1, y + 0.5]]), (*col[:3], 0.25)))
         if keys is not None:
-            parts.append(_ticks(rect.tx(keys, t0, t1, pad), y, 5.0, 2.0, col))
+            parts.append(_ticks(rect.tx(keys, t0, t1, pad), y, half, 2.0, col))
     x = float(rect.tx(now, t0, t1, pad))
     parts.append(g.rects(np.array([[x - 1.0, rect.y + 1]]), np.array([[x + 1.0, top - 1]]), NOW))
     label = f"{now:.0f}"
@@ -337,9 +352,12 @@ def chart_key_at(rect: Rect, path: Any, timing: Any | None, p: tuple[float, floa
     return None if best is None else best[1]
 
 
-def chart_rows(rect: Rect, path: Any, timing: Any | None, tcps: float = 24.0, hover: int | None = None) -> np.ndarray:
+def chart_rows(rect: Rect, path: Any, timing: Any | None, tcps: float = 24.0, hover: int | None = None,
+               readings: tuple[np.ndarray, str, str] | None = None) -> np.ndarray:
     """The timing chart, read like a graph editor: old and new key ticks on one frame axis joined by lines, the
-    speed along the path before and after (units/s) with its axis titles and scale, a legend; ``hover`` rings a key."""
+    speed along the path before and after (units/s) with its axis titles and scale, a legend; ``hover`` rings a key.
+    ``readings``: an uncertain start or end's other key times (drawn as ghost ticks on the new row) and the words
+    of the reading in use and of the other, which the legend says."""
     cg = chart_geometry(rect, path, timing)
     t0, t1, pad = cg.t0, cg.t1, CHART_PAD
     parts = [g.rects(np.array([[rect.x, rect.y]]), np.array([[rect.x + rect.w, rect.y + rect.h]]), PANEL)]
@@ -348,6 +366,8 @@ def chart_rows(rect: Rect, path: Any, timing: Any | None, tcps: float = 24.0, ho
         parts.append(g.segments(np.column_stack([xo, np.full(len(xo), cg.y_old - 6)]),
                                 np.column_stack([cg.x_new, np.full(len(cg.x_new), cg.y_new + 6)]), 1.0, (1, 1, 1, 0.28)))
         parts.append(_ticks(cg.x_new, cg.y_new, 6, 2.0, NEW))
+        if readings is not None:  # the other reading's keys, as ghosts beside the new ones, on the same axis
+            parts.append(_ticks(rect.tx(readings[0], t0, t1, pad), cg.y_new + 10, 3, 2.0, OTHER))
     parts.append(_ticks(xo, cg.y_old, 6, 2.0, OLD))
     parts.append(g.text("old keys", (rect.x + 6, cg.y_old), 7.0, OLD, anchor="left"))
     parts.append(g.text("new keys", (rect.x + 6, cg.y_new), 7.0, NEW, anchor="left"))
@@ -381,8 +401,11 @@ def chart_rows(rect: Rect, path: Any, timing: Any | None, tcps: float = 24.0, ho
     parts.append(g.text(f"{vmax:.3g}", (x0 - 4, top), 7.0, OLD, anchor="right"))
     parts.append(g.text("0", (x0 - 4, base), 7.0, OLD, anchor="right"))
     # the legend, beside the speed axis' title
-    for k, (label, col) in enumerate(LEGEND):
-        lx, y = x0 + 150 + 130 * k, top + 8
+    # with both readings the entries name them and sit closer, to fit the chart beside the panel (670 px at 1000 wide)
+    legend = LEGEND if readings is None else (LEGEND[0], (readings[1], NEW), (f"E: {readings[2]}", OTHER))
+    lx, y = x0 + (150 if readings is None else 100), top + 8
+    for label, col in legend:
         parts.append(g.rects(np.array([[lx, y - 1.0]]), np.array([[lx + 18, y + 1.0]]), col))
         parts.append(g.text(label, (lx + 24, y), 7.0, col, anchor="left"))
+        lx += 130.0 if readings is None else 24 + g.text_size(label, 7.0)[0] + 16
     return g.concat(parts)

@@ -10,6 +10,7 @@ from typing import Any
 from usdretime.viewer.actions import MOUSE_HELP, QUESTION_HELP, SHORTCUTS, Controller
 from usdretime.viewer.frame import PANEL_WIDTH  # the layout owns the panel's width
 from usdretime.viewer.models.match import BACKWARDS_ADVICE, available_methods
+from usdretime.viewer.picture import NEW, OTHER  # the time slider's rows: the readings are coloured as them
 from usdretime.viewer.words import renderable, viewer_words
 
 DOUBT_COLOUR = (1.0, 0.72, 0.2, 1.0)  # amber, as the markers of a doubtful match (picture.DOUBT)
@@ -92,6 +93,8 @@ def draw(imgui: Any, c: Controller) -> None:
                 imgui.text_colored(DOUBT_COLOUR, "backwards")
                 imgui.same_line()
                 imgui.text_wrapped(BACKWARDS_ADVICE)
+            if r.readings is not None:
+                _readings(imgui, c, controls, r.readings)
             k = r.timing
             imgui.text(f"keys {k.old_key_times[0]:.0f}-{k.old_key_times[-1]:.0f} -> {k.new_key_times[0]:.1f}-{k.new_key_times[-1]:.1f}")
         else:
@@ -154,6 +157,22 @@ def draw(imgui: Any, c: Controller) -> None:
     if v.asking_doubt is not None:
         _doubt(imgui, c, rects)
     v.panels = tuple(rects)
+
+
+def _readings(imgui: Any, c: Controller, controls: dict, rd: Any) -> None:
+    """An uncertain start or end's two readings, coloured as their rows on the time slider (new: in use; other: the
+    one E switches to), and the button that switches."""
+    in_use, other = rd.words()
+    _wrapped(imgui, NEW, f"new (in use): {in_use}")
+    if rd.unchosen is None:
+        why = "is being timed" if rd.pending else f"cannot be timed: {rd.refused}"
+        imgui.text_wrapped(viewer_words(f"the other reading ({other}) {why}"))
+        return
+    _wrapped(imgui, OTHER, f"other: {other}")
+    label = "back to the timed reading [E]" if rd.other_in_use else "use the other reading [E]"
+    if imgui.small_button(label):
+        c.do("reading")
+    _note_control(imgui, controls, "reading [E]")
 
 
 def _options(imgui: Any, c: Controller) -> None:

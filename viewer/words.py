@@ -25,6 +25,8 @@ KEYS_FOR_OPTIONS: tuple[tuple[str, str], ...] = (
     (r"--joint( JOINT| NAME)?", "another joint (click it)"),
     (r"--view( V)?", "another view (1-5)"),
     (r"--snap( 1)?", "snap (N)"),
+    (r"--(start|end) (first|last|[0-9.]+) times that reading", "E switches to that reading"),
+    (r"--(start|end)( (auto|first|last|[0-9.]+))?", "the other reading (E)"),
     (r"--range", "timing options: only a range of keys"),
     (r"--blend", "timing options: blend"),
     (r"--ease", "timing options: ease in-betweens"),

@@ -4,6 +4,7 @@
     selection.Selection    target and group, picked from geometry, typed or checked in the prim tree; the CLI's default group
     capture.Capture        arming, the stroke in progress (pen samples in window pixels, y up), the take
     match.MatchModel       method, threshold, the features on both curves (editable), the Timing or what went wrong
+    readings.Readings      both readings of an uncertain start or end (as timed, and the other) and the one in use
     playback.Playback      the preview clock on the *new* timeline; the stage is read at the warp's inverse
     passes.PassesModel     the passes of the root this session writes: save, undo the last, mute
     takes.Takes            every take of the session and its state: drawn, saved as pass N, or its pass removed

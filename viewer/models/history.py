@@ -1,4 +1,5 @@
-"""History: undo/redo over the session's edits (takes, marker edits, threshold, method, target, group, range), as plain data.
+"""History: undo/redo over the session's edits (takes, marker edits, threshold, method, target, group, range, the
+reading of an uncertain start or end), as plain data.
 
 An ``Edit`` is everything the user changed in this session that a file does not hold; ``History`` keeps
 the states before each change. Undo never touches a file: removing a pass is its own confirmed action.
@@ -30,6 +31,7 @@ class Edit:
     sketch_edit: tuple[Any, ...] | None
     options: Any  # usdretime.timing.shaping.TimingOptions: range, blend, snap, ease (the CLI's)
     joint: str | None = None  # the joint of a Skeleton target (as the skeleton names it), else None
+    other_reading: bool = False  # an uncertain start or end read the other way (models.readings)
 
     def same(self, other: Edit) -> bool:
         """Equal field by field; a take, its points and feature lists by identity (a new take is a new object)."""

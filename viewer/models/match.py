@@ -13,10 +13,12 @@ from usdretime.frozen import frozen_dataclass
 from usdretime.errors import UsdRetimeError
 from usdretime.timing.editing import add_feature, edited_correspondence, remove_feature
 from usdretime.timing.features import DEFAULT_THRESHOLD
+from usdretime.timing.ends import AUTO, Reading, read_ends
 from usdretime.timing.stroke import smooth
 from usdretime.passes.retime import METHODS, project_path, sketch_stroke, time_keys
 from usdretime.timing.check import check_timing
 from usdretime.timing.engine import MatchOptions
+from usdretime.viewer.models.readings import Readings, reading_of, stroke_words, value_words
 
 BACKWARDS_ADVICE = "the stroke runs backwards, from the path's end to its start: draw it from marker 0 (the path's start)"
 
@@ -35,6 +37,7 @@ class MatchResult:
     backwards: bool = False  # the stroke runs from the path's end to its start
     checked: bool = False  # the self-check (retime's, what a save runs) has run on this timing
     doubt: str | None = None  # what the self-check doubts, in its own words (None: nothing)
+    readings: Readings | None = None  # both readings of an uncertain start or end (None: the take has one)
 
     @property
     def ok(self) -> bool:
@@ -101,6 +104,8 @@ class MatchModel:
         self.sketch_edit: list[Any] | None = None
         self.result: MatchResult | None = None
         self._prepared: Any = None  # (projected path, stroke, match options, full check) of the last timing
+        self.other_reading = False  # an uncertain start or end is read the other way (the CLI's --start/--end it names)
+        self._other: Any = None  # times the other reading of the last timing, while it is pending
 
     def reset_edits(self) -> None:
         self.path_edit = self.sketch_edit = None
@@ -116,6 +121,7 @@ class MatchModel:
         pf: Sequence[Any] = self.path_edit or ()
         sf: Sequence[Any] = self.sketch_edit or ()
         self._prepared = None
+        self._other = None
         backwards = False
         try:
             # the path projected and the stroke prepared (smoothed, its features found) once, for the markers and the
@@ -128,18 +134,57 @@ class MatchModel:
             backwards = runs_backwards(np.asarray(projected.positions), np.asarray(sketch.xy))
             sf = self.sketch_edit if self.sketch_edit is not None else stroke.features(self.threshold)
             corr = edited_correspondence(pf, sf) if edited else None  # the CLI's --path-peaks/--sketch-peaks way
-            timing = time_keys(path, view, sketch, tcps=tcps, method=self.method, threshold=self.threshold, correspondence=corr,
-                               options=options if options is not None and options.active() else None, prepared=(projected, stroke))
+            shaping = options if options is not None and options.active() else None
+
+            def timed(start: Reading = AUTO, end: Reading = AUTO) -> Any:
+                return time_keys(path, view, sketch, tcps=tcps, method=self.method, threshold=self.threshold, correspondence=corr,
+                                 options=shaping, prepared=(projected, stroke), start=start, end=end)
+
+            timing = timed()
+            readings = self._readings(timing, timed, projected, stroke) if timing.other_ends else None
+            if readings is not None and readings.pending:
+                self._other = lambda: timed(**reading_of(True, readings.ends))
         except UsdRetimeError as e:
             advice = BACKWARDS_ADVICE if backwards else _advice(pf, sf)
             self.result = MatchResult(None, tuple(pf), tuple(sf), str(e), advice, edited, time.perf_counter() - t0, backwards)
             return self.result
         # the markers are the features as `usdretime peaks` numbers them (dp and auto also pin every key in the
         # correspondence; keys are drawn as keys, not numbered)
-        self._prepared = (projected, stroke, MatchOptions(method=self.method, threshold=self.threshold, correspondence=corr),
+        # the self-check reads the stroke as the timing in use did (its ends as read for this path, or as chosen)
+        ends = reading_of(readings is not None and readings.other_in_use, readings.ends if readings else ())
+        self._prepared = (projected, read_ends(projected, stroke, ends["start"], ends["end"]),
+                          MatchOptions(method=self.method, threshold=self.threshold, correspondence=corr),
                           not (options is not None and options.active()) and corr is None)
-        self.result = MatchResult(timing, tuple(pf), tuple(sf), None, None, edited, time.perf_counter() - t0, backwards)
+        chosen = readings.chosen if readings is not None else timing
+        self.result = MatchResult(chosen, tuple(pf), tuple(sf), None, None, edited, time.perf_counter() - t0, backwards,
+                                  readings=readings)
         return self.result
+
+    def _readings(self, timing: Any, timed: Any, projected: Any, stroke: Any) -> Readings:
+        """Both readings of a timing with uncertain ends: as timed, and retimed with the values ``other_ends`` names
+        (what ``retime --check`` prints for each). The other is timed now only when it is the one in use; else it is
+        pending (``complete_readings``), so that a pen-up pays for one timing before its preview."""
+        ends = tuple(timing.other_ends)
+        names = tuple(end for end, _ in ends)
+        rd = Readings(ends, timing, None, stroke_words(read_ends(projected, stroke), names),
+                      "; ".join(value_words(end, value) for end, value in ends), self.other_reading, pending=True)
+        return _timed_other(rd, lambda: timed(**reading_of(True, ends))) if self.other_reading else rd
+
+    def complete_readings(self) -> bool:
+        """Time the pending other reading of the current timing (after its preview is up, as the check); True when it
+        ran now."""
+        r = self.result
+        if r is None or r.readings is None or not r.readings.pending or self._other is None:
+            return False
+        self.result = replace(r, readings=_timed_other(r.readings, self._other))
+        self._other = None
+        return True
+
+    def reading(self) -> dict[str, Reading]:
+        """``retime``'s ``start`` and ``end`` for the timing in use (what S saves): auto, or the other reading's."""
+        r = self.result
+        rd = r.readings if r is not None else None
+        return reading_of(rd is not None and rd.other_in_use, rd.ends if rd is not None else ())
 
     def check(self) -> MatchResult | None:
         """Run retime's self-check (what S runs before writing) on the current timing, once; the result says the doubt.
@@ -172,6 +217,14 @@ class MatchModel:
     def _set(self, curve: str, features: list[Any]) -> None:
         pf, sf = self._lists()
         self.path_edit, self.sketch_edit = (features, sf) if curve == "path" else (pf, features)
+
+
+def _timed_other(rd: Readings, timed: Any) -> Readings:
+    """``rd`` with its other reading timed by ``timed()``, or its refusal kept (not raised)."""
+    try:
+        return replace(rd, other=timed(), pending=False)
+    except UsdRetimeError as e:
+        return replace(rd, refused=str(e), pending=False)
 
 
 CURVE_NAMES = {"path": "the motion path", "sketch": "the sketch"}

@@ -163,6 +163,12 @@ class Session:
         return r.timing if r is not None else None
 
     @property
+    def readings(self) -> Any:
+        """Both readings of the take's uncertain start or end (models.readings.Readings), or None: it has one."""
+        r = self.match.result
+        return r.readings if r is not None else None
+
+    @property
     def unsaved(self) -> bool:
         """The take on screen (matched or not) is in no pass on disk: quitting must ask first."""
         if self.sketch is None:
@@ -200,7 +206,23 @@ class Session:
         view = self.view_spec if isinstance(self.view_spec, (str, dict)) else {"matrix": [float(x) for x in self.view().matrix.reshape(-1)]}
         self.takes.add(sketch, view, self.selection.target, self.selection.joint)
         self.match.reset_edits()
+        self.match.other_reading = False  # a new take is read as timed until the person chooses
         return self._rematch(t0)
+
+    def switch_reading(self) -> bool:
+        """E: read the take's uncertain start or end the other way (or back), matched again; False, with the reason in
+        the status line, when the take has one reading or its other cannot be timed."""
+        self.match.complete_readings()
+        rd = self.readings
+        if rd is None:
+            self.message = "the take's start and end are not in doubt: it has one reading"
+            return False
+        if rd.other is None:
+            self.message = f"the other reading cannot be timed: {rd.refused}"
+            return False
+        self.match.other_reading = not rd.using_other
+        self._rematch(time.perf_counter())
+        return True
 
     # -- undo/redo of session edits (plain data: models.history)
     def edit_state(self) -> Edit:
@@ -208,7 +230,7 @@ class Session:
         sel, m = self.selection, self.match
         return Edit(self.sketch, self.take_view, self.take_world, sel.target, tuple(sel.group), sel.group_is_default,
                     m.method, m.threshold, None if m.path_edit is None else tuple(m.path_edit),
-                    None if m.sketch_edit is None else tuple(m.sketch_edit), self.options, sel.joint)
+                    None if m.sketch_edit is None else tuple(m.sketch_edit), self.options, sel.joint, m.other_reading)
 
     def restore(self, e: Edit) -> None:
         """Go back to edit state ``e``: selection, options, the take and its marker edits, matched again."""
@@ -217,7 +239,7 @@ class Session:
             sel.set_target(self.shot.stage, e.target)
         sel.group, sel.group_is_default = tuple(e.group), e.group_is_default
         sel.joint = e.joint
-        m.method, m.threshold, self.options = e.method, e.threshold, e.options
+        m.method, m.threshold, self.options, m.other_reading = e.method, e.threshold, e.options, e.other_reading
         self._refresh_path()
         self.sketch, self.take_view, self.take_world = e.sketch, e.take_view, e.take_world
         if self.sketch is None:
@@ -301,20 +323,28 @@ class Session:
             self.playback.set_warp(r.timing.warp, self.shot.start, self.shot.end)
             self.playback.playing = True
             # what the CLI prints as warnings (an uncertain start, a hold not kept, an end left unmatched) is shown too
-            said = "".join(f"; {w}" for w in r.timing.warnings)
-            back = f"; {BACKWARDS_ADVICE}" if r.backwards else ""
-            self.message = f"{r.counted()} by {r.timing.method}; playing the new timing{back}{said}"
+            self.message = self._matched_said(r)
         else:
             self.playback.set_warp(None, self.shot.start, self.shot.end)
             self.message = (f"{BACKWARDS_ADVICE}: " if r.backwards else "") + (r.error or "no match")
         return PenUpReport(r, time.perf_counter() - t0)
 
+    @staticmethod
+    def _matched_said(r: MatchResult) -> str:
+        """The status line after a match: what matched, what the CLI would warn of, and the take's two readings."""
+        said = "".join(f"; {w}" for w in r.timing.warnings)
+        back = f"; {BACKWARDS_ADVICE}" if r.backwards else ""
+        reading = f"; {r.readings.said()}" if r.readings is not None else ""
+        return f"{r.counted()} by {r.timing.method}; playing the new timing{back}{said}{reading}"
+
     def check_doubt(self) -> bool:
         """Run the save's self-check on the timing shown, once (after its preview is up): a doubt is said at once,
-        not only when S is pressed. True when it ran now."""
+        not only when S is pressed; an uncertain start or end's other reading is timed then too. True when it ran now."""
         r = self.match.result
         if r is None or not r.ok or r.checked:
             return False
+        if self.match.complete_readings():  # the other reading of an uncertain start or end, drawn beside it now
+            self.message = self._matched_said(self.match.result)
         r = self.match.check()
         if r is not None and r.doubtful:
             self.message = f"doubtful: {viewer_words(r.doubt or '')}; S asks before writing it"
@@ -324,7 +354,8 @@ class Session:
         """Write the current timing as a pass on top of the root, then show the root.
 
         The pass is ``retime``'s on the stage shown (the root, when it has passes: ``retime --onto``);
-        the match's correspondence is handed over only when the markers were edited (the CLI's --path-peaks).
+        the match's correspondence is handed over only when the markers were edited (the CLI's --path-peaks), and
+        the reading of an uncertain start or end in use (the CLI's --start/--end) with it.
         A timing retime's self-check doubts raises its DoubtfulResult unless ``accept_doubtful`` (the CLI's
         ``--accept-doubtful``): the viewer shows the reason and asks before writing it.
         """
@@ -335,7 +366,7 @@ class Session:
         tp = retime(self.shot.stage, self.selection.target, self.sketch, group=list(self.selection.group),
                     view=self.match_view(), match=self.match.method, threshold=self.match.threshold,
                     correspondence=corr, options=self.options if self.options.active() else None,
-                    joint=self.selection.joint, accept_doubtful=accept_doubtful)
+                    joint=self.selection.joint, accept_doubtful=accept_doubtful, **self.match.reading())
         p = self.passes.save(tp, path)
         newest = self.passes.newest()
         self.takes.saved(self.sketch, newest.number if newest is not None else 0, p, doubtful_accepted=accept_doubtful)
