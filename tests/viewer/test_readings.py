@@ -23,19 +23,23 @@ from usdretime.viewer.words import viewer_words
 from usdretime.timing.onset import Edge
 
 
-@pytest.fixture
-def rested(tmp_path):
-    """A Controller on the built-in ball, its take acted with a 0.35 s rest then a smoothstep ease in (a start the
-    noise cannot place), and that take: (controller, info, sketch)."""
+def acted_ball(tmp_path, **performance):
+    """A Controller on the built-in ball with a take acted as ``performance`` says (``perform``'s lead_in, lead_out,
+    ease), matched and checked as the window does once its preview is up: (controller, info, sketch)."""
     info = build_shot("ball", tmp_path)
     shot = ShotModel.open(info.file)
     s = Session(shot, target=info.target, view=info.view, out_dir=tmp_path)
-    sk = perform_on(shot.stage, info.target, info.view, np.asarray(info.new_times, dtype=np.float64), seed=1, lead_in=0.35,
-                    ease=Ease("smoothstep", "at once"), **HAND)
+    sk = perform_on(shot.stage, info.target, info.view, np.asarray(info.new_times, dtype=np.float64), seed=1, **performance, **HAND)
     c = Controller(s, ViewState(named_camera(info.view), (1000, 640)), project=lambda p: p[:, :2] * 100)
     c.take(sk)
     s.check_doubt()  # what the window runs once the preview is up: the check, and the other reading's timing
     return c, info, sk
+
+
+@pytest.fixture
+def rested(tmp_path):
+    """The ball acted with a 0.35 s rest then a smoothstep ease in: a start the noise cannot place."""
+    return acted_ball(tmp_path, lead_in=0.35, ease=Ease("smoothstep", "at once"))
 
 
 def _given(value: str):
@@ -168,3 +172,18 @@ def test_the_chart_draws_the_other_readings_keys_as_ghost_ticks_and_names_both_r
         assert np.any(np.abs(lilac[:, 0] - x) <= 1.01), x
     assert rows[:, 0].max() <= rect.x + rect.w  # the legend naming both readings fits the chart
     assert not np.any(np.all(np.isclose(chart_rows(rect, s.path, s.timing, s.shot.tcps)[:, 2:6], OTHER), axis=1))
+
+
+def test_an_uncertain_end_switches_as_an_uncertain_start_does_and_s_saves_it(tmp_path):
+    # the ball acted easing out, then resting 0.35 s before the lift: where the motion ends the noise cannot tell
+    c, info, sk = acted_ball(tmp_path, lead_out=0.35, ease=Ease("at once", "smoothstep"))
+    s = c.s
+    (end, value), = s.readings.ends
+    assert end == "end" and s.readings.words()[1] == f"end: rest from {float(value):.2f} s"
+    other = retime(s.shot.stage, info.target, sk, view=info.view, end=_given(value))
+    c.do("reading")
+    assert np.allclose(s.timing.new_key_times, other.new_key_times) and s.match.reading() == {"start": "auto", "end": _given(value)}
+    s.save()
+    root = Usd.Stage.Open(str(s.passes.root))
+    attr = root.GetPrimAtPath(info.target).GetAttribute("xformOp:translate")
+    assert np.allclose(attr.GetTimeSamples(), other.new_key_times)
