@@ -52,11 +52,13 @@ SHORTCUTS: tuple[tuple[str, str, str, str], ...] = (
     ("U", "", "reset_features", "undo feature edits: find features again"),
     ("S", "", "save", "save the timing as a pass on top of the root"),
     ("Z", "CTRL+SHIFT", "redo", "redo the last undone edit (a save is written again, or refused saying why)"),
-    ("Z", "CTRL", "undo", "undo the last edit of this session (take, markers, threshold, method, target, group); "
+    ("Z", "CTRL", "undo", "undo the last edit of this session (take, markers, threshold, method, target, group, reading); "
      "over a save it asks whether to remove that pass"),
     ("DELETE", "CTRL", "remove_pass", "remove the newest pass from the root (asks; deletes its file only if this session wrote it)"),
     ("C", "", "chart", "show the timing chart"),
     ("N", "", "snap", "snap the new key times to whole frames (the CLI's --snap 1)"),
+    ("E", "", "reading", "an uncertain start or end (both readings on the time slider): switch to the other reading, "
+     "or back (the CLI's --start/--end)"),
     ("T", "", "spacing", "per-frame spacing ticks on the path: old timing (grey) and new (orange)"),
     ("SLASH", "SHIFT", "help", "this help"),
     ("H", "", "help", "this help"),
@@ -80,6 +82,16 @@ QUESTION_HELP = (  # the keys of the questions the viewer asks (each also has it
     ("S / K / D", "quitting with takes in no pass: save the one on screen / keep them for the next view / discard them"),
     ("Esc", "cancel the question"),
 )
+# each question's answers, in button order: (button label, keys as GLFW names them, action); the first key is the
+# one the button names ("remove [Y]"), the others answer the same (Enter for yes, N for no)
+ANSWERS: dict[str, tuple[tuple[str, tuple[str, ...], str], ...]] = {
+    "quit": (("save and quit", ("S",), "save_quit"), ("keep for the next view", ("K", "Q"), "keep_quit"),
+             ("discard", ("D",), "discard_quit"), ("stay", ("ESCAPE",), "disarm")),
+    "doubt": (("write it anyway", ("Y", "ENTER"), "write_anyway"), ("cancel", ("ESCAPE", "N"), "disarm")),
+    "undo_save": (("remove the pass, take back", ("Y", "ENTER"), "confirm_undo_save"), ("keep the pass", ("N",), "keep_undo_save"),
+                  ("cancel", ("ESCAPE",), "disarm")),
+    "remove": (("remove", ("Y", "ENTER"), "confirm_remove"), ("keep", ("ESCAPE", "N"), "disarm")),
+}
 PICK_RADIUS = 8.0  # pixels
 NOT_EDITS = frozenset({"undo", "redo", "confirm_undo_save", "keep_undo_save"})  # they move through the history, not onto it
 MERGED = frozenset({"threshold_down", "threshold_up", "zoom_in", "zoom_out"})  # a run of these is one undo step
@@ -179,9 +191,20 @@ class Controller:
                 "regions": self.v.regions, "controls": self.v.controls,
                 "key_times": s.path.key_times.tolist() if s.path is not None else None,
                 "new_key_times": s.timing.new_key_times.tolist() if s.timing is not None else None,
+                "readings": self.readings_log(),
                 "options": s.options.to_record(), "time": s.playback.time, "playing": s.playback.playing,
                 "onion": [t for t, _ in s.playback.onion_times()], "play_range": [s.playback.start, s.playback.end],
                 **self.picture_log()}
+
+    def readings_log(self) -> dict | None:
+        """Both readings of an uncertain start or end as plain values (None: the take has one reading)."""
+        rd = self.s.readings
+        if rd is None:
+            return None
+        other = rd.unchosen
+        return {"ends": [list(e) for e in rd.ends], "using_other": rd.other_in_use, "in_use": rd.words()[0],
+                "not_in_use": rd.words()[1], "said": rd.said(), "refused": rd.refused, "pending": rd.pending,
+                "other_key_times": None if other is None else other.new_key_times.tolist()}
 
     def picture_log(self) -> dict:
         """Where the path, the take and the markers are in window pixels (y up), and the panels' rects."""
@@ -581,11 +604,36 @@ class Controller:
         new = float(t.new_key_times[i])
         return f"key {i}: frame {old:g} -> {new:.2f} ({new - old:+.2f})"
 
+    def a_reading(self) -> None:
+        """E: the take's uncertain start or end read the other way, or back; the preview, keys, check and S follow."""
+        self.s.switch_reading()
+
     def a_spacing(self) -> None:
         self.v.spacing = not self.v.spacing
 
     def a_help(self) -> None:
         self.v.help = not self.v.help
+
+    def question(self) -> str | None:
+        """The question open (a key of ``ANSWERS``), or None: the one whose buttons are drawn and whose keys count."""
+        v = self.v
+        if v.asking_quit:
+            return "quit"
+        if v.asking_doubt is not None:
+            return "doubt"
+        if v.asking_undo_save is not None:
+            return "undo_save"
+        if v.asking_remove is not None:
+            return "remove"
+        return None
+
+    def answers(self) -> tuple[tuple[str, tuple[str, ...], str], ...]:
+        """The open question's answers as its buttons show them and its keys give them: "save and quit" only while the
+        take on screen is in no pass (there is nothing to save otherwise)."""
+        name = self.question()
+        if name is None:
+            return ()
+        return tuple(a for a in ANSWERS[name] if a[2] != "save_quit" or self.s.unsaved)
 
     def unsaved_count(self) -> int:
         """The takes of this session in no pass on disk (the one on screen and any drawn over since)."""

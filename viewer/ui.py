@@ -10,6 +10,7 @@ from typing import Any
 from usdretime.viewer.actions import MOUSE_HELP, QUESTION_HELP, SHORTCUTS, Controller
 from usdretime.viewer.frame import PANEL_WIDTH  # the layout owns the panel's width
 from usdretime.viewer.models.match import BACKWARDS_ADVICE, available_methods
+from usdretime.viewer.picture import NEW, OTHER  # the time slider's rows: the readings are coloured as them
 from usdretime.viewer.words import renderable, viewer_words
 
 DOUBT_COLOUR = (1.0, 0.72, 0.2, 1.0)  # amber, as the markers of a doubtful match (picture.DOUBT)
@@ -92,6 +93,8 @@ def draw(imgui: Any, c: Controller) -> None:
                 imgui.text_colored(DOUBT_COLOUR, "backwards")
                 imgui.same_line()
                 imgui.text_wrapped(BACKWARDS_ADVICE)
+            if r.readings is not None:
+                _readings(imgui, c, controls, r.readings)
             k = r.timing
             imgui.text(f"keys {k.old_key_times[0]:.0f}-{k.old_key_times[-1]:.0f} -> {k.new_key_times[0]:.1f}-{k.new_key_times[-1]:.1f}")
         else:
@@ -154,6 +157,22 @@ def draw(imgui: Any, c: Controller) -> None:
     if v.asking_doubt is not None:
         _doubt(imgui, c, rects)
     v.panels = tuple(rects)
+
+
+def _readings(imgui: Any, c: Controller, controls: dict, rd: Any) -> None:
+    """An uncertain start or end's two readings, coloured as their rows on the time slider (new: in use; other: the
+    one E switches to), and the button that switches."""
+    in_use, other = rd.words()
+    _wrapped(imgui, NEW, f"new (in use): {in_use}")
+    if rd.unchosen is None:
+        why = "is being timed" if rd.pending else f"cannot be timed: {rd.refused}"
+        imgui.text_wrapped(viewer_words(f"the other reading ({other}) {why}"))
+        return
+    _wrapped(imgui, OTHER, f"other: {other}")
+    label = "back to the timed reading [E]" if rd.other_in_use else "use the other reading [E]"
+    if imgui.small_button(label):
+        c.do("reading")
+    _note_control(imgui, controls, "reading [E]")
 
 
 def _options(imgui: Any, c: Controller) -> None:
@@ -304,12 +323,17 @@ def _help(imgui: Any, c: Controller, rects: list) -> None:
     imgui.end()
 
 
-def _answers(imgui: Any, c: Controller, answers: tuple[tuple[str, str], ...]) -> None:
-    """A question's answers as one row of buttons, each running its action when clicked."""
-    for i, (label, action) in enumerate(answers):
+def _answers(imgui: Any, c: Controller) -> None:
+    """The open question's answers as one row of buttons (``Controller.answers``: the table its keys come from too),
+    each labelled with its key and running its action when clicked; each button's rect is noted under its label."""
+    controls = c.v.controls if c.v.controls is not None else {}
+    for i, (label, keys, action) in enumerate(c.answers()):
         if i:
             imgui.same_line()
-        if imgui.button(label):
+        text = f"{label} [{_key_label(keys[0], '')}]"
+        clicked = imgui.button(text)
+        _note_control(imgui, controls, text)
+        if clicked:
             c.do(action)
 
 
@@ -324,10 +348,7 @@ def _quit(imgui: Any, c: Controller, rects: list) -> None:
     if n:
         where = c.s.journal.path if c.s.journal is not None else "the recovery journal"
         imgui.text_wrapped(f"{n} take(s) of this session are in no pass; K keeps them in {where} for the next view.")
-    if c.s.unsaved and imgui.button("save and quit [S]"):
-        c.do("save_quit")
-    imgui.same_line()
-    _answers(imgui, c, (("keep for the next view [K]", "keep_quit"), ("discard [D]", "discard_quit"), ("stay [Esc]", "disarm")))
+    _answers(imgui, c)
     imgui.end()
 
 
@@ -340,7 +361,7 @@ def _remove(imgui: Any, c: Controller, rects: list) -> None:
     mine = e.path.resolve() in c.s.passes.written
     imgui.text(f"Remove pass {e.number} ({e.path.name}) from {c.s.passes.root.name}?")
     imgui.text("Its file is deleted: this session wrote it." if mine else "Its file stays on disk (this session did not write it).")
-    _answers(imgui, c, (("remove [Y]", "confirm_remove"), ("keep [Esc]", "disarm")))
+    _answers(imgui, c)
     imgui.end()
 
 
@@ -351,8 +372,7 @@ def _undo_save(imgui: Any, c: Controller, rects: list) -> None:
     imgui.begin("undo the save?", None, imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_move)
     _note_rect(imgui, rects)
     imgui.text(f"The take is saved as pass {r.pass_number}.")
-    _answers(imgui, c, (("remove the pass, take back [Y]", "confirm_undo_save"), ("keep the pass [N]", "keep_undo_save"),
-                        ("cancel [Esc]", "disarm")))
+    _answers(imgui, c)
     imgui.end()
 
 
@@ -364,5 +384,5 @@ def _doubt(imgui: Any, c: Controller, rects: list) -> None:
     imgui.begin("the result looks doubtful", None, imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize)
     _note_rect(imgui, rects)
     imgui.text_wrapped(renderable(v.asking_doubt or ""))
-    _answers(imgui, c, (("write it anyway [Y]", "write_anyway"), ("cancel [Esc]", "disarm")))
+    _answers(imgui, c)
     imgui.end()
