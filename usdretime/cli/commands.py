@@ -77,7 +77,7 @@ TARGET_HELP = "the prim whose motion was acted out, or PRIM.ATTR / PRIM.ATTR[i] 
 
 def add_match_options(p: argparse.ArgumentParser) -> None:
     """Options shared by every command that matches a sketch to a path."""
-    from usdretime.timing.choices import DEFAULT_THRESHOLD, METHODS  # no numpy: the parser is built for --help too
+    from usdretime.timing.matchers import DEFAULT_THRESHOLD, METHODS  # no numpy: the parser is built for --help too
 
     p.add_argument(
         "--view",

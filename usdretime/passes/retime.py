@@ -30,6 +30,7 @@ from usdretime.errors import SketchError, UsageError
 from usdretime.timing.engine import METHODS as METHODS  # the matchers' names, for the CLI and the viewer
 from usdretime.timing.check import DoubtfulResult, SelfCheck, check_timing
 from usdretime.timing.engine import MatchOptions, Timing, time_path
+from usdretime.timing.matchers import matcher
 from usdretime.timing.ends import read_ends
 from usdretime.timing.features import Correspondence
 from usdretime.timing.path import ProjectedPath
@@ -114,7 +115,7 @@ def check_prepared(projected: ProjectedPath, stroke: Stroke, timing: Timing, opt
     """The self-check of ``timing`` (usdretime.timing.check): its figures and doubts. It matches again (dp, and peaks
     where dp trimmed a small overrun), so it is kept apart from :func:`time_prepared`, which the viewer's live preview
     calls on every pen-up; a shaped, edited or tapped timing gets the checks that apply to it."""
-    full = options.shaping is None and options.match.correspondence is None and timing.method != "taps"
+    full = options.shaping is None and options.match.correspondence is None and matcher(timing.method).whole_sketch
     return check_timing(projected, stroke, timing, options.match, full=full)
 
 

@@ -20,7 +20,8 @@ from usdretime.frozen import frozen_dataclass
 from usdretime.errors import MatchError, UsdRetimeError
 from usdretime.timing.curve import diagonal
 from usdretime.timing.engine import MatchOptions, Timing, time_path
-from usdretime.timing.matching import COMBINED, dp_correspondence
+from usdretime.timing.matchers import METHODS, matcher
+from usdretime.timing.matching import dp_correspondence
 from usdretime.timing.path import ProjectedPath
 from usdretime.timing.stroke import Stroke, as_drawn, divided, noise_kind
 from usdretime.timing.features import features_agree
@@ -134,10 +135,11 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
             "squeezed", f"the range {old_span:g} frames became {new_span:.3g}",
             _try_matchers(timing, options, "check the target (--point, --view)"),
         ))
-    if stroke.motion is not None and timing.method != "taps":  # how far the noise leaves each end (the warnings' figure)
+    kind = matcher(timing.method)
+    if stroke.motion is not None and kind.motion:  # how far the noise leaves each end (the warnings' figure)
         figures["start uncertain (frames)"] = stroke.motion.onset.uncertainty * path.tcps
         figures["end uncertain (frames)"] = stroke.motion.offset.uncertainty * path.tcps
-    if timing.method != "taps":
+    if kind.motion:
         coarse = stroke.resolution * path.tcps
         figures["timing resolution (frames)"] = coarse
         if coarse > COARSE_DOUBT_FRAMES:
@@ -177,7 +179,8 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
     overrun = max(float(dp.match.start), 1.0 - float(dp.match.end))
     figures["dp overrun"] = overrun
     reported = dp.match.extra() is not None  # an overrun beyond the end snap: dp left that part unmatched
-    if timing.method == "dp" and options.correspondence is None and reported and overrun <= SMALL_OVERRUN:
+    own = options.correspondence is None  # the matcher's own result, not a correspondence given to it
+    if "disagree" in kind.checks and own and reported and overrun <= SMALL_OVERRUN:
         disagree = _disagreement(path, stroke, options)
         if disagree is not None:
             figures["peaks vs dp (frames)"] = disagree
@@ -186,7 +189,7 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
                     "disagree", f"dp trimmed a {100 * overrun:.0f}% overrun jitter can fake and places a key "
                     f"{disagree:.1f} frames from where peaks does", "try --match peaks",
                 ))
-    if timing.method == "peaks" and options.correspondence is None and not reported and not shape_doubted:
+    if "off shape" in kind.checks and own and not reported and not shape_doubted:
         off = _off_shape(path, stroke, timing, options)
         if off is not None:
             figures["peaks vs dp (frames)"] = off
@@ -195,10 +198,10 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
                     "off shape", f"peaks places a key {off:.1f} frames from where the sketch's shape puts it (dp, "
                     "which matches all of the sketch within its noise)", _try_matchers(timing, options, "", ("auto", "dp")),
                 ))
-    combined = timing.method == COMBINED and options.correspondence is None and not shape_doubted
-    readings = _readings(path, stroke, options) if combined else {}
-    if timing.method in ("dp", COMBINED) and options.correspondence is None and not shape_doubted:
-        first = timing if timing.method == "dp" else readings.get("dp")
+    combined = "readings apart" in kind.checks and own and not shape_doubted
+    readings = _readings(path, stroke, options, kind.uses) if combined else {}
+    if "jitter's length" in kind.checks and own and not shape_doubted:
+        first = readings.get("dp") if combined else timing
         # the reading on the other length: without what the jitter adds, or, where dp's match took that, as drawn
         on_divided = stroke.dividers and dp.shape is stroke.divided_shape
         second = _timed_as(path, as_drawn(stroke) if on_divided else divided(stroke), options, "dp")
@@ -212,7 +215,7 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
                     + " (the pen is slow for its noise)",
                     "act the motion faster, or zoom the view in so it covers more of the screen",
                 ))
-    if combined and len(readings) == 2:
+    if combined and len(readings) == 2:  # its two readings: peaks' corner fits and dp's shape
         apart = _largest_gap(readings["peaks"], readings["dp"])
         lean = _largest_gap(timing, readings["dp"])
         figures["peaks vs dp (frames)"] = apart
@@ -226,18 +229,18 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
     return SelfCheck(figures, tuple(doubts))
 
 
-def _try_matchers(timing: Timing, options: MatchOptions, otherwise: str, only: tuple[str, ...] = ("auto", "peaks", "dp")) -> str:
+def _try_matchers(timing: Timing, options: MatchOptions, otherwise: str, only: tuple[str, ...] = METHODS) -> str:
     """What to try: the matchers among ``only`` but the one that just ran (the one asked for; under auto, auto and
     what it used: peaks, dp or both), then ``otherwise``."""
-    ran = {"auto", *timing.method.split("+")} if options.method == "auto" else {options.method}
+    ran = {options.method, *(matcher(timing.method).made_by if matcher(options.method).chooses else ())}
     others = [m for m in only if m not in ran]
     return "try " + ", or ".join(([f"--match {' or '.join(others)}"] if others else []) + ([otherwise] if otherwise else []))
 
 
-def _readings(path: ProjectedPath, stroke: Stroke, options: MatchOptions) -> dict[str, Timing]:
-    """The independent readings a combined result stands on: peaks' timing and dp's, each where it can time the sketch."""
+def _readings(path: ProjectedPath, stroke: Stroke, options: MatchOptions, made_by: tuple[str, ...]) -> dict[str, Timing]:
+    """The independent readings a combined result stands on (the matchers that made it, each where it can time the sketch)."""
     out: dict[str, Timing] = {}
-    for method in ("peaks", "dp"):
+    for method in made_by:
         got = _timed_as(path, stroke, options, method)
         if got is not None:
             out[method] = got

@@ -10,11 +10,10 @@ import numpy as np
 
 from usdretime.frozen import frozen_dataclass
 from usdretime.errors import MatchError, UsageError
-from usdretime.timing.choices import METHODS as METHODS  # defined where the CLI reads it without numpy
+from usdretime.timing.matchers import METHODS as METHODS, matcher  # defined where the CLI reads it without numpy
 from usdretime.timing.curve import diagonal
 from usdretime.timing.features import DEFAULT_THRESHOLD, Correspondence
 from usdretime.timing.mapping import Corners, KeyTiming, feature_times, map_keys, to_stage_times
-from usdretime.timing.matching import choose
 from usdretime.timing.onset import other_readings, uncertain_edges
 from usdretime.timing.path import ProjectedPath, check_moves
 from usdretime.timing.stroke import Stroke, coarse_timing
@@ -81,9 +80,10 @@ def match_and_map(path: ProjectedPath, stroke: Stroke, options: MatchOptions) ->
         corr = options.correspondence
         reason = f"the given ({corr.method}) correspondence"
     else:
-        if options.method not in METHODS:
+        asked = matcher(options.method)
+        if not asked.asked:
             raise UsageError(f"unknown --match {options.method!r}; use one of {', '.join(METHODS)}")
-        choice = choose(path, stroke, method=options.method, threshold=options.threshold)
+        choice = asked.match(path, stroke, options.threshold)
         corr, reason, notes, seconds = choice.correspondence, choice.reason, choice.notes, choice.seconds
     times = feature_times(stroke, list(corr.sketch)) if seconds is None else Corners.times_only(seconds, stroke.raw.shape[1])
     return corr, reason, notes, map_keys(path, stroke, corr, times)
@@ -97,11 +97,11 @@ def time_path(path: ProjectedPath, stroke: Stroke, options: MatchOptions) -> Tim
     if options.fit and timing.seconds[-1] - timing.seconds[0] <= 0:
         raise MatchError("--fit: the sketch's keys all fall at one instant; sketch the whole motion")
     new = to_stage_times(timing.seconds, path.key_times, path.tcps, fit=options.fit)
-    read = stroke.motion is not None and corr.method != "taps"
+    by_motion = matcher(corr.method).motion  # taps are timed by pen-downs: no motion's ends, no pen speed
     bounds = (float(stroke.t[0]), float(stroke.t[-1]))
-    edges = uncertain_edges(stroke.motion, 1.0 / path.tcps, bounds) if read and stroke.motion is not None else ()
-    others = other_readings(stroke.motion, 1.0 / path.tcps, bounds) if read and stroke.motion is not None else ()
-    if corr.method != "taps":
+    edges = uncertain_edges(stroke.motion, 1.0 / path.tcps, bounds) if by_motion and stroke.motion is not None else ()
+    others = other_readings(stroke.motion, 1.0 / path.tcps, bounds) if by_motion and stroke.motion is not None else ()
+    if by_motion:
         edges += coarse_timing(stroke, 1.0 / path.tcps)
     return Timing(
         correspondence=corr,

@@ -27,7 +27,6 @@ import numpy as np
 
 from usdretime.frozen import frozen_dataclass
 from usdretime.timing.order import median  # np.median's value without the numpy.ma import
-from usdretime.errors import MatchError
 from usdretime.timing.curve import diagonal, interp_rows, rising
 from usdretime.timing.dp import DPMatch, match_dp
 from usdretime.timing.features import Correspondence, Feature, features_agree, match_peaks
@@ -35,8 +34,7 @@ from usdretime.timing.mapping import Corners, feature_times, map_keys
 from usdretime.timing.path import ProjectedPath
 from usdretime.timing.stroke import END_SNAP, SPEED_WINDOW, Shape, Stroke
 
-COMBINED = "peaks+dp"
-"""The method auto's combination is recorded and printed as: dp's anchors, each matched feature timed by both matchers."""
+from usdretime.timing.matchers import COMBINED as COMBINED  # the method a combined result records
 
 AUTO_DRIFT = 0.01
 """auto takes dp when a matched peak lies further than this fraction of the sketch from where dp puts it.
@@ -210,19 +208,30 @@ def _carried(m: DPMatch, shape: Shape, onto: Shape, stroke: Stroke, s: np.ndarra
     return np.interp(np.interp(m.sketch_at(s), sp[k1], t[k1]), t[k2], to[k2])
 
 
-def choose(path: ProjectedPath, stroke: Stroke, *, method: str, threshold: float) -> Choice:
-    """Put the curves in correspondence by ``method`` (auto, peaks or dp) and say which matcher did it and why."""
-    if method == "peaks":
-        corr = match_peaks(path.features(threshold), stroke.features(threshold), threshold=threshold)
-        return Choice(corr, "peaks", "asked for --match peaks")
-    if method not in ("dp", "auto"):
-        raise MatchError(f"unknown matcher {method!r}")
+def match_by_peaks(path: ProjectedPath, stroke: Stroke, threshold: float) -> Choice:
+    """``--match peaks``: the curves' features in order (usdretime.timing.features.match_peaks)."""
+    corr = match_peaks(path.features(threshold), stroke.features(threshold), threshold=threshold)
+    return Choice(corr, "peaks", "asked for --match peaks")
+
+
+def _dp_choice(path: ProjectedPath, stroke: Stroke, threshold: float) -> tuple[DPResult, tuple[str, ...], str]:
+    """dp's result for the pair, its notes (an overrun it left unmatched) and its rotation, as the reasons print it."""
     res = dp_correspondence(path, stroke, threshold)
+    m = res.match
+    return res, ((m.extra(),) if m.extra() else ()), f"rotation {m.align.angle_deg:+.1f}°"
+
+
+def match_by_dp(path: ProjectedPath, stroke: Stroke, threshold: float) -> Choice:
+    """``--match dp``: the sketch's shape matched to the path's (:func:`dp_correspondence`)."""
+    res, notes, rotation = _dp_choice(path, stroke, threshold)
+    return Choice(res.correspondence, "dp", f"asked for --match dp ({rotation})", notes, res.seconds)
+
+
+def match_auto(path: ProjectedPath, stroke: Stroke, threshold: float) -> Choice:
+    """``--match auto``: dp where the features disagree, the sketch overruns the path, a peak drifts from where the
+    shape puts it or a featureless path's arclength spacing strays from the shape; else peaks and dp combined."""
+    res, notes, rotation = _dp_choice(path, stroke, threshold)
     dp, m, secs = res.correspondence, res.match, res.seconds
-    notes = (m.extra(),) if m.extra() else ()
-    rotation = f"rotation {m.align.angle_deg:+.1f}°"
-    if method == "dp":
-        return Choice(dp, "dp", f"asked for --match dp ({rotation})", notes, secs)
     pf, sf = path.features(threshold), stroke.features(threshold)
     if not features_agree(pf, sf):
         why = _disagreement(pf, sf)

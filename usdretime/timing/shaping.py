@@ -15,6 +15,7 @@ import numpy as np
 from usdretime.errors import UsageError
 from usdretime.timing.ease import reparam
 from usdretime.timing.engine import MatchOptions, Timing, time_path
+from usdretime.timing.matchers import matcher
 from usdretime.timing.shapes import TimingOptions as TimingOptions  # the shaping's options, where the engine reads them
 from usdretime.timing.path import ProjectedPath
 from usdretime.timing.stroke import Stroke
@@ -41,7 +42,7 @@ def shaped_timing(path: ProjectedPath, stroke: Stroke, match: MatchOptions, opti
         part = sub_path(path, r)
         match = dataclasses.replace(match, fit=match.fit or not options.ripple)
     base = time_path(part, stroke, match)
-    if options.ease and base.method == "taps":
+    if options.ease and not matcher(base.method).motion:
         raise UsageError("--ease follows the pen's speed between keys, and taps have none; leave out --ease or draw the motion")
     warp = base.warp
     if options.blend:

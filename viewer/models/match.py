@@ -18,6 +18,7 @@ from usdretime.timing.stroke import smooth
 from usdretime.passes.retime import METHODS, project_path, sketch_stroke, time_keys
 from usdretime.timing.check import check_timing
 from usdretime.timing.engine import MatchOptions
+from usdretime.timing.matchers import matcher
 from usdretime.viewer.models.readings import Readings, reading_of, stroke_words, value_words
 
 BACKWARDS_ADVICE = "the stroke runs backwards, from the path's end to its start: draw it from marker 0 (the path's start)"
@@ -193,7 +194,7 @@ class MatchModel:
         if r is None or not r.ok or r.checked or self._prepared is None:
             return r
         projected, stroke, match, full = self._prepared
-        chk = check_timing(projected, stroke, r.timing, match, full=full and r.timing.method != "taps")
+        chk = check_timing(projected, stroke, r.timing, match, full=full and matcher(r.timing.method).whole_sketch)
         self.result = replace(r, checked=True, doubt=chk.message() if chk.doubtful else None)
         return self.result
 
