@@ -20,8 +20,8 @@ from usdretime.frozen import frozen_dataclass
 from usdretime.errors import MatchError, UsdRetimeError
 from usdretime.timing.curve import diagonal
 from usdretime.timing.engine import MatchOptions, Timing, time_path
-from usdretime.timing.matchers import METHODS, matcher
-from usdretime.timing.matching import dp_correspondence
+from usdretime.timing.matchers import METHODS, Matcher, matcher
+from usdretime.timing.matching import DPResult, dp_correspondence
 from usdretime.timing.path import ProjectedPath
 from usdretime.timing.stroke import Stroke, as_drawn, divided, noise_kind
 from usdretime.timing.features import features_agree
@@ -111,21 +111,71 @@ class SelfCheck:
         return [f"{k}: {v:.4g}" for k, v in self.figures.items()]
 
 
+@frozen_dataclass(eq=False)
+class _Checked:
+    """What one self-check reads: the path, the stroke, the timing, the options it was matched with, and its matcher."""
+
+    path: ProjectedPath
+    stroke: Stroke
+    timing: Timing
+    options: MatchOptions
+    kind: Matcher
+
+    @property
+    def own(self) -> bool:
+        """Whether the timing is the matcher's own result, not a correspondence given to it."""
+        return self.options.correspondence is None
+
+
+Figures = dict[str, float]
+
+
 def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: MatchOptions, *, full: bool = True) -> SelfCheck:
     """The self-check of ``timing`` (what ``time_path`` gave for ``path`` and ``stroke``).
 
     ``full`` also runs the figures over the whole sketch (unmatched, dp's residual, peaks against dp):
     off for taps, a given correspondence and a partial range, whose sketch is not the whole path's.
     """
-    figures: dict[str, float] = {}
+    c = _Checked(path, stroke, timing, options, matcher(timing.method))
+    figures: Figures = {}
     doubts: list[Doubt] = []
+    _check_keys(c, figures, doubts)
+    if c.kind.motion:
+        _check_motion(c, figures, doubts)
+    if not full:
+        return SelfCheck(figures, tuple(doubts))
+    _coverage(c, figures)
+    try:
+        dp = dp_correspondence(path, stroke, options.threshold)
+    except UsdRetimeError:
+        return SelfCheck(figures, tuple(doubts))
+    shape_doubted = _check_shape(c, dp, figures, doubts)
+    overrun = max(float(dp.match.start), 1.0 - float(dp.match.end))
+    figures["dp overrun"] = overrun
+    reported = dp.match.extra() is not None  # an overrun beyond the end snap: dp left that part unmatched
+    if "disagree" in c.kind.checks and c.own and reported and overrun <= SMALL_OVERRUN:
+        _check_small_overrun(c, overrun, figures, doubts)
+    if "off shape" in c.kind.checks and c.own and not reported and not shape_doubted:
+        _check_off_shape(c, figures, doubts)
+    combined = "readings apart" in c.kind.checks and c.own and not shape_doubted
+    readings = _readings(path, stroke, options, c.kind.uses) if combined else {}
+    if "jitter's length" in c.kind.checks and c.own and not shape_doubted:
+        _check_other_length(c, dp, readings.get("dp") if combined else timing, figures, doubts)
+    if combined and len(readings) == 2:
+        _check_readings_apart(c, readings, figures, doubts)
+    return SelfCheck(figures, tuple(doubts))
+
+
+def _check_keys(c: _Checked, figures: Figures, doubts: list[Doubt]) -> None:
+    """Keys nudged apart, and the new range squeezed below a frame."""
+    timing = c.timing
     n = len(timing.new_key_times)
     nudged = len(timing.nudged)
     figures["nudged keys"] = float(nudged)
     if nudged > 1 and nudged > NUDGED_SHARE * n:
         doubts.append(Doubt(
             "nudged", f"{nudged} of {n} keys fell on one instant and were nudged apart",
-            _try_matchers(timing, options, "another --threshold"),
+            _try_matchers(timing, c.options, "another --threshold"),
         ))
     old_span = float(timing.old_key_times[-1] - timing.old_key_times[0])
     new_span = float(timing.new_key_times[-1] - timing.new_key_times[0])
@@ -133,100 +183,113 @@ def check_timing(path: ProjectedPath, stroke: Stroke, timing: Timing, options: M
     if old_span > SQUEEZED_FRAMES and new_span < SQUEEZED_FRAMES:
         doubts.append(Doubt(
             "squeezed", f"the range {old_span:g} frames became {new_span:.3g}",
-            _try_matchers(timing, options, "check the target (--point, --view)"),
+            _try_matchers(timing, c.options, "check the target (--point, --view)"),
         ))
-    kind = matcher(timing.method)
-    if stroke.motion is not None and kind.motion:  # how far the noise leaves each end (the warnings' figure)
-        figures["start uncertain (frames)"] = stroke.motion.onset.uncertainty * path.tcps
-        figures["end uncertain (frames)"] = stroke.motion.offset.uncertainty * path.tcps
-    if kind.motion:
-        coarse = stroke.resolution * path.tcps
-        figures["timing resolution (frames)"] = coarse
-        if coarse > COARSE_DOUBT_FRAMES:
-            doubts.append(Doubt(
-                "coarse", f"at its typical speed the pen takes {coarse:.1f} frames to move as far as its noise "
-                f"({noise_kind(stroke)}), so its timing cannot be read within a frame",
-                "zoom the view in so the motion covers more of the screen, or use a steadier pen",
-            ))
+
+
+def _check_motion(c: _Checked, figures: Figures, doubts: list[Doubt]) -> None:
+    """How far the noise leaves each end of the motion (the warnings' figure), and the timing's resolution."""
+    stroke, tcps = c.stroke, c.path.tcps
+    if stroke.motion is not None:
+        figures["start uncertain (frames)"] = stroke.motion.onset.uncertainty * tcps
+        figures["end uncertain (frames)"] = stroke.motion.offset.uncertainty * tcps
+    coarse = stroke.resolution * tcps
+    figures["timing resolution (frames)"] = coarse
+    if coarse > COARSE_DOUBT_FRAMES:
+        doubts.append(Doubt(
+            "coarse", f"at its typical speed the pen takes {coarse:.1f} frames to move as far as its noise "
+            f"({noise_kind(stroke)}), so its timing cannot be read within a frame",
+            "zoom the view in so the motion covers more of the screen, or use a steadier pen",
+        ))
+
+
+def _coverage(c: _Checked, figures: Figures) -> None:
+    """How much of the sketch the keys span, and the share of its moving span left outside them."""
+    stroke, seconds = c.stroke, c.timing.key_seconds
     duration = float(stroke.t[-1] - stroke.t[0])
-    seconds = float(timing.key_seconds[-1] - timing.key_seconds[0])
-    if not full:
-        return SelfCheck(figures, tuple(doubts))
     if duration > 0:  # the keys' sketch seconds lie within the sketch (with --fit the range is the old one, as asked)
-        figures["range / sketch length"] = seconds / duration
+        figures["range / sketch length"] = float(seconds[-1] - seconds[0]) / duration
     a, b = stroke.span
     moving = float(stroke.t[b] - stroke.t[a])
     if moving > 0:
-        matched = min(float(timing.key_seconds[-1]), float(stroke.t[b])) - max(float(timing.key_seconds[0]), float(stroke.t[a]))
-        unmatched = 1.0 - max(matched, 0.0) / moving
-        figures["unmatched share"] = unmatched
-    try:
-        dp = dp_correspondence(path, stroke, options.threshold)
-    except UsdRetimeError:
-        return SelfCheck(figures, tuple(doubts))
-    size = diagonal(stroke.track)
-    noise = stroke.jitter / size if size > 0 else 0.0
+        matched = min(float(seconds[-1]), float(stroke.t[b])) - max(float(seconds[0]), float(stroke.t[a]))
+        figures["unmatched share"] = 1.0 - max(matched, 0.0) / moving
+
+
+def _check_shape(c: _Checked, dp: DPResult, figures: Figures, doubts: list[Doubt]) -> bool:
+    """dp's shape residual against the sketch's jitter; whether it is doubted."""
+    size = diagonal(c.stroke.track)
+    noise = c.stroke.jitter / size if size > 0 else 0.0
     residual = float(dp.match.residual)
     if noise > 0:
         figures["dp residual / jitter"] = residual / noise
     figures["dp residual"] = residual
-    shape_doubted = residual > RESIDUAL_FLOOR and residual > RESIDUAL_JITTERS * noise
-    if shape_doubted:
+    doubted = residual > RESIDUAL_FLOOR and residual > RESIDUAL_JITTERS * noise
+    if doubted:
         doubts.append(Doubt(
             "residual", f"the sketch's shape stays {100 * residual:.1f}% of the path's size from it after alignment",
             "check the target and --view, or sketch the motion again",
         ))
-    overrun = max(float(dp.match.start), 1.0 - float(dp.match.end))
-    figures["dp overrun"] = overrun
-    reported = dp.match.extra() is not None  # an overrun beyond the end snap: dp left that part unmatched
-    own = options.correspondence is None  # the matcher's own result, not a correspondence given to it
-    if "disagree" in kind.checks and own and reported and overrun <= SMALL_OVERRUN:
-        disagree = _disagreement(path, stroke, options)
-        if disagree is not None:
-            figures["peaks vs dp (frames)"] = disagree
-            if disagree > DISAGREE_FRAMES:
-                doubts.append(Doubt(
-                    "disagree", f"dp trimmed a {100 * overrun:.0f}% overrun jitter can fake and places a key "
-                    f"{disagree:.1f} frames from where peaks does", "try --match peaks",
-                ))
-    if "off shape" in kind.checks and own and not reported and not shape_doubted:
-        off = _off_shape(path, stroke, timing, options)
-        if off is not None:
-            figures["peaks vs dp (frames)"] = off
-            if off > DISAGREE_FRAMES:
-                doubts.append(Doubt(
-                    "off shape", f"peaks places a key {off:.1f} frames from where the sketch's shape puts it (dp, "
-                    "which matches all of the sketch within its noise)", _try_matchers(timing, options, "", ("auto", "dp")),
-                ))
-    combined = "readings apart" in kind.checks and own and not shape_doubted
-    readings = _readings(path, stroke, options, kind.uses) if combined else {}
-    if "jitter's length" in kind.checks and own and not shape_doubted:
-        first = readings.get("dp") if combined else timing
-        # the reading on the other length: without what the jitter adds, or, where dp's match took that, as drawn
-        on_divided = stroke.dividers and dp.shape is stroke.divided_shape
-        second = _timed_as(path, as_drawn(stroke) if on_divided else divided(stroke), options, "dp")
-        if first is not None and second is not None:
-            apart = _largest_gap(first, second)
-            figures["dp vs dp without jitter's length (frames)"] = apart
-            if apart > DISAGREE_FRAMES:
-                doubts.append(Doubt(
-                    "jitter's length", f"dp places a key {apart:.1f} frames from where it does on the sketch's length "
-                    + ("as drawn, with what its jitter adds" if on_divided else "measured without what its jitter adds")
-                    + " (the pen is slow for its noise)",
-                    "act the motion faster, or zoom the view in so it covers more of the screen",
-                ))
-    if combined and len(readings) == 2:  # its two readings: peaks' corner fits and dp's shape
-        apart = _largest_gap(readings["peaks"], readings["dp"])
-        lean = _largest_gap(timing, readings["dp"])
-        figures["peaks vs dp (frames)"] = apart
-        figures["combined vs dp (frames)"] = lean
-        if apart > DISAGREE_FRAMES and lean > COMBINED_LEAN_FRAMES:
-            doubts.append(Doubt(
-                "readings apart", f"peaks and dp, each reading the whole sketch, place a key {apart:.1f} frames "
-                f"apart, and the combined result, {lean:.1f} frames from dp's, leans on peaks' corner fits there",
-                "compare --match peaks and --match dp with --check, or act the motion again",
-            ))
-    return SelfCheck(figures, tuple(doubts))
+    return doubted
+
+
+def _check_small_overrun(c: _Checked, overrun: float, figures: Figures, doubts: list[Doubt]) -> None:
+    """dp trimmed an overrun jitter can fake: peaks, matching the same features, against it."""
+    disagree = _disagreement(c.path, c.stroke, c.options)
+    if disagree is None:
+        return
+    figures["peaks vs dp (frames)"] = disagree
+    if disagree > DISAGREE_FRAMES:
+        doubts.append(Doubt(
+            "disagree", f"dp trimmed a {100 * overrun:.0f}% overrun jitter can fake and places a key "
+            f"{disagree:.1f} frames from where peaks does", "try --match peaks",
+        ))
+
+
+def _check_off_shape(c: _Checked, figures: Figures, doubts: list[Doubt]) -> None:
+    """A peaks result against dp, which matches all of the sketch."""
+    off = _off_shape(c.path, c.stroke, c.timing, c.options)
+    if off is None:
+        return
+    figures["peaks vs dp (frames)"] = off
+    if off > DISAGREE_FRAMES:
+        doubts.append(Doubt(
+            "off shape", f"peaks places a key {off:.1f} frames from where the sketch's shape puts it (dp, "
+            "which matches all of the sketch within its noise)", _try_matchers(c.timing, c.options, "", ("auto", "dp")),
+        ))
+
+
+def _check_other_length(c: _Checked, dp: DPResult, first: Timing | None, figures: Figures, doubts: list[Doubt]) -> None:
+    """dp's reading (``first``) against dp on the sketch's other length: without what the jitter adds, or, where dp's
+    match took that, as drawn."""
+    stroke = c.stroke
+    on_divided = stroke.dividers and dp.shape is stroke.divided_shape
+    second = _timed_as(c.path, as_drawn(stroke) if on_divided else divided(stroke), c.options, "dp")
+    if first is None or second is None:
+        return
+    apart = _largest_gap(first, second)
+    figures["dp vs dp without jitter's length (frames)"] = apart
+    if apart > DISAGREE_FRAMES:
+        doubts.append(Doubt(
+            "jitter's length", f"dp places a key {apart:.1f} frames from where it does on the sketch's length "
+            + ("as drawn, with what its jitter adds" if on_divided else "measured without what its jitter adds")
+            + " (the pen is slow for its noise)",
+            "act the motion faster, or zoom the view in so it covers more of the screen",
+        ))
+
+
+def _check_readings_apart(c: _Checked, readings: dict[str, Timing], figures: Figures, doubts: list[Doubt]) -> None:
+    """A combined result's two readings, peaks' corner fits and dp's shape, and how far it leans from dp's."""
+    apart = _largest_gap(readings["peaks"], readings["dp"])
+    lean = _largest_gap(c.timing, readings["dp"])
+    figures["peaks vs dp (frames)"] = apart
+    figures["combined vs dp (frames)"] = lean
+    if apart > DISAGREE_FRAMES and lean > COMBINED_LEAN_FRAMES:
+        doubts.append(Doubt(
+            "readings apart", f"peaks and dp, each reading the whole sketch, place a key {apart:.1f} frames "
+            f"apart, and the combined result, {lean:.1f} frames from dp's, leans on peaks' corner fits there",
+            "compare --match peaks and --match dp with --check, or act the motion again",
+        ))
 
 
 def _try_matchers(timing: Timing, options: MatchOptions, otherwise: str, only: tuple[str, ...] = METHODS) -> str:
