@@ -5,6 +5,7 @@ how well the reported start and end spans hold the truth, per cell, over the tun
     python scripts/ends_table.py                              # every cell, seeds 1-6 and 101-112
     python scripts/ends_table.py --shots ball --seeds 1 2 3   # a quick look
     python scripts/ends_table.py --eases logistic             # an ease shape the onset fit was never tuned on
+    python scripts/ends_table.py --starts "rest then eases in" --ends "stops at once"   # some cells only
 
 Each take is the matrix's (tests/core/test_accuracy_matrix.py: the built-in shots acted with their own timing by the
 seeded performer, the accuracy suite's hand, eases over the first and last quarter, rests of 0.3-0.4 s). Per cell:
@@ -15,7 +16,9 @@ seeded performer, the accuracy suite's hand, eases over the first and last quart
 - cal: how often the reported start span and end span (the onset fit's, widened by 0.5 frame) hold the true start and
   end of the pen's motion; their mean width (frames);
 - unwarned: takes more than a frame off (worst key) with no start/end warning; short: warned takes whose other reading
-  lies nearer than (their error − 0.5 frame).
+  lies nearer than (their error − 0.5 frame);
+- start, end: how far the start (end) of the motion read lies from the pen's true one, mean |error| / mean signed
+  error (frames, +: late), the error every key after the start (before the end) inherits.
 
 A bound the issue sets is marked ``*`` where it is missed. Not a test: a measurement for the notes.
 """
@@ -68,6 +71,7 @@ def _take(shot: str, start: str, end: str, seed: int, directory: Path, eases: tu
 
 def _cell(shot: str, start: str, end: str, seeds, directory: Path, eases) -> dict:
     rel, absolute, before, last, holds, widths, unwarned, short, refused = [], [], [], [], [], [], 0, 0, 0
+    drift: tuple[list[float], list[float]] = ([], [])  # signed error of the start and the end read (frames, +: late)
     for seed in seeds:
         stage, info, sk, truth, moving, fps = _take(shot, start, end, seed, directory, eases)
         try:
@@ -83,7 +87,8 @@ def _cell(shot: str, start: str, end: str, seeds, directory: Path, eases) -> dic
         last.append(abs(err[-1]))
         tm = target_motion(stage, info.target, view=info.view, sketch_view=sk.view)  # the stroke as retime read it
         stroke = read_ends(project_path(tm.path, tm.view, fps), sketch_stroke(sk, tm.view))
-        for e, true in ((stroke.motion.onset, moving[0]), (stroke.motion.offset, moving[1])):
+        for e, true, off in ((stroke.motion.onset, moving[0], drift[0]), (stroke.motion.offset, moving[1], drift[1])):
+            off.append((e.time - true) * fps)
             lo, hi = e.span if e.span is not None else (e.time, e.time)
             holds.append(lo - WIDEN / fps <= true <= hi + WIDEN / fps)
             widths.append((hi - lo) * fps)
@@ -108,6 +113,8 @@ def _cell(shot: str, start: str, end: str, seeds, directory: Path, eases) -> dic
         "unwarned": unwarned,
         "short": short,
         "refused": refused,
+        "bias": tuple(float(np.mean(d)) if d else 0.0 for d in drift),
+        "off": tuple(float(np.mean(np.abs(d))) if d else 0.0 for d in drift),
     }
 
 
@@ -132,16 +139,18 @@ def main() -> int:
     ap.add_argument("--shots", nargs="+", default=list(matrix.SHOTS))
     ap.add_argument("--seeds", nargs="+", type=int, default=list(SEEDS))
     ap.add_argument("--eases", nargs="+", default=list(matrix.EASES), help="ease shapes, one per seed (synth.RAMPS)")
+    ap.add_argument("--starts", nargs="+", default=list(matrix.STARTS), choices=list(matrix.STARTS), help="the starts measured")
+    ap.add_argument("--ends", nargs="+", default=list(matrix.ENDS), choices=list(matrix.ENDS), help="the ends measured")
     a = ap.parse_args()
     print(f"seeds {a.seeds}; eases {a.eases}; frames; '*' misses the bound")
     print(f"{'shot':9s} {'starts':18s} {'ends':20s} {'rel mean/worst':>15s} {'abs mean/worst':>15s} {'before/last':>12s} "
-          f"{'cal start+end':>13s} {'width':>6s} {'unwarned':>8s} {'short':>5s}")
+          f"{'cal start+end':>13s} {'width':>6s} {'unwarned':>8s} {'short':>5s} {'start |e|/bias':>14s} {'end |e|/bias':>13s}")
     held = total = 0
     rel_ok = True
     with tempfile.TemporaryDirectory() as tmp:
         for shot in a.shots:
-            for start in matrix.STARTS:
-                for end in matrix.ENDS:
+            for start in a.starts:
+                for end in a.ends:
                     r = _cell(shot, start, end, a.seeds, Path(tmp), tuple(a.eases))
                     held, total = held + r["held"], total + r["n_holds"]
                     m_abs, m_cal = _bound(shot, start, end, r)
@@ -150,7 +159,8 @@ def main() -> int:
                     refused = f" refused {r['refused']}" if r["refused"] else ""
                     print(f"{shot:9s} {start:18s} {end:20s} {r['rel'][0]:6.2f}/{r['rel'][1]:5.2f}{m_rel:1s} "
                           f"{r['abs'][0]:7.2f}/{r['abs'][1]:5.2f}{m_abs:1s} {r['before']:5.2f}/{r['last']:5.2f} "
-                          f"{100 * r['holds']:11.0f}%{m_cal:1s} {r['width']:6.2f} {r['unwarned']:8d} {r['short']:5d}{refused}",
+                          f"{100 * r['holds']:11.0f}%{m_cal:1s} {r['width']:6.2f} {r['unwarned']:8d} {r['short']:5d} "
+                          f"{r['off'][0]:7.2f}/{r['bias'][0]:+6.2f} {r['off'][1]:6.2f}/{r['bias'][1]:+6.2f}{refused}",
                           flush=True)
     print(f"pooled: the spans (widened by {WIDEN} frame) hold the truth in {100 * held / max(total, 1):.1f} % of "
           f"{total} ends (bound 95 %); relative timing within 0.3 / 1 in every cell: {rel_ok}")
