@@ -20,6 +20,8 @@ over the first and last quarter, a 0.3-0.4 s rest where the cell says so), in fr
 - an oracle not told the timing either, as the tool is not: told only the noise-free path the pen traces, it reads
   each sample's progress along it (the nearest point) and fits a rest, then the ease (shape and length from the same
   family) up to a cruise speed it fits, over the same window and search range.
+- the tool's own fit told only whether the pen eases there (``_told_reading``): where it places the start when it
+  never mistakes an ease for a start at once or the other way round;
 
 Where the second oracle cannot place the start within the matrix's bound, neither can a tool that is not told how
 the performer eases: an ease's shape and length trade off against where it starts, under this noise. Not a test
@@ -44,7 +46,8 @@ from test_accuracy_matrix import EASES, ENDS, STARTS, _end_hold  # noqa: E402
 from usdretime.shots import build_shot  # noqa: E402
 from usdretime.synth import RAMPS, Ease  # noqa: E402
 from usdretime.timing.curve import interp_rows  # noqa: E402
-from usdretime.timing.onset import fit_motion  # noqa: E402
+from usdretime.timing.onset import EXPONENTS, FIRST_PHASE, _fit_many, _phase_end, fit_motion, noise_deviation  # noqa: E402
+from usdretime.timing.rests import rounding_noise  # noqa: E402
 from usdretime.usd.motion import motion_path  # noqa: E402
 from usdretime.usd.stage import open_stage  # noqa: E402
 
@@ -59,6 +62,11 @@ REACH = 0.3
 
 DENSE_RATE = 2400.0
 """Samples a second of the noise-free copies, interpolated at the sketch's own times."""
+
+READINGS = {True: (2.0, 4.0), False: (0.75, 1.5)}
+"""The powers of the tool's fit the reading-told oracle weighs, by whether the pen eases: a cosine or smoothstep ease
+of position leaves rest as t², a minimum-jerk one as t³, a pen ramping its speed up by one of them one power higher;
+a start at once as t¹, a flick below it, a start reaching speed within a frame or two up to 1.5."""
 
 CELLS = (
     ("start", "eases in", "stops at once"),
@@ -124,6 +132,39 @@ def _untimed(t: np.ndarray, xy: np.ndarray, window: np.ndarray, clean: tuple[np.
     return best[1]
 
 
+def _told_reading(t: np.ndarray, xy: np.ndarray, which: str, eased: bool) -> float:
+    """The onset (end) the tool's own fit makes most likely when told only whether the pen eases there: the fit of
+    ``onset.fit_onset`` (a rest, then a power of time, over its first phase of FIRST_PHASE noise deviations), its
+    likelihood at each candidate summed over the powers of that reading (READINGS, uniform), not the best power's
+    alone, under the jitter the tool estimates. What the fit could do if it never mistook one reading for the other."""
+    if which == "end":
+        t, xy = -t[::-1], xy[::-1]
+    noise = max(noise_deviation(xy), rounding_noise(xy))
+    size = float(np.linalg.norm(xy.max(axis=0) - xy.min(axis=0)))
+    m = _phase_end(xy, max(FIRST_PHASE * noise, 1e-3 * size)) + 1
+    tt, pts = t[:m], xy[:m]
+    dt = float(np.median(np.diff(tt)))
+    cands = np.concatenate([[tt[0] - 0.5 * dt], np.linspace(tt[0], tt[m - 4], 16 * (m - 4) + 1)[1:]])
+    cum = np.cumsum(pts, axis=0)
+    blocks = []
+    for c in np.array_split(cands, max(1, len(cands) // 32)):  # 32 candidates at a time: (C, powers, samples) arrays
+        ks = np.searchsorted(tt, c, side="right")
+        rest = np.where((ks > 0)[:, None], cum[np.maximum(ks - 1, 0)] / np.maximum(ks, 1)[:, None], pts[0])
+        u = (pts[-1] - rest) / np.linalg.norm(pts[-1] - rest, axis=1)[:, None]
+        prog = np.einsum("cmk,ck->cm", pts[None, :, :] - rest[:, None, :], u)
+        moving = np.arange(m)[None, :] >= ks[:, None]
+        still = np.where(moving, 0.0, prog)
+        tau = np.where(moving, tt[None, :] - c[:, None], 0.0)
+        blocks.append(_fit_many(tau, np.where(moving, prog, 0.0), ks.astype(np.float64), np.einsum("cm,cm->c", still, still))[0])
+    resid = np.concatenate(blocks)
+    lo, hi = READINGS[eased]
+    r = resid[:, (EXPONENTS >= lo - 1e-9) & (EXPONENTS <= hi + 1e-9)] / (noise**2 / xy.shape[1])
+    with np.errstate(divide="ignore"):  # a candidate no power of the reading leaves its rest with: log 0
+        ll = np.log(np.exp(-0.5 * (r - r.min())).sum(axis=1))
+    onset = max(float(cands[int(np.argmax(ll))]), float(t[0]))
+    return onset if which == "start" else -onset
+
+
 def _take(stage, info, new: np.ndarray, fps: float, which: str, start: str, end: str, seed: int, shapes) -> tuple[float, ...]:
     (lead_in, ease_in), (lead_out, ease_out) = STARTS[start], ENDS[end]
     shape = shapes[seed % len(shapes)]
@@ -162,7 +203,8 @@ def _take(stage, info, new: np.ndarray, fps: float, which: str, start: str, end:
     untimed = np.nan if held else _untimed(t, xy, window, _clean(stage, info, new, Ease()), moved,
                                            [(sh, f * duration) for sh in shapes for f in FRACTIONS], which)
     told, untold, truth = told - timing_edge + moving, untold - timing_edge + moving, moving
-    return (tool - truth) * fps, (told - truth) * fps, (untold - truth) * fps, (untimed - truth) * fps
+    reading = _told_reading(t, xy, which, ease_in if which == "start" else ease_out)
+    return (tool - truth) * fps, (told - truth) * fps, (untold - truth) * fps, (untimed - truth) * fps, (reading - truth) * fps
 
 
 def main() -> int:
@@ -175,7 +217,7 @@ def main() -> int:
     a = ap.parse_args()
     print(f"start/end error (frames, +: late), seeds {a.seeds}, eases {a.eases}: mean |error| (mean signed) of the "
           "tool | the oracle told the timing and the ease | not told the ease | not told the timing either (nan: beside a "
-          "hold, where that oracle's family does not hold the motion)")
+          "hold, where that oracle's family does not hold the motion) | the tool's own fit told only whether the pen eases")
     with tempfile.TemporaryDirectory() as tmp:
         for shot in a.shots:
             info = build_shot(shot, Path(tmp))
@@ -189,7 +231,7 @@ def main() -> int:
                         print(f"    seed {seed}: " + " | ".join(f"{x:+6.2f}" for x in r))
                 m, s = np.abs(rows).mean(axis=0), rows.mean(axis=0)  # nan: an oracle that does not apply
                 cell = f"{start} / {end}"
-                print(f"  {shot:10s} {which:5s} {cell:40s} " + " | ".join(f"{m[i]:5.2f} ({s[i]:+5.2f})" for i in range(4)),
+                print(f"  {shot:10s} {which:5s} {cell:40s} " + " | ".join(f"{m[i]:5.2f} ({s[i]:+5.2f})" for i in range(len(m))),
                       flush=True)
     return 0
 
