@@ -276,7 +276,10 @@ def test_a_fast_acted_dolly_is_matched_on_a_track_smoothed_over_its_noise_not_tr
         tm = target_motion(st, "/World/Cam", view="front")
         stroke = sketch_stroke(sk, tm.view)
         res = dp_correspondence(project_path(tm.path, tm.view, TCPS), stroke, 0.1)
-        assert res.shape is stroke.wider_shape and res.shape.window > stroke.window and res.match.extra() is None
+        # no overrun read: a stroke slow for its noise on its projected length (which carries none of the jitter's
+        # length), any other on the track smoothed over its noise
+        assert res.match.extra() is None
+        assert stroke.projected or (res.shape is stroke.wider_shape and res.shape.window > stroke.window)
 
 
 def test_dp_trimming_a_jitter_sized_overrun_where_peaks_disagrees_by_frames_is_doubted_with_peaks_to_try() -> None:

@@ -40,8 +40,8 @@ def _slow_ball(seconds: float, rate: float, jitter: float, seed: int):
 
 
 def test_a_combined_result_leaning_on_corner_fits_that_dp_contradicts_is_refused_with_both_figures() -> None:
-    # the ball acted four times slower than it is keyed, at 1,000 Hz: peaks and dp read keys 16 frames apart
-    stage, target, sk, new = _slow_ball(20.0, 1000.0, 0.0005, 1)
+    # the ball acted twice as slowly as it is keyed, at 120 Hz: peaks and dp read keys 3.8 frames apart
+    stage, target, sk, new = _slow_ball(10.0, 120.0, 0.0005, 1)
     with pytest.raises(DoubtfulResult) as e:
         retime(stage, target, sk, view="front")
     kept = retime(stage, target, sk, view="front", accept_doubtful=True)

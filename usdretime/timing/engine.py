@@ -97,7 +97,7 @@ def time_path(path: ProjectedPath, stroke: Stroke, options: MatchOptions) -> Tim
     edges = uncertain_edges(stroke.motion, 1.0 / path.tcps, bounds) if read and stroke.motion is not None else ()
     others = other_readings(stroke.motion, 1.0 / path.tcps, bounds) if read and stroke.motion is not None else ()
     if corr.method != "taps":
-        edges += coarse_timing(stroke, 1.0 / path.tcps)
+        edges += coarse_timing(stroke, 1.0 / path.tcps, timing.seconds)
     return Timing(
         correspondence=corr,
         old_key_times=path.key_times,

@@ -395,6 +395,11 @@ def edge_time(t: np.ndarray, xy: np.ndarray, rest: np.ndarray, edge: int, direct
 DIVIDER_NOISES = 4.0
 """:func:`divided_arclength` steps along the track with dividers this many deviations of the noise its points keep apart."""
 
+PROJECTED_DIVIDER_NOISES = 16.0
+"""On a stroke slow for its noise (``Stroke.projected``) :func:`divided_arclength` places its knots this many point-noise
+deviations apart along the projected length: a chord that long carries (1/16)² of the jitter's length, and knots placed
+so are not drawn out early by the noise, as the first sample the noise takes beyond the dividers' opening is."""
+
 
 def point_noise(window: int) -> float:
     """How much of white noise of deviation 1 each point of a track smoothed over ``window`` samples keeps."""
@@ -405,10 +410,11 @@ def point_noise(window: int) -> float:
     return float(np.sqrt(np.sum(_savgol(impulse, window) ** 2)))
 
 
-def divided_arclength(xy: np.ndarray, noise: float, window: int = 1) -> np.ndarray:
+def divided_arclength(xy: np.ndarray, noise: float, window: int = 1, along: np.ndarray | None = None) -> np.ndarray:
     """Cumulative arclength of the track ``xy`` (smoothed over ``window`` samples from a stroke of jitter ``noise``)
-    measured with dividers: from each knot to the first sample DIVIDER_NOISES point-noise deviations away, each sample
-    between two knots placed in proportion to its own arclength. Summed step by step, the jitter a track keeps adds
+    measured with dividers: from each knot to the first sample DIVIDER_NOISES point-noise deviations away (or, given the
+    track's projected length ``along``, knots PROJECTED_DIVIDER_NOISES deviations apart along it), each sample between
+    two knots placed in proportion to its own arclength. Summed step by step, the jitter a track keeps adds
     length wherever the pen is slow for its noise (at the top of a bounce acted over 10 s the length there doubled);
     over steps several deviations long it adds almost none. A stroke with no noise keeps its own arclength."""
     s0 = arclength(xy)
@@ -416,6 +422,10 @@ def divided_arclength(xy: np.ndarray, noise: float, window: int = 1) -> np.ndarr
     step = DIVIDER_NOISES * noise * point_noise(window)
     if not step > 0 or n < 3:
         return s0
+    if along is not None:
+        kn = np.flatnonzero(np.diff(np.floor(along / (PROJECTED_DIVIDER_NOISES / DIVIDER_NOISES * step))) > 0) + 1
+        kn = np.concatenate([[0], kn, [] if len(kn) and kn[-1] == n - 1 else [n - 1]]).astype(np.int64)
+        return _through_knots(xy, s0, kn)
     knots = [0]
     k = 0
     while True:  # a walk over knots, each search ahead vectorized (in chunks that double)
@@ -433,10 +443,77 @@ def divided_arclength(xy: np.ndarray, noise: float, window: int = 1) -> np.ndarr
         k = found
     if knots[-1] != n - 1:
         knots.append(n - 1)
-    kn = np.asarray(knots)
+    return _through_knots(xy, s0, np.asarray(knots))
+
+
+def _through_knots(xy: np.ndarray, s0: np.ndarray, kn: np.ndarray) -> np.ndarray:
+    """The chords' arclength through knots ``kn`` of ``xy``, each sample between two knots placed in proportion to its
+    own arclength ``s0``."""
     ks = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy[kn], axis=0), axis=1))])
     keep = np.concatenate([[True], np.diff(s0[kn]) > 0])
     return np.interp(s0, s0[kn][keep], ks[keep])
+
+
+TANGENT_NOISES = 16.0
+""":func:`projected_arclength` takes each step's direction from a chord at least this many point-noise deviations long:
+shorter, its own noise turns the direction and the projection loses (1/16)² of the length, evenly where the pen is slow."""
+
+PROJECTION_BLOCK = 65536
+"""Steps :func:`projected_arclength` directs at once: a million-sample stroke's directions in a few small arrays."""
+
+
+def projected_arclength(xy: np.ndarray, noise: float, window: int = 1) -> np.ndarray:
+    """Cumulative arclength of the track ``xy`` (smoothed over ``window`` samples from a stroke of jitter ``noise``)
+    with each step projected onto the stroke's direction there: the chord from ``h`` samples before the step to ``h``
+    after, ``h`` the fewest (doubling from ``window``, so the chord's noise is not the step's own) that make it
+    TANGENT_NOISES point-noise deviations long. Summed as lengths, the steps carry the jitter's length wherever the pen
+    is slow for its noise (the ball acted over 60 s at 1,000 Hz: 94 % more than its path); projected, the jitter adds
+    about as much as it takes away (the same take: within 0.3 % of the path's). Never decreasing: a step back within
+    the noise is taken up by the next ones forward."""
+    n = len(xy)
+    need = TANGENT_NOISES * noise * point_noise(window)
+    if not need > 0 or n < 3:
+        return arclength(xy)
+    out = np.zeros(n)
+    for lo in range(0, n - 1, PROJECTION_BLOCK):  # blocks of steps, each vectorized
+        i = np.arange(lo, min(lo + PROJECTION_BLOCK, n - 1))
+        step = xy[i + 1] - xy[i]
+        tangent = np.zeros_like(step)
+        todo = np.arange(len(i))
+        h = max(int(window), 1)
+        while len(todo):
+            chord = xy[np.minimum(i[todo] + 1 + h, n - 1)] - xy[np.maximum(i[todo] - h, 0)]
+            norm = np.linalg.norm(chord, axis=1)
+            take = (norm >= need) | (h >= n)
+            tangent[todo[take]] = chord[take] / np.where(norm[take] > 0, norm[take], 1.0)[:, None]
+            todo = todo[~take]
+            h *= 2
+        out[i + 1] = np.einsum("ij,ij->i", step, tangent)
+    np.cumsum(out, out=out)
+    return np.maximum.accumulate(out, out=out)
+
+
+SLOW_LENGTH_SAMPLES = 1.0
+"""A stroke is slow for its noise (:func:`slow_for_noise`) where its pen takes more than this many samples at its typical
+speed to move one deviation of its noise: there a typical step is shorter than the jitter, whose length the track's own
+arclength keeps (the ball acted over 20-100 s at 1,000 Hz: 14-94 % of its length). Below, the track's own arclength is
+kept: the accuracy and matching suites' strokes reach 0.56 and the lyrics eased in under a hand's jitter 0.87, and they
+are timed closer on it (their end and overrun readings are measured on it)."""
+
+
+def slow_for_noise(t: np.ndarray, resolution: float) -> bool:
+    """Whether a stroke of times ``t`` and timing resolution ``resolution`` (seconds, :func:`timing_resolution`) moves
+    slowly for its noise: its pen takes more than SLOW_LENGTH_SAMPLES samples to move one deviation of it."""
+    if len(t) < 2 or not t[-1] > t[0]:
+        return False
+    rate = (len(t) - 1) / float(t[-1] - t[0])
+    return resolution * rate > SLOW_LENGTH_SAMPLES
+
+
+def span_length(track: np.ndarray, noise: float, window: int, projected: bool) -> np.ndarray:
+    """The moving span's arclength dp matches by: the track's ``projected_arclength`` on a stroke slow for its noise
+    (``projected``), its own arclength on any other."""
+    return projected_arclength(track, noise, window) if projected else arclength(track)
 
 
 def divided(stroke: "Stroke") -> "Stroke":
@@ -532,7 +609,8 @@ class Stroke:
     where the pen is jittery; ``arclength`` runs along the track, ``still`` is that arclength with nothing
     added while the pen rests, and ``parameter`` is where each sample lies along the track (``still``, with
     the raw samples projected onto the track when it was smoothed). ``span`` is the moving span between
-    the rest before moving and the rest after stopping, ``span_arclength`` the track's own arclength over it.
+    the rest before moving and the rest after stopping, ``span_arclength`` the track's own arclength over it (its
+    projected arclength on a stroke slow for its noise: ``projected``, see :func:`span_length`).
     """
 
     t: np.ndarray
@@ -555,6 +633,7 @@ class Stroke:
     rounding: float = 0.0  # the noise a grid's rounding puts in ``raw`` (``rests.rounding_noise``; 0 off a grid)
     shape_seconds: float = 0.0  # the span of the smoothing of the wider track dp may match (``wider_shape``; 0: none)
     first_phase: float = FIRST_PHASE  # the noise deviations of motion ``motion``'s end fits read (onset.fit_motion)
+    projected: bool = False  # whether span_arclength is projected_arclength (the pen slow for its noise: slow_for_noise)
     dividers: bool = True  # whether dp may match the moving span on its length measured with dividers (divided_shape)
     _shapes: list[Shape | None] = field(default_factory=list, repr=False)
     _divided: list[Shape] = field(default_factory=list, repr=False)
@@ -593,7 +672,8 @@ class Stroke:
         asked for."""
         if not self._divided:
             a, b = self.span
-            s = divided_arclength(self.track[a : b + 1], self.jitter, self.window)
+            along = self.span_arclength if self.projected else None
+            s = divided_arclength(self.track[a : b + 1], self.jitter, self.window, along)
             self._divided.append(Shape(self.window, self.track, s, normalized(s)))
         return self._divided[0]
 
@@ -651,7 +731,11 @@ def prepare_stroke(t: np.ndarray, raw: np.ndarray, down: np.ndarray | None = Non
     still = still_arclength(track, rests)
     parameter = np.maximum.accumulate(track_parameter(raw, track, still)) if window > 1 else still
     a, b = moving_span(rests, len(t))
-    span_s = arclength(track[a : b + 1])
+    resolution = timing_resolution(max(noise, rounding), smoothed.speed)
+    # a move slower than its jitter is smoothed over the time it takes to cross its noise already (see smoothing); a
+    # grid's rounding is no white jitter (the pen repeats a pixel for many samples), which the projection assumes
+    projected = window > 1 and not smoothed.slow and not rounding and slow_for_noise(t, resolution)
+    span_s = span_length(track[a : b + 1], noise, window, projected)
     return Stroke(
         t=t,
         raw=raw,
@@ -669,7 +753,8 @@ def prepare_stroke(t: np.ndarray, raw: np.ndarray, down: np.ndarray | None = Non
         span_arclength=span_s,
         span_normalized=normalized(span_s),
         motion=motion,
-        resolution=timing_resolution(max(noise, rounding), smoothed.speed),
+        resolution=resolution,
+        projected=projected,
         rounding=rounding,
         shape_seconds=smoothed.shape_seconds,
         first_phase=phase,
@@ -684,7 +769,7 @@ def with_motion(stroke: Stroke, motion: Motion) -> Stroke:
     still = still_arclength(stroke.track, rests)
     parameter = np.maximum.accumulate(track_parameter(stroke.raw, stroke.track, still)) if stroke.window > 1 else still
     a, b = moving_span(rests, len(t))
-    span_s = arclength(stroke.track[a : b + 1])
+    span_s = span_length(stroke.track[a : b + 1], stroke.jitter, stroke.window, stroke.projected)
     return replace(
         stroke, rests=rests, still=still, parameter=parameter, span=(a, b), span_arclength=span_s,
         span_normalized=normalized(span_s), motion=motion, _shapes=[], _divided=[], _features={}, _matches={},
@@ -697,14 +782,51 @@ COARSE_FRAMES = 0.3
 0.11; a camera move acted at its real speed reaches 0.45 under 0.1 % jitter, and is timed 0.6 frame off on average."""
 
 
-def coarse_timing(stroke: "Stroke", frame: float) -> tuple[str, ...]:
-    """A line when the stroke's timing cannot be read finer than COARSE_FRAMES frames of ``frame`` seconds."""
+def coarse_timing(stroke: "Stroke", frame: float, key_seconds: np.ndarray | None = None) -> tuple[str, ...]:
+    """A line when the stroke's timing cannot be read finer than COARSE_FRAMES frames of ``frame`` seconds, and, for a
+    stroke slow for its noise (``Stroke.projected``), one when a key inside it (at sketch ``key_seconds``) is passed
+    too slowly to be timed within a frame (:func:`slow_keys`)."""
     frames = stroke.resolution / frame if frame > 0 else 0.0
-    if frames <= COARSE_FRAMES:
-        return ()
-    return (f"the sketch's timing is coarse: at its typical speed the pen takes {frames:.2f} frames to move as far as "
-            f"its noise ({noise_kind(stroke)}), so keys may be off by about that; zoom the view in so the motion "
-            "covers more of the screen, or use a steadier pen",)
+    lines: tuple[str, ...] = ()
+    if frames > COARSE_FRAMES:
+        lines = (f"the sketch's timing is coarse: at its typical speed the pen takes {frames:.2f} frames to move as far "
+                 f"as its noise ({noise_kind(stroke)}), so keys may be off by about that; zoom the view in so the "
+                 "motion covers more of the screen, or use a steadier pen",)
+    if key_seconds is None or not stroke.projected or not frame > 0:
+        return lines
+    slow = slow_keys(stroke, np.asarray(key_seconds, dtype=np.float64)) / frame
+    worst = int(np.argmax(slow)) if len(slow) else 0
+    if len(slow) and slow[worst] > 1.0:
+        lines += (f"key {worst} may be off by about {slow[worst]:.1f} frames: the pen passes it so slowly for its noise "
+                  f"({noise_kind(stroke)}) that its place along the stroke is read only that finely; act that part "
+                  "faster, or zoom the view in so the motion covers more of the screen",)
+    return lines
+
+
+KEY_SPEED_WINDOW = 0.1
+"""Seconds on each side of a key over which :func:`slow_keys` measures how fast the pen passes it."""
+
+KEY_NOISE_SPREAD = 2.5
+"""How many of its own noise crossings (the time the pen takes to move one deviation of its track's noise there) a
+key of a stroke slow for its noise lands within: the ball acted 4-12 times slower than keyed at 120 and 1,000 Hz puts
+its worst key 2-3 crossings off."""
+
+
+def slow_keys(stroke: "Stroke", key_seconds: np.ndarray) -> np.ndarray:
+    """How far off (seconds) each key at sketch ``key_seconds`` may be read where the pen passes it slowly: KEY_NOISE_SPREAD
+    times the time the pen takes there (its progress along the moving span's length over KEY_SPEED_WINDOW on each side)
+    to move one deviation of its track's noise. The first and last keys, timed by the stroke's ends, get 0."""
+    a, b = stroke.span
+    t, s = stroke.t[a : b + 1], stroke.span_arclength
+    out = np.zeros(len(key_seconds))
+    if len(key_seconds) < 3 or len(t) < 2:
+        return out
+    inner = key_seconds[1:-1]
+    speed = (np.interp(inner + KEY_SPEED_WINDOW, t, s) - np.interp(inner - KEY_SPEED_WINDOW, t, s)) / (2 * KEY_SPEED_WINDOW)
+    noise = stroke.jitter * point_noise(stroke.window)
+    with np.errstate(divide="ignore"):
+        out[1:-1] = np.where(speed > 0, KEY_NOISE_SPREAD * noise / speed, np.inf)
+    return out
 
 
 def noise_kind(stroke: "Stroke") -> str:
