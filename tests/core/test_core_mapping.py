@@ -1,6 +1,8 @@
-"""Mapping sketch time stamps to keys: round trips, invariances, and holds timed by the pen's dwell."""
+"""Mapping sketch time stamps to keys: round trips, invariances, and holds timed by the pen's stillness."""
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import numpy as np
 import pytest
@@ -9,6 +11,7 @@ from hypothesis import strategies as st
 
 from usdretime.usd.motion import MotionPath, dense_times
 from usdretime.passes.retime import time_keys
+from usdretime.timing.engine import Timing
 from usdretime.synth import perform, timing_from_keys
 from usdretime.usd.views import named_view
 
@@ -153,3 +156,74 @@ def test_an_extremum_no_corner_fits_keeps_its_sample_time_with_the_spread_of_its
     # the flat top as far as the fit reaches (its samples and the ones smoothing may have moved), a uniform spread
     reach = stroke.shift + max(3, round(EXTREMUM_FIT * 120.0))
     assert got.sigma[1] == pytest.approx(reach / 120.0 / np.sqrt(12.0), rel=1e-9)
+
+
+HOLD_TCPS = 48.0
+"""The holds below are timed at 48 fps, where a frame is 2.5 samples of a 120 Hz pen."""
+
+
+def acted(key_xy: Sequence[Sequence[float]], new: Sequence[float], seed: int, jitter: float) -> tuple[Timing, np.ndarray]:
+    """The keys ``key_xy`` (one key every 6 frames) acted at 120 Hz at the new key times ``new`` (frames): the timing."""
+    xy = np.array(key_xy, dtype=np.float64)
+    old = 6.0 * np.arange(len(xy))
+    path = path_from_keys(old, xy)
+    new_keys = np.array(new, dtype=np.float64)
+    sk = perform(path.times, FRONT.project(path.positions), timing_from_keys(old, new_keys), tcps=HOLD_TCPS, seed=seed,
+                 jitter=jitter)
+    return time_keys(path, FRONT, sk, tcps=HOLD_TCPS), new_keys
+
+
+def hold_warnings(timing: Timing) -> list[str]:
+    """The warnings about a hold's uncertain edges."""
+    return [w for w in timing.warnings if "may be more than a frame off" in w]
+
+
+def hold_keys(timing: Timing, new: np.ndarray, hold: tuple[int, int]) -> np.ndarray:
+    """How far (frames) the hold's keys land from their known times."""
+    i, j = hold
+    return np.abs(timing.new_key_times[i : j + 1] - new[i : j + 1])
+
+
+# a fast stroke into a hold of 5 frames (about 100 ms at 48 fps) and out again
+SHORT_HOLD = ([[0, 0], [3, 1], [4, 3], [4, 3], [6, 1], [7, 3]], [0.0, 6.0, 9.0, 14.0, 19.0, 24.0])
+# the pen slows onto the hold's point over a short segment, then holds 20 frames
+SLOW_APPROACH = ([[0.0, 0.0], [3.0, 2.0], [3.3, 2.1], [3.3, 2.1], [5.0, 0.0], [6.0, 2.0]], [0.0, 5.0, 17.0, 37.0, 42.0, 48.0])
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3, 4])
+@pytest.mark.parametrize("jitter", [0.0005, 0.002])
+def test_a_short_hold_after_a_fast_arrival_is_timed_from_the_whole_stillness(seed: int, jitter: float) -> None:
+    timing, new = acted(*SHORT_HOLD, seed=seed, jitter=jitter)
+    assert timing.holds == ((2, 3),)
+    assert np.max(np.abs(timing.new_key_times - new)) <= 1.0
+    assert timing.warnings == ()  # a clean hold, arrived at and left at speed: nothing to say
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3, 4])
+@pytest.mark.parametrize("jitter", [0.0005, 0.002])
+def test_a_hold_after_a_slow_approach_is_timed_within_a_frame_or_warned(seed: int, jitter: float) -> None:
+    timing, new = acted(*SLOW_APPROACH, seed=seed, jitter=jitter)
+    assert timing.holds == ((2, 3),)
+    err = hold_keys(timing, new, (2, 3))
+    assert err.max() <= 1.0 or any(w.startswith("hold at keys 2..3 ") for w in hold_warnings(timing)), (err, timing.warnings)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+@pytest.mark.parametrize("jitter", [0.002, 0.003])
+@pytest.mark.parametrize("approach", [22.0, 30.0])
+def test_a_pen_creeping_onto_a_hold_at_its_noise_is_warned_naming_the_hold(seed: int, jitter: float, approach: float) -> None:
+    # a tenth of a unit into the hold over 22-30 frames: the pen nears the point at about its noise for frames
+    new = [0.0, 5.0, 5.0 + approach, 25.0 + approach, 30.0 + approach, 36.0 + approach]
+    timing, _ = acted([[0, 0], [3, 2], [3.3, 2.1], [3.3, 2.1], [5, 0], [6, 2]], new, seed=seed, jitter=jitter)
+    assert timing.holds == ((2, 3),)
+    said = hold_warnings(timing)
+    assert len(said) == 1 and said[0].startswith("hold at keys 2..3 ") and "hold's start may" in said[0], timing.warnings
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_a_hold_the_rests_missed_under_heavy_jitter_is_timed_from_the_stillness(seed: int) -> None:
+    # 0.3 % jitter over a 100 ms hold: the pen's speed there stays above the resting speed, its positions do not move
+    timing, new = acted(*SHORT_HOLD, seed=seed, jitter=0.003)
+    assert timing.holds == ((2, 3),)
+    assert hold_keys(timing, new, (2, 3)).max() <= 1.0
+    assert not any("did not stay" in w for w in timing.warnings)

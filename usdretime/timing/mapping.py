@@ -14,10 +14,10 @@ import numpy as np
 
 from usdretime.frozen import frozen_dataclass
 from usdretime.timing.order import median  # np.median's value without the numpy.ma import
-from usdretime.timing.curve import line_fit, rising
+from usdretime.timing.curve import diagonal, line_fit, rising
 from usdretime.timing.features import Correspondence, Feature
 from usdretime.timing.path import ProjectedPath
-from usdretime.timing.stroke import Dwell, Stroke
+from usdretime.timing.stroke import EDGE_WINDOW, REST_TREND_CHI2, Dwell, Stroke, still_trend
 
 HOLD_REACH = 0.05
 """A dwell further than this fraction of the sketch's (still) arclength from a hold's place belongs to another point."""
@@ -211,13 +211,23 @@ def map_keys(path: ProjectedPath, stroke: Stroke, correspondence: Correspondence
             # a hold at the path's start (end) is the pen's stillness from the press (up to the lift): lifting ends
             # it, and no stillness inside the motion stands in for it
             near = [] if end_rest is None else [end_rest]
+        found: HoldEdges | None = None
         if near:
             # the longest stillness there: a sample or two where the leaving pen slows below the dwell's speed are
             # dwells too, a little further on and so nearer the anchor's arclength, but a near one a few ms long
             # must not stand in for the half-second plant of a foot beside it, so length comes before nearness
-            d = max(near, key=lambda d: (min(d.t1, after) - max(d.t0, before), -abs(d.s - sigma)))
+            ranked = sorted(near, key=lambda d: (min(d.t1, after) - max(d.t0, before), -abs(d.s - sigma)), reverse=True)
+            d = ranked[0]
             t0, t1 = max(d.t0, before), min(d.t1, after)
-        else:
+            if 0 < i and j < last_key:
+                # inside the motion, the first of them where the pen really stays at one point
+                found = next((e for e in (hold_edges(stroke, c, before, after) for c in ranked) if e is not None and e.still), None)
+        if found is None and 0 < i and j < last_key:
+            found = hold_unseen(stroke, anchor, sigma, before, after)
+        if found is not None:
+            t0, t1 = found.t0, found.t1
+            warnings.extend(_uncertain_hold(found, (i, j), path.tcps))
+        elif not near:
             t0 = t1 = anchor
         if t1 <= t0:
             edge = " (the shot starts on it: keep the pen still from the press for the whole hold)" if i == 0 else (
@@ -233,6 +243,170 @@ def map_keys(path: ProjectedPath, stroke: Stroke, correspondence: Correspondence
     if nudged:
         warnings.append(f"{len(nudged)} key(s) fell on the same instant and were nudged apart: {list(nudged)[:10]}")
     return KeyTiming(seconds, tuple(holds), tuple(nudged), tuple(warnings))
+
+
+HOLD_EDGE_CHI2 = REST_TREND_CHI2
+"""A raw sample whose offset from a hold's point (per coordinate, over the pen's jitter, squared and summed) is at or
+below this (the chi-square 99.9th percentile for 1, 2 or 3 coordinates) is one a still pen there explains."""
+
+HOLD_EDGE_FRAMES = 1.0
+"""A hold edge uncertain by more than this many frames is reported (see :func:`hold_edges`)."""
+
+
+HOLD_STILL_SHARE = 0.5
+"""A dwell is a hold's stillness only when the raw samples within the pen's noise of its point (:func:`hold_edges`) cover
+at least this share of it: a slow creep the speed reads as a rest passes through its middle point and moves on."""
+
+HOLD_UNSEEN_EDGES = 3.0
+"""Stillness the rests missed (:func:`hold_unseen`) is a hold only when it spans at least three samples and lasts this
+many times the time the pen takes to cross one noise deviation at its two edges, summed: a pen passing through a point
+without stopping reaches and leaves it at one instant (the lines fitted either side meet there), give or take less than
+that, a held pen for as long as it is held."""
+
+
+@frozen_dataclass
+class HoldEdges:
+    """When the pen reached (``t0``) and left (``t1``) a hold's point, each uncertain by ``u0`` / ``u1`` seconds; the
+    raw samples ``first`` to ``last`` are the stillness they bound."""
+
+    t0: float
+    t1: float
+    u0: float
+    u1: float
+    first: int
+    last: int
+    still: bool  # whether the stillness covers at least HOLD_STILL_SHARE of the dwell it was grown from
+    step: float  # the sample interval, the part of ``u0`` and ``u1`` that is not the pen's crossing of its noise
+
+
+def hold_edges(stroke: Stroke, dwell: Dwell, before: float, after: float) -> HoldEdges | None:
+    """Where the pen reached and left the point of ``dwell``, a rest inside the motion, between ``before`` and ``after``
+    (the keys either side of the hold), or None where the raw samples cannot say.
+
+    The stillness is the whole run of raw samples around the dwell that a still pen at the dwell's point explains (each
+    within HOLD_EDGE_CHI2 of it at the pen's jitter; the run ends at the first two in a row that are not, and the
+    dwell's own edge samples that are not are motion): the pen's speed, averaged over a window, stays high for a while
+    after a fast arrival and drops below the resting speed on a slow one before the pen stops, so the dwell the speed
+    finds can start late or early. Each edge is where a line
+    fitted to the raw samples of the motion beyond the run (EDGE_WINDOW seconds of them, not past the next key) passes
+    nearest the point, no earlier (later) than the last sample that was not there. Its uncertainty is the time the pen
+    at that line's speed takes to cross one jitter deviation, plus one sample interval."""
+    t, raw = stroke.t, stroke.raw
+    n = len(t)
+    if n < 4 or dwell.end <= dwell.start:
+        return None
+    dims = raw.shape[1]
+    floor = 1e-9 * max(diagonal(raw), 1e-300)
+    sigma = np.maximum(np.maximum(np.asarray(stroke.axis_jitter, dtype=np.float64), stroke.rounding / np.sqrt(dims)), floor)
+    chi2 = HOLD_EDGE_CHI2.get(dims, HOLD_EDGE_CHI2[3])
+    point = median(raw[dwell.start : dwell.end + 1], axis=0)
+    # only the samples from the key before to the key after can be looked at (and one either side)
+    lo = max(int(np.searchsorted(t, before, side="left")) - 1, 0)
+    hi = min(int(np.searchsorted(t, after, side="right")) + 1, n)
+    there = np.zeros(n, dtype=bool)
+    there[lo:hi] = np.sum(((raw[lo:hi] - point) / sigma) ** 2, axis=1) <= chi2
+    dt = float(median(np.diff(t)))
+    still = _Stillness(t, raw, there, point, sigma, dt)
+    middle = (dwell.start + dwell.end) // 2
+    reach = _edge(still, dwell.start, -1, before, middle)
+    leave = _edge(still, dwell.end, +1, after, middle)
+    if reach is None or leave is None or not leave[0] > reach[0]:
+        return None
+    covered = min(leave[2], dwell.end) - max(reach[2], dwell.start) + 1
+    return HoldEdges(reach[0], leave[0], reach[1], leave[1], reach[2], leave[2],
+                     covered >= HOLD_STILL_SHARE * (dwell.end - dwell.start + 1), dt)
+
+
+def hold_unseen(stroke: Stroke, anchor: float, s: float, before: float, after: float) -> HoldEdges | None:
+    """The longest stillness between ``before`` and ``after`` (the keys either side of a hold) that the rests missed:
+    under heavy jitter a hold's speed need not fall below the resting speed, and its arclength then grows with the
+    jitter, so the matched time ``anchor`` (arclength ``s``) can lie anywhere near it. Every third sample there, with
+    its neighbours, stands in for a dwell (:func:`hold_edges`, its point then taken again over the whole stillness
+    found); a stillness counts only when its raw samples show no trend (``stroke.still_trend`` at the pen's jitter)
+    and it is long enough (HOLD_UNSEEN_EDGES). None where none does."""
+    t = stroke.t
+    if len(t) < 4:
+        return None
+    lo = max(int(np.searchsorted(t, before, side="right")), 1)
+    hi = min(int(np.searchsorted(t, after, side="left")) - 1, len(t) - 2)
+    best: HoldEdges | None = None
+    k = lo
+    while k <= hi:
+        edges = hold_edges(stroke, Dwell(k - 1, k + 1, float(t[k - 1]), float(t[k + 1]), s), before, after)
+        if edges is not None and edges.last > edges.first:
+            run = Dwell(edges.first, edges.last, float(t[edges.first]), float(t[edges.last]), s)
+            edges = hold_edges(stroke, run, before, after)
+        if (edges is not None and edges.last - edges.first >= 2
+                and edges.t1 - edges.t0 >= HOLD_UNSEEN_EDGES * (edges.u0 + edges.u1 - 2.0 * edges.step)
+                and (best is None or edges.t1 - edges.t0 > best.t1 - best.t0)
+                and still_trend(t, stroke.raw, np.asarray(stroke.axis_jitter, dtype=np.float64), edges.t0, edges.t1, 0.0)):
+            best = edges
+        k = max(k + 3, edges.last + 1) if edges is not None else k + 3  # the next samples past this stillness
+    return best
+
+
+@frozen_dataclass(eq=False)
+class _Stillness:
+    """What :func:`hold_edges` knows of one dwell: the stroke's times and raw samples, which samples a still pen at the
+    dwell's ``point`` explains (``there``), the pen's jitter per coordinate and the sample interval ``dt``."""
+
+    t: np.ndarray
+    raw: np.ndarray
+    there: np.ndarray
+    point: np.ndarray
+    sigma: np.ndarray
+    dt: float
+
+
+def _edge(still: _Stillness, at: int, direction: int, bound: float, middle: int) -> tuple[float, float, int] | None:
+    """One edge of :func:`hold_edges`, from the dwell's sample ``at`` outwards in ``direction`` (-1: where the pen
+    reached the point, +1: where it left), not past time ``bound`` nor the dwell's middle sample ``middle``: its time
+    and uncertainty (seconds), and the stillness's last sample on that side. The dwell's own edge samples where the pen
+    is not at the point (a slow approach the speed read as rest) are motion; else the stillness runs on outwards."""
+    t, raw, there, point = still.t, still.raw, still.there, still.point
+    n = len(t)
+    k = at
+    while not there[k] and direction * (k - middle) > 0:
+        k -= direction  # the dwell's own edge samples, where the pen was not (or no longer) at the point
+    if k == at:
+        while 0 <= k + direction < n and direction * (t[k + direction] - bound) < 0:
+            nxt = k + direction
+            if not there[nxt] and not (0 <= nxt + direction < n and there[nxt + direction]):
+                break
+            k = nxt
+    out = k + direction  # the first sample beyond the stillness
+    if not (0 <= out < n):
+        return None
+    mid = float(t[middle])
+    if direction < 0:
+        lo, hi = max(float(t[out]) - EDGE_WINDOW, bound), float(t[out])
+    else:
+        lo, hi = float(t[out]), min(float(t[out]) + EDGE_WINDOW, bound)
+    sel = np.flatnonzero((t >= lo) & (t <= hi) & ~there)
+    if len(sel) < 3:
+        return None
+    fit = line_fit(t[sel], raw[sel])  # (2, dims): velocity and position at t = 0
+    v = fit[0]
+    vv = float(v @ v)
+    if not vv > 0 or direction * float((point - (fit[1] + v * t[out])) @ v) >= 0:
+        return None  # no motion, or none toward (away from) the point
+    te = float((point - fit[1]) @ v / vv)  # where the fitted line passes nearest the point
+    # not before (after) the last sample that was not there, nor past the dwell's middle
+    te = float(np.clip(te, t[out], mid)) if direction < 0 else float(np.clip(te, mid, t[out]))
+    along = float(np.sqrt(np.sum((v * still.sigma) ** 2) / vv))  # the jitter along the motion
+    return te, along / np.sqrt(vv) + still.dt, k
+
+
+def _uncertain_hold(edges: HoldEdges, hold: tuple[int, int], tcps: float) -> tuple[str, ...]:
+    """A line when an edge of ``hold`` is uncertain by more than HOLD_EDGE_FRAMES frames."""
+    i, j = hold
+    said = [f"crept {way} the point at about its noise (uncertain by {u * tcps:.1f} frames)"
+            for way, u in (("onto", edges.u0), ("off", edges.u1)) if u * tcps > HOLD_EDGE_FRAMES]
+    if not said:
+        return ()
+    which = "start and end" if len(said) == 2 else "start" if edges.u0 * tcps > HOLD_EDGE_FRAMES else "end"
+    return (f"hold at keys {i}..{j} (sketch {edges.t0:.3f}-{edges.t1:.3f} s): the pen {' and '.join(said)}, so the hold's "
+            f"{which} may be more than a frame off: arrive at and leave the hold's point at speed, or check keys {i}..{j}",)
 
 
 SHORT_END_HOLD = 0.25
