@@ -96,7 +96,7 @@ def _set(cls: type, name: str, fn: Callable[..., Any]) -> None:
     setattr(cls, name, fn)
 
 
-def _init(cls: type, fields: tuple[dataclasses.Field[Any], ...]) -> Callable[..., None]:
+def _init(cls: type, fields: tuple[dataclasses.Field[Any], ...]) -> Callable[..., None]:  # noqa: C901 - builds the generated __init__ in one closure, for start-up speed
     params = [f for f in fields if f.init]
     names = tuple(f.name for f in params)
     allowed = frozenset(names)
@@ -116,7 +116,7 @@ def _init(cls: type, fields: tuple[dataclasses.Field[Any], ...]) -> Callable[...
     required = frozenset(f.name for f in params if f.default is _MISSING and f.default_factory is _MISSING)
     takes = f"{n + 1}" if len(required) == n else f"from {len(required) + 1} to {n + 1}"
 
-    def __init__(self: Any, *args: Any, **kwargs: Any) -> None:
+    def __init__(self: Any, *args: Any, **kwargs: Any) -> None:  # noqa: C901 - every record's constructor: inline checks, no helper calls, for start-up speed
         # the checks in the order Python makes them for a function, so each error reads as dataclasses' would
         for k in kwargs:
             if k not in allowed:

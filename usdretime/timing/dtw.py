@@ -81,7 +81,7 @@ class _Layout:
         return {(ii, self.width - 1 - self.shift(ii)) for ii in range(mir + 1, self.n + 1)}
 
 
-def warping_path(
+def warping_path(  # noqa: C901 - the DTW recurrence's hot loop, kept whole so it stays one tight pass
     s1: np.ndarray,
     s2: np.ndarray,
     *,
