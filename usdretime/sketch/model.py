@@ -118,12 +118,41 @@ def make_sketch(
     messages. Samples sharing a time are merged into one (their mean position; pen down if any was down), because two
     positions at one instant carry no timing.
     """
-    cols: dict[str, np.ndarray | None] = {}
-    n = None
     unknown = set(columns) - set(OptionalColumns.__annotations__)
     if unknown:
         raise TypeError(f"make_sketch: unexpected column keyword(s): {', '.join(sorted(unknown))}")
     given = {"t": t, "x": x, "y": y, **{c: columns.get(c) for c in ("pressure", "down", "z")}}
+    cols = _number_columns(given, source)
+    tt = cols["t"]
+    assert tt is not None
+    _check_times(tt, source, min_samples)
+    if cols["pressure"] is not None:
+        _check_pressure(cols["pressure"], source)
+    starts, binned, info = _sample_starts(tt, source, min_samples, info)
+    if not starts.all():
+        _merge_samples(cols, starts, binned)
+    if cols["t"].shape[0] < min_samples:
+        raise SketchError(
+            f"{source}: sketch has only {cols['t'].shape[0]} distinct time stamp(s); at least "
+            f"{min_samples} are needed — record a longer stroke"
+        )
+    _check_extent(cols, source)
+    return Sketch(
+        t=_frozen(cols["t"]),
+        x=_frozen(cols["x"]),
+        y=_frozen(cols["y"]),
+        pressure=None if cols["pressure"] is None else _frozen(cols["pressure"]),
+        down=None if cols["down"] is None else _frozen(cols["down"]),
+        z=None if cols["z"] is None else _frozen(cols["z"]),
+        view=view,
+        info=dict(info or {}),
+    )
+
+
+def _number_columns(given: Mapping[str, Any], source: str) -> dict[str, np.ndarray | None]:
+    """Each given column as float64 values (None where the sketch has no such column), all of one length and finite."""
+    cols: dict[str, np.ndarray | None] = {}
+    n = None
     for name, values in given.items():
         if values is None:
             cols[name] = None
@@ -143,8 +172,11 @@ def make_sketch(
                 "remove or fix that sample"
             )
         cols[name] = arr
-    tt = cols["t"]
-    assert tt is not None
+    return cols
+
+
+def _check_times(tt: np.ndarray, source: str, min_samples: int) -> None:
+    """Refuse a time column with too few samples, or one that goes back in time."""
     if tt.shape[0] < min_samples:
         raise SketchError(
             f"{source}: sketch has {tt.shape[0]} sample(s); at least {min_samples} are needed — "
@@ -157,13 +189,23 @@ def make_sketch(
             f"{source}: sample {i} goes back in time ({tt[i]:g} s after {tt[i - 1]:g} s); "
             "sketch times must never decrease"
         )
-    if cols["pressure"] is not None:
-        p = cols["pressure"]
-        if np.any((p < 0) | (p > 1)):
-            i = int(np.flatnonzero((p < 0) | (p > 1))[0])
-            raise SketchError(f"{source}: sample {i} has pressure {p[i]:g}; pressure must lie in 0..1")
-    # merge samples that share a time stamp (mean position, max pressure, pen down if any); a stroke sampled
-    # faster than MAX_RATE is merged the same way into bins of 1/MAX_RATE s (its mean time), and said so in info
+
+
+def _check_pressure(p: np.ndarray, source: str) -> None:
+    """Refuse a pressure outside 0..1."""
+    if np.any((p < 0) | (p > 1)):
+        i = int(np.flatnonzero((p < 0) | (p > 1))[0])
+        raise SketchError(f"{source}: sample {i} has pressure {p[i]:g}; pressure must lie in 0..1")
+
+
+def _sample_starts(
+    tt: np.ndarray, source: str, min_samples: int, info: Mapping[str, Any] | None
+) -> tuple[np.ndarray, bool, Mapping[str, Any] | None]:
+    """Where each merged sample starts (True where a sample begins a new one), whether the stroke is binned at
+    MAX_RATE, and ``info`` with the binning said in it.
+
+    Samples that share a time stamp are merged (mean position, max pressure, pen down if any); a stroke sampled
+    faster than MAX_RATE is merged the same way into bins of 1/MAX_RATE s (its mean time), and said so in info."""
     starts = np.concatenate([[True], np.diff(tt) > 0])
     distinct = int(np.count_nonzero(starts))
     duration = float(tt[-1] - tt[0])
@@ -180,35 +222,26 @@ def make_sketch(
             f"{source}: {int(np.count_nonzero(starts))} samples is more than a sketch may hold ({MAX_SAMPLES}); "
             "record a shorter stroke, or only the part of the motion to retime (--range)"
         )
-    if not starts.all():
-        group = np.cumsum(starts) - 1
-        counts = np.bincount(group)
-        mean_t = np.bincount(group, weights=tt) / counts
-        for name in ("x", "y", "z"):
-            if cols[name] is not None:
-                cols[name] = np.bincount(group, weights=cols[name]) / counts
-        for name in ("pressure", "down"):
-            if cols[name] is not None:
-                out = np.full(counts.shape[0], -np.inf)
-                np.maximum.at(out, group, cols[name])
-                cols[name] = out
-        cols["t"] = mean_t if binned else tt[starts]
-    if cols["t"].shape[0] < min_samples:
-        raise SketchError(
-            f"{source}: sketch has only {cols['t'].shape[0]} distinct time stamp(s); at least "
-            f"{min_samples} are needed — record a longer stroke"
-        )
-    _check_extent(cols, source)
-    return Sketch(
-        t=_frozen(cols["t"]),
-        x=_frozen(cols["x"]),
-        y=_frozen(cols["y"]),
-        pressure=None if cols["pressure"] is None else _frozen(cols["pressure"]),
-        down=None if cols["down"] is None else _frozen(cols["down"]),
-        z=None if cols["z"] is None else _frozen(cols["z"]),
-        view=view,
-        info=dict(info or {}),
-    )
+    return starts, binned, info
+
+
+def _merge_samples(cols: dict[str, np.ndarray | None], starts: np.ndarray, binned: bool) -> None:
+    """Merge each run of samples from one True in ``starts`` to the next into one, in place: mean position,
+    max pressure and down, and the mean time when ``binned`` (else the run's own time stamp)."""
+    tt = cols["t"]
+    assert tt is not None
+    group = np.cumsum(starts) - 1
+    counts = np.bincount(group)
+    mean_t = np.bincount(group, weights=tt) / counts
+    for name in ("x", "y", "z"):
+        if cols[name] is not None:
+            cols[name] = np.bincount(group, weights=cols[name]) / counts
+    for name in ("pressure", "down"):
+        if cols[name] is not None:
+            out = np.full(counts.shape[0], -np.inf)
+            np.maximum.at(out, group, cols[name])
+            cols[name] = out
+    cols["t"] = mean_t if binned else tt[starts]
 
 
 MIN_DURATION = 1e-3  # seconds: no one acts out a timing faster; shorter is a unit mistake or garbage
