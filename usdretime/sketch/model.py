@@ -377,6 +377,29 @@ def _valid_view(view: Any) -> bool:
 def read_sketch(path: str | os.PathLike[str]) -> Sketch:
     """Read a sketch file (``.json``, or ``.csv`` with a header row naming the columns)."""
     p = Path(path)
+    _check_sketch_file(p)
+    if p.suffix.lower() == ".json":
+        try:
+            with p.open(encoding="utf-8-sig") as f:
+                streamed = _read_as_written(f, str(p))
+        except (UnicodeDecodeError, OSError):
+            streamed = None  # read whole below, which says what is wrong
+        if streamed is not None:
+            return streamed
+    text = _sketch_text(p)
+    if p.suffix.lower() == ".csv" or (p.suffix.lower() != ".json" and not text.lstrip().startswith(("{", "["))):
+        return _read_csv(text, str(p))
+    try:
+        doc = json.loads(text, parse_constant=_reject_constant)
+    except ValueError as e:
+        raise SketchError(f"{p}: not valid JSON ({e}); give a usdretime sketch") from None
+    except RecursionError:
+        raise SketchError(f"{p}: JSON nested too deeply; give a usdretime sketch") from None
+    return sketch_from_dict(doc, str(p))
+
+
+def _check_sketch_file(p: Path) -> None:
+    """Refuse a sketch path that is missing, unreadable, not a file, or larger than MAX_BYTES."""
     try:
         size = p.stat().st_size
     except FileNotFoundError:
@@ -387,14 +410,10 @@ def read_sketch(path: str | os.PathLike[str]) -> Sketch:
         raise SketchError(f"{p}: not a file; give a sketch .json or .csv")
     if size > MAX_BYTES:
         raise SketchError(f"{p}: {size} bytes is too large for a sketch (limit {MAX_BYTES})")
-    if p.suffix.lower() == ".json":
-        try:
-            with p.open(encoding="utf-8-sig") as f:
-                streamed = _read_as_written(f, str(p))
-        except (UnicodeDecodeError, OSError):
-            streamed = None  # read whole below, which says what is wrong
-        if streamed is not None:
-            return streamed
+
+
+def _sketch_text(p: Path) -> str:
+    """The sketch file's whole text, refused before it is parsed when it holds more rows than a sketch may."""
     try:
         data = p.read_bytes()
     except OSError as e:
@@ -403,19 +422,9 @@ def read_sketch(path: str | os.PathLike[str]) -> Sketch:
     if rows > MAX_ROWS:  # counted on the bytes: parsed, each sample costs ~8 times its text
         raise SketchError(_too_many_rows(str(p), rows, about=True))
     try:
-        text = data.decode("utf-8-sig")  # spreadsheets save UTF-8 with a byte-order mark
+        return data.decode("utf-8-sig")  # spreadsheets save UTF-8 with a byte-order mark
     except UnicodeDecodeError:
         raise SketchError(f"{p}: not a text file; give a sketch .json or .csv") from None
-    del data
-    if p.suffix.lower() == ".csv" or (p.suffix.lower() != ".json" and not text.lstrip().startswith(("{", "["))):
-        return _read_csv(text, str(p))
-    try:
-        doc = json.loads(text, parse_constant=_reject_constant)
-    except ValueError as e:
-        raise SketchError(f"{p}: not valid JSON ({e}); give a usdretime sketch") from None
-    except RecursionError:
-        raise SketchError(f"{p}: JSON nested too deeply; give a usdretime sketch") from None
-    return sketch_from_dict(doc, str(p))
 
 
 SAMPLES_OPEN = ', "samples": ['
@@ -431,19 +440,10 @@ def _read_as_written(f: Any, source: str) -> Sketch | None:
     """The sketch in the open file ``f`` when it is laid out as :func:`dumps_sketch` writes it, read STREAM_CHUNK
     samples at a time; None when it is laid out otherwise or is not valid JSON there (the caller then reads it whole,
     and says what is wrong). Every check the whole-file reader makes is made, in the same order, with the same words."""
-    first = f.readline()
-    if not first.endswith(SAMPLES_OPEN + "\n"):
+    header = _written_header(f.readline(), source)
+    if header is None:
         return None
-    try:
-        doc = json.loads(first[: -len(SAMPLES_OPEN) - 1] + "}", parse_constant=_reject_constant)
-    except (ValueError, RecursionError):
-        return None
-    if not isinstance(doc, dict) or "samples" in doc or not isinstance(doc.get("columns"), list):
-        return None
-    _check_format(doc, source)
-    columns, view, info = _header(doc, source)
-    assert columns is not None
-    columns = _checked_columns(columns, source)
+    columns, view, info = header
     parts: list[dict[str, np.ndarray]] = []
     pending: list[str] = []
     count = 0
@@ -480,6 +480,23 @@ def _read_as_written(f: Any, source: str) -> Sketch | None:
         return None
     data = {c: np.concatenate([part.pop(c) for part in parts]) for c in columns}  # each column's chunks freed as it is joined
     return make_sketch(**data, source=source, view=view, info=info)  # type: ignore[arg-type]
+
+
+def _written_header(first: str, source: str) -> tuple[list[str], Any, dict[str, Any]] | None:
+    """The columns, view and info of a sketch whose ``first`` line is laid out as :func:`dumps_sketch` writes it,
+    checked as the whole-file reader checks them; None when the line is laid out otherwise or is not valid JSON."""
+    if not first.endswith(SAMPLES_OPEN + "\n"):
+        return None
+    try:
+        doc = json.loads(first[: -len(SAMPLES_OPEN) - 1] + "}", parse_constant=_reject_constant)
+    except (ValueError, RecursionError):
+        return None
+    if not isinstance(doc, dict) or "samples" in doc or not isinstance(doc.get("columns"), list):
+        return None
+    _check_format(doc, source)
+    columns, view, info = _header(doc, source)
+    assert columns is not None
+    return _checked_columns(columns, source), view, info
 
 
 def _too_many_rows(source: str, rows: int, about: bool = False) -> str:
