@@ -18,7 +18,7 @@ import math
 import os
 from dataclasses import field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -442,18 +442,7 @@ class StackRecord:
         raw = data.get("passes", [])
         if not isinstance(raw, list) or len(raw) > MAX_PASSES:
             raise bad("'passes' is not a list of passes")
-        passes = []
-        for p in raw:
-            if not isinstance(p, Mapping):
-                raise bad("a pass entry is not a record")
-            n, f, m = p.get("number"), p.get("file"), p.get("muted", False)
-            if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_PASSES:
-                raise bad(f"pass number {_shown(n)} is not a whole number from 1 to {MAX_PASSES}")
-            if not isinstance(f, str) or not f or any(c in f for c in "\0\n\r") or not f.lower().endswith(USD_SUFFIXES):
-                raise bad(f"pass {n}'s file {_shown(f)} is not a USD layer path")
-            if not isinstance(m, bool):
-                raise bad(f"pass {n}'s 'muted' is {_shown(m)}, not true or false")
-            passes.append(StackEntry(n, f, m))
+        passes = [_stack_entry(p, bad) for p in raw]
         numbers = [p.number for p in passes]
         if len(set(numbers)) != len(numbers):
             raise bad("a pass number appears twice")
@@ -463,10 +452,27 @@ class StackRecord:
         nxt = data.get("next", top + 1)
         if isinstance(nxt, bool) or not isinstance(nxt, int) or not top < nxt <= MAX_PASSES + 1:
             raise bad(f"'next' is {_shown(nxt)}; it must be a whole number above every pass number")
-        rng = data.get("range")
-        if rng is not None and not (
-            isinstance(rng, list) and len(rng) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in rng)
-        ):
-            raise bad("'range' is not two finite numbers")
-        shot_range = (float(rng[0]), float(rng[1])) if rng is not None else None
-        return cls(tuple(passes), nxt, shot_range, version)
+        return cls(tuple(passes), nxt, _shot_range(data.get("range"), bad), version)
+
+
+def _stack_entry(p: Any, bad: Callable[[str], RecordError]) -> StackEntry:
+    """One pass entry of a stack record, checked (``bad`` makes the root's damaged-record error)."""
+    if not isinstance(p, Mapping):
+        raise bad("a pass entry is not a record")
+    n, f, m = p.get("number"), p.get("file"), p.get("muted", False)
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_PASSES:
+        raise bad(f"pass number {_shown(n)} is not a whole number from 1 to {MAX_PASSES}")
+    if not isinstance(f, str) or not f or any(c in f for c in "\0\n\r") or not f.lower().endswith(USD_SUFFIXES):
+        raise bad(f"pass {n}'s file {_shown(f)} is not a USD layer path")
+    if not isinstance(m, bool):
+        raise bad(f"pass {n}'s 'muted' is {_shown(m)}, not true or false")
+    return StackEntry(n, f, m)
+
+
+def _shot_range(rng: Any, bad: Callable[[str], RecordError]) -> tuple[float, float] | None:
+    """A stack record's shot range, checked: two finite numbers, or None where the record has none."""
+    if rng is not None and not (
+        isinstance(rng, list) and len(rng) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in rng)
+    ):
+        raise bad("'range' is not two finite numbers")
+    return (float(rng[0]), float(rng[1])) if rng is not None else None
