@@ -264,16 +264,25 @@ def _rollback_target(root: Path, doc: Any) -> tuple[Path | None, str]:
         return None, "the root's record is damaged, so which passes it names is unknown"
     if named is not None and os.path.realpath(target) in named:
         return None, ""  # committed: killed after the root's rename
+    why = _unlike_recorded(root, target, name, number, size, sha)
+    if why:
+        return None, why
+    return target, ""
+
+
+def _unlike_recorded(root: Path, target: Path, name: str, number: int, size: Any, sha: Any) -> str:
+    """Why the file at ``target`` (``name`` as the journal gives it) is not the uncommitted pass ``number`` the
+    journal recorded ('' when it is)."""
     st = os.lstat(target)
     if not stat.S_ISREG(st.st_mode):
-        return None, f"{name} is not a regular file"
+        return f"{name} is not a regular file"
     if st.st_size != size or _digest(target) != (size, sha):
-        return None, f"{name} is not the file the journal recorded (its size or content differs)"
+        return f"{name} is not the file the journal recorded (its size or content differs)"
     if not _is_pass_of(target, root, number):
-        return None, f"{name}'s own record is not pass {number} of {root.name}"
+        return f"{name}'s own record is not pass {number} of {root.name}"
     if number < _next_number(root):
-        return None, f"pass {number} was numbered by {root.name} before (a kept or removed pass)"
-    return target, ""
+        return f"pass {number} was numbered by {root.name} before (a kept or removed pass)"
+    return ""
 
 
 def _next_number(root: Path) -> int:
