@@ -6,7 +6,7 @@ when no ancestor moves), so everything that moves with the target keeps in step 
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import Any, NoReturn, Sequence
 
 from pxr import Usd
 
@@ -141,27 +141,44 @@ def collect(stage: Any, roots: Sequence[str], *, instances: str = "skip") -> Gro
                     continue
                 target.append(attr)
                 total += n
-    redirected: tuple[Any, ...] = ()
-    notes: tuple[str, ...] = ()
-    if proxies:
-        from usdretime.usd.instances import plan  # deferred: only a group with instances in it needs it
-
-        pl = plan(stage, proxies)
-        redirected, notes = pl.redirects, pl.warnings
-        skipped.extend(pl.skipped)
-        total += sum(r.samples for r in redirected)
+    redirected, notes = _redirect_proxies(stage, proxies, skipped)
+    total += sum(r.samples for r in redirected)
     if not sampled and not splined and not redirected:
-        why = f" ({len(skipped)} animated attribute(s) cannot take an over: {skipped[0].path} — {skipped[0].reason})" if skipped else ""
-        raise InputError(
-            f"group {', '.join(roots_t)}: nothing in it can be retimed (no time samples or splines){why}; "
-            "choose a --group that holds the animation"
-        )
+        _refuse_empty(roots_t, skipped)
 
-    if any(may_be_animation(a.GetPrim()) for a in sampled):
-        from usdretime.usd.skel import shared_animation_notes  # deferred: pxr.UsdSkel only for a SkelAnimation
-
-        notes += shared_animation_notes(stage, sampled)  # a SkelAnimation several skeletons share: every one named
+    notes += _shared_animation_notes(stage, sampled)
     return GroupAttributes(roots_t, tuple(sampled), tuple(splined), tuple(skipped), total, redirected, notes)
+
+
+def _redirect_proxies(stage: Any, proxies: Sequence[tuple[Any, bool, int]], skipped: list[Skipped]) -> tuple[tuple[Any, ...], tuple[str, ...]]:
+    """The prototype sources to retime for the attributes on instance proxies, and the notes naming every
+    instance that changes; what cannot be redirected is added to ``skipped``."""
+    if not proxies:
+        return (), ()
+    from usdretime.usd.instances import plan  # deferred: only a group with instances in it needs it
+
+    pl = plan(stage, proxies)
+    skipped.extend(pl.skipped)
+    return pl.redirects, pl.warnings
+
+
+def _shared_animation_notes(stage: Any, sampled: Sequence[Any]) -> tuple[str, ...]:
+    """A note for each SkelAnimation in ``sampled`` that several skeletons share, naming every one (none
+    when no attribute is a SkelAnimation's)."""
+    if not any(may_be_animation(a.GetPrim()) for a in sampled):
+        return ()
+    from usdretime.usd.skel import shared_animation_notes  # deferred: pxr.UsdSkel only for a SkelAnimation
+
+    return shared_animation_notes(stage, sampled)
+
+
+def _refuse_empty(roots: Sequence[str], skipped: Sequence[Skipped]) -> NoReturn:
+    """Refuse a group with nothing in it that can be retimed, naming the first animated attribute that cannot take an over."""
+    why = f" ({len(skipped)} animated attribute(s) cannot take an over: {skipped[0].path} — {skipped[0].reason})" if skipped else ""
+    raise InputError(
+        f"group {', '.join(roots)}: nothing in it can be retimed (no time samples or splines){why}; "
+        "choose a --group that holds the animation"
+    )
 
 
 def _proxy_reason(prim: Any) -> str:
