@@ -89,12 +89,9 @@ def _instances_of_sources(stage: Any, root_stack: Any) -> dict[str, list[tuple[s
     return out
 
 
-def plan(stage: Any, proxies: Sequence[tuple[Any, bool, int]]) -> Plan:
-    """What to write for ``proxies`` (``(attr, is_spline, samples)`` on instance proxies)."""
-    from pxr import Pcp  # deferred: --help imports this module for INSTANCE_CHOICES and must load no pxr
-
-    arcs = (Pcp.ArcTypeReference, Pcp.ArcTypePayload, Pcp.ArcTypeInherit, Pcp.ArcTypeSpecialize)
-    # group by source prim (the prim the instance's arc targets): one line per prototype source
+def _by_source(proxies: Sequence[tuple[Any, bool, int]], arcs: tuple[Any, ...]) -> dict[tuple[str, str], dict[str, Any]]:
+    """``proxies`` grouped by source prim (the prim the instance's arc, one of ``arcs``, targets), one entry per
+    prototype source: why it cannot be retimed there (None when it may be), its attributes, instances and arc node."""
     by_source: dict[tuple[str, str], dict[str, Any]] = {}
     for attr, spline, n in proxies:
         prim = attr.GetPrim()
@@ -125,6 +122,15 @@ def plan(stage: Any, proxies: Sequence[tuple[Any, bool, int]]) -> Plan:
         e = by_source.setdefault(key, {"why": None, "attrs": [], "instances": set(), "node": node})
         e["attrs"].append((attr, spline, n, node))
         e["instances"].add(str(inst_path))
+    return by_source
+
+
+def plan(stage: Any, proxies: Sequence[tuple[Any, bool, int]]) -> Plan:
+    """What to write for ``proxies`` (``(attr, is_spline, samples)`` on instance proxies)."""
+    from pxr import Pcp  # deferred: --help imports this module for INSTANCE_CHOICES and must load no pxr
+
+    arcs = (Pcp.ArcTypeReference, Pcp.ArcTypePayload, Pcp.ArcTypeInherit, Pcp.ArcTypeSpecialize)
+    by_source = _by_source(proxies, arcs)
 
     redirects: list[Redirect] = []
     skipped: list[Skipped] = []
