@@ -228,13 +228,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"usdretime {args.command}: error: {_short(str(e))}", file=sys.stderr)
         return e.exit_code
     except UnicodeError:
-        if any(_not_utf8(a) for a in argv):
-            # an argument (a prim path, a name) carries bytes that are not UTF-8: USD and the files take only UTF-8
-            print(f"usdretime {args.command}: error: an argument is not valid UTF-8 text; retype it (file names, prim paths "
-                  "and views must be UTF-8)", file=sys.stderr)
-            return 2
-        print(f"usdretime {args.command}: error: {_short(_bad_text_file(argv))}", file=sys.stderr)
-        return 1
+        return _not_utf8_error(args.command, argv)
     except RecursionError:
         print(f"usdretime {args.command}: error: an argument or file is nested too deeply to read", file=sys.stderr)
         return 2
@@ -248,14 +242,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"usdretime {args.command}: error: the current folder no longer exists (it was deleted or moved); "
                   "cd to a folder that does", file=sys.stderr)
             return 1
-        name = _short(os.fsdecode(e.filename), 80) if e.filename is not None else "a path"
-        print(f"usdretime {args.command}: error: {name}: {reason(e)}; check the path", file=sys.stderr)
-        return 1
+        return _path_error(args.command, e)
     except OSError as e:
-        # a name the OS refuses (ENAMETOOLONG, ELOOP...) met where a path is only looked at
-        name = _short(os.fsdecode(e.filename), 80) if e.filename is not None else "a path"
-        print(f"usdretime {args.command}: error: {name}: {reason(e)}; check the path", file=sys.stderr)
-        return 1
+        return _path_error(args.command, e)  # a name the OS refuses (ENAMETOOLONG, ELOOP...) met where a path is only looked at
     except KeyboardInterrupt:
         print(f"usdretime {args.command}: interrupted; nothing was written", file=sys.stderr)
         return 130
@@ -272,12 +261,35 @@ def main(argv: Sequence[str] | None = None) -> int:
         if out.failed is not None:
             with contextlib.suppress(OSError):  # the same device again: nothing more is printed there
                 os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-    if out.failed is not None and not isinstance(out.failed, BrokenPipeError):  # a reader gone is no news
-        print(f"usdretime {args.command}: done, but its output could not be written to stdout ({reason(out.failed)}); "
+    _report_done(args.command, out.failed, usd)
+    return code
+
+
+def _not_utf8_error(command: str, argv: Sequence[str]) -> int:
+    """Say which text was not UTF-8 (an argument: exit 2, a file: exit 1) and return the exit status."""
+    if any(_not_utf8(a) for a in argv):
+        # an argument (a prim path, a name) carries bytes that are not UTF-8: USD and the files take only UTF-8
+        print(f"usdretime {command}: error: an argument is not valid UTF-8 text; retype it (file names, prim paths "
+              "and views must be UTF-8)", file=sys.stderr)
+        return 2
+    print(f"usdretime {command}: error: {_short(_bad_text_file(argv))}", file=sys.stderr)
+    return 1
+
+
+def _path_error(command: str, e: OSError) -> int:
+    """Say which path the OS refused and why; exit status 1."""
+    name = _short(os.fsdecode(e.filename), 80) if e.filename is not None else "a path"
+    print(f"usdretime {command}: error: {name}: {reason(e)}; check the path", file=sys.stderr)
+    return 1
+
+
+def _report_done(command: str, failed: OSError | None, usd: Sequence[str]) -> None:
+    """After a command that ran: say if its output could not be written, then USD's warnings."""
+    if failed is not None and not isinstance(failed, BrokenPipeError):  # a reader gone is no news
+        print(f"usdretime {command}: done, but its output could not be written to stdout ({reason(failed)}); "
               "any files it wrote are whole", file=sys.stderr)
     for w in usd:
         print(f"warning: USD: {w}", file=sys.stderr)
-    return code
 
 
 def run() -> NoReturn:
