@@ -8,7 +8,7 @@ import math
 import shutil
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 from usdretime.errors import UsageError, UsdRetimeError, WriteError
 from usdretime.io.atomic import check_output, is_usd_error, reason
@@ -531,7 +531,19 @@ def cmd_peaks(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({"target": path.prim, "view": view.spec(), "threshold": args.threshold, **rows, "match": agree}, indent=2))
         return 0
-    print(f"target {path.prim} in view {view.name}, threshold {args.threshold:g} (to tap it: {len(pf)} taps, start and end included)")
+    _print_peaks(f"target {path.prim} in view {view.name}, threshold {args.threshold:g}", pf, sf, rows, agree)
+    if sketch is not None and stroke.motion is not None:
+        from usdretime.timing.onset import uncertain_edges  # what retime warns of the same start and end
+
+        for w in uncertain_edges(stroke.motion, 1.0 / projected.tcps, (float(stroke.t[0]), float(stroke.t[-1]))):
+            print(f"warning: {w}", file=sys.stderr)
+    return 0
+
+
+def _print_peaks(title: str, pf: Sequence[Any], sf: Sequence[Any] | None, rows: dict[str, list[dict[str, Any]]], agree: bool | None) -> None:
+    """``peaks``' table: the path's features ``pf`` and the sketch's ``sf`` (None without a sketch), their ``rows``
+    as printed, and whether they agree (None without a sketch)."""
+    print(f"{title} (to tap it: {len(pf)} taps, start and end included)")
     for name, feats, times in (("motion path", pf, "stage time"), ("sketch", sf, "seconds")):
         if feats is None:
             continue
@@ -541,12 +553,6 @@ def cmd_peaks(args: argparse.Namespace) -> int:
             print(f"{i:>3}  {r['kind']:<12} {r['s']:6.3f}  {r['time']:10.3f}")
     if agree is not None:
         print("match: features agree in count and kind" if agree else "match: features DIFFER — retime --match peaks would refuse; try --threshold")
-    if sketch is not None and stroke.motion is not None:
-        from usdretime.timing.onset import uncertain_edges  # what retime warns of the same start and end
-
-        for w in uncertain_edges(stroke.motion, 1.0 / projected.tcps, (float(stroke.t[0]), float(stroke.t[-1]))):
-            print(f"warning: {w}", file=sys.stderr)
-    return 0
 
 
 def _build_demo(args: argparse.Namespace, d: Path, files: list[Path], out: Path, root: Path) -> tuple[Any, Any, Path, Any]:
