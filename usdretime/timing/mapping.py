@@ -151,18 +151,34 @@ def map_keys(path: ProjectedPath, stroke: Stroke, correspondence: Correspondence
     them) and the corners to put back on the smoothed track; the inner keys of a hold are spread in
     proportion to their old stage times.
     """
-    key_index = path.key_index
+    t = stroke.t
     pf = np.array([f.index for f in correspondence.path], dtype=np.int64)
     sf = np.array([f.index for f in correspondence.sketch], dtype=np.int64)
-    t, xy = stroke.t, stroke.track
-    sp = path.arclength
-    ss, corner_s = with_corners(t, xy, stroke.parameter, times)
+    ss, corner_s = with_corners(t, stroke.track, stroke.parameter, times)
     ss = np.maximum.accumulate(ss)
-    feature_seconds = times.seconds
+    ft = _feature_seconds(stroke, sf, times.seconds)
+    fs = np.where(np.isfinite(corner_s), corner_s, np.interp(ft, t, ss))  # the arclength at each feature
+    seconds = _key_seconds(path, pf, ft, fs, ss, t)
     runs = [Dwell(d.start, d.end, d.t0, d.t1, float(ss[d.start])) for d in stroke.rests]
     warnings: list[str] = []
+    for i, j in path.holds:
+        t0, t1, said = _hold_span(path, stroke, seconds, (i, j), runs, ss)
+        warnings.extend(said)
+        old = np.asarray(path.key_times)[i : j + 1].astype(np.float64)
+        frac = (old - old[0]) / (old[-1] - old[0])
+        seconds[i : j + 1] = t0 + frac * (t1 - t0)
+        if t1 > t0 and (i == 0 or j == len(seconds) - 1):
+            warnings.extend(_short_end_hold(path, seconds, (i, j), "start" if i == 0 else "end"))
+    seconds, nudged = strictly_increasing(seconds, t)
+    if nudged:
+        warnings.append(f"{len(nudged)} key(s) fell on the same instant and were nudged apart: {list(nudged)[:10]}")
+    return KeyTiming(seconds, tuple(path.holds), tuple(nudged), tuple(warnings))
 
-    # The performer's rest before moving and after stopping is not part of the motion.
+
+def _feature_seconds(stroke: Stroke, sf: np.ndarray, feature_seconds: np.ndarray) -> np.ndarray:
+    """Each matched feature's time on the sketch (sub-sample where known, never going back), with the first and last
+    moved off the performer's rest before moving and after stopping, which is not part of the motion."""
+    t = stroke.t
     t_first, t_last = float(t[sf[0]]), float(t[sf[-1]])  # a matcher may start the path mid-sketch
     lead_in, lead_out = stroke.rest_before, stroke.rest_after
     if lead_in is not None and sf[0] == 0:
@@ -172,77 +188,82 @@ def map_keys(path: ProjectedPath, stroke: Stroke, correspondence: Correspondence
         sf[-1] = max(lead_out.start, sf[-2] if len(sf) > 1 else 0)
         t_last = stroke.moving_times[1]
     sf = np.maximum.accumulate(sf)
-
-    key_s = sp[key_index]
-    seconds = np.empty(len(key_index), dtype=np.float64)
-    feat_s = sp[pf]
-    seg = np.clip(np.searchsorted(feat_s, key_s, side="right") - 1, 0, len(pf) - 2)
-    # each feature's time on the sketch (sub-sample where known) and the arclength there
     ft = t[sf].astype(np.float64)
     ft[0], ft[-1] = t_first, t_last
     if len(ft) > 2:
         ft[1:-1] = feature_seconds[1:-1]
-    ft = np.maximum.accumulate(ft)
-    fs = np.interp(ft, t, ss)
-    fs = np.where(np.isfinite(corner_s), corner_s, fs)
-    # every key at once: its normalized arclength in its path segment -> the same in the sketch's
+    return np.maximum.accumulate(ft)
+
+
+def _key_seconds(path: ProjectedPath, pf: np.ndarray, ft: np.ndarray, fs: np.ndarray, ss: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Every key at once: its normalized arclength in its path segment between features, carried to the same in the
+    sketch's (features at ``ft`` seconds, ``fs`` arclength); a key sitting exactly on a feature takes its time stamp."""
+    key_index = path.key_index
+    key_s = path.arclength[key_index]
+    feat_s = path.arclength[pf]
+    seg = np.clip(np.searchsorted(feat_s, key_s, side="right") - 1, 0, len(pf) - 2)
     p0, p1 = feat_s[seg], feat_s[seg + 1]
     span = p1 - p0
     u = np.clip(np.divide(key_s - p0, span, out=np.zeros_like(key_s), where=span > 0), 0.0, 1.0)
     sigma = fs[seg] + u * (fs[seg + 1] - fs[seg])
+    seconds = np.empty(len(key_index), dtype=np.float64)
     seconds[:] = np.clip(_arrival_time(sigma, ss, t), ft[seg], ft[seg + 1])
-    # keys sitting exactly on a feature take the feature's time stamp
     on_feature = np.searchsorted(key_index, pf)
     for fi, ki in enumerate(on_feature):
         if ki < len(key_index) and key_index[ki] == pf[fi]:
             seconds[ki] = ft[fi]
+    return seconds
 
-    holds = path.holds
-    reach = HOLD_REACH * ss[-1]
+
+def _hold_span(
+    path: ProjectedPath, stroke: Stroke, seconds: np.ndarray, hold: tuple[int, int], runs: list[Dwell], ss: np.ndarray
+) -> tuple[float, float, tuple[str, ...]]:
+    """The sketch seconds the hold ``hold`` (keys i..j) spans, from the pen's stillness there, and what to say of it."""
+    i, j = hold
+    t = stroke.t
     last_key = len(seconds) - 1
-    for i, j in holds:
-        before = seconds[i - 1] if i > 0 else t[0]
-        after = seconds[j + 1] if j + 1 < len(seconds) else t[-1]
-        anchor = seconds[i]
-        sigma = float(np.interp(anchor, t, ss))
-        near = [d for d in runs if d.t1 >= before - 1e-9 and d.t0 <= after + 1e-9 and abs(d.s - sigma) <= reach]
-        end_rest = lead_in if i == 0 else lead_out if j == last_key else None
-        if i == 0 or j == last_key:
-            # a hold at the path's start (end) is the pen's stillness from the press (up to the lift): lifting ends
-            # it, and no stillness inside the motion stands in for it
-            near = [] if end_rest is None else [end_rest]
-        found: HoldEdges | None = None
-        if near:
-            # the longest stillness there: a sample or two where the leaving pen slows below the dwell's speed are
-            # dwells too, a little further on and so nearer the anchor's arclength, but a near one a few ms long
-            # must not stand in for the half-second plant of a foot beside it, so length comes before nearness
-            ranked = sorted(near, key=lambda d: (min(d.t1, after) - max(d.t0, before), -abs(d.s - sigma)), reverse=True)
-            d = ranked[0]
-            t0, t1 = max(d.t0, before), min(d.t1, after)
-            if 0 < i and j < last_key:
-                # inside the motion, the first of them where the pen really stays at one point
-                found = next((e for e in (hold_edges(stroke, c, before, after) for c in ranked) if e is not None and e.still), None)
-        if found is None and 0 < i and j < last_key:
-            found = hold_unseen(stroke, anchor, sigma, before, after)
-        if found is not None:
-            t0, t1 = found.t0, found.t1
-            warnings.extend(_uncertain_hold(found, (i, j), path.tcps))
-        elif not near:
-            t0 = t1 = anchor
-        if t1 <= t0:
-            edge = " (the shot starts on it: keep the pen still from the press for the whole hold)" if i == 0 else (
-                " (the shot ends on it: keep the pen still for the whole hold before lifting)" if j == last_key else "")
-            warnings.append(f"hold at keys {i}..{j}: the pen did not stay at that point; the hold keeps no length{edge}")
-        old = np.asarray(path.key_times)[i : j + 1].astype(np.float64)
-        frac = (old - old[0]) / (old[-1] - old[0])
-        seconds[i : j + 1] = t0 + frac * (t1 - t0)
-        if t1 > t0 and (i == 0 or j == last_key):
-            warnings.extend(_short_end_hold(path, seconds, (i, j), "start" if i == 0 else "end"))
+    before = seconds[i - 1] if i > 0 else t[0]
+    after = seconds[j + 1] if j + 1 < len(seconds) else t[-1]
+    anchor = seconds[i]
+    sigma = float(np.interp(anchor, t, ss))
+    inside = 0 < i and j < last_key
+    near = _near_dwells(stroke, hold, last_key, runs, (before, after, sigma), HOLD_REACH * ss[-1])
+    said: list[str] = []
+    found: HoldEdges | None = None
+    t0 = t1 = anchor
+    if near:
+        # the longest stillness there: a sample or two where the leaving pen slows below the dwell's speed are
+        # dwells too, a little further on and so nearer the anchor's arclength, but a near one a few ms long
+        # must not stand in for the half-second plant of a foot beside it, so length comes before nearness
+        ranked = sorted(near, key=lambda d: (min(d.t1, after) - max(d.t0, before), -abs(d.s - sigma)), reverse=True)
+        t0, t1 = max(ranked[0].t0, before), min(ranked[0].t1, after)
+        if inside:
+            # inside the motion, the first of them where the pen really stays at one point
+            found = next((e for e in (hold_edges(stroke, c, before, after) for c in ranked) if e is not None and e.still), None)
+    if found is None and inside:
+        found = hold_unseen(stroke, anchor, sigma, before, after)
+    if found is not None:
+        t0, t1 = found.t0, found.t1
+        said.extend(_uncertain_hold(found, hold, path.tcps))
+    if t1 <= t0:
+        edge = " (the shot starts on it: keep the pen still from the press for the whole hold)" if i == 0 else (
+            " (the shot ends on it: keep the pen still for the whole hold before lifting)" if j == last_key else "")
+        said.append(f"hold at keys {i}..{j}: the pen did not stay at that point; the hold keeps no length{edge}")
+    return float(t0), float(t1), tuple(said)
 
-    seconds, nudged = strictly_increasing(seconds, t)
-    if nudged:
-        warnings.append(f"{len(nudged)} key(s) fell on the same instant and were nudged apart: {list(nudged)[:10]}")
-    return KeyTiming(seconds, tuple(holds), tuple(nudged), tuple(warnings))
+
+def _near_dwells(
+    stroke: Stroke, hold: tuple[int, int], last_key: int, runs: list[Dwell], where: tuple[float, float, float], reach: float
+) -> list[Dwell]:
+    """The dwells that may be the hold's stillness: between its neighbouring keys' times and within ``reach`` of its
+    arclength (``where``: before, after, arclength). A hold at the path's start (end) is the pen's stillness from the
+    press (up to the lift): lifting ends it, and no stillness inside the motion stands in for it."""
+    i, j = hold
+    before, after, sigma = where
+    if i == 0 or j == last_key:
+        end_rest = stroke.rest_before if i == 0 else stroke.rest_after
+        return [] if end_rest is None else [end_rest]
+    return [d for d in runs if d.t1 >= before - 1e-9 and d.t0 <= after + 1e-9 and abs(d.s - sigma) <= reach]
 
 
 HOLD_EDGE_CHI2 = REST_TREND_CHI2
