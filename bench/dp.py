@@ -1,11 +1,11 @@
 """Bench the dp matcher: 2,000 × 2,000 samples, alignment included, against two baselines.
 
-Prints the median time of ``usdretime.timing.dp.match_dp``; the ratio to dtaidistance's own full warping
+Prints the median time of ``usdretime.timing._dp.match_dp``; the ratio to dtaidistance's own full warping
 path on the same aligned curves (measured in this run); the ratio to a straightforward O(n·m²)
 dynamic programme (each cell minimising over a whole row of predecessors), measured on a smaller
 size and extrapolated by n·m²; and the peak memory of one match (tracemalloc for Python buffers,
 plus the process's peak RSS growth, which sees dtaidistance's C allocations). Then the pure-numpy
-fallback that runs where dtaidistance is not installed (``usdretime.timing.dtw``, ``dp.WARPING = "numpy"``):
+fallback that runs where dtaidistance is not installed (``usdretime.timing._dtw``, ``dp.WARPING = "numpy"``):
 the whole matcher and the bare warping against dtaidistance's, on the same curves, with the
 machine's load average beside them.
 
@@ -24,9 +24,9 @@ import tracemalloc
 import numpy as np
 from dtaidistance import dtw_ndim
 
-import usdretime.timing.dp as dp
-from usdretime.timing import dtw
-from usdretime.timing.dp import _normalize, match_dp, resample
+import usdretime.timing._dp as dp
+from usdretime.timing import _dtw as dtw
+from usdretime.timing._dp import _normalize, match_dp, resample
 
 
 def curves(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:

@@ -254,7 +254,7 @@ def main(argv: list[str] | None = None) -> int:
     from usdretime.sketch import write_sketch
     from usdretime.synth import perform
     from usdretime.usd.views import resolve_view
-    from usdretime.timing.warp import TimeWarp
+    from usdretime.timing._warp import TimeWarp
 
     with tempfile.TemporaryDirectory(prefix="usdretime-bench-") as tmp:
         shot = Path(tmp) / "crowd.usdc"

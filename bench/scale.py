@@ -17,7 +17,7 @@ with a .usda pass, whose text export is USD's own cost). Memory is shown per uni
 stage open, before the sketch is read), against the aim of AIM_KB_PER_SAMPLE a sketch sample; time against the aim
 of an exponent of at most AIM_EXPONENT between the largest two sizes.
 
-The start and end fits (usdretime.timing.onset) fit at most MAX_PHASE_SAMPLES run means of a first phase: its
+The start and end fits (usdretime.timing._onset) fit at most MAX_PHASE_SAMPLES run means of a first phase: its
 samples grow with a slow stroke, and their square showed here as b = 2.1 between 10,000 and 100,000 samples.
 """
 
@@ -103,7 +103,7 @@ def performed(shot: Path, target: str, out: Path, samples: int) -> None:
 
     from usdretime.sketch import write_sketch
     from usdretime.synth import perform
-    from usdretime.timing.warp import TimeWarp
+    from usdretime.timing._warp import TimeWarp
     from usdretime.usd.motion import motion_path
     from usdretime.usd.views import resolve_view
 

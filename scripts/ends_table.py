@@ -42,7 +42,7 @@ from usdretime.errors import MatchError  # noqa: E402
 from usdretime.passes.retime import project_path, retime, sketch_stroke  # noqa: E402
 from usdretime.shots import build_shot  # noqa: E402
 from usdretime.synth import Ease  # noqa: E402
-from usdretime.timing.ends import read_ends  # noqa: E402
+from usdretime.timing._ends import read_ends  # noqa: E402
 from usdretime.usd.motion import motion_path  # noqa: E402
 from usdretime.usd.stage import open_stage  # noqa: E402
 from usdretime.usd.targets import target_motion  # noqa: E402

@@ -45,9 +45,9 @@ from test_accuracy_matrix import EASES, ENDS, STARTS, _end_hold  # noqa: E402
 
 from usdretime.shots import build_shot  # noqa: E402
 from usdretime.synth import RAMPS, Ease  # noqa: E402
-from usdretime.timing.curve import interp_rows  # noqa: E402
-from usdretime.timing.onset import EXPONENTS, FIRST_PHASE, _fit_many, _phase_end, fit_motion, noise_deviation  # noqa: E402
-from usdretime.timing.rests import rounding_noise  # noqa: E402
+from usdretime.timing._curve import interp_rows  # noqa: E402
+from usdretime.timing._onset import EXPONENTS, FIRST_PHASE, _fit_many, _phase_end, fit_motion, noise_deviation  # noqa: E402
+from usdretime.timing._rests import rounding_noise  # noqa: E402
 from usdretime.usd.motion import motion_path  # noqa: E402
 from usdretime.usd.stage import open_stage  # noqa: E402
 

@@ -24,7 +24,7 @@ from pxr import Usd
 from usdretime import shots
 from usdretime.passes.retime import retime, sketch_stroke
 from usdretime.synth import perform
-from usdretime.timing.warp import TimeWarp
+from usdretime.timing._warp import TimeWarp
 from usdretime.usd.motion import motion_path
 from usdretime.usd.views import resolve_view
 

@@ -167,7 +167,7 @@ def _ball_case(stage: Any, sketch: Any, truth: np.ndarray, known: np.ndarray | N
     from timing_cases import BALL
 
     from usdretime.passes.retime import retime
-    from usdretime.timing.shaping import TimingOptions
+    from usdretime.timing._shaping import TimingOptions
 
     opts = TimingOptions(**options)
     return Case(lambda m: retime(stage, BALL, sketch, match=m, shaping=opts), truth, known)
@@ -323,7 +323,7 @@ def targets_cases() -> dict[str, Case]:
 def editing_cases(tmp: Path) -> dict[str, Case]:
     """test_match_editing.py: the demo ball with feature 3 removed from both curves (--path-peaks=-3 --sketch-peaks=-3)."""
     from usdretime.passes.retime import retime
-    from usdretime.timing.editing import PeakEdits
+    from usdretime.timing._editing import PeakEdits
     from usdretime.shots import SHOTS, build
     from usdretime.sketch import read_sketch
     from usdretime.usd.stage import open_stage

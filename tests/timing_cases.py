@@ -9,7 +9,7 @@ import numpy as np
 
 from support import keyed_prim, new_stage
 from usdretime.usd.motion import motion_path
-from usdretime.timing.partial import keys_in_range, sub_path
+from usdretime.timing._partial import keys_in_range, sub_path
 from usdretime.passes.retime import project_path
 from usdretime.sketch import Sketch, write_sketch
 from usdretime.synth import perform, timing_from_keys

@@ -22,7 +22,7 @@ _LAZY = {
     "motion_path": "usdretime.usd.motion",
     "View": "usdretime.usd.views",
     "resolve_view": "usdretime.usd.views",
-    "TimeWarp": "usdretime.timing.warp",
+    "TimeWarp": "usdretime.timing._warp",
     "Sketch": "usdretime.sketch",
     "read_sketch": "usdretime.sketch",
     "write_sketch": "usdretime.sketch",

@@ -19,8 +19,8 @@ import numpy as np
 
 from usdretime.frozen import frozen_dataclass
 from usdretime.sketch import Sketch, make_sketch
-from usdretime.timing.curve import interp_rows
-from usdretime.timing.warp import TimeWarp
+from usdretime.timing import interp_rows
+from usdretime.timing import TimeWarp
 
 GENERATOR = "usdretime.synth.perform"
 WOBBLE_BAND_HZ = (2.0, 4.0)  # hand wobble: slow drift of a drawing hand, not tremor
@@ -39,7 +39,7 @@ RAMPS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
 }
 """How an animator's pen gathers speed from rest (x: 0 → 1 over the ramp; speed 0 → 1): the ease shapes. ``logistic``
 is no power of time at its start (its speed grows exponentially from zero), a shape the onset fit's power law family
-(``usdretime.timing.onset``) does not hold, to show the fit is not tuned to the other four."""
+(``usdretime.timing._onset``) does not hold, to show the fit is not tuned to the other four."""
 
 LOGISTIC_STEEPNESS = 10.0
 """The logistic ramp's steepness: its speed is a logistic of ``LOGISTIC_STEEPNESS · (x − ½)``, rescaled to run 0 → 1."""

@@ -13,7 +13,7 @@ from typing import Any, Callable
 import numpy as np
 
 from usdretime.errors import UsdRetimeError
-from usdretime.timing.check import DoubtfulResult
+from usdretime.timing import DoubtfulResult
 from usdretime.viewer.camera import Camera, named_camera, prim_camera
 from usdretime.viewer.frame import frame_positions, spacing_times
 from usdretime.viewer.models.match import available_methods

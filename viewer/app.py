@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from usdretime.timing.check import DoubtfulResult
+from usdretime.timing import DoubtfulResult
 from usdretime.viewer.camera import from_pixels
 from usdretime.viewer.models.capture import stroke_to_sketch
 from usdretime.viewer.models.match import warm_up

@@ -1,11 +1,8 @@
-"""A matcher added the way docs/DESIGN.md shows: this module and one line in usdretime.timing.matchers.MATCHERS."""
+"""A matcher added the way docs/DESIGN.md shows: this module and one line in usdretime.timing._matchers.MATCHERS."""
 
 from __future__ import annotations
 
-from usdretime.timing.features import Correspondence
-from usdretime.timing.matching import Choice
-from usdretime.timing.path import ProjectedPath
-from usdretime.timing.stroke import Stroke
+from usdretime.timing import Choice, Correspondence, ProjectedPath, Stroke
 
 
 def match_by_ends(path: ProjectedPath, stroke: Stroke, threshold: float) -> Choice:

@@ -89,11 +89,11 @@ UNUSED_BY_A_PLAIN_RETIME = {
     "pxr.UsdSkel",  # only for a prim that can be part of a character (usdretime.usd.skel_types)
     "usdretime.usd.skel",
     "usdretime.shots",  # only when SHOT is a built-in shot's name, not a file
-    "usdretime.timing.partial",  # --range, --blend
-    "usdretime.timing.snap",  # --snap
-    "usdretime.timing.editing",  # --path-peaks, --sketch-peaks
+    "usdretime.timing._partial",  # --range, --blend
+    "usdretime.timing._snap",  # --snap
+    "usdretime.timing._editing",  # --path-peaks, --sketch-peaks
     "usdretime.usd.instances",  # a group with instances in it
-    "usdretime.timing.dtw",  # the numpy warping, where dtaidistance's C code is not installed
+    "usdretime.timing._dtw",  # the numpy warping, where dtaidistance's C code is not installed
     "usdretime.cli.passes",  # the other commands' parsers
     "usdretime.devices.cli",
     "usdretime.viewer.cli",
@@ -110,7 +110,7 @@ def test_a_plain_retime_of_a_shot_file_loads_no_skeleton_shot_registry_range_sna
     )
     assert code == 0, err
     assert out.is_file()
-    assert "pxr.UsdGeom" in mods and "usdretime.timing.engine" in mods  # the probe sees the retime's own modules
+    assert "pxr.UsdGeom" in mods and "usdretime.timing._engine" in mods  # the probe sees the retime's own modules
     assert mods & UNUSED_BY_A_PLAIN_RETIME == set()
 
 
@@ -123,7 +123,7 @@ def test_a_retime_with_a_range_and_a_snap_loads_their_code_and_a_character_its_s
         "--range", "1:61", "--snap", "1", "--quiet",
     )
     assert code == 0, err
-    assert {"usdretime.timing.partial", "usdretime.timing.snap"} <= mods
+    assert {"usdretime.timing._partial", "usdretime.timing._snap"} <= mods
     info, sketch = shots.build("skinned", tmp_path)
     code, mods, err = all_modules_at_exit(
         "retime", str(info.file), "--target", info.target, "--sketch", str(sketch), "-o", str(tmp_path / "s.usda"), "--quiet"

@@ -18,7 +18,7 @@ import pytest
 from support import perform_on, run_cli
 
 from usdretime.usd.layers import composed_samples, read_samples, sample_source
-from usdretime.timing.warp import TimeWarp
+from usdretime.timing._warp import TimeWarp
 
 WARP = TimeWarp(np.array([10.0, 18.0, 26.0]), np.array([10.0, 14.0, 30.0]))
 ATTR = "/Shot/Thing.xformOp:translate"

@@ -133,7 +133,7 @@ def test_demo_runs_the_whole_pipeline_on_the_bouncing_ball(tmp_path: Path) -> No
 
 
 def test_threshold_default_is_stated_in_help() -> None:
-    from usdretime.timing.features import DEFAULT_THRESHOLD
+    from usdretime.timing._features import DEFAULT_THRESHOLD
 
     r = run_cli("retime", "--help")
     assert r.code == 0 and f"default {DEFAULT_THRESHOLD}" in " ".join(r.out.split())

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from usdretime.errors import MatchError
-from usdretime.timing.features import find_features, match_peaks
+from usdretime.timing._features import find_features, match_peaks
 
 
 def bounce(n: int = 400, bounces: int = 3) -> np.ndarray:

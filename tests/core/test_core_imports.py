@@ -27,7 +27,7 @@ def test_core_loads_no_gl_glfw_or_serial(statement: str) -> None:
     assert not mods & {"moderngl", "glfw", "serial", "imgui_bundle", "OpenGL"}
 
 
-@pytest.mark.parametrize("module", ["usdretime", "usdretime.sketch", "usdretime.errors", "usdretime.synth", "usdretime.timing.warp"])
+@pytest.mark.parametrize("module", ["usdretime", "usdretime.sketch", "usdretime.errors", "usdretime.synth", "usdretime.timing._warp"])
 def test_pxr_free_modules_load_no_pxr(module: str) -> None:
     assert "pxr" not in loaded_after(f"import {module}")
 
@@ -38,7 +38,7 @@ def test_public_api_is_exported_lazily() -> None:
         "print(usdretime.TimeWarp.__module__, usdretime.Sketch.__module__, 'pxr' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
-    assert out == ["usdretime.timing.warp", "usdretime.sketch.model", "False"]
+    assert out == ["usdretime.timing._warp", "usdretime.sketch.model", "False"]
 
 
 def test_viewer_and_devices_are_not_top_level_imports() -> None:

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from usdretime.usd.motion import MotionPath, dense_times
 from usdretime.passes.retime import time_keys
-from usdretime.timing.engine import Timing
+from usdretime.timing._engine import Timing
 from usdretime.synth import perform, timing_from_keys
 from usdretime.usd.views import named_view
 
@@ -143,9 +143,9 @@ def test_an_extremum_no_corner_fits_keeps_its_sample_time_with_the_spread_of_its
     # y rises, stays at its top for a while, then falls: the lines either side do not meet at a turn, so the
     # feature keeps its sample time, and its uncertainty is the flat top's width (within the fit's reach) as a
     # uniform spread, which auto's combination weighs against dp's time instead of taking dp's whatever its error
-    from usdretime.timing.features import Feature
-    from usdretime.timing.mapping import EXTREMUM_FIT, feature_times
-    from usdretime.timing.stroke import prepare_stroke
+    from usdretime.timing._features import Feature
+    from usdretime.timing._mapping import EXTREMUM_FIT, feature_times
+    from usdretime.timing._stroke import prepare_stroke
 
     t = np.arange(0.0, 1.5, 1.0 / 120.0)
     y = np.minimum(np.minimum(4.0 * t, 2.0), 2.0 - 4.0 * np.maximum(t - 0.8, 0.0))  # at its top from 0.5 s to 0.8 s

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from usdretime.errors import UsageError
-from usdretime.timing.warp import TimeWarp
+from usdretime.timing._warp import TimeWarp
 
 knots = st.lists(st.floats(0.01, 50), min_size=2, max_size=30)
 

@@ -21,7 +21,7 @@ pytestmark = pytest.mark.slow
 API_EXAMPLE = """
 import usdretime
 from pxr import Usd
-from usdretime.timing import dp
+from usdretime.timing import _dp as dp
 stage = Usd.Stage.Open("demo/ball.usda")
 tp = usdretime.retime(stage, target="/World/Ball", sketch=usdretime.read_sketch("demo/ball.sketch.json"))
 tp.save("api.pass.usda", root="api.retimed.usda", shot="demo/ball.usda")

@@ -1,8 +1,8 @@
 """dp without dtaidistance: the pure-numpy warping gives dtaidistance's paths, and a Python
 where dtaidistance cannot be imported retimes the accuracy cases to the same key times.
 
-A DCC's Python may hold only pxr, numpy and scipy (``pip install --no-deps``); ``usdretime.timing.dp`` then
-warps with ``usdretime.timing.dtw`` instead of dtaidistance's C code. Same decisions, same arithmetic: the
+A DCC's Python may hold only pxr, numpy and scipy (``pip install --no-deps``); ``usdretime.timing._dp`` then
+warps with ``usdretime.timing._dtw`` instead of dtaidistance's C code. Same decisions, same arithmetic: the
 key times agree within 1e-9 (in practice they are identical).
 """
 
@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import usdretime.timing.dp as dp
+import usdretime.timing._dp as dp
 from match_cases import FRONT, PATHS, TCPS, case
-from usdretime.timing import dtw
+from usdretime.timing import _dtw as dtw
 from usdretime.passes.retime import retime, time_keys
 
 TESTS = Path(__file__).resolve().parents[1]
@@ -83,7 +83,7 @@ def _with(monkeypatch: pytest.MonkeyPatch, warping: str, fn):
 
 
 def test_the_fallback_aligns_the_dp_matching_cases_as_dtaidistance_does(monkeypatch: pytest.MonkeyPatch) -> None:
-    from usdretime.timing.stroke import smooth
+    from usdretime.timing._stroke import smooth
 
     for c in _match_cases():
         pxy, sxy = FRONT.project(c.path.positions), smooth(c.sketch.t, c.sketch.xy)
@@ -148,7 +148,7 @@ class NoDtaidistance(importlib.abc.MetaPathFinder):
 
 sys.meta_path.insert(0, NoDtaidistance())
 sys.path[:0] = [{str(TESTS)!r}]
-import usdretime.timing.dp as dp
+import usdretime.timing._dp as dp
 sys.path.insert(0, {str(Path(__file__).parent)!r})
 from test_dp_fallback import _accuracy_key_times
 keys = _accuracy_key_times()

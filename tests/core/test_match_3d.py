@@ -9,7 +9,7 @@ import pytest
 from support import assert_one_line_error, keyed_prim, new_stage, run_cli
 
 from usdretime.errors import SketchError, UsageError
-from usdretime.timing.features import find_features
+from usdretime.timing._features import find_features
 from usdretime.usd.motion import motion_path
 from usdretime.passes.retime import retime
 from usdretime.sketch import make_sketch

@@ -11,7 +11,7 @@ from dtaidistance import dtw_ndim
 
 from match_cases import FRONT, PATHS, TCPS, case, error
 from support import run_cli
-from usdretime.timing.dp import fit_similarity, match_dp, resample
+from usdretime.timing._dp import fit_similarity, match_dp, resample
 from usdretime.passes.retime import time_keys
 from usdretime.synth import perform, timing_from_keys
 
@@ -93,9 +93,9 @@ def test_auto_says_it_combined_peaks_and_dp_when_the_features_agree_and_sit_wher
 
 @pytest.mark.parametrize("jitter", [0.0, 0.001])
 def test_auto_weighs_each_feature_time_by_the_expected_errors_of_the_corner_fit_and_the_shape(jitter: float) -> None:
-    from usdretime.timing.features import DEFAULT_THRESHOLD, match_peaks
-    from usdretime.timing.mapping import feature_times
-    from usdretime.timing.matching import combine, dp_correspondence
+    from usdretime.timing._features import DEFAULT_THRESHOLD, match_peaks
+    from usdretime.timing._mapping import feature_times
+    from usdretime.timing._matching import combine, dp_correspondence
     from usdretime.passes.retime import project_path, sketch_stroke
 
     c = case("bouncing", seed=4, jitter=jitter)
@@ -170,13 +170,13 @@ def test_resampling_spaces_points_evenly_along_the_curve_and_ignores_rests() -> 
 
 def test_the_banded_warping_finds_the_same_correspondence_as_the_full_one() -> None:
     c = case("looping", seed=5, tilt=20.0, early=0.1)
-    from usdretime.timing.stroke import smooth
+    from usdretime.timing._stroke import smooth
 
     pxy = FRONT.project(c.path.positions)
     sxy = smooth(c.sketch.t, c.sketch.xy)
     m = match_dp(pxy, sxy, samples=300)
     # the full, unbanded warping of the same aligned curves (dtaidistance, psi over the whole relaxation)
-    from usdretime.timing.dp import _normalize
+    from usdretime.timing._dp import _normalize
 
     p, _, _ = _normalize(resample(pxy, 300))
     q, _, _ = _normalize(resample(sxy, 300))
@@ -257,10 +257,10 @@ def test_dps_match_of_a_stroke_to_a_path_is_made_once_and_the_self_check_reuses_
     # path: it is made once (on the track's own length and on the length measured with dividers, the closer fit
     # taken), and a new stroke, or another path, matches afresh
     from usdretime.passes.retime import project_path, sketch_stroke
-    from usdretime.timing import matching
-    from usdretime.timing.check import check_timing
-    from usdretime.timing.engine import MatchOptions, time_path
-    from usdretime.timing.matching import dp_correspondence
+    from usdretime.timing import _matching as matching
+    from usdretime.timing._check import check_timing
+    from usdretime.timing._engine import MatchOptions, time_path
+    from usdretime.timing._matching import dp_correspondence
 
     c = case("bouncing", seed=1, tilt=15.0)
     path = project_path(c.path, FRONT, TCPS)
@@ -289,8 +289,8 @@ def test_a_pen_easing_in_over_two_seconds_from_its_first_sample_is_not_read_as_d
     from usdretime.passes.retime import project_path, retime
     from usdretime.shots import build_shot
     from usdretime.synth import Ease
-    from usdretime.timing.matching import dp_correspondence
-    from usdretime.timing.stroke import prepare_stroke
+    from usdretime.timing._matching import dp_correspondence
+    from usdretime.timing._stroke import prepare_stroke
     from usdretime.usd.stage import open_stage
     from usdretime.usd.targets import target_motion
 

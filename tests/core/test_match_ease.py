@@ -10,9 +10,9 @@ import pytest
 
 from support import keyed_prim, new_stage, run_cli
 from timing_cases import BALL, KEYS, ball_stage, perform_part, saved
-from usdretime.timing.ease import reparam
+from usdretime.timing._ease import reparam
 from usdretime.passes.retime import retime
-from usdretime.timing.shaping import TimingOptions
+from usdretime.timing._shaping import TimingOptions
 
 EASE = 0.6  # within each key interval new time runs as x + EASE·sin(2πx)/2π: slow at the keys, fast between
 

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from support import assert_one_line_error, run_cli
-from usdretime.timing.editing import add_feature, apply_edits, edited_correspondence, parse_edits, remove_feature
+from usdretime.timing._editing import add_feature, apply_edits, edited_correspondence, parse_edits, remove_feature
 from usdretime.errors import MatchError, UsageError
-from usdretime.timing.features import find_features
+from usdretime.timing._features import find_features
 
 XY = np.column_stack([np.linspace(0, 4, 81), np.abs(np.sin(np.linspace(0, 2 * np.pi, 81)))])
 T = np.linspace(0.0, 2.0, 81)

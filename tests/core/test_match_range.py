@@ -11,10 +11,10 @@ from support import assert_one_line_error, run_cli
 from timing_cases import BALL, KEYS, ball_stage, perform_part, saved
 from usdretime.errors import InputError, UsageError
 from usdretime.usd.record import RECORD_KEY, from_vt
-from usdretime.timing.partial import blend, keys_in_range, parse_range
+from usdretime.timing._partial import blend, keys_in_range, parse_range
 from usdretime.passes.retime import retime
-from usdretime.timing.shaping import TimingOptions
-from usdretime.timing.warp import TimeWarp
+from usdretime.timing._shaping import TimingOptions
+from usdretime.timing._warp import TimeWarp
 
 KNOWN = np.array([12.0, 15.0, 22.0, 26.0, 34.0])  # new times of the keys at 12, 18, 24, 30, 36
 

@@ -134,7 +134,7 @@ def _acted_dolly(seed: int, *, scale: float = 40.0, jitter: float = 0.001, pixel
 
 
 def test_a_slow_steady_move_in_whole_pixels_is_motion_not_a_chain_of_rests() -> None:
-    from usdretime.timing.stroke import prepare_stroke
+    from usdretime.timing._stroke import prepare_stroke
 
     st, sk, known = _acted_dolly(5)  # the jitter, rounded, flickers across pixel edges: 0.58 px of "noise"
     stroke = prepare_stroke(sk.t, np.column_stack([sk.x, sk.y]))
@@ -156,7 +156,7 @@ def test_a_slow_steady_move_in_whole_pixels_is_motion_not_a_chain_of_rests() -> 
 
 
 def test_a_slow_steady_move_from_a_tablet_under_sub_pixel_jitter_is_motion_not_one_long_rest() -> None:
-    from usdretime.timing.stroke import prepare_stroke
+    from usdretime.timing._stroke import prepare_stroke
 
     # the dolly again, positions as a tablet gives them (not rounded): 17 px/s under 0.5 px of jitter, so over the
     # 50 ms speed window a still pen's jitter explains more than the move's speed, and seed 5's whole stroke was one
@@ -219,7 +219,7 @@ def _acted(st, keys, new, **kw):
 
 
 def _refusal(st, sketch, **kw) -> str:
-    from usdretime.timing.check import DoubtfulResult
+    from usdretime.timing._check import DoubtfulResult
 
     with pytest.raises(DoubtfulResult) as e:
         retime(st, "/World/Ball", sketch, view="front", **kw)
@@ -265,7 +265,7 @@ def test_a_fast_acted_dolly_is_matched_on_a_track_smoothed_over_its_noise_not_tr
     # 15-45 % to the track's length, more where the pen is slower: dp read 3-7 % overruns at the ends, trimmed them and
     # put every key after the trim up to 26 frames early (9-11 frames on average), half of them with nothing said
     from usdretime.passes.retime import project_path, sketch_stroke
-    from usdretime.timing.matching import dp_correspondence
+    from usdretime.timing._matching import dp_correspondence
 
     for seed, share, pixels in ((2, 0.4, True), (3, 0.4, False), (2, 0.5, False), (1, 0.3, True), (5, 0.3, True)):
         st, sk, known = _acted_dolly(seed, share=share, pixels=pixels)
@@ -290,8 +290,8 @@ def test_dp_trimming_a_jitter_sized_overrun_where_peaks_disagrees_by_frames_is_d
     import dataclasses
 
     from usdretime.passes.retime import project_path, sketch_stroke
-    from usdretime.timing.check import check_timing
-    from usdretime.timing.engine import MatchOptions, time_path
+    from usdretime.timing._check import check_timing
+    from usdretime.timing._engine import MatchOptions, time_path
 
     st, sk, known = _acted_dolly(1, share=0.4)
     tm = target_motion(st, "/World/Cam", view="front")
@@ -313,7 +313,7 @@ def test_dp_trimming_a_jitter_sized_overrun_where_peaks_disagrees_by_frames_is_d
 def test_peaks_asked_for_where_it_puts_keys_frames_from_the_sketchs_shape_is_refused_with_auto_or_dp_to_try() -> None:
     # the dolly's crane has one flat apex, and under jitter the sketch's extremum slides along it: --match peaks
     # wrote the dolly acted in half its length 28.7 frames off on average (a key 114 frames off), with nothing said
-    from usdretime.timing.check import DoubtfulResult
+    from usdretime.timing._check import DoubtfulResult
 
     st, sk, known = _acted_dolly(2, share=0.5, pixels=False)
     with pytest.raises(DoubtfulResult) as e:
@@ -343,7 +343,7 @@ def test_a_move_too_slow_for_its_pixels_to_time_within_a_frame_is_refused_with_w
     # the dolly in a 100-pixel view, in whole pixels: 4 px/s, a pixel every 0.23 s, and the keys landed 3-5 frames
     # off on average with no warning; the pen takes 1.6 frames to move as far as its jitter (flickering across pixels)
     st, sk, known = _acted_dolly(4, scale=10.0, jitter=0.002)
-    from usdretime.timing.check import DoubtfulResult
+    from usdretime.timing._check import DoubtfulResult
 
     with pytest.raises(DoubtfulResult) as e:
         retime(st, "/World/Cam", sk, view="front")
@@ -363,7 +363,7 @@ def test_a_rest_in_whole_pixels_before_a_slow_move_is_found_though_most_samples_
     # in a 200-pixel view the still pen repeats its pixel and the moving one repeats each for 14 samples: the median
     # second difference is 0, so the noise read 0, the onset fit's first phase shrank to one pixel, and the 0.3 s
     # rest was taken as the start of the motion (every key 7-14 frames late)
-    from usdretime.timing.onset import fit_motion
+    from usdretime.timing._onset import fit_motion
 
     for seed in (2, 3):
         _, sk, _ = _acted_dolly(seed, scale=20.0)
@@ -408,7 +408,7 @@ def test_no_check_fires_on_any_accuracy_or_matching_suite_case_or_built_in_shot_
     }
     recorded = json.loads(SUITE_NUMBERS.read_text())["suites"]
     from usdretime.errors import UsdRetimeError
-    from usdretime.timing.check import DoubtfulResult
+    from usdretime.timing._check import DoubtfulResult
 
     doubted_peaks, peaks_off = set(), set()
     for group, cases in groups.items():

@@ -13,9 +13,9 @@ from timing_cases import BALL, KEYS, ball_stage, perform_part, saved
 from usdretime.errors import UsageError
 from usdretime.usd.record import RECORD_KEY, from_vt
 from usdretime.passes.retime import retime
-from usdretime.timing.shaping import TimingOptions
-from usdretime.timing.snap import check_step, snap_times, snap_warp
-from usdretime.timing.warp import TimeWarp
+from usdretime.timing._shaping import TimingOptions
+from usdretime.timing._snap import check_step, snap_times, snap_warp
+from usdretime.timing._warp import TimeWarp
 
 
 def test_rounding_keeps_order_and_moves_collisions_to_the_next_free_frame() -> None:

@@ -9,12 +9,12 @@ import pytest
 from support import assert_one_line_error, keyed_prim, new_stage, run_cli
 
 from usdretime.errors import MatchError, SketchError
-from usdretime.timing.features import find_features
+from usdretime.timing._features import find_features
 from usdretime.usd.motion import motion_path
 from usdretime.passes.retime import retime
 from usdretime.sketch import make_sketch
 from usdretime.synth import perform, tap, timing_from_keys
-from usdretime.timing.taps import find_taps, looks_like_taps, tap_key_seconds
+from usdretime.timing._taps import find_taps, looks_like_taps, tap_key_seconds
 from usdretime.usd.views import named_view
 
 # bounces: every key but the two on the straight run (keys 3, 4) is a peak

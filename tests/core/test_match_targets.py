@@ -119,7 +119,7 @@ def test_an_attribute_becomes_a_graph_with_time_across_and_its_value_up() -> Non
     assert tm.view.name == "value" and tm.path.prim == "/World/Lamp.inputs:intensity"
     assert np.allclose(tm.path.key_positions[:, 0], VALUE_ASPECT * OLD / 48.0)
     assert np.allclose(tm.path.key_positions[:, 1], np.array([0.0, 5.0, 1.0, 4.0, 2.0]) / 5.0)
-    from usdretime.timing.features import find_features
+    from usdretime.timing._features import find_features
 
     kinds = [f.kind for f in find_features(tm.view.project(tm.path.positions))]
     assert kinds == ["start", "y-max", "y-min", "y-max", "end"]  # its peaks are the value's maxima and minima

@@ -1,4 +1,4 @@
-"""Matchers are values the engine, the self-check, the shaping and the CLI ask (usdretime.timing.matchers): adding
+"""Matchers are values the engine, the self-check, the shaping and the CLI ask (usdretime.timing._matchers): adding
 one is one module and one registry line, and nothing else compares matcher names."""
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ from support import REPO
 from usdretime import shots
 from usdretime.passes.retime import retime
 from usdretime.sketch import read_sketch
-from usdretime.timing import matchers
-from usdretime.timing.matchers import MATCHERS, METHODS, Matcher, matcher
+from usdretime.timing import _matchers as matchers
+from usdretime.timing._matchers import MATCHERS, METHODS, Matcher, matcher
 from usdretime.usd.stage import open_stage
 
 ENDS = Matcher("ends", "the keys spaced by arclength between the sketch's ends", "core.matcher_example:match_by_ends")
@@ -22,8 +22,11 @@ ENDS = Matcher("ends", "the keys spaced by arclength between the sketch's ends",
 @pytest.fixture
 def with_ends(monkeypatch: pytest.MonkeyPatch) -> None:
     """The registry line, as a user adding the example matcher would write it into MATCHERS."""
+    import usdretime.timing as surface
+
     monkeypatch.setattr(matchers, "MATCHERS", (*MATCHERS, ENDS))
     monkeypatch.setattr(matchers, "METHODS", (*METHODS, "ends"))
+    monkeypatch.setattr(surface, "METHODS", (*METHODS, "ends"))  # as the public surface gives it
 
 
 def test_a_matcher_added_by_one_module_and_one_registry_line_is_offered_timed_and_checked(with_ends, tmp_path, capsys) -> None:

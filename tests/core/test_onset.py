@@ -1,4 +1,4 @@
-"""Where a stroke's motion starts and ends (usdretime.timing.onset): fitted, not a speed threshold."""
+"""Where a stroke's motion starts and ends (usdretime.timing._onset): fitted, not a speed threshold."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import pytest
 from ceilings import SEED_SETS, Measure, check, of_errors, params
 
 from usdretime.synth import RAMPS, Ease, perform, timing_from_keys
-from usdretime.timing.onset import fit_motion
-from usdretime.timing.stroke import prepare_stroke
+from usdretime.timing._onset import fit_motion
+from usdretime.timing._stroke import prepare_stroke
 
 FPS = 24.0
 KEYS = np.arange(9) * 6.0
@@ -165,7 +165,7 @@ def test_a_stroke_easing_from_a_jittered_first_sample_loses_under_a_frame_on_ave
 def test_fitting_the_candidate_onsets_coarse_to_fine_finds_what_fitting_every_one_finds(monkeypatch) -> None:
     # the coarse-to-fine search is a speed-up only: on strokes with rests of 0 to 2 s, every ease and two jitters,
     # the onset and offset are the same edges, to the bit, as fitting every candidate onset
-    import usdretime.timing.onset as onset
+    import usdretime.timing._onset as onset
 
     strokes = []
     for i, (shape, lead) in enumerate((s, lead) for s in RAMPS for lead in (0.0, 0.15, 0.6, 2.0)):
@@ -203,7 +203,7 @@ def test_a_long_slow_start_at_a_mouse_rate_is_fitted_on_run_means_and_its_span_h
     """A first phase of more than MAX_PHASE_SAMPLES samples is fitted on the means of equal runs of them: the fit
     costs the square of its samples (200,000 samples of a slow stroke took 95 s). The onset of so slow a start is
     as uncertain as its span says (the noise hides its first ~0.2 s); the span still holds the true onset."""
-    from usdretime.timing import onset as onset_module
+    from usdretime.timing import _onset as onset_module
 
     t, xy, truth = _long_slow_stroke(seed)
     seen: list[int] = []

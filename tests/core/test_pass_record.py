@@ -13,7 +13,7 @@ import pytest
 from support import assert_one_line_error, run_cli
 
 from usdretime.passes import stack
-from usdretime.timing.warp import TimeWarp
+from usdretime.timing._warp import TimeWarp
 from usdretime.usd.record import (
     PassRecord,
     RecordError,

@@ -18,7 +18,7 @@ from support import new_stage
 
 from usdretime.passes.retime import retime
 from usdretime.synth import Ease, perform, timing_from_keys
-from usdretime.timing.check import DoubtfulResult
+from usdretime.timing._check import DoubtfulResult
 from usdretime.usd.targets import target_motion
 
 TCPS = 24.0

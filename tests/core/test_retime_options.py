@@ -15,9 +15,9 @@ from usdretime.passes import retime as retime_mod
 from usdretime.passes.options import Acting, Writing, gather
 from usdretime.passes.retime import retime
 from usdretime.sketch import read_sketch
-from usdretime.timing.editing import PeakEdits
-from usdretime.timing.engine import MatchOptions
-from usdretime.timing.shaping import TimingOptions
+from usdretime.timing._editing import PeakEdits
+from usdretime.timing._engine import MatchOptions
+from usdretime.timing._shaping import TimingOptions
 from usdretime.usd.stage import open_stage
 
 MAX_PARAMETERS = 8

@@ -18,8 +18,8 @@ from usdretime import shots
 from usdretime.passes.retime import retime
 from usdretime.sketch import read_sketch
 from usdretime.synth import perform
-from usdretime.timing.check import COMBINED_LEAN_FRAMES, DISAGREE_FRAMES, DoubtfulResult
-from usdretime.timing.warp import TimeWarp
+from usdretime.timing._check import COMBINED_LEAN_FRAMES, DISAGREE_FRAMES, DoubtfulResult
+from usdretime.timing._warp import TimeWarp
 from usdretime.usd.motion import motion_path
 from usdretime.usd.stage import open_stage
 from usdretime.usd.views import resolve_view

@@ -223,7 +223,7 @@ def test_character_has_splines_visibility_points_and_keys_at_other_times(built: 
 
 @pytest.mark.parametrize("name", shots.names())
 def test_shipped_sketch_has_the_paths_features_at_the_default_threshold(built: dict, name: str) -> None:
-    from usdretime.timing.features import find_features
+    from usdretime.timing._features import find_features
     from usdretime.usd.views import resolve_view
 
     info, sketch, stage = built[name]

@@ -1,4 +1,4 @@
-"""usdretime.timing.signal gives scipy.signal's results: the numpy peak finder, prominences
+"""usdretime.timing._signal gives scipy.signal's results: the numpy peak finder, prominences
 and Savitzky–Golay filter stand in for scipy.signal, whose import costs ~2 s. scipy is a test
 dependency for this comparison only."""
 
@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy import signal as scipy_signal
 
-from usdretime.timing import signal
+from usdretime.timing import _signal as signal
 
 finite = st.floats(min_value=-1e3, max_value=1e3, allow_nan=False, allow_infinity=False)
 # few distinct levels as well as any floats, so flat tops (plateaus) and equal peaks are common
@@ -70,7 +70,7 @@ def test_median_and_percentile_give_numpys_values_to_the_bit_without_importing_n
     import subprocess
     import sys
 
-    from usdretime.timing.order import median, percentile
+    from usdretime.timing._order import median, percentile
 
     rng = np.random.default_rng(11)
     for n in (1, 2, 3, 4, 7, 10, 101, 1000):
@@ -82,7 +82,7 @@ def test_median_and_percentile_give_numpys_values_to_the_bit_without_importing_n
             assert percentile(x[:, 1], q) == np.percentile(x[:, 1], q), (n, q)
     # the point of them: a retime's timing never makes numpy import numpy.ma
     code = ("import sys, numpy as np\n"
-            "from usdretime.timing.stroke import prepare_stroke\n"
+            "from usdretime.timing._stroke import prepare_stroke\n"
             "t = np.linspace(0, 2, 240); xy = np.column_stack([np.sin(3 * t), np.cos(2 * t)])\n"
             "prepare_stroke(t, xy + 1e-3 * np.random.default_rng(1).normal(size=xy.shape))\n"
             "print('numpy.ma' in sys.modules)")

@@ -14,7 +14,7 @@ from match_cases import FRONT, TCPS, dense, motion, stepping
 from usdretime import shots
 from usdretime.passes.retime import retime, sketch_stroke, time_keys
 from usdretime.synth import perform, timing_from_keys
-from usdretime.timing.warp import TimeWarp
+from usdretime.timing._warp import TimeWarp
 from usdretime.usd.motion import motion_path
 from usdretime.usd.stage import open_stage
 from usdretime.usd.views import resolve_view
@@ -98,8 +98,8 @@ def test_a_hold_acted_slowly_is_still_a_rest_and_times_the_hold(seed: int) -> No
 
 
 def test_the_length_measured_with_dividers_is_the_length_of_a_slow_line_under_jitter_and_of_a_clean_one() -> None:
-    from usdretime.timing.curve import arclength
-    from usdretime.timing.stroke import divided_arclength, jitter, smooth
+    from usdretime.timing._curve import arclength
+    from usdretime.timing._stroke import divided_arclength, jitter, smooth
 
     t = np.linspace(0.0, 10.0, 10001)
     line = np.column_stack([t, 0.5 * t])  # 11.18 long, 1,000 samples a second
@@ -138,7 +138,7 @@ frames off with nothing said."""
 @pytest.mark.slow  # 20,000-100,000 samples a take
 @pytest.mark.parametrize(("seconds", "jitter", "rate"), OUT_OF_REACH)
 def test_a_slow_take_beyond_its_bound_is_refused_or_warned_never_written_silently_off(ball, seconds: float, jitter: float, rate: float) -> None:
-    from usdretime.timing.check import DoubtfulResult
+    from usdretime.timing._check import DoubtfulResult
 
     stage, target, _, _ = ball
     mean_bound, worst_bound = (0.5, 1.5) if seconds >= 100.0 else (0.3, 1.0)
@@ -164,8 +164,8 @@ def test_a_key_the_pen_passes_too_slowly_for_its_noise_is_named_with_how_far_off
 
 
 def test_the_projected_length_of_a_slow_line_under_jitter_is_its_length_and_of_a_clean_line_its_own() -> None:
-    from usdretime.timing.curve import arclength
-    from usdretime.timing.stroke import jitter, projected_arclength, smooth
+    from usdretime.timing._curve import arclength
+    from usdretime.timing._stroke import jitter, projected_arclength, smooth
 
     t = np.linspace(0.0, 10.0, 10001)
     line = np.column_stack([t, 0.5 * t])  # 11.18 long, 1,000 samples a second

@@ -16,7 +16,7 @@ import pytest
 from support import assert_one_line_error, perform_on, run_cli
 
 from usdretime.usd.splines import warp_spline
-from usdretime.timing.warp import TimeWarp
+from usdretime.timing._warp import TimeWarp
 
 WARP = TimeWarp(np.array([1.0, 7.0, 13.0, 19.0, 25.0, 31.0]), np.array([1.0, 4.0, 15.0, 18.5, 30.0, 33.0]))
 DENSE = np.linspace(-15.0, 50.0, 6501)

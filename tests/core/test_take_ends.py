@@ -14,8 +14,8 @@ from support import new_stage
 
 from usdretime.passes.retime import project_path, retime, sketch_stroke
 from usdretime.synth import perform, timing_from_keys
-from usdretime.timing.ends import held_ends, read_ends
-from usdretime.timing.onset import MIN_REST
+from usdretime.timing._ends import held_ends, read_ends
+from usdretime.timing._onset import MIN_REST
 from usdretime.usd.targets import target_motion
 
 TCPS = 24.0

@@ -14,13 +14,13 @@ import numpy as np
 import pytest
 
 import usdretime.timing
-import usdretime.timing.stroke as stroke_mod
+import usdretime.timing._stroke as stroke_mod
 import usdretime.passes.retime as retime_mod
 from usdretime.synth import perform, timing_from_keys
-from usdretime.timing.curve import arclength
-from usdretime.timing.shaping import TimingOptions
-from usdretime.timing.onset import fit_motion
-from usdretime.timing.stroke import (
+from usdretime.timing._curve import arclength
+from usdretime.timing._shaping import TimingOptions
+from usdretime.timing._onset import fit_motion
+from usdretime.timing._stroke import (
     axis_jitter,
     find_rests,
     jitter,

@@ -78,7 +78,7 @@ def test_a_mismatch_says_what_differs_and_editing_fixes_it(make_peak_stage):
 
 def test_viewer_edits_give_the_correspondence_the_cli_peaks_options_give(make_peak_stage):
     from usdretime.passes.retime import retime
-    from usdretime.timing.editing import PeakEdits
+    from usdretime.timing._editing import PeakEdits
 
     stage = make_peak_stage()
     sketch = one_peak_sketch(121, peaks=2)

@@ -20,7 +20,7 @@ from usdretime.viewer.models import Session, ShotModel
 from usdretime.viewer.models.readings import edge_words, value_words
 from usdretime.viewer.picture import CHART_PAD, OTHER, Rect, chart_geometry, chart_rows, timeline_rows
 from usdretime.viewer.words import viewer_words
-from usdretime.timing.onset import Edge
+from usdretime.timing._onset import Edge
 
 
 def acted_ball(tmp_path, **performance):

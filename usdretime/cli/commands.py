@@ -77,7 +77,7 @@ TARGET_HELP = "the prim whose motion was acted out, or PRIM.ATTR / PRIM.ATTR[i] 
 
 def add_match_options(p: argparse.ArgumentParser) -> None:
     """Options shared by every command that matches a sketch to a path."""
-    from usdretime.timing.matchers import DEFAULT_THRESHOLD, METHODS  # no numpy: the parser is built for --help too
+    from usdretime.timing import DEFAULT_THRESHOLD, METHODS  # no numpy: the parser is built for --help too
 
     p.add_argument(
         "--view",
@@ -135,7 +135,7 @@ def add_match_options(p: argparse.ArgumentParser) -> None:
 
 
 def add_timing_options(p: argparse.ArgumentParser) -> None:
-    """Options that shape a matched timing: a partial range, blend, snapping, easing (usdretime.timing.shaping)."""
+    """Options that shape a matched timing: a partial range, blend, snapping, easing (usdretime.timing._shaping)."""
     p.add_argument(
         "--range",
         dest="key_range",
@@ -176,11 +176,11 @@ def add_timing_options(p: argparse.ArgumentParser) -> None:
 
 def match_options(args: argparse.Namespace) -> Any:
     """The ``MatchOptions`` the command line asks for: matcher, threshold, fit, taps and the feature edits."""
-    from usdretime.timing.engine import MatchOptions  # deferred: loads numpy, which --help must not
+    from usdretime.timing import MatchOptions  # deferred: loads numpy, which --help must not
 
     edits = None
     if args.path_peaks or args.sketch_peaks:
-        from usdretime.timing.editing import PeakEdits  # deferred: only for edits
+        from usdretime.timing import PeakEdits  # deferred: only for edits
 
         edits = PeakEdits(args.path_peaks or "", args.sketch_peaks or "")
     return MatchOptions(method=args.match, threshold=args.threshold, fit=args.fit, taps=True if args.taps else None, edits=edits)
@@ -188,11 +188,11 @@ def match_options(args: argparse.Namespace) -> Any:
 
 def timing_options(args: argparse.Namespace) -> Any:
     """The ``TimingOptions`` the command line asks for (range parsed and checked here)."""
-    from usdretime.timing.shaping import TimingOptions  # deferred: loads numpy, which --help must not
+    from usdretime.timing import TimingOptions  # deferred: loads numpy, which --help must not
 
     key_range = None
     if args.key_range is not None:
-        from usdretime.timing.partial import parse_range  # deferred: a partial retime's code, only for --range
+        from usdretime.timing import parse_range  # deferred: a partial retime's code, only for --range
 
         key_range = parse_range(args.key_range)
     opts = TimingOptions(
@@ -329,7 +329,7 @@ def _retime_from_args(stage: Any, sketch: Any, args: argparse.Namespace) -> Any:
         raise UsageError("--taps times the path's own features; leave out --path-peaks/--sketch-peaks (or change --threshold)")
     shaping = timing_options(args)
     if shaping.key_range is not None and (args.path_peaks or args.sketch_peaks):
-        from usdretime.timing.shaping import RANGE_WITH_EDITS
+        from usdretime.timing import RANGE_WITH_EDITS
 
         raise UsageError(RANGE_WITH_EDITS)
     return retime(
@@ -482,9 +482,9 @@ def report(tp: Any, out: Path, root: Path | None, *, as_json: bool = False) -> N
 
 
 def cmd_peaks(args: argparse.Namespace) -> int:
-    from usdretime.timing.features import features_agree  # deferred: loads numpy, which --help must not
-    from usdretime.timing.path import check_moves  # deferred: loads numpy, which --help must not
-    from usdretime.timing.ends import read_ends  # deferred: loads numpy, which --help must not
+    from usdretime.timing import features_agree  # deferred: loads numpy, which --help must not
+    from usdretime.timing import check_moves  # deferred: loads numpy, which --help must not
+    from usdretime.timing import read_ends  # deferred: loads numpy, which --help must not
     from usdretime.passes.retime import project_path, sketch_stroke  # deferred: loads pxr, which --help must not
     from usdretime.sketch import read_sketch  # deferred: loads numpy, which --help must not
     from usdretime.usd.stage import open_stage  # deferred: loads pxr, which --help must not
@@ -516,7 +516,7 @@ def cmd_peaks(args: argparse.Namespace) -> int:
         # start and end where retime puts them: where the pen leaves its rest and reaches the last one
         rows["sketch"][0]["time"], rows["sketch"][-1]["time"] = stroke.moving_times
     if args.path_peaks or args.sketch_peaks:  # the features retime would match: each curve's, with its edits applied
-        from usdretime.timing.editing import PeakEdits, apply_edits, edited_features, parse_edits  # deferred: only for edits
+        from usdretime.timing import PeakEdits, apply_edits, edited_features, parse_edits  # deferred: only for edits
 
         if sf is not None:
             pf, sf = edited_features(projected, stroke, args.threshold, PeakEdits(args.path_peaks or "", args.sketch_peaks or ""))
@@ -533,7 +533,7 @@ def cmd_peaks(args: argparse.Namespace) -> int:
         return 0
     _print_peaks(f"target {path.prim} in view {view.name}, threshold {args.threshold:g}", pf, sf, rows, agree)
     if sketch is not None and stroke.motion is not None:
-        from usdretime.timing.onset import uncertain_edges  # what retime warns of the same start and end
+        from usdretime.timing import uncertain_edges  # what retime warns of the same start and end
 
         for w in uncertain_edges(stroke.motion, 1.0 / projected.tcps, (float(stroke.t[0]), float(stroke.t[-1]))):
             print(f"warning: {w}", file=sys.stderr)

@@ -14,7 +14,7 @@ from typing import Any, Callable
 from usdretime.frozen import frozen_dataclass
 from usdretime.errors import InputError, UsageError
 from usdretime.passes import stack
-from usdretime.timing.warp import TimeWarp
+from usdretime.timing import TimeWarp
 from usdretime.usd.export import write_layer
 from usdretime.usd.layers import check_writable, new_pass_layer, stage_files, write_warped
 from usdretime.usd.record import USD_SUFFIXES, set_record

@@ -1,9 +1,9 @@
 """The retime seam's options, one typed value per concern, built once (by the CLI, the viewer or a script) and
 passed through to the engine as they are:
 
-- :class:`~usdretime.timing.engine.MatchOptions`: how the take is matched to the path (matcher, threshold, fit,
+- :class:`~usdretime.timing._engine.MatchOptions`: how the take is matched to the path (matcher, threshold, fit,
   taps, a given correspondence);
-- :class:`~usdretime.timing.shaping.TimingOptions` ("shaping"): what is done with the timing after the match
+- :class:`~usdretime.timing._shaping.TimingOptions` ("shaping"): what is done with the timing after the match
   (range, ripple, blend, snap, ease);
 - :class:`Acting`: what the take acts (view, vertex, joint) and how its ends are read (``start``, ``end``);
 - :class:`Writing`: what is written and how (group, instances, progress, whether a doubtful result is kept).
@@ -20,20 +20,20 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, TypedDict
 
 from usdretime.frozen import frozen_dataclass
-from usdretime.timing.engine import MatchOptions
-from usdretime.timing.ends import AUTO, Reading
-from usdretime.timing.features import Correspondence
-from usdretime.timing.shapes import TimingOptions
+from usdretime.timing import MatchOptions
+from usdretime.timing import AUTO, Reading
+from usdretime.timing import Correspondence
+from usdretime.timing import TimingOptions
 
 if TYPE_CHECKING:
-    from usdretime.timing.editing import PeakEdits  # loaded only where edits are made
+    from usdretime.timing import PeakEdits  # loaded only where edits are made
 
 
 @frozen_dataclass
 class Acting:
     """What the take acts and how its ends are read: ``view`` (default the sketch's own, then front), a vertex
     (``point``) of a points or mesh target, a ``joint`` of a Skeleton, and the motion's ``start`` and ``end``
-    (usdretime.timing.ends: ``auto``, ``first``/``last`` or sketch seconds)."""
+    (usdretime.timing._ends: ``auto``, ``first``/``last`` or sketch seconds)."""
 
     view: Any = None
     point: int | None = None

@@ -27,16 +27,16 @@ from usdretime.passes import stack
 from usdretime.passes.options import Acting, Keywords, Options, Writing, gather
 
 from usdretime.errors import SketchError, UsageError
-from usdretime.timing.engine import METHODS as METHODS  # the matchers' names, for the CLI and the viewer
-from usdretime.timing.check import DoubtfulResult, SelfCheck, check_timing
-from usdretime.timing.engine import MatchOptions, Timing, time_path
-from usdretime.timing.matchers import matcher
-from usdretime.timing.ends import read_ends
-from usdretime.timing.features import Correspondence
-from usdretime.timing.path import ProjectedPath
-from usdretime.timing.shaping import TimingOptions, shaped_timing
-from usdretime.timing.stroke import Stroke, prepare_stroke
-from usdretime.timing.taps import reads_as_taps
+from usdretime.timing import METHODS as METHODS  # the matchers' names, for the CLI and the viewer
+from usdretime.timing import DoubtfulResult, SelfCheck, check_timing
+from usdretime.timing import MatchOptions, Timing, time_path
+from usdretime.timing import matcher
+from usdretime.timing import read_ends
+from usdretime.timing import Correspondence
+from usdretime.timing import ProjectedPath
+from usdretime.timing import TimingOptions, shaped_timing
+from usdretime.timing import Stroke, prepare_stroke
+from usdretime.timing import reads_as_taps
 from usdretime.usd.inbetweens import add_inbetweens
 from usdretime.usd.targets import sketch_points
 from usdretime.usd.export import write_layer
@@ -45,7 +45,7 @@ from usdretime.usd.motion import MotionPath
 from usdretime.usd.record import PassRecord
 from usdretime.sketch import Sketch
 from usdretime.usd.views import View
-from usdretime.timing.warp import TimeWarp
+from usdretime.timing import TimeWarp
 from usdretime.usd.group import collect, default_group, group_warnings
 from usdretime.usd.layers import new_pass_layer, write_warped
 from usdretime.usd.stage import check_stage, shot_metadata
@@ -92,11 +92,11 @@ def prepare(path: MotionPath, view: View, sketch: Sketch, tcps: float, options: 
 
 
 def read_on(projected: ProjectedPath, stroke: Stroke, options: Options) -> tuple[ProjectedPath, Stroke, Options]:
-    """The prepared pair with the stroke's motion ends read as ``options.acting`` says (usdretime.timing.ends), and
+    """The prepared pair with the stroke's motion ends read as ``options.acting`` says (usdretime.timing._ends), and
     the options with any feature edits made into the correspondence they give on that pair, as the viewer's are."""
     match = options.match
     if match.edits is not None:
-        from usdretime.timing.editing import edited_correspondence, edited_features  # deferred: only for edits
+        from usdretime.timing import edited_correspondence, edited_features  # deferred: only for edits
 
         corr = edited_correspondence(*edited_features(projected, stroke, match.threshold, match.edits))
         options = dataclasses.replace(options, match=dataclasses.replace(match, correspondence=corr, edits=None))
@@ -104,15 +104,15 @@ def read_on(projected: ProjectedPath, stroke: Stroke, options: Options) -> tuple
 
 
 def time_prepared(projected: ProjectedPath, stroke: Stroke, options: Options) -> Timing:
-    """The engine's timing of a prepared path and stroke (usdretime.timing.engine), shaped when ``options.shaping``
-    is given (usdretime.timing.shaping); no USD writes."""
+    """The engine's timing of a prepared path and stroke (usdretime.timing._engine), shaped when ``options.shaping``
+    is given (usdretime.timing._shaping); no USD writes."""
     if options.shaping is not None:
         return shaped_timing(projected, stroke, options.match, options.shaping)
     return time_path(projected, stroke, options.match)
 
 
 def check_prepared(projected: ProjectedPath, stroke: Stroke, timing: Timing, options: Options) -> SelfCheck:
-    """The self-check of ``timing`` (usdretime.timing.check): its figures and doubts. It matches again (dp, and peaks
+    """The self-check of ``timing`` (usdretime.timing._check): its figures and doubts. It matches again (dp, and peaks
     where dp trimmed a small overrun), so it is kept apart from :func:`time_prepared`, which the viewer's live preview
     calls on every pen-up; a shaped, edited or tapped timing gets the checks that apply to it."""
     full = options.shaping is None and options.match.correspondence is None and matcher(timing.method).whole_sketch
@@ -133,7 +133,7 @@ def time_keys(
     """Match the sketch to the path in ``view`` and give every key its new stage time (no USD writes).
 
     ``match`` and ``shaping`` as :func:`retime` takes them, or their fields as keywords: ``method``, ``threshold``,
-    ``fit``, ``taps`` (True reads the sketch as taps, usdretime.timing.taps; False never; None when it looks like
+    ``fit``, ``taps`` (True reads the sketch as taps, usdretime.timing._taps; False never; None when it looks like
     taps), ``correspondence``, ``edits``, and ``start`` and ``end`` (how the motion's ends are read). ``prepared``: the
     pair :func:`project_path` and :func:`sketch_stroke` gave, when the caller has them already (:func:`read_on` reads it)."""
     opts = gather(match, shaping, keywords=keywords)
@@ -169,7 +169,7 @@ class TimingPass:
     warnings: tuple[str, ...] = ()
     skipped: tuple[Any, ...] = ()
     record: PassRecord | None = None  # what made it, as the layer records it (usdretime.usd.record)
-    check: SelfCheck | None = None  # the result's self-check: figures and doubts (usdretime.timing.check)
+    check: SelfCheck | None = None  # the result's self-check: figures and doubts (usdretime.timing._check)
 
     @property
     def warp(self) -> TimeWarp:
@@ -269,8 +269,8 @@ def retime(
     vertex of it (usdretime.usd.targets); ``joint`` a joint of a Skeleton target (usdretime.usd.skel; default:
     the one that travels farthest in the view); ``taps``, ``start`` and ``end`` as in :func:`time_keys`.
 
-    The result checks itself (usdretime.timing.check): a doubtful one is refused with
-    :class:`~usdretime.timing.check.DoubtfulResult` (one line: what looks wrong, what to try) unless
+    The result checks itself (usdretime.timing._check): a doubtful one is refused with
+    :class:`~usdretime.timing._check.DoubtfulResult` (one line: what looks wrong, what to try) unless
     ``accept_doubtful``, which keeps it with the doubt among the warnings; ``check`` on the pass holds the figures.
     """
 

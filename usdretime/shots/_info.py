@@ -28,7 +28,7 @@ class ShotInfo:
     new_times: tuple[float, ...]
 
     def timing(self) -> Any:
-        """The intended timing as a callable old → new stage time (a ``usdretime.timing.warp.TimeWarp``)."""
+        """The intended timing as a callable old → new stage time (a ``usdretime.timing._warp.TimeWarp``)."""
         return timing_from_keys(self.old_times, self.new_times)
 
     @classmethod

@@ -1,4 +1,4 @@
-"""The eased in-betweens of ``--ease`` written into a pass layer (usdretime.timing.ease computes the easing).
+"""The eased in-betweens of ``--ease`` written into a pass layer (usdretime.timing._ease computes the easing).
 
 An in-between sample is the composed value at old time ``u`` written at the eased new time ``W(u)``:
 every added value is one the shot already passed through, so the spatial path is unchanged.
@@ -12,7 +12,7 @@ import numpy as np
 
 from pxr import Sdf, Usd
 
-from usdretime.timing.warp import TimeWarp
+from usdretime.timing import TimeWarp
 
 SAME_TIME = 1e-9
 """An in-between within this many frames of one of the attribute's own samples is that sample (not added)."""

@@ -23,7 +23,7 @@ from usdretime.errors import WriteError
 from usdretime.usd.record import set_record
 from usdretime.usd.splines import warp_spline
 from usdretime.usd.stage import apply_metadata
-from usdretime.timing.warp import TimeWarp, apply_knots
+from usdretime.timing import TimeWarp, apply_knots
 from usdretime.io.atomic import check_output
 
 def composed_samples(attr: Any) -> tuple[list[float], list[Any]]:

@@ -26,7 +26,7 @@ from pxr import Sdf, Tf, Vt
 
 from usdretime.frozen import frozen_dataclass
 from usdretime.errors import ShotError, UsageError
-from usdretime.timing.warp import TimeWarp
+from usdretime.timing import TimeWarp
 from usdretime.usd.paths import resolve_asset
 from usdretime.io.atomic import is_regular
 

@@ -16,7 +16,7 @@ import numpy as np
 from pxr import Ts
 
 from usdretime.errors import InputError
-from usdretime.timing.warp import TimeWarp
+from usdretime.timing import TimeWarp
 
 
 def _is_held(extrapolation: Any) -> bool:

@@ -29,7 +29,7 @@ class Edit:
     threshold: float
     path_edit: tuple[Any, ...] | None
     sketch_edit: tuple[Any, ...] | None
-    options: Any  # usdretime.timing.shaping.TimingOptions: range, blend, snap, ease (the CLI's)
+    options: Any  # usdretime.timing._shaping.TimingOptions: range, blend, snap, ease (the CLI's)
     joint: str | None = None  # the joint of a Skeleton target (as the skeleton names it), else None
     other_reading: bool = False  # an uncertain start or end read the other way (models.readings)
 

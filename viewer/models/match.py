@@ -11,14 +11,14 @@ import numpy as np
 
 from usdretime.frozen import frozen_dataclass
 from usdretime.errors import UsdRetimeError
-from usdretime.timing.editing import add_feature, edited_correspondence, remove_feature
-from usdretime.timing.features import DEFAULT_THRESHOLD
-from usdretime.timing.ends import AUTO, Reading, read_ends
-from usdretime.timing.stroke import smooth
+from usdretime.timing import add_feature, edited_correspondence, remove_feature
+from usdretime.timing import DEFAULT_THRESHOLD
+from usdretime.timing import AUTO, Reading, read_ends
+from usdretime.timing import smooth
 from usdretime.passes.retime import METHODS, project_path, sketch_stroke, time_keys
-from usdretime.timing.check import check_timing
-from usdretime.timing.engine import MatchOptions
-from usdretime.timing.matchers import matcher
+from usdretime.timing import check_timing
+from usdretime.timing import MatchOptions
+from usdretime.timing import matcher
 from usdretime.viewer.models.readings import Readings, reading_of, stroke_words, value_words
 
 BACKWARDS_ADVICE = "the stroke runs backwards, from the path's end to its start: draw it from marker 0 (the path's start)"
@@ -84,7 +84,7 @@ def runs_backwards(path_xy: np.ndarray, sketch_xy: np.ndarray) -> bool:
 def warm_up() -> None:
     """Pay, once the first frame is up, what the first take would pay on top of any other: a first run of the
     start/end fit on a small stroke (its arrays' first allocation and numpy's first calls)."""
-    from usdretime.timing.onset import fit_motion
+    from usdretime.timing import fit_motion
 
     t = np.linspace(0.0, 1.0, 120)
     fit_motion(t, np.column_stack([np.clip(t - 0.2, 0.0, None) ** 2, np.zeros_like(t)]))
@@ -198,7 +198,7 @@ class MatchModel:
         self.result = replace(r, checked=True, doubt=chk.message() if chk.doubtful else None)
         return self.result
 
-    # -- peak editing (the paper's section 5), through the core's usdretime.timing.editing ----------------
+    # -- peak editing (the paper's section 5), through the core's usdretime.timing._editing ----------------
     def _lists(self) -> tuple[list[Any], list[Any]]:
         r = self.result
         pf = list(self.path_edit if self.path_edit is not None else (r.path_features if r else ()))

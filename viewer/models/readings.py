@@ -11,7 +11,7 @@ from __future__ import annotations
 from typing import Any
 
 from usdretime.frozen import frozen_dataclass
-from usdretime.timing.ends import AUTO, Reading
+from usdretime.timing import AUTO, Reading
 
 
 def given(value: str) -> Reading:

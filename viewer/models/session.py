@@ -13,7 +13,7 @@ from typing import Any
 
 from usdretime.frozen import frozen_dataclass
 from usdretime.errors import MatchError, PrimError, UsdRetimeError
-from usdretime.timing.shaping import TimingOptions
+from usdretime.timing import TimingOptions
 from usdretime.usd.motion import motion_path
 from usdretime.passes.retime import retime
 from usdretime.usd.views import View, resolve_view

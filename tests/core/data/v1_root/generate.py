@@ -26,7 +26,7 @@ from pxr import Gf, Sdf, Usd, UsdGeom
 
 from usdretime.sketch import write_sketch
 from usdretime.synth import perform, timing_from_keys
-from usdretime.timing.partial import keys_in_range, sub_path
+from usdretime.timing._partial import keys_in_range, sub_path
 from usdretime.passes.retime import project_path
 from usdretime.usd.targets import target_motion
 

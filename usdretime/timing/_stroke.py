@@ -14,12 +14,12 @@ from typing import Any, TypeVar
 import numpy as np
 
 from usdretime.frozen import frozen_dataclass
-from usdretime.timing.order import median, percentile  # np.median's value without the numpy.ma import
-from usdretime.timing.curve import arclength, diagonal, line_fit, normalized
-from usdretime.timing.features import Feature, features_of
-from usdretime.timing.onset import FIRST_PHASE, SLOW_FIRST_PHASE, Motion, fit_motion
-from usdretime.timing.rests import quantized_rest_mask, quantum, rounding_noise
-from usdretime.timing.signal import savgol_filter  # numpy: scipy.signal costs ~2 s to import
+from usdretime.timing._order import median, percentile  # np.median's value without the numpy.ma import
+from usdretime.timing._curve import arclength, diagonal, line_fit, normalized
+from usdretime.timing._features import Feature, features_of
+from usdretime.timing._onset import FIRST_PHASE, SLOW_FIRST_PHASE, Motion, fit_motion
+from usdretime.timing._rests import quantized_rest_mask, quantum, rounding_noise
+from usdretime.timing._signal import savgol_filter  # numpy: scipy.signal costs ~2 s to import
 
 _T = TypeVar("_T")
 
@@ -287,7 +287,7 @@ def find_rests(t: np.ndarray, s: np.ndarray, noise: float, smoothed: Smoothing, 
 
     ``noise`` is the raw stroke's jitter and ``smoothed`` the stroke's smoothing (:func:`smoothing`: its track, the
     pen's speed on it and the windows both were taken over; see :func:`resting_speed`). A quantized stroke (``raw``
-    in whole pixels, see :mod:`usdretime.timing.rests`) rests where it repeats one position for longer than its
+    in whole pixels, see :mod:`usdretime.timing._rests`) rests where it repeats one position for longer than its
     local trend takes to cross a pixel, however slowly it moves elsewhere. Off a grid, a run slower than the resting
     speed is a rest only where its raw samples are noise around one point (:func:`still_trend`): a slow, steady move
     is motion at any speed.
@@ -565,7 +565,7 @@ def track_parameter(raw: np.ndarray, track: np.ndarray, s: np.ndarray) -> np.nda
 
 def with_motion_ends(rests: tuple[Dwell, ...] | list[Dwell], motion: Motion, t: np.ndarray, s: np.ndarray) -> tuple[Dwell, ...]:
     """``rests`` with the performer's rest before moving and after stopping put where the fitted onset and
-    offset (``usdretime.timing.onset``) say, not where the pen's speed crosses a threshold: a slow start or a
+    offset (``usdretime.timing._onset``) say, not where the pen's speed crosses a threshold: a slow start or a
     slow stop is motion, and a rest found reaching into the motion is no end rest. Rests inside stay, and so
     does a rest over the whole stroke (a sketch with no motion)."""
     n = len(t)
@@ -762,7 +762,7 @@ def prepare_stroke(t: np.ndarray, raw: np.ndarray, down: np.ndarray | None = Non
 
 
 def with_motion(stroke: Stroke, motion: Motion) -> Stroke:
-    """``stroke`` with its motion's start and end read as ``motion`` says (``usdretime.timing.ends``): its rests
+    """``stroke`` with its motion's start and end read as ``motion`` says (``usdretime.timing._ends``): its rests
     before and after, still arclength, parameter and moving span follow; the rests inside stay where they are."""
     t = stroke.t
     rests = with_motion_ends(stroke.rests, motion, t, stroke.arclength)

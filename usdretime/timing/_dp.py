@@ -5,7 +5,7 @@ the shape does), the sketch is brought onto the path by a similarity transform â
 and rotation (Umeyama's least-squares fit, via numpy's SVD) â€” and a monotone dynamic time warping
 of the aligned samples pairs every path sample with the sketch's. The warping is
 ``dtaidistance``'s C implementation (``dtw_ndim.warping_path``) when it can be imported, else
-``usdretime.timing.dtw``'s pure-numpy one with the same semantics (a DCC's Python with only pxr, numpy and
+``usdretime.timing._dtw``'s pure-numpy one with the same semantics (a DCC's Python with only pxr, numpy and
 scipy; ``WARPING`` says which is used): ``psi`` frees the sketch's ends, so a
 sketch that starts early or overshoots is matched on the part that corresponds, and ``window`` bands
 the search. Alignment and warping alternate on a coarse resampling; the full-resolution warping
@@ -21,8 +21,8 @@ import numpy as np
 
 from usdretime.frozen import frozen_dataclass
 from usdretime.errors import MatchError
-from usdretime.timing.curve import arclength, interp_rows, rising
-from usdretime.timing.stroke import END_SNAP
+from usdretime.timing._curve import arclength, interp_rows, rising
+from usdretime.timing._stroke import END_SNAP
 
 try:
     from dtaidistance import dtw_ndim
@@ -30,7 +30,7 @@ except ImportError:  # only pxr, numpy and scipy here (a DCC's Python): the nump
     dtw_ndim = None
 
 WARPING = "dtaidistance" if dtw_ndim is not None else "numpy"
-"""Which warping ``match_dp`` runs: ``"dtaidistance"`` (C, the default when installed) or ``"numpy"`` (``usdretime.timing.dtw``)."""
+"""Which warping ``match_dp`` runs: ``"dtaidistance"`` (C, the default when installed) or ``"numpy"`` (``usdretime.timing._dtw``)."""
 
 WARPINGS_RUN: Counter[str] = Counter()
 """How many warpings each implementation has run in this process (so a caller can tell which one did)."""
@@ -174,7 +174,7 @@ def _normalize(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
 def _warp(p: np.ndarray, q: np.ndarray, psi: int, window: int | None = None) -> np.ndarray:
     """Monotone warping path (k, 2) of index pairs; the sketch ``q``'s ends are free for ``psi`` samples."""
     if WARPING == "numpy" or dtw_ndim is None:
-        from usdretime.timing import dtw  # deferred: only an install without dtaidistance's C code, or a test, runs it
+        from usdretime.timing import _dtw as dtw  # deferred: only an install without dtaidistance's C code, or a test, runs it
 
         WARPINGS_RUN["numpy"] += 1
         return dtw.warping_path(p, q, window=int(window) if window else None, psi=(0, 0, psi, psi))

@@ -12,7 +12,7 @@ import numpy as np
 
 from usdretime.frozen import frozen_dataclass
 from usdretime.errors import UsageError
-from usdretime.timing.warp import TimeWarp
+from usdretime.timing._warp import TimeWarp
 
 
 @frozen_dataclass

@@ -3,7 +3,7 @@
 Each acts on the ``TimeWarp`` (and so on every key time), so passes, records and the viewer's
 preview take it as they take any warp. Order: match the range → blend its ends → snap the keys →
 ease between them (easing moves nothing at a key, so it comes last). Shaping runs above the engine
-(``usdretime.timing.engine``): it calls :func:`~usdretime.timing.engine.time_path`, never the other way.
+(``usdretime.timing._engine``): it calls :func:`~usdretime.timing._engine.time_path`, never the other way.
 """
 
 from __future__ import annotations
@@ -13,12 +13,12 @@ import dataclasses
 import numpy as np
 
 from usdretime.errors import UsageError
-from usdretime.timing.ease import reparam
-from usdretime.timing.engine import MatchOptions, Timing, time_path
-from usdretime.timing.matchers import matcher
-from usdretime.timing.shapes import TimingOptions as TimingOptions  # the shaping's options, where the engine reads them
-from usdretime.timing.path import ProjectedPath
-from usdretime.timing.stroke import Stroke
+from usdretime.timing._ease import reparam
+from usdretime.timing._engine import MatchOptions, Timing, time_path
+from usdretime.timing._matchers import matcher
+from usdretime.timing._shapes import TimingOptions as TimingOptions  # the shaping's options, where the engine reads them
+from usdretime.timing._path import ProjectedPath
+from usdretime.timing._stroke import Stroke
 
 
 RANGE_WITH_EDITS = "--path-peaks/--sketch-peaks edit the whole path's features; they cannot be combined with --range yet"
@@ -26,10 +26,10 @@ RANGE_WITH_EDITS = "--path-peaks/--sketch-peaks edit the whole path's features; 
 
 
 def shaped_timing(path: ProjectedPath, stroke: Stroke, match: MatchOptions, options: TimingOptions) -> Timing:
-    """:func:`~usdretime.timing.engine.time_path` with ``options`` applied; the keys outside a range get warped times too."""
+    """:func:`~usdretime.timing._engine.time_path` with ``options`` applied; the keys outside a range get warped times too."""
     # deferred: a range's and a snap's code (~5 ms of imports) load only when a timing is shaped (options.active())
-    from usdretime.timing.partial import blend, check_blend, keys_in_range, shift_path_features, sub_path
-    from usdretime.timing.snap import snap_warp
+    from usdretime.timing._partial import blend, check_blend, keys_in_range, shift_path_features, sub_path
+    from usdretime.timing._snap import snap_warp
 
     options.check()
     r, part = None, path

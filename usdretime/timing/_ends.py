@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 
 from usdretime.errors import UsageError
-from usdretime.timing.onset import Edge, Motion, fit_motion
-from usdretime.timing.path import ProjectedPath
-from usdretime.timing.stroke import Stroke, with_motion
+from usdretime.timing._onset import Edge, Motion, fit_motion
+from usdretime.timing._path import ProjectedPath
+from usdretime.timing._stroke import Stroke, with_motion
 
 Reading = str | float
 """How one end of the motion is read: ``"auto"``; ``"first"`` / ``"last"`` (the motion reaches the first / last

@@ -20,12 +20,12 @@ import numpy as np
 
 from usdretime.frozen import frozen_dataclass
 from usdretime.errors import MatchError, UsageError
-from usdretime.timing.curve import normalized_arclength
-from usdretime.timing.features import Correspondence, Feature
+from usdretime.timing._curve import normalized_arclength
+from usdretime.timing._features import Correspondence, Feature
 
 if TYPE_CHECKING:
-    from usdretime.timing.path import ProjectedPath
-    from usdretime.timing.stroke import Stroke
+    from usdretime.timing._path import ProjectedPath
+    from usdretime.timing._stroke import Stroke
 
 EDITED = "edited"
 """The kind of a feature a person added, and the method of a correspondence built from edited features."""

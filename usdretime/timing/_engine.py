@@ -1,6 +1,6 @@
 """The timing engine's one entry point: a projected path, a prepared stroke and the match options in, the
 keys' new timing out (:func:`time_path`). Matching (taps, a given correspondence, peaks, dp, auto), key
-mapping and the warp are its steps; shaping (``usdretime.timing.shaping``) runs above it."""
+mapping and the warp are its steps; shaping (``usdretime.timing._shaping``) runs above it."""
 
 from __future__ import annotations
 
@@ -10,26 +10,26 @@ import numpy as np
 
 from usdretime.frozen import frozen_dataclass
 from usdretime.errors import MatchError, UsageError
-from usdretime.timing.matchers import METHODS as METHODS, matcher  # defined where the CLI reads it without numpy
-from usdretime.timing.curve import diagonal
-from usdretime.timing.features import DEFAULT_THRESHOLD, Correspondence
-from usdretime.timing.mapping import Corners, KeyTiming, feature_times, map_keys, to_stage_times
-from usdretime.timing.onset import other_readings, uncertain_edges
-from usdretime.timing.path import ProjectedPath, check_moves
-from usdretime.timing.stroke import Stroke, coarse_timing
-from usdretime.timing.taps import tap_timing
-from usdretime.timing.warp import TimeWarp
+from usdretime.timing._matchers import METHODS as METHODS, matcher  # defined where the CLI reads it without numpy
+from usdretime.timing._curve import diagonal
+from usdretime.timing._features import DEFAULT_THRESHOLD, Correspondence
+from usdretime.timing._mapping import Corners, KeyTiming, feature_times, map_keys, to_stage_times
+from usdretime.timing._onset import other_readings, uncertain_edges
+from usdretime.timing._path import ProjectedPath, check_moves
+from usdretime.timing._stroke import Stroke, coarse_timing
+from usdretime.timing._taps import tap_timing
+from usdretime.timing._warp import TimeWarp
 
 if TYPE_CHECKING:
-    from usdretime.timing.editing import PeakEdits
-    from usdretime.timing.shapes import TimingOptions
+    from usdretime.timing._editing import PeakEdits
+    from usdretime.timing._shapes import TimingOptions
 
 
 @frozen_dataclass
 class MatchOptions:
     """How to match a stroke to a path: the matcher, its noise threshold, whether to fit the old key range,
     taps (True: read as taps, False: never, None: when it looks like taps), a correspondence given outright, or
-    feature edits (usdretime.timing.editing) that make one from each curve's features."""
+    feature edits (usdretime.timing._editing) that make one from each curve's features."""
 
     method: str = "auto"
     threshold: float = DEFAULT_THRESHOLD
@@ -53,7 +53,7 @@ class Timing:
     warnings: tuple[str, ...] = ()
     holds: tuple[tuple[int, int], ...] = ()
     reason: str = ""  # which matcher made the correspondence and why (auto's choice)
-    shaping: TimingOptions | None = None  # the range/ripple/blend/snap/ease that shaped it (usdretime.timing.shaping)
+    shaping: TimingOptions | None = None  # the range/ripple/blend/snap/ease that shaped it (usdretime.timing._shaping)
     messages: tuple[str, ...] = ()  # what the options did, for stdout (e.g. keys snap moved past a collision)
     inbetweens: np.ndarray | None = None  # --ease: old times whose values are added at their eased new times
     nudged: tuple[int, ...] = ()  # keys that fell on one instant and were nudged apart (see mapping.strictly_increasing)

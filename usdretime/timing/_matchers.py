@@ -4,7 +4,7 @@ code is. The engine, the self-check, the shaping and the CLI ask these values in
 The module imports no numpy (the CLI builds its parser, ``--match``'s choices among it, for ``usdretime --help``
 and usage errors too), so a matcher's code is named by ``module:function`` and loaded when it runs.
 
-Adding a matcher: one module holding ``match(path, stroke, threshold) -> usdretime.timing.matching.Choice``, and one
+Adding a matcher: one module holding ``match(path, stroke, threshold) -> usdretime.timing._matching.Choice``, and one
 line in MATCHERS (docs/DESIGN.md shows one).
 """
 
@@ -32,7 +32,7 @@ class Matcher:
     resolution counts and an ease can follow its speed (taps are timed by pen-downs alone). ``whole_sketch``: the
     match reads the whole sketch, so the self-check's whole-sketch figures apply (not to a correspondence given or
     made by edits). ``checks``: the self-check's cross-readings that apply to its result, by their doubt's name
-    (usdretime.timing.check). ``uses``: the matchers its result was made by, when they are others (the refusal's
+    (usdretime.timing._check). ``uses``: the matchers its result was made by, when they are others (the refusal's
     "try" leaves out what ran). ``chooses``: it picks among other matchers, and its result is theirs."""
 
     name: str
@@ -46,7 +46,7 @@ class Matcher:
     chooses: bool = False
 
     def match(self, path: Any, stroke: Any, threshold: float) -> Any:
-        """The ``Choice`` this matcher makes for ``path`` and ``stroke`` (usdretime.timing.matching.Choice)."""
+        """The ``Choice`` this matcher makes for ``path`` and ``stroke`` (usdretime.timing._matching.Choice)."""
         if self.code is None:
             raise ValueError(f"the {self.name} matcher is not asked for by name")
         module, function = self.code.split(":")
@@ -60,10 +60,10 @@ class Matcher:
 
 MATCHERS = (
     Matcher("auto", "dp when the features disagree, the sketch overruns or a peak drifts; otherwise both combined, "
-            "recorded as peaks+dp", "usdretime.timing.matching:match_auto", chooses=True),
-    Matcher("peaks", "the features in order, arclength mapped between them (the paper's)", "usdretime.timing.matching:match_by_peaks",
+            "recorded as peaks+dp", "usdretime.timing._matching:match_auto", chooses=True),
+    Matcher("peaks", "the features in order, arclength mapped between them (the paper's)", "usdretime.timing._matching:match_by_peaks",
             checks=("off shape",)),
-    Matcher("dp", "the sketch's shape matched to the path's by dynamic programming", "usdretime.timing.matching:match_by_dp",
+    Matcher("dp", "the sketch's shape matched to the path's by dynamic programming", "usdretime.timing._matching:match_by_dp",
             checks=("disagree", "jitter's length")),
     Matcher(COMBINED, "auto's combination: dp's anchors, each matched feature timed by both", asked=False,
             checks=("jitter's length", "readings apart"), uses=("peaks", "dp")),

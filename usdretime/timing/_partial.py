@@ -17,9 +17,9 @@ import numpy as np
 
 from usdretime.frozen import frozen_dataclass
 from usdretime.errors import InputError, MatchError, UsageError
-from usdretime.timing.features import Correspondence
-from usdretime.timing.path import ProjectedPath
-from usdretime.timing.warp import TimeWarp
+from usdretime.timing._features import Correspondence
+from usdretime.timing._path import ProjectedPath
+from usdretime.timing._warp import TimeWarp
 
 BLEND_CELLS = 64  # linear pieces per blend window: slope steps between them stay a few % of the change
 

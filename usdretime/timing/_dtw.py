@@ -1,6 +1,6 @@
 """A pure-numpy banded DTW warping path with dtaidistance's exact semantics, for installs without its C library.
 
-Hand-written on purpose: ``usdretime.timing.dp`` uses ``dtaidistance.dtw_ndim.warping_path(use_c=True)``
+Hand-written on purpose: ``usdretime.timing._dp`` uses ``dtaidistance.dtw_ndim.warping_path(use_c=True)``
 whenever it can be imported (it is several times faster); this exists only so the core runs where
 only pxr, numpy and scipy are available (a DCC's Python, ``pip install --no-deps``). It reproduces
 what dtaidistance 2.5's C code (``dtw_warping_path_ndim``: ``dtw_warping_paths_ndim`` then

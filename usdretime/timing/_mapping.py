@@ -3,8 +3,8 @@
 Per segment between matched features, a key's normalized arclength on the motion path picks the
 sketch time stamp at the same normalized arclength of the matching sketch segment. Keys that share
 a position (a hold) have no arclength between them, so they take the start and end of the pen's
-dwell at that point instead. The stroke comes prepared (``usdretime.timing.stroke``) and the path
-projected (``usdretime.timing.path``); all functions here are pure numpy.
+dwell at that point instead. The stroke comes prepared (``usdretime.timing._stroke``) and the path
+projected (``usdretime.timing._path``); all functions here are pure numpy.
 """
 
 from __future__ import annotations
@@ -13,11 +13,11 @@ from __future__ import annotations
 import numpy as np
 
 from usdretime.frozen import frozen_dataclass
-from usdretime.timing.order import median  # np.median's value without the numpy.ma import
-from usdretime.timing.curve import diagonal, line_fit, rising
-from usdretime.timing.features import Correspondence, Feature
-from usdretime.timing.path import ProjectedPath
-from usdretime.timing.stroke import EDGE_WINDOW, REST_TREND_CHI2, Dwell, Stroke, still_trend
+from usdretime.timing._order import median  # np.median's value without the numpy.ma import
+from usdretime.timing._curve import diagonal, line_fit, rising
+from usdretime.timing._features import Correspondence, Feature
+from usdretime.timing._path import ProjectedPath
+from usdretime.timing._stroke import EDGE_WINDOW, REST_TREND_CHI2, Dwell, Stroke, still_trend
 
 HOLD_REACH = 0.05
 """A dwell further than this fraction of the sketch's (still) arclength from a hold's place belongs to another point."""

@@ -1,7 +1,7 @@
 """Correspondences beyond peaks: the dp matcher's anchors, and ``--match auto``'s choice with its reason.
 
 A dp correspondence keeps the paper's model — matched points on both curves, arclength mapped per
-segment between them — but finds the sketch's points by shape (:mod:`usdretime.timing.dp`) instead of
+segment between them — but finds the sketch's points by shape (:mod:`usdretime.timing._dp`) instead of
 asking the sketch to have the same peaks. Its anchors are the path's own features plus the keys (so every key is placed by the dense match,
 not only by proportion).
 
@@ -26,15 +26,15 @@ from typing import Sequence
 import numpy as np
 
 from usdretime.frozen import frozen_dataclass
-from usdretime.timing.order import median  # np.median's value without the numpy.ma import
-from usdretime.timing.curve import diagonal, interp_rows, rising
-from usdretime.timing.dp import DPMatch, match_dp
-from usdretime.timing.features import Correspondence, Feature, features_agree, match_peaks
-from usdretime.timing.mapping import Corners, feature_times, map_keys
-from usdretime.timing.path import ProjectedPath
-from usdretime.timing.stroke import END_SNAP, SPEED_WINDOW, Shape, Stroke
+from usdretime.timing._order import median  # np.median's value without the numpy.ma import
+from usdretime.timing._curve import diagonal, interp_rows, rising
+from usdretime.timing._dp import DPMatch, match_dp
+from usdretime.timing._features import Correspondence, Feature, features_agree, match_peaks
+from usdretime.timing._mapping import Corners, feature_times, map_keys
+from usdretime.timing._path import ProjectedPath
+from usdretime.timing._stroke import END_SNAP, SPEED_WINDOW, Shape, Stroke
 
-from usdretime.timing.matchers import COMBINED as COMBINED  # the method a combined result records
+from usdretime.timing._matchers import COMBINED as COMBINED  # the method a combined result records
 
 AUTO_DRIFT = 0.01
 """auto takes dp when a matched peak lies further than this fraction of the sketch from where dp puts it.
@@ -209,7 +209,7 @@ def _carried(m: DPMatch, shape: Shape, onto: Shape, stroke: Stroke, s: np.ndarra
 
 
 def match_by_peaks(path: ProjectedPath, stroke: Stroke, threshold: float) -> Choice:
-    """``--match peaks``: the curves' features in order (usdretime.timing.features.match_peaks)."""
+    """``--match peaks``: the curves' features in order (usdretime.timing._features.match_peaks)."""
     corr = match_peaks(path.features(threshold), stroke.features(threshold), threshold=threshold)
     return Choice(corr, "peaks", "asked for --match peaks")
 

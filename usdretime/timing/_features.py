@@ -14,9 +14,9 @@ import numpy as np
 
 from usdretime.frozen import frozen_dataclass
 from usdretime.errors import MatchError
-from usdretime.timing.matchers import DEFAULT_THRESHOLD as DEFAULT_THRESHOLD  # defined where the CLI reads it without numpy
-from usdretime.timing.curve import arclength, diagonal, normalized
-from usdretime.timing.signal import find_peaks, peak_prominences  # numpy: scipy.signal costs ~2 s to import
+from usdretime.timing._matchers import DEFAULT_THRESHOLD as DEFAULT_THRESHOLD  # defined where the CLI reads it without numpy
+from usdretime.timing._curve import arclength, diagonal, normalized
+from usdretime.timing._signal import find_peaks, peak_prominences  # numpy: scipy.signal costs ~2 s to import
 
 
 MERGE_FRACTION = 0.015

@@ -1,4 +1,4 @@
-"""What to do with a timing after the match (``usdretime.timing.shaping`` does it): a range, ripple, blend, snap and
+"""What to do with a timing after the match (``usdretime.timing._shaping`` does it): a range, ripple, blend, snap and
 ease. The value sits apart from the shaping so that the engine's ``Timing`` can say which options shaped it
 without importing the shaping above it."""
 
@@ -30,7 +30,7 @@ class TimingOptions:
         if self.key_range is None and self.blend:
             raise UsageError("--blend needs --range: it blends a partial retime into the timing on either side")
         if self.snap is not None:
-            from usdretime.timing.snap import check_step  # deferred, as in shaped_timing
+            from usdretime.timing._snap import check_step  # deferred, as in shaped_timing
 
             check_step(self.snap)
 

@@ -14,13 +14,13 @@ from typing import Protocol
 import numpy as np
 
 from usdretime.frozen import frozen_dataclass
-from usdretime.timing.order import median  # np.median's value without the numpy.ma import
+from usdretime.timing._order import median  # np.median's value without the numpy.ma import
 from usdretime.errors import MatchError, SketchError
-from usdretime.timing.curve import path_holds
-from usdretime.timing.features import Correspondence, Feature
-from usdretime.timing.mapping import KeyTiming, strictly_increasing
-from usdretime.timing.path import ProjectedPath
-from usdretime.timing.stroke import Stroke
+from usdretime.timing._curve import path_holds
+from usdretime.timing._features import Correspondence, Feature
+from usdretime.timing._mapping import KeyTiming, strictly_increasing
+from usdretime.timing._path import ProjectedPath
+from usdretime.timing._stroke import Stroke
 
 TAP_MAX_SECONDS = 0.3
 """A pen-down burst longer than this is drawing, not a tap (a deliberate click lasts 50–150 ms)."""

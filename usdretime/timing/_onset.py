@@ -25,9 +25,9 @@ from __future__ import annotations
 import numpy as np
 
 from usdretime.frozen import frozen_dataclass
-from usdretime.timing.curve import line_fit
-from usdretime.timing.order import median  # np.median's value without the numpy.ma import
-from usdretime.timing.rests import rounding_noise
+from usdretime.timing._curve import line_fit
+from usdretime.timing._order import median  # np.median's value without the numpy.ma import
+from usdretime.timing._rests import rounding_noise
 
 FIRST_PHASE = 8.0
 """The first phase ends where the pen is this many sensor-noise deviations from its first sample; measured
@@ -292,7 +292,7 @@ def fit_onset(
     measured along the direction from there to the end of the first phase. Of the onsets the noise cannot
     tell apart, moving from the first sample is taken where it is one of them, else the latest (see
     :func:`fit_motion`). With ``rest`` the stroke is known to rest first (the path holds there, see
-    ``usdretime.timing.ends``): the best-fitting onset at least MIN_REST after the first sample is taken.
+    ``usdretime.timing._ends``): the best-fitting onset at least MIN_REST after the first sample is taken.
     """
     t = np.asarray(t, dtype=np.float64)
     xy = np.asarray(xy, dtype=np.float64)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from usdretime.timing.warp import TimeWarp
+from usdretime.timing._warp import TimeWarp
 
 LINEAR_MIX = 0.02
 """Share of constant speed mixed into a key interval where the pen stood still (keeps the time strictly rising)."""

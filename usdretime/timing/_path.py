@@ -10,8 +10,8 @@ import numpy as np
 
 from usdretime.frozen import frozen_dataclass
 from usdretime.errors import PrimError
-from usdretime.timing.curve import arclength, diagonal, normalized, path_holds
-from usdretime.timing.features import Feature, features_of
+from usdretime.timing._curve import arclength, diagonal, normalized, path_holds
+from usdretime.timing._features import Feature, features_of
 
 STILL_EXTENT = 1e-9
 """A path whose projected extent is below this fraction of its 3D extent (at least 1) does not move in the view."""

@@ -18,13 +18,13 @@ import numpy as np
 
 from usdretime.frozen import frozen_dataclass
 from usdretime.errors import MatchError, UsdRetimeError
-from usdretime.timing.curve import diagonal
-from usdretime.timing.engine import MatchOptions, Timing, time_path
-from usdretime.timing.matchers import METHODS, Matcher, matcher
-from usdretime.timing.matching import DPResult, dp_correspondence
-from usdretime.timing.path import ProjectedPath
-from usdretime.timing.stroke import Stroke, as_drawn, divided, noise_kind
-from usdretime.timing.features import features_agree
+from usdretime.timing._curve import diagonal
+from usdretime.timing._engine import MatchOptions, Timing, time_path
+from usdretime.timing._matchers import METHODS, Matcher, matcher
+from usdretime.timing._matching import DPResult, dp_correspondence
+from usdretime.timing._path import ProjectedPath
+from usdretime.timing._stroke import Stroke, as_drawn, divided, noise_kind
+from usdretime.timing._features import features_agree
 
 NUDGED_SHARE = 0.05
 """Doubtful when more than this share of the keys (and more than one) fell on one instant and were nudged apart."""
