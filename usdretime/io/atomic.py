@@ -26,14 +26,13 @@ import errno
 import fcntl
 import os
 import re
-import secrets
 import stat
 from pathlib import Path
 from typing import Callable, Iterable, Iterator
 
 from usdretime.errors import UsageError, WriteError
 
-TOKEN_HEX = 16  # hex digits of a temporary's random token (64 bits: not guessable, never reused)
+TOKEN_HEX = 16  # hex digits of a temporary's random token (64 bits from os.urandom, as secrets.token_hex draws them: not guessable, never reused)
 TEMP_RE = re.compile(r"^\.(?P<name>.+)\.tmp-(?P<token>[0-9a-f]{%d})(?:\..*)?$" % TOKEN_HEX)
 """Every name of a temporary set: the owner, the file written, USD's own temporary."""
 OWNER_TEXT = b"usdretime temporary, pid "  # the owner's content starts with this, then the pid and a newline
@@ -300,7 +299,7 @@ def _new_owner(folder: Path, path: Path, what: str) -> tuple[int, Path]:
     record = OWNER_TEXT + b"%d\n" % os.getpid()
     tmpfile = getattr(os, "O_TMPFILE", 0)
     for _ in range(100):
-        owner = folder / f".{path.name}.tmp-{secrets.token_hex(TOKEN_HEX // 2)}"
+        owner = folder / f".{path.name}.tmp-{os.urandom(TOKEN_HEX // 2).hex()}"
         try:
             if tmpfile:
                 try:
