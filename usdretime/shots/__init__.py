@@ -21,7 +21,7 @@ __all__ = ["CHARACTERS", "SHOTS", "ShotInfo", "all_names", "build", "build_shot"
 SHOTS: dict[str, ModuleType] = {"ball": ball, "lyrics": lyrics, "walk": walk, "character": character}
 CHARACTERS: dict[str, ModuleType] = {"skinned": skinned}
 """UsdSkel characters, acted out at a joint (their module's JOINT). Kept apart from SHOTS, whose accuracy and
-matching numbers are frozen for the issue-12 refactor (tests/core/data/suite_numbers.json)."""
+matching numbers the suite-numbers test holds (tests/core/data/suite_numbers.json)."""
 
 
 def names() -> list[str]:
