@@ -124,6 +124,7 @@ def check(suite: str, seed_set: str, cell: Sequence[Any], m: Measure) -> None:
 SUITES: dict[str, tuple[str, str, str, dict[str, tuple[int, ...]]]] = {
     "matrix": ("core/test_accuracy_matrix.py", "CEILING_CELLS", "measure_cell", SEED_SETS),
     "matrix auto": ("core/test_accuracy_matrix.py", "CEILING_AUTO", "measure_auto", SEED_SETS),
+    "matrix unseen ease": ("core/test_accuracy_matrix.py", "CEILING_UNSEEN", "measure_unseen", SEED_SETS),
     "accuracy": ("core/test_core_accuracy.py", "CEILING_PAIRS", "measure_pair", SEED_SETS),
     "accuracy auto": ("core/test_core_accuracy.py", "CEILING_AUTO", "measure_auto", SEED_SETS),
     "onset": ("core/test_onset.py", "CEILING_SHAPES", "measure_rests", SEED_SETS),

@@ -4,8 +4,9 @@ Each built-in shot is acted out with its own intended timing by the synthetic pe
 (``usdretime.synth.perform``, seeded, with the accuracy suite's hand: wobble, jitter, 120 Hz), starting
 {at once, easing in, after a rest at once, after a rest easing in} and ending {at once, easing out,
 easing out then resting}. The eases are cosine, smoothstep and minimum-jerk ramps of speed over the first
-and last quarter (one per seed), none of them the onset estimator's own power-law family. The truth is
-when the eased pen really reaches each key (``Ease.key_times``).
+and last quarter (one per seed), none of them the onset estimator's own power-law family; the ball's and the
+character's eased cells are acted again with a logistic ramp, no power of time at all, a shape nothing was fitted on.
+The truth is when the eased pen really reaches each key (``Ease.key_times``).
 
 Where the shot's first (or last) keys are a hold (the walk, the lyrics), a rest before (after) the performance
 is one stillness with the hold: nothing the pen does tells where the rest ends and the hold begins, and the
@@ -37,12 +38,13 @@ ENDS = {"stops at once": (0.0, False), "eases out": (0.0, True), "eases out then
 MEAN_BOUND, WORST_BOUND = 0.3, 1.0  # frames
 
 
-def _performance(shot: str, start: str, end: str, seed: int, directory):
-    """The shot's stage and target, a seeded eased performance of its intended timing, and the true key times."""
+def _performance(shot: str, start: str, end: str, seed: int, directory, shape: str | None = None):
+    """The shot's stage and target, a seeded eased performance of its intended timing, and the true key times; the
+    eases rotate through EASES by seed, or are all ``shape``."""
     info = build_shot(shot, directory)
     stage = open_stage(info.file)
     (lead_in, ease_in), (lead_out, ease_out) = STARTS[start], ENDS[end]
-    shape_in, shape_out = EASES[seed % 3], EASES[(seed + 1) % 3]
+    shape_in, shape_out = (shape, shape) if shape else (EASES[seed % 3], EASES[(seed + 1) % 3])
     ease = Ease(shape_in if ease_in else "at once", shape_out if ease_out else "at once")
     new = np.asarray(info.new_times, dtype=np.float64)
     sk = perform_on(stage, info.target, info.view, new, seed=seed, lead_in=lead_in, lead_out=lead_out, ease=ease, **HAND)
@@ -74,11 +76,13 @@ def _rest_into_end_holds(truth: np.ndarray, path, lead_in: float, lead_out: floa
     return out
 
 
-def _errors(shot: str, start: str, end: str, method: str, directory, seeds: tuple[int, ...] = SEED_SETS["tuning"]) -> np.ndarray:
+def _errors(
+    shot: str, start: str, end: str, method: str, directory, seeds: tuple[int, ...] = SEED_SETS["tuning"], shape: str | None = None
+) -> np.ndarray:
     """|new key time − true| (frames) of every key over the seeds; inf for every key of a refused performance."""
     out = []
     for seed in seeds:
-        stage, info, sk, truth = _performance(shot, start, end, seed, directory)
+        stage, info, sk, truth = _performance(shot, start, end, seed, directory, shape)
         try:
             tp = retime(stage, info.target, sk, view=info.view, match=method)
         except MatchError:
@@ -109,6 +113,27 @@ def measure_cell(cell: tuple[str, str, str], seeds: tuple[int, ...]) -> Measure:
 def test_every_start_and_end_style_lands_within_a_third_of_a_frame_on_average_and_a_frame_at_worst(seed_set: str, shot: str, start: str, end: str) -> None:
     cell = (shot, start, end)
     check("matrix", seed_set, cell, measure_cell(cell, SEED_SETS[seed_set]))
+
+
+UNSEEN = "logistic"
+"""An ease the onset fit was never fitted on: the performer's logistic ramp, whose speed grows exponentially from zero
+(no power of time at its start, as the fit's family is)."""
+
+CEILING_UNSEEN = [(shot, s, e) for shot in ("ball", "character") for s in STARTS for e in ENDS if STARTS[s][1] or ENDS[e][1]]
+"""Every cell of the ball and the character with an ease in it, both eases logistic: the matrix's bound on a shape the
+estimator never saw (its known-short cells recorded as the others are)."""
+
+
+def measure_unseen(cell: tuple[str, str, str], seeds: tuple[int, ...]) -> Measure:
+    """Mean and worst key error (frames) of auto over the seeds of one cell acted with the logistic ease."""
+    with tempfile.TemporaryDirectory(prefix="matrix-") as d:
+        return of_errors(_errors(*cell, "auto", Path(d), seeds, UNSEEN), MEAN_BOUND, WORST_BOUND)
+
+
+@pytest.mark.parametrize("seed_set, shot, start, end", params("matrix unseen ease", CEILING_UNSEEN))
+def test_an_ease_the_estimator_never_saw_lands_within_the_same_bound_or_is_recorded_short(seed_set: str, shot: str, start: str, end: str) -> None:
+    cell = (shot, start, end)
+    check("matrix unseen ease", seed_set, cell, measure_unseen(cell, SEED_SETS[seed_set]))
 
 
 CEILING_AUTO = [(shot,) for shot in SHOTS]
