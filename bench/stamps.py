@@ -9,7 +9,10 @@ the machine as much as the code. Each path is driven for real and every event's 
 - viewer:  ``usdretime view --arm`` at 1280×720 on the ball and character shots, the same driver, and on
   the ball behind a ~1M-triangle backdrop (tests/viewer/test_stamps_xvfb.py's heavy shot), whose whole
   frames are printed against the plain ball's and the spec's 4 ms stroke-frame bound;
-- serial:  ``usdretime devices simulate`` on a pty (isdv4, wacom4, summa) read by ``usdretime record``.
+- serial:  ``usdretime devices simulate`` on a pty (isdv4, wacom4, summa) read by ``usdretime record``;
+- rest:    a generic tablet's pen resting (its event stream silent, as the kernel keeps it), read by the devices'
+  ``EvdevSource``: each sample of the resting pen against the HOLD_PERIOD it waits for (the test holds only its
+  order, place and spacing; how densely a loaded machine schedules the reader is measured here).
 
 The baseline, measured in the same run, is what the machine itself adds: for the X paths the X
 server's own lag (a round trip right after each send: no client can learn of an event sooner), for
@@ -234,8 +237,66 @@ def serial(tmp: Path, protocol: str) -> dict:
     return {"err": err, "base": pty_floor(), "behind": np.array([p["t"] - p["due"] for p in down])}
 
 
+def _select_floor(n: int, period: float) -> np.ndarray:
+    """How late a bare select() wakes after ``period`` seconds, n times: what the machine adds to any timed wait."""
+    import select
+
+    r, w = os.pipe()
+    late = []
+    try:
+        for _ in range(n):
+            t0 = time.monotonic()
+            select.select([r], [], [], period)
+            late.append(time.monotonic() - t0 - period)
+    finally:
+        os.close(r)
+        os.close(w)
+    return np.array(late)
+
+
+def rest(tmp: Path, seconds: float = 1.0) -> dict:
+    """A pen put down, moved once, then resting ``seconds`` with nothing on its event stream, and lifted: how late each
+    sample of the resting pen comes after the HOLD_PERIOD before it (the first after HOLD_AFTER)."""
+    from usdretime.devices import evdev as ev
+    from usdretime.devices.evdev import AbsInfo, EvdevSource
+    from usdretime.devices.samples import HOLD_AFTER, HOLD_PERIOD, StrokeRecorder
+
+    axes = {ev.ABS_X: AbsInfo(0, 0, 21600), ev.ABS_Y: AbsInfo(0, 0, 13500), ev.ABS_PRESSURE: AbsInfo(0, 0, 2047)}
+
+    def frame(t: float, x: int, p: int, keys: dict[int, int]) -> bytes:
+        sec = int(t)
+        usec = int(round((t - sec) * 1e6))
+        out = b"".join(ev.EVENT.pack(sec, usec, ev.EV_KEY, k, v) for k, v in keys.items())
+        out += b"".join(ev.EVENT.pack(sec, usec, ev.EV_ABS, c, v) for c, v in ((ev.ABS_X, x), (ev.ABS_Y, 5000), (ev.ABS_PRESSURE, p)))
+        return out + ev.EVENT.pack(sec, usec, ev.EV_SYN, ev.SYN_REPORT, 0)
+
+    r, w = os.pipe()
+    src = EvdevSource(f"/dev/fd/{r}", absinfo=axes, monotonic=True)
+    src.start()
+    rec = StrokeRecorder()
+    try:
+        t = time.monotonic()
+        os.write(w, frame(t, 1000, 300, {ev.BTN_TOOL_PEN: 1, ev.BTN_TOUCH: 1}) + frame(t + 0.001, 1400, 400, {}))
+        while time.monotonic() - t < seconds:
+            src.pump(0.01)
+            rec.add(src.drain())
+        os.write(w, frame(time.monotonic(), 1400, 0, {ev.BTN_TOUCH: 0}))
+        deadline = time.monotonic() + 5
+        while not rec.strokes and time.monotonic() < deadline:
+            src.pump(0.01)
+            rec.add(src.drain())
+    finally:
+        src.stop()
+        os.close(w)
+        os.close(r)
+    stamps = np.array([s.t for s in rec.strokes[0]])
+    resting = stamps[(stamps > t + 0.0015)][:-1]  # after the last report, before the lift
+    waits = np.r_[HOLD_AFTER, np.full(len(resting) - 1, HOLD_PERIOD)]
+    return {"err": np.diff(np.r_[t + 0.001, resting]) - waits, "base": _select_floor(len(resting), HOLD_PERIOD)}
+
+
 def main() -> None:
-    paths = ["pointer", "record", "viewer", "serial"]
+    paths = ["pointer", "record", "viewer", "serial", "rest"]
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("paths", nargs="*", help=f"which of {', '.join(paths)} (default: all)")
     ap.add_argument("--repeat", type=int, default=1, help="runs of each path (default 1)")
@@ -243,7 +304,7 @@ def main() -> None:
     chosen = a.paths or paths
     if set(chosen) - set(paths):
         ap.error(f"unknown path {sorted(set(chosen) - set(paths))[0]!r}: choose from {', '.join(paths)}")
-    xvfb = private_xvfb() if set(chosen) - {"serial"} else None
+    xvfb = private_xvfb() if set(chosen) - {"serial", "rest"} else None
     rows = []
     try:
         with tempfile.TemporaryDirectory() as d:
@@ -269,7 +330,7 @@ def main() -> None:
             xvfb.terminate()
             xvfb.wait(5)
     print(f"stamp error = stamp - send (ms); baseline = the X server's own lag after each send (X paths) "
-          f"or a bare pty read loop's lag (serial); ratio = p99 |error| / p99 baseline; cpus {os.cpu_count()}")
+          f"or a bare pty read loop's lag (serial) or a bare select()'s lateness (rest); ratio = p99 |error| / p99 baseline; cpus {os.cpu_count()}")
     print(f"{'path':<18} {'n':>4} {'load':>5} {'med |err|':>9} {'p99 |err|':>9} {'max |err|':>9} {'base med':>8} {'base p99':>8} {'ratio':>6}")
     for name, load, r in rows:
         e, b = np.abs(r["err"]) * 1e3, np.abs(r["base"]) * 1e3

@@ -137,10 +137,16 @@ def test_a_pen_resting_on_the_tablet_is_sampled_where_it_rests_until_the_lift() 
         src.stop()
         os.close(w)
         os.close(r)
+    from usdretime.devices.samples import HOLD_AFTER, HOLD_PERIOD
+
     [stroke] = rec.strokes
-    resting = [s for s in stroke if s.t > t + 0.001]
-    assert len(resting) >= 10, f"{len(resting)} samples while the pen rested 0.3 s"
+    resting = [s for s in stroke if t + 0.0015 < s.t < lift]  # after the last report (stamped to the microsecond)
+    # sampled where it rests, no sooner than HOLD_AFTER after the last report and then at most once a HOLD_PERIOD (how
+    # densely the reader is scheduled is the machine's: `python bench/stamps.py rest` measures it, beside the load)
+    assert len(resting) >= 2, f"{len(resting)} samples while the pen rested 0.3 s"
     assert all((s.x, s.y, s.down) == (1400.0, 13500.0 - 4900.0, True) for s in resting)
+    assert resting[0].t >= t + 0.001 + HOLD_AFTER - 1e-3
+    assert all(b.t - a.t >= HOLD_PERIOD - 1e-3 for a, b in zip(resting, resting[1:]))
     assert all(b.t >= a.t for a, b in zip(stroke, stroke[1:]))
     assert lift - stroke[-1].t <= 0.05  # the take lasts to the lift
 
