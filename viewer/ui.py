@@ -5,6 +5,8 @@ Panels only read the Session and call ``Controller`` actions (the ones the keys 
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
 from typing import Any
 
 from usdretime.viewer.actions import MOUSE_HELP, QUESTION_HELP, SHORTCUTS, Controller
@@ -337,43 +339,42 @@ def _answers(imgui: Any, c: Controller) -> None:
             c.do(action)
 
 
-def _quit(imgui: Any, c: Controller, rects: list) -> None:
+@contextlib.contextmanager
+def _question(imgui: Any, c: Controller, rects: list, title: str, half_width: float) -> Iterator[None]:
+    """A question's window, centred ``half_width`` left of the middle and sized to its text: the caller writes the
+    question inside, and its answers' row of buttons closes it."""
     v = c.v
-    imgui.set_next_window_pos((v.size[0] / 2 - 170, v.size[1] / 2 - 50), imgui.Cond_.always)
-    imgui.begin("quit?", None, imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_move)
+    imgui.set_next_window_pos((v.size[0] / 2 - half_width, v.size[1] / 2 - 50), imgui.Cond_.always)
+    imgui.begin(title, None, imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_move)
     _note_rect(imgui, rects)
-    if c.s.unsaved:
-        imgui.text("The take is not saved." if c.s.timing is not None else "The take is not saved (it does not match yet).")
-    n = c.unsaved_count()
-    if n:
-        where = c.s.journal.path if c.s.journal is not None else "the recovery journal"
-        imgui.text_wrapped(f"{n} take(s) of this session are in no pass; K keeps them in {where} for the next view.")
+    yield
     _answers(imgui, c)
     imgui.end()
+
+
+def _quit(imgui: Any, c: Controller, rects: list) -> None:
+    with _question(imgui, c, rects, "quit?", 170):
+        if c.s.unsaved:
+            imgui.text("The take is not saved." if c.s.timing is not None else "The take is not saved (it does not match yet).")
+        n = c.unsaved_count()
+        if n:
+            where = c.s.journal.path if c.s.journal is not None else "the recovery journal"
+            imgui.text_wrapped(f"{n} take(s) of this session are in no pass; K keeps them in {where} for the next view.")
 
 
 def _remove(imgui: Any, c: Controller, rects: list) -> None:
     """The "remove the newest pass?" question: its own confirmed action, never an undo."""
-    v, e = c.v, c.v.asking_remove
-    imgui.set_next_window_pos((v.size[0] / 2 - 200, v.size[1] / 2 - 50), imgui.Cond_.always)
-    imgui.begin("remove pass?", None, imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_move)
-    _note_rect(imgui, rects)
-    mine = e.path.resolve() in c.s.passes.written
-    imgui.text(f"Remove pass {e.number} ({e.path.name}) from {c.s.passes.root.name}?")
-    imgui.text("Its file is deleted: this session wrote it." if mine else "Its file stays on disk (this session did not write it).")
-    _answers(imgui, c)
-    imgui.end()
+    e = c.v.asking_remove
+    with _question(imgui, c, rects, "remove pass?", 200):
+        mine = e.path.resolve() in c.s.passes.written
+        imgui.text(f"Remove pass {e.number} ({e.path.name}) from {c.s.passes.root.name}?")
+        imgui.text("Its file is deleted: this session wrote it." if mine else "Its file stays on disk (this session did not write it).")
 
 
 def _undo_save(imgui: Any, c: Controller, rects: list) -> None:
     """The "undo the save?" question: an undo over a save whose pass is still on the root."""
-    v, r = c.v, c.v.asking_undo_save
-    imgui.set_next_window_pos((v.size[0] / 2 - 220, v.size[1] / 2 - 50), imgui.Cond_.always)
-    imgui.begin("undo the save?", None, imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_move)
-    _note_rect(imgui, rects)
-    imgui.text(f"The take is saved as pass {r.pass_number}.")
-    _answers(imgui, c)
-    imgui.end()
+    with _question(imgui, c, rects, "undo the save?", 220):
+        imgui.text(f"The take is saved as pass {c.v.asking_undo_save.pass_number}.")
 
 
 def _doubt(imgui: Any, c: Controller, rects: list) -> None:
