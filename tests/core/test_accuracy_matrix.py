@@ -95,9 +95,10 @@ def _errors(
 # Cells measured short of the bound are recorded per seed set in tests/core/data/short_cells.json (tests/ceilings.py):
 # each a strict xfail with a ceiling beside it, so one that comes within the bound fails until it is taken off, and one
 # that gets worse than recorded fails. What is short on the tuning seeds is the edge of an ease the noise hides (the
-# performer's eases ramp the pen's speed from zero at every instant): an ease after a rest is found 1-2 frames off (ball,
-# character) and, on the lyrics, eased in over 2 s, not at all: its 0.3 s rest is timed as the start of the ease (every
-# key 6-7 frames late; the pen stays within its noise for half a second either way), an ease-out before a rest puts the
+# performer's eases ramp the pen's speed from zero at every instant): an ease after a rest is found 0.4-0.6 frame off
+# on average, its worst key 1.2-2.7 (ball, character) and, on the lyrics, eased in over 2 s, not at all: its 0.3 s rest
+# is timed as the start of the ease (every key 5-7 frames late; the pen stays within its noise for half a second either
+# way), an ease-out before a rest puts the
 # last key 1.6-3 frames early (ball, character), a minimum-jerk ease from the first sample of the ball fits worse than a
 # rest and is trimmed (one seed, 3.7 frames); and one key a frame off when the lyrics eases in and stops at once.
 CEILING_CELLS = [(shot, s, e) for shot in SHOTS for s in STARTS for e in ENDS]

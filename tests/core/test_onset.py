@@ -7,7 +7,7 @@ import pytest
 from ceilings import SEED_SETS, Measure, check, of_errors, params
 
 from usdretime.synth import RAMPS, Ease, perform, timing_from_keys
-from usdretime.timing._onset import fit_motion
+from usdretime.timing._onset import EASE_POWERS, EASED_FROM, fit_motion, fit_onset
 from usdretime.timing._stroke import prepare_stroke
 
 FPS = 24.0
@@ -44,10 +44,11 @@ def test_a_stroke_that_moves_to_its_last_sample_is_not_trimmed_however_softly_it
 
 
 # measured (frames, onset/offset over seeds 1-3), with the performer's eases ramping speed from zero at every instant:
-# linear -0.4..+0.3/-0.9..+0.9, cosine +0.4..+1.1/-0.5..-0.8, smoothstep +0.2..+1.1/-0.3..-0.8, minimum-jerk
-# +0.7..+1.3/-1.0..-1.3. After a rest, an ease that stays under the noise for a few frames fits a later, harder start
-# as well, and the latest onset (earliest offset) the noise allows is taken; the bound is kept and these are recorded
-# as short of it, per seed set, with a ceiling (tests/core/data/short_cells.json, tests/ceilings.py).
+# linear -1.2..+0.3/-0.9..+0.9, cosine -0.5..-0.1/-0.8..-0.5, smoothstep -0.5..-0.1/-0.8..-0.3, minimum-jerk
+# -0.0..+0.5/-1.3..-1.0, logistic -0.8..-0.5/-0.4..+1.1. After a rest, an ease that stays under the noise for a few
+# frames fits a later, harder start as well: the start weighs the two readings and the end takes the earliest offset
+# the noise allows; the bound is kept and these are recorded as short of it, per seed set, with a ceiling
+# (tests/core/data/short_cells.json, tests/ceilings.py).
 CEILING_SHAPES = [(s,) for s in RAMPS]
 
 
@@ -66,6 +67,35 @@ def measure_rests(cell: tuple[str], seeds: tuple[int, ...]) -> Measure:
 @pytest.mark.parametrize("seed_set, shape", params("onset", CEILING_SHAPES))
 def test_a_rest_before_and_after_is_found_within_half_a_frame_whatever_the_ease(seed_set: str, shape: str) -> None:
     check("onset", seed_set, (shape,), measure_rests((shape,), SEED_SETS[seed_set]))
+
+
+@pytest.mark.parametrize("power", [1.0, 3.0])
+def test_after_a_rest_a_start_at_once_keeps_its_onset_and_an_ease_is_read_and_placed_where_it_most_likely_starts(power: float) -> None:
+    # progress as a power of time from 0.3 s, under jitter: a kink (t¹) keeps the latest onset the noise allows, to a
+    # sample; an ease (t³) is read as one where the evidence says so and takes its most likely onset (the latest
+    # onset alike put every one of these 0.5-2.2 frames late)
+    t = np.arange(0.0, 1.5, 1.0 / 120.0)
+    errors, eased = [], 0
+    for seed in range(12):
+        rng = np.random.default_rng(seed)
+        progress = np.clip(t - 0.3, 0.0, None) ** power * 40.0 / 1.2**power
+        edge = fit_onset(t, np.column_stack([progress, 0.2 * progress]) + rng.normal(0.0, 0.02, (len(t), 2)))
+        assert edge.rested, (seed, edge)
+        errors.append(abs(edge.time - 0.3) * FPS)
+        eased += EASE_POWERS[0] <= edge.power <= EASE_POWERS[1]
+        if power <= EASED_FROM:
+            assert errors[-1] <= 0.1 and edge.power <= EASED_FROM, (seed, edge)
+    if power > EASED_FROM:
+        assert eased >= 8 and np.median(errors) <= 0.5, (eased, np.round(errors, 2))
+
+
+@pytest.mark.parametrize("shape", ["cosine", "smoothstep", "minimum-jerk"])
+def test_an_eased_start_after_a_rest_lands_within_half_a_frame_on_average_not_late_by_the_noise(shape: str) -> None:
+    err = []
+    for seed in range(1, 7):
+        sk = _sketch(shape, 0.3, seed)
+        err.append((fit_motion(sk.t, np.column_stack([sk.x, sk.y])).onset.time - 0.3) * FPS)
+    assert np.mean(np.abs(err)) <= 0.5 and abs(np.mean(err)) <= 0.4, np.round(err, 2)
 
 
 def test_the_prepared_strokes_end_rests_are_the_fitted_onset_and_offset() -> None:

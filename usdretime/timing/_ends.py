@@ -2,8 +2,8 @@
 (``--start first|SECONDS``, ``--end last|SECONDS``), and a path's held ends.
 
 A take is what the pen did from press to lift. A path that starts (ends) on a hold keeps the pen still there,
-so the stillness from the press (up to the lift) is that hold: its end is read as a rest, the most likely one
-the fit finds (``onset.fit_onset``'s ``rest``), even where the noise alone would call it the slow edge of an ease.
+so the stillness from the press (up to the lift) is that hold: its end is read as a rest (``onset.fit_onset``'s
+``held``), even where the noise alone would call it the slow edge of an ease.
 """
 
 from __future__ import annotations
@@ -50,10 +50,10 @@ def read_ends(path: ProjectedPath, stroke: Stroke, start: Reading = AUTO, end: R
     if motion is None or len(stroke) < 2:
         return stroke
     held = held_ends(path)
-    need = (start == AUTO and held[0] and not motion.onset.rested, end == AUTO and held[1] and not motion.offset.rested)
+    need = (start == AUTO and held[0], end == AUTO and held[1])
     onset, offset = motion.onset, motion.offset
     if any(need):
-        refit = fit_motion(stroke.t, stroke.raw, stroke.first_phase, stroke.rounding, rests=need)
+        refit = fit_motion(stroke.t, stroke.raw, stroke.first_phase, stroke.rounding, held=need)
         if refit.offset.time > refit.onset.time:
             onset = refit.onset if need[0] and refit.onset.rested else onset
             offset = refit.offset if need[1] and refit.offset.rested else offset

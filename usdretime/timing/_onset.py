@@ -17,6 +17,12 @@ FIRST_PHASE sensor-noise deviations from where it started: measured in noise, no
 so it stays near the onset, where a power of time describes any ease, however long the ease is. The
 offset is the same fit with time reversed. Pure numpy: least squares over a grid of t0 and p, A and B in
 closed form (scipy.optimize alone costs a second to import).
+
+Where a rest fits better than moving from the first sample, the start is read as the evidence says: a start at
+once and an ease are the two readings of the same samples (a late onset of a low power fits as well as an early
+onset of a high one), told apart by their likelihood under the pen's noise, each averaged over its powers and
+candidate onsets; an ease's onset is then its most likely one. A start at once, and every end (see
+``fit_motion``), takes the latest onset the noise allows.
 """
 
 from __future__ import annotations
@@ -67,7 +73,8 @@ MIN_REST = 0.04
 
 AMBIGUOUS = 2.0
 """Onsets whose residual exceeds the best by less than this many squared noise deviations (per coordinate)
-fit as well, and moving from the first sample is taken where it is one of them, else the latest; measured as
+fit as well, and moving from the first sample is taken where it is one of them, else (at a start at once, at an
+end) the latest; measured as
 for FIRST_PHASE (0: rests read as soft eases and are timed, up to the whole rest; 4 and more: eases read as
 rest, up to a frame). Their span is the edge's uncertainty (``Edge.span``)."""
 
@@ -131,6 +138,10 @@ BLOCK_ONSETS = 24
 """At most this many candidate onsets per block (see ``_fit_candidates``)."""
 
 
+Fit = tuple[float, float, float, np.ndarray]
+"""One candidate onset's fit: its least residual, the onset, the power of that residual, and every power's residual."""
+
+
 def _powers(tau: np.ndarray) -> np.ndarray:
     """``tau**p`` for every p in EXPONENTS, shape (C, P, m), for rows ``tau`` (C, m) >= 0.
 
@@ -188,12 +199,76 @@ def _fit_many(tau: np.ndarray, y: np.ndarray, n_rest: np.ndarray, rest_ss: np.nd
     return resid, a
 
 
+def _log_mean(a: np.ndarray, axis: int | None = None) -> np.ndarray:
+    """log of the mean of exp(a) along ``axis``, without overflow (a likelihood averaged over powers or candidates)."""
+    top = a.max(axis=axis, keepdims=True)
+    return np.squeeze(top + np.log(np.exp(a - top).mean(axis=axis, keepdims=True)), axis=axis)
+
+
+EASED_FROM = 1.5
+"""Powers above this read as an ease, at or below it as a start at once (t¹; a flick below 1, a pen reaching its
+speed within a frame or two up to 1.5): the two readings ``_eased_fit`` weighs, between them every power fitted."""
+
+EASE_POWERS = (2.0, 4.0)
+"""The powers an ease's onset is placed by: how human eases leave rest. A cosine or smoothstep ease of position
+leaves as t², a minimum-jerk one (Flash & Hogan 1985) as t³, a pen ramping its speed up by one of them a power higher
+(t² for a linear ramp of speed, t³ for a cosine or smoothstep one, t⁴ for a minimum-jerk one)."""
+
+EASE_EVIDENCE = 1.0
+"""How much likelier (natural log of the ratio) an ease must be than a start at once to be read: the ease's powers bend
+the curve away from its rest more freely, so it is read on positive evidence (a Bayes factor above e, Kass & Raftery
+1995), else the start at once stands. Over the accuracy matrix (seeds 1-3 and 101-112), at 0 one abrupt start after a
+rest (the ball's, easing out) was read as an ease and placed 1.3 frames early, and the lyrics' abrupt starts moved
+from 0.26 to 0.47 frame off on average; at 1 no abrupt start moves by more than 0.05 frame on average, and an ease
+after a rest lands 0.5-1.5 frames nearer than the latest onset the noise allows."""
+
+_READ_EASED = EXPONENTS > EASED_FROM + 1e-9
+_PLACE_EASED = (EXPONENTS >= EASE_POWERS[0] - 1e-9) & (EXPONENTS <= EASE_POWERS[1] + 1e-9)
+
+
+def _eased_fit(resid: np.ndarray, scale: float) -> int | None:
+    """Which row (candidate onset) an ease makes most likely, where the two readings of the samples, a start at once
+    (powers up to EASED_FROM) and an ease (above), are told apart by their likelihood, each averaged over its powers
+    and candidates; None unless the ease is EASE_EVIDENCE likelier. The ease's onset is the candidate whose likelihood
+    averaged over EASE_POWERS is highest. ``resid``: (rows, P) residuals; ``scale``: the noise variance (``_noise_scale``)."""
+    z = -0.5 * (resid - resid.min()) / scale
+    quick, eased = _log_mean(z[:, ~_READ_EASED], axis=1), _log_mean(z[:, _READ_EASED], axis=1)
+    if float(_log_mean(eased)) <= float(_log_mean(quick)) + EASE_EVIDENCE:
+        return None
+    return int(np.argmax(_log_mean(z[:, _PLACE_EASED], axis=1)))
+
+
+def _noise_scale(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, c: float, p: float, variance: float) -> float:
+    """The variance of the fit's residuals as the hand makes them, for the likelihood: ``variance`` (the jitter's,
+    per coordinate) times the reduced chi-square of the fit at onset ``c`` and power ``p`` (a wobble adds to the
+    jitter) and times (1 + rho) / (1 - rho), rho the residuals' lag-one correlation (a wobble spans samples, so
+    fewer of them are independent); each factor at least 1."""
+    k = int(np.searchsorted(tt, c, side="right"))
+    m = len(tt)
+    rest = cum[k - 1] / k if k > 0 else pts[0]
+    d = pts[-1] - rest
+    norm = float(np.linalg.norm(d))
+    if norm <= 0 or m - k < 3 or variance <= 0:
+        return variance
+    y = (pts - rest) @ (d / norm)
+    tau = np.clip(tt - c, 0.0, None)
+    x = np.column_stack([np.ones(m), tau**p, tau ** (p + 1)])
+    r = y - x @ np.linalg.lstsq(x, y, rcond=None)[0]
+    rr = float(r @ r)
+    if rr <= 0:
+        return variance
+    chi2 = rr / max(m - 4, 1) / variance
+    rho = min(max(float(r[1:] @ r[:-1]) / rr, 0.0), 0.9)
+    return variance * max(chi2, 1.0) * (1.0 + rho) / (1.0 - rho)
+
+
 REFINE_STEPS = 16
 """The chosen onset is refined to this fraction of the step between its two samples (candidates are midpoints)."""
 
 
-def _refine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, c: float, p: float) -> tuple[float, float]:
-    """The best onset between the two samples around candidate ``c`` (the rest the same samples), and its power."""
+def _refine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, c: float, p: float, scale: float | None = None) -> tuple[float, float]:
+    """The best onset between the two samples around candidate ``c`` (the rest the same samples), and its power: the
+    least residual, or with ``scale`` (an ease's noise variance, see ``_eased_fit``) the most likely ease."""
     k = int(np.searchsorted(tt, c, side="right"))
     if k == 0 or k >= len(tt) - 2:
         return c, p
@@ -211,12 +286,16 @@ def _refine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, c: float, p: float
         k * rows,
         float(prog[:k] @ prog[:k]) * rows,
     )
+    if scale is not None:  # the most likely onset of an ease (``_eased_fit``)
+        at = int(np.argmax(_log_mean(-0.5 * (resid[:, _PLACE_EASED] - resid.min()) / scale, axis=1)))
+        return float(xs[at]), float(EXPONENTS[_PLACE_EASED][int(np.argmin(resid[at, _PLACE_EASED]))])
     i, j = np.unravel_index(int(np.argmin(resid)), resid.shape)  # the first of equal fits, as a loop over xs would keep
     return float(xs[i]), float(EXPONENTS[j])
 
 
-def _fit_candidates(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.ndarray) -> list[tuple[float, float, float]]:
-    """(residual, onset, power) of the best power for each candidate onset that leaves its rest.
+def _fit_candidates(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.ndarray) -> list[Fit]:
+    """(residual, onset, power, residuals) of the best power for each candidate onset that leaves its rest, with the
+    residual of every power in EXPONENTS.
 
     For candidate c, samples 0..k-1 are the rest (their mean the rest position, their squared progress part of
     the residual) and progress is measured from there towards the phase's last sample. The candidates are
@@ -229,7 +308,7 @@ def _fit_candidates(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.
     norm = np.linalg.norm(d, axis=1)
     keep = (norm > 0) & (m - ks >= 3)
     cands, ks, rest, u = cands[keep], ks[keep], rest[keep], d[keep] / norm[keep, None]
-    fits: list[tuple[float, float, float]] = []
+    fits: list[Fit] = []
     # small blocks of neighbouring onsets: each block's arrays start at its earliest onset's first moving
     # sample, so the rest before it is not carried as zeros (on a 2 s rest that halved the work)
     per = max(1, min(BLOCK_ONSETS, BLOCK // (len(EXPONENTS) * m)))
@@ -243,7 +322,7 @@ def _fit_candidates(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.
         resid, _ = _fit_many(tau, np.where(moving, prog, 0.0)[:, k0:], k.astype(np.float64), np.einsum("cm,cm->c", still, still))
         j = np.argmin(resid, axis=1)
         total = resid[np.arange(len(c)), j]
-        fits.extend(zip(total.tolist(), c.tolist(), EXPONENTS[j].tolist()))
+        fits.extend(zip(total.tolist(), c.tolist(), EXPONENTS[j].tolist(), resid))
     return fits
 
 
@@ -252,7 +331,7 @@ STRIDE = 4
 within twice the noise margin of the best coarse fit (see ``_fit_coarse_to_fine``)."""
 
 
-def _fit_coarse_to_fine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.ndarray, margin: float) -> list[tuple[float, float, float]]:
+def _fit_coarse_to_fine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.ndarray, margin: float) -> list[Fit]:
     """``_fit_candidates`` over the candidates that can matter: every STRIDE-th, the first, the last 2·STRIDE, and
     all those near a coarse fit within 2·margin of the best coarse fit (a residual changes by about a sample's
     worth from one candidate to the next, so the best and the latest within the margin lie among them). The
@@ -266,7 +345,7 @@ def _fit_coarse_to_fine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands:
     if not got:
         return []
 
-    def at(fits: list[tuple[float, float, float]]) -> dict[int, tuple[float, float, float]]:
+    def at(fits: list[Fit]) -> dict[int, Fit]:
         # each fit by its candidate's index (the candidates ascend, and a fit carries its candidate's own value)
         return dict(zip(np.searchsorted(cands, [f[1] for f in fits]).tolist(), fits))
 
@@ -283,16 +362,24 @@ def _fit_coarse_to_fine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands:
 
 
 def fit_onset(
-    t: np.ndarray, xy: np.ndarray, noise: float | None = None, first_phase: float = FIRST_PHASE, *, rest: bool = False
+    t: np.ndarray,
+    xy: np.ndarray,
+    noise: float | None = None,
+    first_phase: float = FIRST_PHASE,
+    *,
+    held: bool = False,
+    weigh_ease: bool = True,
 ) -> Edge:
     """The onset of motion in a stroke ``(t, xy)``: rest, then progress growing as a power of time.
 
     ``noise`` is the stroke's sensor noise (:func:`noise_deviation` by default). Each candidate onset t0
     lies between two samples' times; the rest position is the mean of the samples up to t0, progress is
-    measured along the direction from there to the end of the first phase. Of the onsets the noise cannot
-    tell apart, moving from the first sample is taken where it is one of them, else the latest (see
-    :func:`fit_motion`). With ``rest`` the stroke is known to rest first (the path holds there, see
-    ``usdretime.timing._ends``): the best-fitting onset at least MIN_REST after the first sample is taken.
+    measured along the direction from there to the end of the first phase. Where moving from the first sample
+    fits as well as any rest (within AMBIGUOUS), it is taken. Else, with ``weigh_ease``, an ease and a start at once
+    are weighed by their likelihood (``_eased_fit``) and an ease takes its most likely onset; a start at once, or
+    any onset without ``weigh_ease``, the latest the noise allows. With ``held`` the path holds at this end (``usdretime.timing._ends``):
+    the stillness is the hold, and it ends at the latest onset the noise allows (the pen is at the hold's place
+    until then), or, where moving from the first sample fits as well, at the best-fitting onset at least MIN_REST in.
     """
     t = np.asarray(t, dtype=np.float64)
     xy = np.asarray(xy, dtype=np.float64)
@@ -319,34 +406,50 @@ def fit_onset(
     last = max(1, m - 4)
     cands = np.concatenate([[tt[0] - 0.5 * dt], 0.5 * (tt[:last] + tt[1 : last + 1])])
     cum = np.cumsum(pts, axis=0)
-    margin = AMBIGUOUS * fit_noise**2 / xy.shape[1]
-    # a known rest: every candidate, as the best one that rests may lie far from the best overall
-    fits = _fit_candidates(tt, pts, cum, cands) if rest else _fit_coarse_to_fine(tt, pts, cum, cands, margin)
+    variance = fit_noise**2 / xy.shape[1]
+    fits = _fit_coarse_to_fine(tt, pts, cum, cands, AMBIGUOUS * variance)
     if not fits:
         return Edge(float(t[0]), 0, 1.0, False)
-    # of the onsets the noise cannot tell from the best fit: the first sample if it is one (a stroke that moves
-    # from its first sample is not trimmed, however slowly it starts), else the latest (taking a rest for a slow
-    # start costs the samples where the ease is below the noise, taking a rest for an abrupt start the whole rest)
     least = min(f[0] for f in fits)
-    alike = [f for f in fits if f[0] <= least + margin]  # in candidate order, as fits are
-    earliest, latest = max(alike[0][1], float(t[0])), alike[-1][1]
-    resting = [f for f in fits if f[1] - float(t[0]) >= MIN_REST] if rest else []
-    if resting:
-        _, c, p = min(resting)
-        c, p = _refine(tt, pts, cum, c, p)
-        index = int(np.clip(np.searchsorted(t, c, side="left"), 0, n - 1))
-        return Edge(float(c), index, p, True, (min(earliest, c), max(latest, c)))
-    if alike[0][1] == cands[0]:
-        # moving from the first sample fits as well as any rest
-        return Edge(float(t[0]), 0, alike[0][2], False, (float(t[0]), latest))
-    _, c, p = alike[-1]
+    alike = [f for f in fits if f[0] <= least + AMBIGUOUS * variance]  # in candidate order, as fits are
+    latest = alike[-1][1]
+    t0 = float(t[0])
+    if alike[0][1] != cands[0]:
+        # a rest fits better than moving from the first sample: the latest onset alike, or an ease's most likely one
+        c, p, scale = alike[-1][1], alike[-1][2], None
+        if not held and weigh_ease:
+            best = min(fits, key=lambda f: f[0])
+            scale = _noise_scale(tt, pts, cum, best[1], best[2], variance)
+            eased = _eased_fit(np.array([f[3] for f in fits]), scale)
+            if eased is None:
+                scale = None  # a start at once: the latest onset alike, as the pen leaves at once
+            else:
+                c, p = fits[eased][1], fits[eased][2]
+        c, p = _refine(tt, pts, cum, c, p, scale)
+        if c - t0 >= MIN_REST:
+            index = int(np.clip(np.searchsorted(t, c, side="left"), 0, n - 1))
+            drifts = _drifts(t[:index], xy[:index], xy[min(index + MIN_PHASE_SAMPLES, n - 1)], noise)
+            earliest = t0 if drifts else max(alike[0][1], t0)
+            return Edge(float(c), index, p, True, (min(earliest, c), max(latest, c)))
+    if held:
+        return _held_rest(t, tt, pts, cum, cands, variance) or Edge(t0, 0, alike[0][2], False, (t0, max(latest, t0)))
+    # moving from the first sample fits as well as any rest
+    return Edge(t0, 0, alike[0][2], False, (t0, max(latest, t0)))
+
+
+def _held_rest(t: np.ndarray, tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.ndarray, variance: float) -> Edge | None:
+    """The best-fitting onset at least MIN_REST after the first sample, over every candidate (the best one that rests
+    may lie far from the best overall), as the end of a hold's stillness; None where no candidate rests so long."""
+    fits = _fit_candidates(tt, pts, cum, cands)
+    resting = [f for f in fits if f[1] - float(t[0]) >= MIN_REST]
+    if not resting:
+        return None
+    least = min(f[0] for f in fits)
+    alike = [f for f in fits if f[0] <= least + AMBIGUOUS * variance]
+    _, c, p, _ = min(resting, key=lambda f: f[0])
     c, p = _refine(tt, pts, cum, c, p)
-    if c - float(t[0]) < MIN_REST:
-        return Edge(float(t[0]), 0, p, False, (float(t[0]), max(latest, float(t[0]))))
-    index = int(np.clip(np.searchsorted(t, c, side="left"), 0, n - 1))
-    if _drifts(t[:index], xy[:index], xy[min(index + MIN_PHASE_SAMPLES, n - 1)], noise):
-        earliest = float(t[0])
-    return Edge(float(c), index, p, True, (min(earliest, c), max(latest, c)))
+    index = int(np.clip(np.searchsorted(t, c, side="left"), 0, len(t) - 1))
+    return Edge(float(c), index, p, True, (min(max(alike[0][1], float(t[0])), c), max(alike[-1][1], c)))
 
 
 def _drifts(t: np.ndarray, rest: np.ndarray, towards: np.ndarray, noise: float) -> bool:
@@ -371,12 +474,12 @@ def fit_motion(
     first_phase: float = FIRST_PHASE,
     rounding: float | None = None,
     *,
-    rests: tuple[bool, bool] = (False, False),
+    held: tuple[bool, bool] = (False, False),
 ) -> Motion:
     """Onset and offset of a stroke's motion; the offset is the onset of the stroke played backwards. ``first_phase``:
     how many noise deviations of motion are fitted at each end (FIRST_PHASE; SLOW_FIRST_PHASE for a slow move);
-    ``rounding``: the stroke's ``rests.rounding_noise``, when the caller has it already; ``rests``: whether the
-    stroke is known to rest before its motion and after it (``fit_onset``'s ``rest``).
+    ``rounding``: the stroke's ``rests.rounding_noise``, when the caller has it already; ``held``: whether the path
+    holds at the start and at the end (``fit_onset``'s ``held``).
 
     At either end, where the noise cannot tell a rest from the slow edge of an ease, the ease is taken (the stroke
     moves from its first sample, to its last): a cubic or quartic ease stays within a jitter deviation of its rest
@@ -384,14 +487,19 @@ def fit_motion(
     onset the noise allowed trimmed the ball's eases from the first sample by 2.5 frames on average (up to 3.8)
     and the lyrics' 2 s ease by 4.5 (up to 7.4; seeds 1-6 of the accuracy matrix's performer). A real rest
     before an abrupt start still fits far better than moving from the first sample, so it stays a rest.
+
+    After a rest, the start weighs an ease against a start at once (``_eased_fit``); the end does not, and takes the
+    latest onset the noise allows (its earliest offset): a hand's wobble into a stop at once reads as an ease there
+    (the matching suite's wobbling hand, ten times its jitter, stops at once on an attribute's last key, and weighing
+    the ease there put its keys 0.28-0.37 frame off on average where the latest onset leaves them 0.07 off).
     """
     t = np.asarray(t, dtype=np.float64)
     xy = np.asarray(xy, dtype=np.float64)
     n = len(t)
     # in whole pixels the rounding is the noise
     noise = max(noise_deviation(xy), rounding_noise(xy) if rounding is None else rounding)
-    on = fit_onset(t, xy, noise, first_phase, rest=rests[0])
-    back = fit_onset(-t[::-1], xy[::-1], noise, first_phase, rest=rests[1])
+    on = fit_onset(t, xy, noise, first_phase, held=held[0])
+    back = fit_onset(-t[::-1], xy[::-1], noise, first_phase, held=held[1], weigh_ease=False)
     # the offset's sample is the last at or before it (the onset's the first at or after it)
     off = Edge(-back.time, n - 1 - back.index, back.power, back.rested, None if back.span is None else (-back.span[1], -back.span[0]))
     if off.time <= on.time or off.index <= on.index:  # a stroke too short for two fits: its own ends
@@ -451,6 +559,5 @@ def uncertain_edges(motion: Motion, frame: float, bounds: tuple[float, float] | 
         other = lo if (end == "start") == e.rested else hi  # the reading not timed
         what = _READINGS[(end, e.rested)].format(time=e.time, lo=lo, hi=hi, frames=abs(e.time - other) / frame)
         how = "leaving any rest" if end == "start" else "stopping"
-        out.append(f"the sketch's {end} is uncertain: {what}; --{end} {options[end]} times that reading, or act the "
-                   f"{end} again, {how} clearly, to be sure")
+        out.append(f"the sketch's {end} is uncertain: {what}; --{end} {options[end]} times that reading, or act the {end} again, {how} clearly, to be sure")
     return tuple(out)
