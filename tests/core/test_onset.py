@@ -89,6 +89,14 @@ def test_after_a_rest_a_start_at_once_keeps_its_onset_and_an_ease_is_read_and_pl
         assert eased >= 8 and np.median(errors) <= 0.5, (eased, np.round(errors, 2))
 
 
+@pytest.mark.parametrize("power", [1.0, 3.0])
+def test_a_noiseless_rest_then_motion_keeps_its_onset_as_nothing_is_left_to_weigh_the_readings_by(power: float) -> None:
+    t = np.arange(0.0, 1.5, 1.0 / 120.0)
+    progress = np.clip(t - 0.3, 0.0, None) ** power
+    edge = fit_onset(t, np.column_stack([progress, 0.5 * progress]))
+    assert edge.rested and abs(edge.time - 0.3) * FPS <= 0.5, edge
+
+
 @pytest.mark.parametrize("shape", ["cosine", "smoothstep", "minimum-jerk"])
 def test_an_eased_start_after_a_rest_lands_within_half_a_frame_on_average_not_late_by_the_noise(shape: str) -> None:
     err = []

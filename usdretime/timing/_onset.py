@@ -231,6 +231,8 @@ def _eased_fit(resid: np.ndarray, scale: float) -> int | None:
     (powers up to EASED_FROM) and an ease (above), are told apart by their likelihood, each averaged over its powers
     and candidates; None unless the ease is EASE_EVIDENCE likelier. The ease's onset is the candidate whose likelihood
     averaged over EASE_POWERS is highest. ``resid``: (rows, P) residuals; ``scale``: the noise variance (``_noise_scale``)."""
+    if not scale > 0:  # a noiseless stroke: nothing to weigh the readings by, and a kink fits it exactly
+        return None
     z = -0.5 * (resid - resid.min()) / scale
     quick, eased = _log_mean(z[:, ~_READ_EASED], axis=1), _log_mean(z[:, _READ_EASED], axis=1)
     if float(_log_mean(eased)) <= float(_log_mean(quick)) + EASE_EVIDENCE:
