@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from usdretime.errors import UsageError
-from usdretime.timing._onset import Edge, Motion, fit_motion
+from usdretime.timing._onset import Edge, Motion, fit_end, fit_start, ordered, stroke_noise
 from usdretime.timing._path import ProjectedPath
 from usdretime.timing._stroke import Stroke, with_motion
 
@@ -50,13 +50,18 @@ def read_ends(path: ProjectedPath, stroke: Stroke, start: Reading = AUTO, end: R
     if motion is None or len(stroke) < 2:
         return stroke
     held = held_ends(path)
-    need = (start == AUTO and held[0], end == AUTO and held[1])
     onset, offset = motion.onset, motion.offset
+    # a held start is fitted again: the stroke's own fit may have read an ease there; a held end only where the stroke's
+    # fit did not read a rest (it reads an end as a held one does, the latest onset alike)
+    need = (start == AUTO and held[0], end == AUTO and held[1] and not offset.rested)
     if any(need):
-        refit = fit_motion(stroke.t, stroke.raw, stroke.first_phase, stroke.rounding, held=need)
-        if refit.offset.time > refit.onset.time:
-            onset = refit.onset if need[0] and refit.onset.rested else onset
-            offset = refit.offset if need[1] and refit.offset.rested else offset
+        noise = stroke_noise(stroke.raw, stroke.rounding)
+        t, raw, phase = stroke.t, stroke.raw, stroke.first_phase
+        on = fit_start(t, raw, noise, phase, held=True) if need[0] else onset
+        off = fit_end(t, raw, noise, phase, held=True) if need[1] else offset
+        if ordered(on, off):
+            onset = on if on.rested else onset
+            offset = off if off.rested else offset
     if start != AUTO:
         onset = _given(stroke.t, start, "start", onset)
     if end != AUTO:

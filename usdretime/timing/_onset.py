@@ -226,6 +226,11 @@ _READ_EASED = EXPONENTS > EASED_FROM + 1e-9
 _PLACE_EASED = (EXPONENTS >= EASE_POWERS[0] - 1e-9) & (EXPONENTS <= EASE_POWERS[1] + 1e-9)
 
 
+def _ease_likelihood(resid: np.ndarray, scale: float) -> np.ndarray:
+    """Each row's log likelihood (up to a shared constant) averaged over EASE_POWERS: where an ease most likely starts."""
+    return _log_mean(-0.5 * (resid[:, _PLACE_EASED] - resid.min()) / scale, axis=1)
+
+
 def _eased_fit(resid: np.ndarray, scale: float) -> int | None:
     """Which row (candidate onset) an ease makes most likely, where the two readings of the samples, a start at once
     (powers up to EASED_FROM) and an ease (above), are told apart by their likelihood, each averaged over its powers
@@ -237,7 +242,7 @@ def _eased_fit(resid: np.ndarray, scale: float) -> int | None:
     quick, eased = _log_mean(z[:, ~_READ_EASED], axis=1), _log_mean(z[:, _READ_EASED], axis=1)
     if float(_log_mean(eased)) <= float(_log_mean(quick)) + EASE_EVIDENCE:
         return None
-    return int(np.argmax(_log_mean(z[:, _PLACE_EASED], axis=1)))
+    return int(np.argmax(_ease_likelihood(resid, scale)))
 
 
 def _noise_scale(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, c: float, p: float, variance: float) -> float:
@@ -289,10 +294,16 @@ def _refine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, c: float, p: float
         float(prog[:k] @ prog[:k]) * rows,
     )
     if scale is not None:  # the most likely onset of an ease (``_eased_fit``)
-        at = int(np.argmax(_log_mean(-0.5 * (resid[:, _PLACE_EASED] - resid.min()) / scale, axis=1)))
+        at = int(np.argmax(_ease_likelihood(resid, scale)))
         return float(xs[at]), float(EXPONENTS[_PLACE_EASED][int(np.argmin(resid[at, _PLACE_EASED]))])
     i, j = np.unravel_index(int(np.argmin(resid)), resid.shape)  # the first of equal fits, as a loop over xs would keep
     return float(xs[i]), float(EXPONENTS[j])
+
+
+def _alike(fits: list[Fit], margin: float) -> list[Fit]:
+    """The fits the noise cannot tell from the best: residual within ``margin`` of the least, in candidate order."""
+    least = min(f[0] for f in fits)
+    return [f for f in fits if f[0] <= least + margin]
 
 
 def _fit_candidates(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.ndarray) -> list[Fit]:
@@ -412,8 +423,7 @@ def fit_onset(
     fits = _fit_coarse_to_fine(tt, pts, cum, cands, AMBIGUOUS * variance)
     if not fits:
         return Edge(float(t[0]), 0, 1.0, False)
-    least = min(f[0] for f in fits)
-    alike = [f for f in fits if f[0] <= least + AMBIGUOUS * variance]  # in candidate order, as fits are
+    alike = _alike(fits, AMBIGUOUS * variance)
     latest = alike[-1][1]
     t0 = float(t[0])
     if alike[0][1] != cands[0]:
@@ -446,8 +456,7 @@ def _held_rest(t: np.ndarray, tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, 
     resting = [f for f in fits if f[1] - float(t[0]) >= MIN_REST]
     if not resting:
         return None
-    least = min(f[0] for f in fits)
-    alike = [f for f in fits if f[0] <= least + AMBIGUOUS * variance]
+    alike = _alike(fits, AMBIGUOUS * variance)
     _, c, p, _ = min(resting, key=lambda f: f[0])
     c, p = _refine(tt, pts, cum, c, p)
     index = int(np.clip(np.searchsorted(t, c, side="left"), 0, len(t) - 1))
@@ -470,18 +479,34 @@ def _drifts(t: np.ndarray, rest: np.ndarray, towards: np.ndarray, noise: float) 
     return abs(slope) * np.sqrt(float(dt @ dt)) / (noise / np.sqrt(rest.shape[1])) > REST_DRIFT
 
 
-def fit_motion(
-    t: np.ndarray,
-    xy: np.ndarray,
-    first_phase: float = FIRST_PHASE,
-    rounding: float | None = None,
-    *,
-    held: tuple[bool, bool] = (False, False),
-) -> Motion:
-    """Onset and offset of a stroke's motion; the offset is the onset of the stroke played backwards. ``first_phase``:
-    how many noise deviations of motion are fitted at each end (FIRST_PHASE; SLOW_FIRST_PHASE for a slow move);
-    ``rounding``: the stroke's ``rests.rounding_noise``, when the caller has it already; ``held``: whether the path
-    holds at the start and at the end (``fit_onset``'s ``held``).
+def stroke_noise(xy: np.ndarray, rounding: float | None = None) -> float:
+    """The noise the end fits read: the sensor's (``noise_deviation``), or in whole pixels the rounding
+    (``rests.rounding_noise``, or ``rounding`` where the caller has it already), whichever is larger."""
+    return max(noise_deviation(xy), rounding_noise(xy) if rounding is None else rounding)
+
+
+def fit_start(t: np.ndarray, xy: np.ndarray, noise: float, first_phase: float = FIRST_PHASE, *, held: bool = False) -> Edge:
+    """Where the motion of ``(t, xy)`` starts (``fit_onset``, weighing an ease after a rest; see :func:`fit_motion`)."""
+    return fit_onset(t, xy, noise, first_phase, held=held)
+
+
+def fit_end(t: np.ndarray, xy: np.ndarray, noise: float, first_phase: float = FIRST_PHASE, *, held: bool = False) -> Edge:
+    """Where the motion of ``(t, xy)`` ends: the onset of the stroke played backwards, its sample the last at or before
+    it, with no ease weighed (see :func:`fit_motion`)."""
+    back = fit_onset(-t[::-1], xy[::-1], noise, first_phase, held=held, weigh_ease=False)
+    span = None if back.span is None else (-back.span[1], -back.span[0])
+    return Edge(-back.time, len(t) - 1 - back.index, back.power, back.rested, span)
+
+
+def ordered(onset: Edge, offset: Edge) -> bool:
+    """Whether the motion ends after it starts, by time and by sample (else the stroke is too short for two fits)."""
+    return offset.time > onset.time and offset.index > onset.index
+
+
+def fit_motion(t: np.ndarray, xy: np.ndarray, first_phase: float = FIRST_PHASE, rounding: float | None = None) -> Motion:
+    """Onset and offset of a stroke's motion (:func:`fit_start`, :func:`fit_end`). ``first_phase``: how many noise
+    deviations of motion are fitted at each end (FIRST_PHASE; SLOW_FIRST_PHASE for a slow move); ``rounding``: the
+    stroke's ``rests.rounding_noise``, when the caller has it already.
 
     At either end, where the noise cannot tell a rest from the slow edge of an ease, the ease is taken (the stroke
     moves from its first sample, to its last): a cubic or quartic ease stays within a jitter deviation of its rest
@@ -497,15 +522,10 @@ def fit_motion(
     """
     t = np.asarray(t, dtype=np.float64)
     xy = np.asarray(xy, dtype=np.float64)
-    n = len(t)
-    # in whole pixels the rounding is the noise
-    noise = max(noise_deviation(xy), rounding_noise(xy) if rounding is None else rounding)
-    on = fit_onset(t, xy, noise, first_phase, held=held[0])
-    back = fit_onset(-t[::-1], xy[::-1], noise, first_phase, held=held[1], weigh_ease=False)
-    # the offset's sample is the last at or before it (the onset's the first at or after it)
-    off = Edge(-back.time, n - 1 - back.index, back.power, back.rested, None if back.span is None else (-back.span[1], -back.span[0]))
-    if off.time <= on.time or off.index <= on.index:  # a stroke too short for two fits: its own ends
-        return Motion(Edge(float(t[0]), 0, 1.0, False), Edge(float(t[-1]), n - 1, 1.0, False))
+    noise = stroke_noise(xy, rounding)
+    on, off = fit_start(t, xy, noise, first_phase), fit_end(t, xy, noise, first_phase)
+    if not ordered(on, off):  # a stroke too short for two fits: its own ends
+        return Motion(Edge(float(t[0]), 0, 1.0, False), Edge(float(t[-1]), len(t) - 1, 1.0, False))
     return Motion(on, off)
 
 
