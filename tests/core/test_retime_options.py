@@ -54,6 +54,22 @@ def test_a_keyword_given_twice_or_unknown_is_refused_by_name(ball) -> None:
         gather("dp", keywords={"method": "peaks"})
 
 
+def test_each_typed_keyword_list_names_exactly_the_fields_of_the_values_it_builds() -> None:
+    # the TypedDicts that type the plain keywords are written out beside their dataclasses (a type checker cannot
+    # derive one from the other): a field added to one side only would be refused at run time or untyped
+    import dataclasses
+
+    from usdretime.passes.options import Keywords
+    from usdretime.synth import Performance, PerformanceKeywords, Tapping, TappingKeywords
+
+    def fields(*values: type) -> set[str]:
+        return {f.name for v in values for f in dataclasses.fields(v)}
+
+    assert set(Keywords.__annotations__) == fields(MatchOptions, Acting, Writing)
+    assert set(PerformanceKeywords.__annotations__) == fields(Performance)
+    assert set(TappingKeywords.__annotations__) == fields(Tapping)
+
+
 def test_shaping_that_does_nothing_is_no_shaping_and_shaping_is_kept_typed_on_the_timing(ball) -> None:
     stage, info, sk = ball
     assert gather(shaping=TimingOptions()).shaping is None
