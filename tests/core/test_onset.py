@@ -257,3 +257,41 @@ def test_a_long_slow_start_at_a_mouse_rate_is_fitted_on_run_means_and_its_span_h
     assert edge.rested and edge.span is not None
     assert edge.span[0] <= truth <= edge.span[1] and edge.span[1] - edge.span[0] < 0.5
     assert abs(edge.time - truth) < 0.2
+
+
+def test_the_fit_in_every_coordinate_leaves_the_residual_numpys_least_squares_leaves() -> None:
+    from usdretime.timing._onset import EXPONENTS, _fit_many
+
+    rng = np.random.default_rng(5)
+    m, rest = 40, 6
+    tau = np.r_[np.zeros(rest), np.linspace(0.01, 0.5, m - rest)]
+    y = np.where(tau[:, None] > 0, 0.3 + np.column_stack([tau**2, -0.5 * tau**1.5]) + 0.01 * rng.standard_normal((m, 2)), 0.0)
+    still = 0.01 * rng.standard_normal((rest, 2))
+    still -= still.mean(axis=0)  # the rest's offsets from its own mean: in the residual, not in the fit's sums
+    resid, _ = _fit_many(tau[None, rest:], y[None, rest:], np.array([float(rest)]), np.array([float(np.sum(still * still))]))
+    for j in (0, 25, len(EXPONENTS) - 1):
+        p = EXPONENTS[j]
+        x = np.column_stack([np.ones(m), tau**p, tau ** (p + 1)])
+        x[:rest, 1:] = 0.0
+        target = np.r_[still, y[rest:]]
+        r = target - x @ np.linalg.lstsq(x, target, rcond=None)[0]
+        assert resid[0, j] == pytest.approx(float(np.sum(r * r)), rel=1e-6), p
+
+
+def test_a_slow_pen_on_a_path_that_turns_moves_from_its_first_sample_to_its_last() -> None:
+    # a hand swinging from the shoulder (40 noise deviations long, 0.6 rad at 0.9 Hz) across a walk of 17 deviations a
+    # second: over a slow move's end fits (SLOW_FIRST_PHASE, seconds of it) the path turns, and a rest is read only
+    # where the noise allows moving from the first (to the last) sample too, so the warning names that reading
+    from usdretime.timing._onset import SLOW_FIRST_PHASE
+
+    t = np.arange(0.0, 20.0, 1.0 / 120.0)
+    moving = 0
+    for seed in range(1, 13):
+        rng = np.random.default_rng(seed)
+        angle = 0.6 * np.sin(2 * np.pi * 0.9 * t + rng.uniform(0, 2 * np.pi))
+        xy = np.column_stack([17.0 * t + 40.0 * np.sin(angle), -40.0 * np.cos(angle)]) + rng.standard_normal((len(t), 2))
+        m = fit_motion(t, xy, SLOW_FIRST_PHASE)
+        for e, end in ((m.onset, t[0]), (m.offset, t[-1])):
+            assert not e.rested or (e.span is not None and e.span[0] <= end <= e.span[1]), (seed, e)
+        moving += not m.onset.rested and not m.offset.rested
+    assert moving >= 11, moving  # one seed's start rests 0.18 s by the noise, its span back to the first sample

@@ -193,7 +193,9 @@ CASES = [
     (two_key_bake, False),
     (two_key_bake, True),
     (matrix_op, False),
+    (matrix_op, True),
     (points_vertex, False),
+    (points_vertex, True),
     (maya_dolly, False),
 ]
 
@@ -228,14 +230,25 @@ def test_a_50_s_clip_keyed_every_frame_is_timed_by_its_shape_where_arclength_alo
     peaks = retime(st, target, sk, view=view, match="peaks", accept_doubtful=True, **kw)
     assert apart > 3.0 and np.max(np.abs(peaks.new_key_times - truth)) > 0.8 * apart  # arclength alone is that far off
     err = np.abs(tp.new_key_times - truth)
-    # the pen moves on to its last sample, slow for its noise (a frame's motion within 0.74 of a deviation): the end
-    # is read as a rest of 0.3 s, said in a warning whose other reading (--end last) holds the truth
-    end = next(w for w in tp.warnings if w.startswith("the sketch's end is uncertain"))
-    later = float(end.split("would then be up to ")[1].split(" frames later")[0])
-    assert err.mean() <= 0.5 and err.max() <= max(2.0, 1.05 * later), (err.mean(), err.max(), later)
-    last = retime(st, target, sk, view=view, end="last", **kw)
-    err = np.abs(last.new_key_times - truth)
-    assert err.mean() <= 0.5 and err.max() <= 2.0, (err.mean(), err.max())
+    assert err.mean() <= 0.5 and err.max() <= 2.0, (err.mean(), err.max(), tp.warnings)
+
+
+@pytest.mark.parametrize("seconds", [30.0, 50.0, 60.0])
+def test_a_whole_body_clip_acted_whole_moves_from_its_first_sample_to_its_last(seconds: float) -> None:
+    # the hand swings within the seconds the slow pen takes to cross its end fits' noise deviations, so the pen's
+    # path turns there: its first and last keys land on the first and last samples, not after a rest read into a
+    # turn, and no end is called uncertain; over seeds 1-3, none refused, each within half a frame on average
+    st, target, kw, view = whole_body_clip(seconds)
+    tm = target_motion(st, target, view=view, **kw)
+    timing = mild(tm.path.key_times)
+    truth = np.asarray(timing(tm.path.key_times), dtype=np.float64)
+    for seed in (1, 2, 3):
+        sk = perform(tm.path.times, tm.view.project(tm.path.positions), timing, tcps=TCPS, seed=seed, jitter=0.001)
+        tp = retime(st, target, sk, view=view, **kw)
+        err = tp.new_key_times - truth
+        assert abs(err[0]) <= 0.5 and abs(err[-1]) <= 0.5, (seed, err[0], err[-1])
+        assert not [w for w in tp.warnings if "is uncertain" in w], (seed, tp.warnings)
+        assert np.abs(err).mean() <= 0.5, (seed, np.abs(err).mean())
 
 
 def test_auto_keeps_peaks_on_a_featureless_path_whose_arclength_agrees_with_its_shape() -> None:
@@ -266,12 +279,13 @@ def _refused_as_far_off_as_its_two_dp_readings(build):
 def test_a_50_s_clip_eased_over_12_s_after_a_rest_is_refused_as_far_off_as_it_says() -> None:
     # eased over its first and last quarter, the start creeps for seconds under the noise: auto times the shape (dp),
     # whose two readings place a key frames apart, and it is refused; kept, it is further off than its doubt says,
-    # with a start warning whose other reading holds the truth
+    # with a start warning whose other reading (every key so many frames later, or earlier) holds the truth
     kept, err = _refused_as_far_off_as_its_two_dp_readings(whole_body_clip)
     assert kept.timing.method == "dp"
     start = next(w for w in kept.warnings if w.startswith("the sketch's start is uncertain"))
-    later = float(start.split("every key would then be up to ")[1].split(" frames later")[0])
-    assert 0.0 < -np.median(err) <= later, (np.median(err), start)
+    words = start.split("every key would ")[1].split(" frames ")
+    shift = float(words[0].rsplit(" ", 1)[1]) * (1.0 if words[1].startswith("later") else -1.0)
+    assert 0.0 < -np.median(err) / shift <= 1.0, (np.median(err), start)
 
 
 def test_a_dolly_ending_on_held_keys_acted_with_a_rest_and_ease_is_refused_as_far_off_as_it_says() -> None:

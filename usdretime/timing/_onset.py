@@ -46,6 +46,13 @@ SLOW_FIRST_PHASE = 32.0
 soft ease to the last sample (the last keys 7 frames late on 2 of 12 seeds); 32 placed every end within 0.7
 frame. Its eases are seconds long, so the longer phase stays inside them."""
 
+PHASE_FIT = 2.0
+"""A first phase longer than FIRST_PHASE whose best fit leaves more than this many times the noise's variance per
+sample (its reduced chi-square) is halved, down to FIRST_PHASE: the model follows one direction's progress, and a
+phase over which the path turns (a swinging hand's, acted slowly: SLOW_FIRST_PHASE spans seconds of it) is not
+described by it, so its rest absorbs the misfit (a moving pen's last 0.5 s read as a rest at 20). Wobble within the
+FIRST_PHASE fits of the accuracy matrix reached 2.8, below a turn's 4-27."""
+
 EXPONENT_STEP = 0.05
 """The step of EXPONENTS: a uniform grid, so tt**p for each p is one power and then one product per step."""
 
@@ -158,12 +165,16 @@ def _powers(tau: np.ndarray) -> np.ndarray:
 
 
 def _fit_many(tau: np.ndarray, y: np.ndarray, n_rest: np.ndarray, rest_ss: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Residual and A of ``y ≈ C + A·tau**p + B·tau**(p+1)`` (A > 0), shape (C, P), for each row of ``tau``, ``y``
+    """Residual and A of ``y ≈ C + A·tau**p + B·tau**(p+1)``, shape (C, P), for each row of ``tau``, ``y``
     (C, m) and every p in EXPONENTS, in closed form, with ``n_rest`` rest samples at level C (their progress's
     sum 0 and sum of squares ``rest_ss``, per row) before the onset. The rest level C is fitted with the motion,
     not taken from the rest alone: a stroke that moves from its first sample has no rest to average, and its first
     sample's own jitter would shift every residual after it. A row's samples with ``tau`` = 0 and ``y`` = 0 take
-    no part (they are counted in ``n_rest``), so rows of different onsets fit in one array."""
+    no part (they are counted in ``n_rest``), so rows of different onsets fit in one array.
+
+    ``y`` (C, m) is progress along the way the pen leaves, and A > 0 (it leaves its rest that way); ``y`` (C, m, D)
+    is the pen's offset from its rest, C, A and B vectors of D coordinates, in any direction, and the residual
+    their sum (the pen's path turns within the phase, see ``fit_onset``)."""
     up = _powers(tau)
     uq = up * tau[:, None, :]
     moving = (tau > 0).sum(axis=1).astype(np.float64)
@@ -172,9 +183,16 @@ def _fit_many(tau: np.ndarray, y: np.ndarray, n_rest: np.ndarray, rest_ss: np.nd
     s11 = np.einsum("cpm,cpm->cp", up, up)
     s12 = np.einsum("cpm,cpm->cp", up, uq)
     s22 = np.einsum("cpm,cpm->cp", uq, uq)
-    b0 = np.broadcast_to(y.sum(axis=1)[:, None], s11.shape)
-    b1, b2 = np.einsum("cpm,cm->cp", up, y), np.einsum("cpm,cm->cp", uq, y)
-    yy = (np.einsum("cm,cm->c", y, y) + rest_ss)[:, None]
+    vector = y.ndim == 3
+    if vector:  # one column of right-hand sides per coordinate, the sums over coordinates at the end
+        s00, s01, s02, s11, s12, s22 = (v[:, :, None] for v in (s00, s01, s02, s11, s12, s22))
+        b0 = np.broadcast_to(y.sum(axis=1)[:, None, :], s11.shape[:2] + y.shape[2:])
+        b1, b2 = np.einsum("cpm,cmd->cpd", up, y), np.einsum("cpm,cmd->cpd", uq, y)
+        yy = (np.einsum("cmd,cmd->c", y, y) + rest_ss)[:, None]
+    else:
+        b0 = np.broadcast_to(y.sum(axis=1)[:, None], s11.shape)
+        b1, b2 = np.einsum("cpm,cm->cp", up, y), np.einsum("cpm,cm->cp", uq, y)
+        yy = (np.einsum("cm,cm->c", y, y) + rest_ss)[:, None]
     # three terms by Cramer's rule (small systems, one per row and power: a batched solve would raise on the
     # singular ones instead of marking them)
     m00, m01, m02 = s11 * s22 - s12 * s12, s02 * s12 - s01 * s22, s01 * s12 - s02 * s11
@@ -185,18 +203,20 @@ def _fit_many(tau: np.ndarray, y: np.ndarray, n_rest: np.ndarray, rest_ss: np.nd
         c = np.where(ok, (m00 * b0 + m01 * b1 + m02 * b2) / det, 0.0)
         a = np.where(ok, (m01 * b0 + m11 * b1 + m12 * b2) / det, 0.0)
         b = np.where(ok, (m02 * b0 + m12 * b1 + m22 * b2) / det, 0.0)
-        one = ~ok | (a <= 0)  # the two-term fit does not leave the rest: the power alone, A >= 0
+        # the two-term fit does not leave the rest (along its way): the power alone (A >= 0 along it)
+        one = ~ok if vector else ~ok | (a <= 0)
         det2 = s00 * s11 - s01 * s01
         ok2 = det2 > 1e-12 * s00 * s11
         a1 = np.where(ok2, (s00 * b1 - s01 * b0) / det2, 0.0)
         c1 = np.where(ok2, (s11 * b0 - s01 * b1) / det2, 0.0)
-        flat = ~ok2 | (a1 <= 0)  # not even the power leaves it: the rest level alone
+        flat = ~ok2 if vector else ~ok2 | (a1 <= 0)  # not even the power leaves it: the rest level alone
         a1 = np.where(flat, 0.0, a1)
         c1 = np.where(flat, b0 / s00, c1)
     a, b, c = np.where(one, a1, a), np.where(one, 0.0, b), np.where(one, c1, c)
     # at the least-squares optimum the residual is |y|² − θ·(b0, b1, b2): no (C, P, m) array of residuals is formed
-    resid = np.maximum(yy - c * b0 - a * b1 - b * b2, 0.0)
-    return resid, a
+    fitted = c * b0 + a * b1 + b * b2
+    resid = np.maximum(yy - (fitted.sum(axis=2) if vector else fitted), 0.0)
+    return resid, (np.linalg.norm(a, axis=2) if vector else a)
 
 
 def _log_mean(a: np.ndarray, axis: int | None = None) -> np.ndarray:
@@ -245,7 +265,7 @@ def _eased_fit(resid: np.ndarray, scale: float) -> int | None:
     return int(np.argmax(_ease_likelihood(resid, scale)))
 
 
-def _noise_scale(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, c: float, p: float, variance: float) -> float:
+def _noise_scale(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, c: float, p: float, variance: float, turning: bool = False) -> float:
     """The variance of the fit's residuals as the hand makes them, for the likelihood: ``variance`` (the jitter's,
     per coordinate) times the reduced chi-square of the fit at onset ``c`` and power ``p`` (a wobble adds to the
     jitter) and times (1 + rho) / (1 - rho), rho the residuals' lag-one correlation (a wobble spans samples, so
@@ -257,15 +277,15 @@ def _noise_scale(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, c: float, p: 
     norm = float(np.linalg.norm(d))
     if norm <= 0 or m - k < 3 or variance <= 0:
         return variance
-    y = (pts - rest) @ (d / norm)
+    y = (pts - rest) if turning else ((pts - rest) @ (d / norm))[:, None]
     tau = np.clip(tt - c, 0.0, None)
     x = np.column_stack([np.ones(m), tau**p, tau ** (p + 1)])
     r = y - x @ np.linalg.lstsq(x, y, rcond=None)[0]
-    rr = float(r @ r)
+    rr = float(np.sum(r * r))
     if rr <= 0:
         return variance
-    chi2 = rr / max(m - 4, 1) / variance
-    rho = min(max(float(r[1:] @ r[:-1]) / rr, 0.0), 0.9)
+    chi2 = rr / (y.shape[1] * max(m - 4, 1)) / variance
+    rho = min(max(float(np.sum(r[1:] * r[:-1])) / rr, 0.0), 0.9)
     return variance * max(chi2, 1.0) * (1.0 + rho) / (1.0 - rho)
 
 
@@ -273,7 +293,9 @@ REFINE_STEPS = 16
 """The chosen onset is refined to this fraction of the step between its two samples (candidates are midpoints)."""
 
 
-def _refine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, c: float, p: float, scale: float | None = None) -> tuple[float, float]:
+def _refine(
+    tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, c: float, p: float, scale: float | None = None, turning: bool = False
+) -> tuple[float, float]:
     """The best onset between the two samples around candidate ``c`` (the rest the same samples), and its power: the
     least residual, or with ``scale`` (an ease's noise variance, see ``_eased_fit``) the most likely ease."""
     k = int(np.searchsorted(tt, c, side="right"))
@@ -284,14 +306,14 @@ def _refine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, c: float, p: float
     norm = float(np.linalg.norm(d))
     if norm <= 0:
         return c, p
-    prog = (pts - rest) @ (d / norm)
+    prog = pts - rest if turning else (pts - rest) @ (d / norm)
     xs = np.linspace(tt[k - 1], tt[k], REFINE_STEPS + 1)[1:-1]
     rows = np.ones(len(xs))
     resid, _ = _fit_many(
         tt[None, k:] - xs[:, None],
-        np.broadcast_to(prog[k:], (len(xs), len(tt) - k)),
+        np.broadcast_to(prog[k:], (len(xs),) + prog[k:].shape),
         k * rows,
-        float(prog[:k] @ prog[:k]) * rows,
+        float(np.sum(prog[:k] * prog[:k])) * rows,
     )
     if scale is not None:  # the most likely onset of an ease (``_eased_fit``)
         at = int(np.argmax(_ease_likelihood(resid, scale)))
@@ -300,19 +322,34 @@ def _refine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, c: float, p: float
     return float(xs[i]), float(EXPONENTS[j])
 
 
+def _across(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, c: float, variance: float) -> float:
+    """The reduced chi-square of the samples across the way the pen leaves (from its rest before onset ``c`` to the
+    phase's last sample): about 1 where the phase's path is straight, so only the noise strays from that line."""
+    k = int(np.searchsorted(tt, c, side="right"))
+    rest = cum[k - 1] / k if k > 0 else pts[0]
+    off = pts - rest
+    d = pts[-1] - rest
+    norm = float(np.linalg.norm(d))
+    if norm <= 0 or variance <= 0 or pts.shape[1] < 2:
+        return 0.0
+    along = off @ (d / norm)
+    return float(np.sum(off * off) - along @ along) / ((pts.shape[1] - 1) * len(tt) * variance)
+
+
 def _alike(fits: list[Fit], margin: float) -> list[Fit]:
     """The fits the noise cannot tell from the best: residual within ``margin`` of the least, in candidate order."""
     least = min(f[0] for f in fits)
     return [f for f in fits if f[0] <= least + margin]
 
 
-def _fit_candidates(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.ndarray) -> list[Fit]:
+def _fit_candidates(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.ndarray, turning: bool = False) -> list[Fit]:
     """(residual, onset, power, residuals) of the best power for each candidate onset that leaves its rest, with the
     residual of every power in EXPONENTS.
 
     For candidate c, samples 0..k-1 are the rest (their mean the rest position, their squared progress part of
-    the residual) and progress is measured from there towards the phase's last sample. The candidates are
-    fitted together in blocks (one array per block, not a numpy call per candidate and power).
+    the residual) and progress is measured from there towards the phase's last sample (with ``turning``, the pen's
+    offset from there in every coordinate, see ``_fit_many``). The candidates are fitted together in blocks (one
+    array per block, not a numpy call per candidate and power).
     """
     m = len(tt)
     ks = np.searchsorted(tt, cands, side="right")
@@ -327,12 +364,19 @@ def _fit_candidates(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.
     per = max(1, min(BLOCK_ONSETS, BLOCK // (len(EXPONENTS) * m)))
     for lo in range(0, len(cands), per):
         c, k = cands[lo : lo + per], ks[lo : lo + per]
-        prog = np.einsum("cmk,ck->cm", pts[None, :, :] - rest[lo : lo + per, None, :], u[lo : lo + per])
+        off = pts[None, :, :] - rest[lo : lo + per, None, :]
         moving = np.arange(m)[None, :] >= k[:, None]
-        still = np.where(moving, 0.0, prog)
         k0 = int(k.min())
         tau = np.where(moving, tt[None, :] - c[:, None], 0.0)[:, k0:]
-        resid, _ = _fit_many(tau, np.where(moving, prog, 0.0)[:, k0:], k.astype(np.float64), np.einsum("cm,cm->c", still, still))
+        if turning:
+            still = np.where(moving[:, :, None], 0.0, off)
+            y = np.where(moving[:, :, None], off, 0.0)[:, k0:]
+            rest_ss = np.einsum("cmd,cmd->c", still, still)
+        else:
+            prog = np.einsum("cmk,ck->cm", off, u[lo : lo + per])
+            still = np.where(moving, 0.0, prog)
+            y, rest_ss = np.where(moving, prog, 0.0)[:, k0:], np.einsum("cm,cm->c", still, still)
+        resid, _ = _fit_many(tau, y, k.astype(np.float64), rest_ss)
         j = np.argmin(resid, axis=1)
         total = resid[np.arange(len(c)), j]
         fits.extend(zip(total.tolist(), c.tolist(), EXPONENTS[j].tolist(), resid))
@@ -344,7 +388,7 @@ STRIDE = 4
 within twice the noise margin of the best coarse fit (see ``_fit_coarse_to_fine``)."""
 
 
-def _fit_coarse_to_fine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.ndarray, margin: float) -> list[Fit]:
+def _fit_coarse_to_fine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.ndarray, margin: float, turning: bool = False) -> list[Fit]:
     """``_fit_candidates`` over the candidates that can matter: every STRIDE-th, the first, the last 2·STRIDE, and
     all those near a coarse fit within 2·margin of the best coarse fit (a residual changes by about a sample's
     worth from one candidate to the next, so the best and the latest within the margin lie among them). The
@@ -352,9 +396,9 @@ def _fit_coarse_to_fine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands:
     lyrics, whose sketch rests 2 s after the motion, ``fit_motion`` took 42 ms fitting every candidate, 20 ms so."""
     k = len(cands)
     if k <= 16 * STRIDE:  # few candidates: one pass costs less than two
-        return _fit_candidates(tt, pts, cum, cands)
+        return _fit_candidates(tt, pts, cum, cands, turning)
     first = np.unique(np.concatenate([np.arange(0, k, STRIDE), np.arange(k - 2 * STRIDE, k)]))  # the first is 0
-    got = _fit_candidates(tt, pts, cum, cands[first])
+    got = _fit_candidates(tt, pts, cum, cands[first], turning)
     if not got:
         return []
 
@@ -370,7 +414,7 @@ def _fit_coarse_to_fine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands:
             want[max(0, i - STRIDE) : i + STRIDE + 1] = True
     want[first] = False
     if want.any():
-        by_i.update(at(_fit_candidates(tt, pts, cum, cands[want])))
+        by_i.update(at(_fit_candidates(tt, pts, cum, cands[want], turning)))
     return [by_i[i] for i in sorted(by_i)]
 
 
@@ -382,6 +426,7 @@ def fit_onset(
     *,
     held: bool = False,
     weigh_ease: bool = True,
+    may_turn: bool | None = None,
 ) -> Edge:
     """The onset of motion in a stroke ``(t, xy)``: rest, then progress growing as a power of time.
 
@@ -393,6 +438,8 @@ def fit_onset(
     any onset without ``weigh_ease``, the latest the noise allows. With ``held`` the path holds at this end (``usdretime.timing._ends``):
     the stillness is the hold, and it ends at the latest onset the noise allows (the pen is at the hold's place
     until then), or, where moving from the first sample fits as well, at the best-fitting onset at least MIN_REST in.
+    A phase longer than FIRST_PHASE the model does not describe is halved (PHASE_FIT); with ``may_turn`` (by default,
+    on such a phase) a path still turning across the way the pen leaves is fitted in every coordinate.
     """
     t = np.asarray(t, dtype=np.float64)
     xy = np.asarray(xy, dtype=np.float64)
@@ -405,15 +452,8 @@ def fit_onset(
     if size <= 0:
         return Edge(float(t[0]), 0, 1.0, False)
     # a noiseless stroke still needs a phase of some length: a thousandth of its size
-    m = _phase_end(xy, max(first_phase * noise, 1e-3 * size)) + 1
-    tt, pts, fit_noise = t[:m], xy[:m], noise
-    if m > MAX_PHASE_SAMPLES:
-        run = -(-m // MAX_PHASE_SAMPLES)
-        whole = m // run * run  # the last samples short of a whole run are left out of the fit
-        tt = tt[:whole].reshape(-1, run).mean(axis=1)
-        pts = pts[:whole].reshape(-1, run, xy.shape[1]).mean(axis=1)
-        fit_noise = noise / np.sqrt(run)
-        m = len(tt)
+    tt, pts, fit_noise = _first_phase(t, xy, noise, max(first_phase * noise, 1e-3 * size))
+    m = len(tt)
     dt = float(median(np.diff(tt)))
     # candidate onsets: half a step before the first sample (moving from the start) to three samples before the end
     last = max(1, m - 4)
@@ -423,6 +463,13 @@ def fit_onset(
     fits = _fit_coarse_to_fine(tt, pts, cum, cands, AMBIGUOUS * variance)
     if not fits:
         return Edge(float(t[0]), 0, 1.0, False)
+    along, across = _misfit(tt, pts, cum, fits, variance)
+    if first_phase > FIRST_PHASE and max(along, across) > PHASE_FIT:
+        # the path turns within the phase, where one direction's power of time cannot follow it: a shorter phase
+        return fit_onset(t, xy, noise, max(FIRST_PHASE, 0.5 * first_phase), held=held, weigh_ease=weigh_ease, may_turn=True)
+    turning = (first_phase > FIRST_PHASE if may_turn is None else may_turn) and across > PHASE_FIT
+    if turning:  # the pen leaves its rest along a turning path: every coordinate fitted
+        fits = _fit_coarse_to_fine(tt, pts, cum, cands, AMBIGUOUS * variance, turning=True)
     alike = _alike(fits, AMBIGUOUS * variance)
     latest = alike[-1][1]
     t0 = float(t[0])
@@ -431,34 +478,55 @@ def fit_onset(
         c, p, scale = alike[-1][1], alike[-1][2], None
         if not held and weigh_ease:
             best = min(fits, key=lambda f: f[0])
-            scale = _noise_scale(tt, pts, cum, best[1], best[2], variance)
+            scale = _noise_scale(tt, pts, cum, best[1], best[2], variance, turning)
             eased = _eased_fit(np.array([f[3] for f in fits]), scale)
             if eased is None:
                 scale = None  # a start at once: the latest onset alike, as the pen leaves at once
             else:
                 c, p = fits[eased][1], fits[eased][2]
-        c, p = _refine(tt, pts, cum, c, p, scale)
+        c, p = _refine(tt, pts, cum, c, p, scale, turning)
         if c - t0 >= MIN_REST:
             index = int(np.clip(np.searchsorted(t, c, side="left"), 0, n - 1))
             drifts = _drifts(t[:index], xy[:index], xy[min(index + MIN_PHASE_SAMPLES, n - 1)], noise)
             earliest = t0 if drifts else max(alike[0][1], t0)
             return Edge(float(c), index, p, True, (min(earliest, c), max(latest, c)))
     if held:
-        return _held_rest(t, tt, pts, cum, cands, variance) or Edge(t0, 0, alike[0][2], False, (t0, max(latest, t0)))
+        return _held_rest(t, tt, pts, cum, cands, variance, turning) or Edge(t0, 0, alike[0][2], False, (t0, max(latest, t0)))
     # moving from the first sample fits as well as any rest
     return Edge(t0, 0, alike[0][2], False, (t0, max(latest, t0)))
 
 
-def _held_rest(t: np.ndarray, tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.ndarray, variance: float) -> Edge | None:
+def _first_phase(t: np.ndarray, xy: np.ndarray, noise: float, reach: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """The first phase's times, samples and noise (``_phase_end``): past MAX_PHASE_SAMPLES, the means of equal runs of
+    samples (the last samples short of a whole run left out) and the noise of such a mean."""
+    m = _phase_end(xy, reach) + 1
+    if m <= MAX_PHASE_SAMPLES:
+        return t[:m], xy[:m], noise
+    run = -(-m // MAX_PHASE_SAMPLES)
+    whole = m // run * run
+    return t[:whole].reshape(-1, run).mean(axis=1), xy[:whole].reshape(-1, run, xy.shape[1]).mean(axis=1), noise / np.sqrt(run)
+
+
+def _misfit(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, fits: list[Fit], variance: float) -> tuple[float, float]:
+    """The best fit's reduced chi-square along the way the pen leaves, and the samples' across it (``_across``):
+    about 1 each where the model describes the phase (0 along for a noiseless stroke: no misfit to weigh)."""
+    best = min(fits, key=lambda f: f[0])
+    along = best[0] / (max(len(tt) - 4, 1) * variance) if variance > 0 else 0.0
+    return along, _across(tt, pts, cum, best[1], variance)
+
+
+def _held_rest(
+    t: np.ndarray, tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.ndarray, variance: float, turning: bool = False
+) -> Edge | None:
     """The best-fitting onset at least MIN_REST after the first sample, over every candidate (the best one that rests
     may lie far from the best overall), as the end of a hold's stillness; None where no candidate rests so long."""
-    fits = _fit_candidates(tt, pts, cum, cands)
+    fits = _fit_candidates(tt, pts, cum, cands, turning)
     resting = [f for f in fits if f[1] - float(t[0]) >= MIN_REST]
     if not resting:
         return None
     alike = _alike(fits, AMBIGUOUS * variance)
     _, c, p, _ = min(resting, key=lambda f: f[0])
-    c, p = _refine(tt, pts, cum, c, p)
+    c, p = _refine(tt, pts, cum, c, p, turning=turning)
     index = int(np.clip(np.searchsorted(t, c, side="left"), 0, len(t) - 1))
     return Edge(float(c), index, p, True, (min(max(alike[0][1], float(t[0])), c), max(alike[-1][1], c)))
 
