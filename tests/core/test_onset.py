@@ -221,7 +221,7 @@ def test_fitting_the_candidate_onsets_coarse_to_fine_finds_what_fitting_every_on
         )
         strokes.append((np.asarray(sk.t), np.column_stack([sk.x, sk.y])))
     coarse = [fit_motion(t, xy) for t, xy in strokes]
-    monkeypatch.setattr(onset, "_fit_coarse_to_fine", lambda tt, pts, cum, cands, margin: onset._fit_candidates(tt, pts, cum, cands))
+    monkeypatch.setattr(onset, "_fit_coarse_to_fine", lambda ph, cands, margin: onset._fit_candidates(ph, cands))
     assert [fit_motion(t, xy) for t, xy in strokes] == coarse
     assert sum(m.onset.rested for m in coarse) >= 10  # rests were found, not only strokes that move at once
 
@@ -247,9 +247,9 @@ def test_a_long_slow_start_at_a_mouse_rate_is_fitted_on_run_means_and_its_span_h
     seen: list[int] = []
     real = onset_module._fit_coarse_to_fine
 
-    def counted(tt, pts, cum, cands, margin):
-        seen.append(len(tt))
-        return real(tt, pts, cum, cands, margin)
+    def counted(ph, cands, margin):
+        seen.append(len(ph.t))
+        return real(ph, cands, margin)
 
     monkeypatch.setattr(onset_module, "_fit_coarse_to_fine", counted)
     edge = onset_module.fit_onset(t, xy)

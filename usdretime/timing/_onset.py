@@ -27,6 +27,8 @@ candidate onsets; an ease's onset is then its most likely one. A start at once, 
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 
 import numpy as np
 
@@ -48,10 +50,13 @@ frame. Its eases are seconds long, so the longer phase stays inside them."""
 
 PHASE_FIT = 2.0
 """A first phase longer than FIRST_PHASE whose best fit leaves more than this many times the noise's variance per
-sample (its reduced chi-square) is halved, down to FIRST_PHASE: the model follows one direction's progress, and a
-phase over which the path turns (a swinging hand's, acted slowly: SLOW_FIRST_PHASE spans seconds of it) is not
-described by it, so its rest absorbs the misfit (a moving pen's last 0.5 s read as a rest at 20). Wobble within the
-FIRST_PHASE fits of the accuracy matrix reached 2.8, below a turn's 4-27."""
+sample (its reduced chi-square), along the way the pen leaves or across it (``_misfit``), is halved, down to
+FIRST_PHASE, and a phase that began longer and still strays across that way at FIRST_PHASE is fitted in every
+coordinate: the model follows one direction's progress, and a phase over which the path turns (a swinging hand's,
+acted slowly: SLOW_FIRST_PHASE spans seconds of it) is not described by it, so its rest absorbs the misfit. On the
+30-60 s whole-body clips a phase the path turns in left 2-27 along and 4-205 across at 16-32 deviations, 3.5-13 across
+at 8; one it does not turn in 0.6-1.6 both ways. A phase of FIRST_PHASE from the start is not refitted: there the
+hand's wobble across the way it leaves looks the same as a turn (10.8 on the matching suite's wobbling attribute)."""
 
 EXPONENT_STEP = 0.05
 """The step of EXPONENTS: a uniform grid, so tt**p for each p is one power and then one product per step."""
@@ -265,11 +270,25 @@ def _eased_fit(resid: np.ndarray, scale: float) -> int | None:
     return int(np.argmax(_ease_likelihood(resid, scale)))
 
 
-def _noise_scale(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, c: float, p: float, variance: float, turning: bool = False) -> float:
+@frozen_dataclass(eq=False)
+class _Phase:
+    """A first phase as the fits read it: its times and samples (run means past MAX_PHASE_SAMPLES), their running
+    sums, the noise variance per coordinate, and whether it is fitted in every coordinate (``turning``, see
+    ``_fit_many``) or along the way the pen leaves."""
+
+    t: np.ndarray
+    xy: np.ndarray
+    cum: np.ndarray
+    variance: float
+    turning: bool = False
+
+
+def _noise_scale(ph: _Phase, c: float, p: float) -> float:
     """The variance of the fit's residuals as the hand makes them, for the likelihood: ``variance`` (the jitter's,
     per coordinate) times the reduced chi-square of the fit at onset ``c`` and power ``p`` (a wobble adds to the
     jitter) and times (1 + rho) / (1 - rho), rho the residuals' lag-one correlation (a wobble spans samples, so
-    fewer of them are independent); each factor at least 1."""
+    fewer of them are independent); each factor at least 1. With ``turning``, of the fit in every coordinate."""
+    tt, pts, cum, variance, turning = ph.t, ph.xy, ph.cum, ph.variance, ph.turning
     k = int(np.searchsorted(tt, c, side="right"))
     m = len(tt)
     rest = cum[k - 1] / k if k > 0 else pts[0]
@@ -293,11 +312,11 @@ REFINE_STEPS = 16
 """The chosen onset is refined to this fraction of the step between its two samples (candidates are midpoints)."""
 
 
-def _refine(
-    tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, c: float, p: float, scale: float | None = None, turning: bool = False
-) -> tuple[float, float]:
+def _refine(ph: _Phase, c: float, p: float, scale: float | None = None) -> tuple[float, float]:
     """The best onset between the two samples around candidate ``c`` (the rest the same samples), and its power: the
-    least residual, or with ``scale`` (an ease's noise variance, see ``_eased_fit``) the most likely ease."""
+    least residual, or with ``scale`` (an ease's noise variance, see ``_eased_fit``) the most likely ease; with
+    ``turning``, fitted in every coordinate (``_fit_many``)."""
+    tt, pts, cum, turning = ph.t, ph.xy, ph.cum, ph.turning
     k = int(np.searchsorted(tt, c, side="right"))
     if k == 0 or k >= len(tt) - 2:
         return c, p
@@ -322,9 +341,10 @@ def _refine(
     return float(xs[i]), float(EXPONENTS[j])
 
 
-def _across(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, c: float, variance: float) -> float:
+def _across(ph: _Phase, c: float) -> float:
     """The reduced chi-square of the samples across the way the pen leaves (from its rest before onset ``c`` to the
     phase's last sample): about 1 where the phase's path is straight, so only the noise strays from that line."""
+    tt, pts, cum, variance = ph.t, ph.xy, ph.cum, ph.variance
     k = int(np.searchsorted(tt, c, side="right"))
     rest = cum[k - 1] / k if k > 0 else pts[0]
     off = pts - rest
@@ -342,7 +362,7 @@ def _alike(fits: list[Fit], margin: float) -> list[Fit]:
     return [f for f in fits if f[0] <= least + margin]
 
 
-def _fit_candidates(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.ndarray, turning: bool = False) -> list[Fit]:
+def _fit_candidates(ph: _Phase, cands: np.ndarray) -> list[Fit]:
     """(residual, onset, power, residuals) of the best power for each candidate onset that leaves its rest, with the
     residual of every power in EXPONENTS.
 
@@ -351,6 +371,7 @@ def _fit_candidates(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.
     offset from there in every coordinate, see ``_fit_many``). The candidates are fitted together in blocks (one
     array per block, not a numpy call per candidate and power).
     """
+    tt, pts, cum, turning = ph.t, ph.xy, ph.cum, ph.turning
     m = len(tt)
     ks = np.searchsorted(tt, cands, side="right")
     rest = np.where((ks > 0)[:, None], cum[np.maximum(ks - 1, 0)] / np.maximum(ks, 1)[:, None], pts[0])
@@ -388,17 +409,18 @@ STRIDE = 4
 within twice the noise margin of the best coarse fit (see ``_fit_coarse_to_fine``)."""
 
 
-def _fit_coarse_to_fine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.ndarray, margin: float, turning: bool = False) -> list[Fit]:
+def _fit_coarse_to_fine(ph: _Phase, cands: np.ndarray, margin: float) -> list[Fit]:
     """``_fit_candidates`` over the candidates that can matter: every STRIDE-th, the first, the last 2·STRIDE, and
     all those near a coarse fit within 2·margin of the best coarse fit (a residual changes by about a sample's
     worth from one candidate to the next, so the best and the latest within the margin lie among them). The
     onset and offset are the same as fitting every candidate (a test checks it on seeded strokes). On the built-in
     lyrics, whose sketch rests 2 s after the motion, ``fit_motion`` took 42 ms fitting every candidate, 20 ms so."""
+
     k = len(cands)
     if k <= 16 * STRIDE:  # few candidates: one pass costs less than two
-        return _fit_candidates(tt, pts, cum, cands, turning)
+        return _fit_candidates(ph, cands)
     first = np.unique(np.concatenate([np.arange(0, k, STRIDE), np.arange(k - 2 * STRIDE, k)]))  # the first is 0
-    got = _fit_candidates(tt, pts, cum, cands[first], turning)
+    got = _fit_candidates(ph, cands[first])
     if not got:
         return []
 
@@ -414,7 +436,7 @@ def _fit_coarse_to_fine(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands:
             want[max(0, i - STRIDE) : i + STRIDE + 1] = True
     want[first] = False
     if want.any():
-        by_i.update(at(_fit_candidates(tt, pts, cum, cands[want], turning)))
+        by_i.update(at(_fit_candidates(ph, cands[want])))
     return [by_i[i] for i in sorted(by_i)]
 
 
@@ -426,7 +448,6 @@ def fit_onset(
     *,
     held: bool = False,
     weigh_ease: bool = True,
-    may_turn: bool | None = None,
 ) -> Edge:
     """The onset of motion in a stroke ``(t, xy)``: rest, then progress growing as a power of time.
 
@@ -438,8 +459,8 @@ def fit_onset(
     any onset without ``weigh_ease``, the latest the noise allows. With ``held`` the path holds at this end (``usdretime.timing._ends``):
     the stillness is the hold, and it ends at the latest onset the noise allows (the pen is at the hold's place
     until then), or, where moving from the first sample fits as well, at the best-fitting onset at least MIN_REST in.
-    A phase longer than FIRST_PHASE the model does not describe is halved (PHASE_FIT); with ``may_turn`` (by default,
-    on such a phase) a path still turning across the way the pen leaves is fitted in every coordinate.
+    A phase longer than FIRST_PHASE the model does not describe is halved, and a path still turning across the way
+    the pen leaves there is fitted in every coordinate (``_phase_fits``).
     """
     t = np.asarray(t, dtype=np.float64)
     xy = np.asarray(xy, dtype=np.float64)
@@ -452,25 +473,10 @@ def fit_onset(
     if size <= 0:
         return Edge(float(t[0]), 0, 1.0, False)
     # a noiseless stroke still needs a phase of some length: a thousandth of its size
-    tt, pts, fit_noise = _first_phase(t, xy, noise, max(first_phase * noise, 1e-3 * size))
-    m = len(tt)
-    dt = float(median(np.diff(tt)))
-    # candidate onsets: half a step before the first sample (moving from the start) to three samples before the end
-    last = max(1, m - 4)
-    cands = np.concatenate([[tt[0] - 0.5 * dt], 0.5 * (tt[:last] + tt[1 : last + 1])])
-    cum = np.cumsum(pts, axis=0)
-    variance = fit_noise**2 / xy.shape[1]
-    fits = _fit_coarse_to_fine(tt, pts, cum, cands, AMBIGUOUS * variance)
+    ph, cands, fits = _phase_fits(t, xy, noise, first_phase, 1e-3 * size)
     if not fits:
         return Edge(float(t[0]), 0, 1.0, False)
-    along, across = _misfit(tt, pts, cum, fits, variance)
-    if first_phase > FIRST_PHASE and max(along, across) > PHASE_FIT:
-        # the path turns within the phase, where one direction's power of time cannot follow it: a shorter phase
-        return fit_onset(t, xy, noise, max(FIRST_PHASE, 0.5 * first_phase), held=held, weigh_ease=weigh_ease, may_turn=True)
-    turning = (first_phase > FIRST_PHASE if may_turn is None else may_turn) and across > PHASE_FIT
-    if turning:  # the pen leaves its rest along a turning path: every coordinate fitted
-        fits = _fit_coarse_to_fine(tt, pts, cum, cands, AMBIGUOUS * variance, turning=True)
-    alike = _alike(fits, AMBIGUOUS * variance)
+    alike = _alike(fits, AMBIGUOUS * ph.variance)
     latest = alike[-1][1]
     t0 = float(t[0])
     if alike[0][1] != cands[0]:
@@ -478,22 +484,47 @@ def fit_onset(
         c, p, scale = alike[-1][1], alike[-1][2], None
         if not held and weigh_ease:
             best = min(fits, key=lambda f: f[0])
-            scale = _noise_scale(tt, pts, cum, best[1], best[2], variance, turning)
+            scale = _noise_scale(ph, best[1], best[2])
             eased = _eased_fit(np.array([f[3] for f in fits]), scale)
             if eased is None:
                 scale = None  # a start at once: the latest onset alike, as the pen leaves at once
             else:
                 c, p = fits[eased][1], fits[eased][2]
-        c, p = _refine(tt, pts, cum, c, p, scale, turning)
+        c, p = _refine(ph, c, p, scale)
         if c - t0 >= MIN_REST:
             index = int(np.clip(np.searchsorted(t, c, side="left"), 0, n - 1))
             drifts = _drifts(t[:index], xy[:index], xy[min(index + MIN_PHASE_SAMPLES, n - 1)], noise)
             earliest = t0 if drifts else max(alike[0][1], t0)
             return Edge(float(c), index, p, True, (min(earliest, c), max(latest, c)))
     if held:
-        return _held_rest(t, tt, pts, cum, cands, variance, turning) or Edge(t0, 0, alike[0][2], False, (t0, max(latest, t0)))
+        return _held_rest(t, ph, cands) or Edge(t0, 0, alike[0][2], False, (t0, max(latest, t0)))
     # moving from the first sample fits as well as any rest
     return Edge(t0, 0, alike[0][2], False, (t0, max(latest, t0)))
+
+
+def _phase_fits(t: np.ndarray, xy: np.ndarray, noise: float, first_phase: float, least: float) -> tuple[_Phase, np.ndarray, list[Fit]]:
+    """The first phase (``first_phase`` noise deviations, at least ``least`` long), its candidate onsets and their fits.
+    A phase longer than FIRST_PHASE whose best fit strays beyond PHASE_FIT (``_misfit``) is halved, down to FIRST_PHASE:
+    the path turns within it, where one direction's power of time cannot follow it; if the phase still strays across
+    the way the pen leaves, every coordinate is fitted (a phase of FIRST_PHASE from the start is not: see PHASE_FIT)."""
+    phase = first_phase
+    while True:
+        tt, pts, fit_noise = _first_phase(t, xy, noise, max(phase * noise, least))
+        # candidate onsets: half a step before the first sample (moving from the start) to three samples before the end
+        dt, last = float(median(np.diff(tt))), max(1, len(tt) - 4)
+        cands = np.concatenate([[tt[0] - 0.5 * dt], 0.5 * (tt[:last] + tt[1 : last + 1])])
+        ph = _Phase(tt, pts, np.cumsum(pts, axis=0), fit_noise**2 / xy.shape[1])
+        fits = _fit_coarse_to_fine(ph, cands, AMBIGUOUS * ph.variance)
+        if not fits:
+            return ph, cands, fits
+        along, across = _misfit(ph, fits)
+        if phase > FIRST_PHASE and max(along, across) > PHASE_FIT:
+            phase = max(FIRST_PHASE, 0.5 * phase)
+            continue
+        if first_phase > FIRST_PHASE and across > PHASE_FIT:
+            ph = replace(ph, turning=True)
+            fits = _fit_coarse_to_fine(ph, cands, AMBIGUOUS * ph.variance)
+        return ph, cands, fits
 
 
 def _first_phase(t: np.ndarray, xy: np.ndarray, noise: float, reach: float) -> tuple[np.ndarray, np.ndarray, float]:
@@ -507,26 +538,26 @@ def _first_phase(t: np.ndarray, xy: np.ndarray, noise: float, reach: float) -> t
     return t[:whole].reshape(-1, run).mean(axis=1), xy[:whole].reshape(-1, run, xy.shape[1]).mean(axis=1), noise / np.sqrt(run)
 
 
-def _misfit(tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, fits: list[Fit], variance: float) -> tuple[float, float]:
+def _misfit(ph: _Phase, fits: list[Fit]) -> tuple[float, float]:
     """The best fit's reduced chi-square along the way the pen leaves, and the samples' across it (``_across``):
     about 1 each where the model describes the phase (0 along for a noiseless stroke: no misfit to weigh)."""
+
     best = min(fits, key=lambda f: f[0])
-    along = best[0] / (max(len(tt) - 4, 1) * variance) if variance > 0 else 0.0
-    return along, _across(tt, pts, cum, best[1], variance)
+    along = best[0] / (max(len(ph.t) - 4, 1) * ph.variance) if ph.variance > 0 else 0.0
+    return along, _across(ph, best[1])
 
 
-def _held_rest(
-    t: np.ndarray, tt: np.ndarray, pts: np.ndarray, cum: np.ndarray, cands: np.ndarray, variance: float, turning: bool = False
-) -> Edge | None:
+def _held_rest(t: np.ndarray, ph: _Phase, cands: np.ndarray) -> Edge | None:
     """The best-fitting onset at least MIN_REST after the first sample, over every candidate (the best one that rests
     may lie far from the best overall), as the end of a hold's stillness; None where no candidate rests so long."""
-    fits = _fit_candidates(tt, pts, cum, cands, turning)
+
+    fits = _fit_candidates(ph, cands)
     resting = [f for f in fits if f[1] - float(t[0]) >= MIN_REST]
     if not resting:
         return None
-    alike = _alike(fits, AMBIGUOUS * variance)
+    alike = _alike(fits, AMBIGUOUS * ph.variance)
     _, c, p, _ = min(resting, key=lambda f: f[0])
-    c, p = _refine(tt, pts, cum, c, p, turning=turning)
+    c, p = _refine(ph, c, p)
     index = int(np.clip(np.searchsorted(t, c, side="left"), 0, len(t) - 1))
     return Edge(float(c), index, p, True, (min(max(alike[0][1], float(t[0])), c), max(alike[-1][1], c)))
 
