@@ -106,6 +106,23 @@ def test_an_eased_start_after_a_rest_lands_within_half_a_frame_on_average_not_la
     assert np.mean(np.abs(err)) <= 0.5 and abs(np.mean(err)) <= 0.4, np.round(err, 2)
 
 
+def test_an_eased_end_before_a_rest_is_weighed_where_the_pen_is_quiet_and_lands_nearer_than_the_earliest_end() -> None:
+    # the pen eases out, then rests 0.3 s; where the end's phase leaves nothing but the jitter the two readings are
+    # weighed as at the start, so the end is not as early as the noise allows (that put every shape 0.6-1.3 frames
+    # early on average on these seeds); a minimum-jerk ease's last frames stay hidden in the jitter on some of them
+    means = []
+    for shape in ("cosine", "smoothstep", "minimum-jerk"):
+        err = []
+        for seed in range(1, 7):
+            ease = Ease("at once", shape)
+            sk = perform(PATH_T, PATH_XY, timing_from_keys(KEYS, KEYS * 1.1), tcps=FPS, seed=seed, jitter=0.0015, wobble=0.004,
+                         lead_in=0.3, lead_out=0.3, ease=ease)
+            err.append((fit_motion(sk.t, np.column_stack([sk.x, sk.y])).offset.time - (sk.t[-1] - 0.3)) * FPS)
+        means.append(float(np.mean(np.abs(err))))
+        assert means[-1] <= 0.7, (shape, np.round(err, 2))
+    assert np.mean(means) <= 0.5, means
+
+
 def test_the_prepared_strokes_end_rests_are_the_fitted_onset_and_offset() -> None:
     sk = _sketch("cosine", 0.3, 1)
     st = prepare_stroke(sk.t, np.column_stack([sk.x, sk.y]))

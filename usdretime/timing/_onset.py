@@ -21,8 +21,9 @@ closed form (scipy.optimize alone costs a second to import).
 Where a rest fits better than moving from the first sample, the start is read as the evidence says: a start at
 once and an ease are the two readings of the same samples (a late onset of a low power fits as well as an early
 onset of a high one), told apart by their likelihood under the pen's noise, each averaged over its powers and
-candidate onsets; an ease's onset is then its most likely one. A start at once, and every end (see
-``fit_motion``), takes the latest onset the noise allows.
+candidate onsets; an ease's onset is then its most likely one. The end is read so only where its phase shows
+nothing but the jitter (see ``fit_motion``); a start at once, and any other end, takes the latest onset the noise
+allows.
 """
 
 from __future__ import annotations
@@ -447,16 +448,17 @@ def fit_onset(
     first_phase: float = FIRST_PHASE,
     *,
     held: bool = False,
-    weigh_ease: bool = True,
+    weigh_ease: bool | None = True,
 ) -> Edge:
     """The onset of motion in a stroke ``(t, xy)``: rest, then progress growing as a power of time.
 
     ``noise`` is the stroke's sensor noise (:func:`noise_deviation` by default). Each candidate onset t0
     lies between two samples' times; the rest position is the mean of the samples up to t0, progress is
     measured along the direction from there to the end of the first phase. Where moving from the first sample
-    fits as well as any rest (within AMBIGUOUS), it is taken. Else, with ``weigh_ease``, an ease and a start at once
-    are weighed by their likelihood (``_eased_fit``) and an ease takes its most likely onset; a start at once, or
-    any onset without ``weigh_ease``, the latest the noise allows. With ``held`` the path holds at this end (``usdretime.timing._ends``):
+    fits as well as any rest (within AMBIGUOUS), it is taken. Else, with ``weigh_ease`` (None: only where the phase
+    shows nothing but the jitter, ``_quiet``), an ease and a start at once are weighed by their likelihood
+    (``_eased_fit``) and an ease takes its most likely onset; a start at once, or any onset not weighed, the latest the
+    noise allows. With ``held`` the path holds at this end (``usdretime.timing._ends``):
     the stillness is the hold, and it ends at the latest onset the noise allows (the pen is at the hold's place
     until then), or, where moving from the first sample fits as well, at the best-fitting onset at least MIN_REST in.
     A phase longer than FIRST_PHASE the model does not describe is halved, and a path still turning across the way
@@ -482,7 +484,7 @@ def fit_onset(
     if alike[0][1] != cands[0]:
         # a rest fits better than moving from the first sample: the latest onset alike, or an ease's most likely one
         c, p, scale = alike[-1][1], alike[-1][2], None
-        if not held and weigh_ease:
+        if not held and (weigh_ease or (weigh_ease is None and _quiet(ph, fits))):
             best = min(fits, key=lambda f: f[0])
             scale = _noise_scale(ph, best[1], best[2])
             eased = _eased_fit(np.array([f[3] for f in fits]), scale)
@@ -525,6 +527,14 @@ def _phase_fits(t: np.ndarray, xy: np.ndarray, noise: float, first_phase: float,
             ph = replace(ph, turning=True)
             fits = _fit_coarse_to_fine(ph, cands, AMBIGUOUS * ph.variance)
         return ph, cands, fits
+
+
+def _quiet(ph: _Phase, fits: list[Fit]) -> bool:
+    """Whether the phase's best fit leaves nothing but the jitter, along the way the pen leaves and across it: each
+    reduced chi-square within one standard deviation of 1 for its degrees of freedom (no wobble to read as an ease)."""
+    along, across = _misfit(ph, fits)
+    m, dims = len(ph.t), ph.xy.shape[1]
+    return along <= 1.0 + np.sqrt(2.0 / max(m - 4, 1)) and (dims < 2 or across <= 1.0 + np.sqrt(2.0 / ((dims - 1) * m)))
 
 
 def _first_phase(t: np.ndarray, xy: np.ndarray, noise: float, reach: float) -> tuple[np.ndarray, np.ndarray, float]:
@@ -591,8 +601,8 @@ def fit_start(t: np.ndarray, xy: np.ndarray, noise: float, first_phase: float = 
 
 def fit_end(t: np.ndarray, xy: np.ndarray, noise: float, first_phase: float = FIRST_PHASE, *, held: bool = False) -> Edge:
     """Where the motion of ``(t, xy)`` ends: the onset of the stroke played backwards, its sample the last at or before
-    it, with no ease weighed (see :func:`fit_motion`)."""
-    back = fit_onset(-t[::-1], xy[::-1], noise, first_phase, held=held, weigh_ease=False)
+    it, an ease weighed only where the end's phase is quiet (see :func:`fit_motion`)."""
+    back = fit_onset(-t[::-1], xy[::-1], noise, first_phase, held=held, weigh_ease=None)
     span = None if back.span is None else (-back.span[1], -back.span[0])
     return Edge(-back.time, len(t) - 1 - back.index, back.power, back.rested, span)
 
@@ -614,10 +624,14 @@ def fit_motion(t: np.ndarray, xy: np.ndarray, first_phase: float = FIRST_PHASE, 
     and the lyrics' 2 s ease by 4.5 (up to 7.4; seeds 1-6 of the accuracy matrix's performer). A real rest
     before an abrupt start still fits far better than moving from the first sample, so it stays a rest.
 
-    After a rest, the start weighs an ease against a start at once (``_eased_fit``); the end does not, and takes the
-    latest onset the noise allows (its earliest offset): a hand's wobble into a stop at once reads as an ease there
+    After a rest, the start weighs an ease against a start at once (``_eased_fit``); the end does so only where its
+    phase's fit leaves nothing but the jitter along the way the pen arrives and across it (``_quiet``), and elsewhere
+    takes the latest onset the noise allows (its earliest offset): a hand's wobble into a stop at once reads as an ease
     (the matching suite's wobbling hand, ten times its jitter, stops at once on an attribute's last key, and weighing
-    the ease there put its keys 0.28-0.37 frame off on average where the latest onset leaves them 0.07 off).
+    the ease there put its keys 0.28-0.37 frame off on average where the latest onset leaves them 0.07 off; its phase
+    strays 10.8 times the jitter's variance across). Over the accuracy matrix's ends that ease out then rest, weighing
+    the quiet ones brought the last key from 1.5-1.8 frames off on average to 0.9-1.6 (ball) and 0.9-1.4 (character),
+    and moved the lyrics' end from 0.13-0.19 to 0.17-0.37 frame off in 4 of its 12 cells.
     """
     t = np.asarray(t, dtype=np.float64)
     xy = np.asarray(xy, dtype=np.float64)
