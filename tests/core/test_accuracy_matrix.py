@@ -99,7 +99,7 @@ def _errors(
 # on average, its worst key 1.2-2.7 (ball, character) and, on the lyrics, eased in over 2 s, not at all: its 0.3 s rest
 # is timed as the start of the ease (every key 5-7 frames late; the pen stays within its noise for half a second either
 # way), an ease-out before a rest puts the
-# last key 1.6-3 frames early (ball, character), a minimum-jerk ease from the first sample of the ball fits worse than a
+# last key 0.9-1.6 frames early on average, up to 3.1 (ball, character), a minimum-jerk ease from the first sample of the ball fits worse than a
 # rest and is trimmed (one seed, 3.7 frames); and one key a frame off when the lyrics eases in and stops at once.
 CEILING_CELLS = [(shot, s, e) for shot in SHOTS for s in STARTS for e in ENDS]
 
