@@ -30,7 +30,6 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-
 import numpy as np
 
 from usdretime.frozen import frozen_dataclass
@@ -283,21 +282,27 @@ class _Phase:
     variance: float
     turning: bool = False
 
+    def leaving(self, c: float) -> tuple[int, np.ndarray, np.ndarray | None]:
+        """For onset ``c``: how many samples rest before it, their mean (the rest position; the first sample where
+        none do), and the unit way from there to the phase's last sample (None where that is the rest itself)."""
+        k = int(np.searchsorted(self.t, c, side="right"))
+        rest = self.cum[k - 1] / k if k > 0 else self.xy[0]
+        d = self.xy[-1] - rest
+        norm = float(np.linalg.norm(d))
+        return k, rest, (d / norm if norm > 0 else None)
+
 
 def _noise_scale(ph: _Phase, c: float, p: float) -> float:
     """The variance of the fit's residuals as the hand makes them, for the likelihood: ``variance`` (the jitter's,
     per coordinate) times the reduced chi-square of the fit at onset ``c`` and power ``p`` (a wobble adds to the
     jitter) and times (1 + rho) / (1 - rho), rho the residuals' lag-one correlation (a wobble spans samples, so
     fewer of them are independent); each factor at least 1. With ``turning``, of the fit in every coordinate."""
-    tt, pts, cum, variance, turning = ph.t, ph.xy, ph.cum, ph.variance, ph.turning
-    k = int(np.searchsorted(tt, c, side="right"))
+    tt, pts, variance = ph.t, ph.xy, ph.variance
+    k, rest, way = ph.leaving(c)
     m = len(tt)
-    rest = cum[k - 1] / k if k > 0 else pts[0]
-    d = pts[-1] - rest
-    norm = float(np.linalg.norm(d))
-    if norm <= 0 or m - k < 3 or variance <= 0:
+    if way is None or m - k < 3 or variance <= 0:
         return variance
-    y = (pts - rest) if turning else ((pts - rest) @ (d / norm))[:, None]
+    y = (pts - rest) if ph.turning else ((pts - rest) @ way)[:, None]
     tau = np.clip(tt - c, 0.0, None)
     x = np.column_stack([np.ones(m), tau**p, tau ** (p + 1)])
     r = y - x @ np.linalg.lstsq(x, y, rcond=None)[0]
@@ -315,18 +320,13 @@ REFINE_STEPS = 16
 
 def _refine(ph: _Phase, c: float, p: float, scale: float | None = None) -> tuple[float, float]:
     """The best onset between the two samples around candidate ``c`` (the rest the same samples), and its power: the
-    least residual, or with ``scale`` (an ease's noise variance, see ``_eased_fit``) the most likely ease; with
-    ``turning``, fitted in every coordinate (``_fit_many``)."""
-    tt, pts, cum, turning = ph.t, ph.xy, ph.cum, ph.turning
-    k = int(np.searchsorted(tt, c, side="right"))
-    if k == 0 or k >= len(tt) - 2:
+    least residual, or with ``scale`` (an ease's noise variance, see ``_eased_fit``) the most likely ease; in every
+    coordinate on a phase so fitted (``_Phase.turning``)."""
+    tt, pts = ph.t, ph.xy
+    k, rest, way = ph.leaving(c)
+    if k == 0 or k >= len(tt) - 2 or way is None:
         return c, p
-    rest = cum[k - 1] / k
-    d = pts[-1] - rest
-    norm = float(np.linalg.norm(d))
-    if norm <= 0:
-        return c, p
-    prog = pts - rest if turning else (pts - rest) @ (d / norm)
+    prog = pts - rest if ph.turning else (pts - rest) @ way
     xs = np.linspace(tt[k - 1], tt[k], REFINE_STEPS + 1)[1:-1]
     rows = np.ones(len(xs))
     resid, _ = _fit_many(
@@ -345,16 +345,13 @@ def _refine(ph: _Phase, c: float, p: float, scale: float | None = None) -> tuple
 def _across(ph: _Phase, c: float) -> float:
     """The reduced chi-square of the samples across the way the pen leaves (from its rest before onset ``c`` to the
     phase's last sample): about 1 where the phase's path is straight, so only the noise strays from that line."""
-    tt, pts, cum, variance = ph.t, ph.xy, ph.cum, ph.variance
-    k = int(np.searchsorted(tt, c, side="right"))
-    rest = cum[k - 1] / k if k > 0 else pts[0]
-    off = pts - rest
-    d = pts[-1] - rest
-    norm = float(np.linalg.norm(d))
-    if norm <= 0 or variance <= 0 or pts.shape[1] < 2:
+    pts, variance = ph.xy, ph.variance
+    _, rest, way = ph.leaving(c)
+    if way is None or variance <= 0 or pts.shape[1] < 2:
         return 0.0
-    along = off @ (d / norm)
-    return float(np.sum(off * off) - along @ along) / ((pts.shape[1] - 1) * len(tt) * variance)
+    off = pts - rest
+    along = off @ way
+    return float(np.sum(off * off) - along @ along) / ((pts.shape[1] - 1) * len(ph.t) * variance)
 
 
 def _alike(fits: list[Fit], margin: float) -> list[Fit]:
@@ -416,7 +413,6 @@ def _fit_coarse_to_fine(ph: _Phase, cands: np.ndarray, margin: float) -> list[Fi
     worth from one candidate to the next, so the best and the latest within the margin lie among them). The
     onset and offset are the same as fitting every candidate (a test checks it on seeded strokes). On the built-in
     lyrics, whose sketch rests 2 s after the motion, ``fit_motion`` took 42 ms fitting every candidate, 20 ms so."""
-
     k = len(cands)
     if k <= 16 * STRIDE:  # few candidates: one pass costs less than two
         return _fit_candidates(ph, cands)
@@ -551,7 +547,6 @@ def _first_phase(t: np.ndarray, xy: np.ndarray, noise: float, reach: float) -> t
 def _misfit(ph: _Phase, fits: list[Fit]) -> tuple[float, float]:
     """The best fit's reduced chi-square along the way the pen leaves, and the samples' across it (``_across``):
     about 1 each where the model describes the phase (0 along for a noiseless stroke: no misfit to weigh)."""
-
     best = min(fits, key=lambda f: f[0])
     along = best[0] / (max(len(ph.t) - 4, 1) * ph.variance) if ph.variance > 0 else 0.0
     return along, _across(ph, best[1])
@@ -560,7 +555,6 @@ def _misfit(ph: _Phase, fits: list[Fit]) -> tuple[float, float]:
 def _held_rest(t: np.ndarray, ph: _Phase, cands: np.ndarray) -> Edge | None:
     """The best-fitting onset at least MIN_REST after the first sample, over every candidate (the best one that rests
     may lie far from the best overall), as the end of a hold's stillness; None where no candidate rests so long."""
-
     fits = _fit_candidates(ph, cands)
     resting = [f for f in fits if f[1] - float(t[0]) >= MIN_REST]
     if not resting:
