@@ -155,7 +155,7 @@ def _told_reading(t: np.ndarray, xy: np.ndarray, which: str, eased: bool) -> flo
         moving = np.arange(m)[None, :] >= ks[:, None]
         still = np.where(moving, 0.0, prog)
         tau = np.where(moving, tt[None, :] - c[:, None], 0.0)
-        blocks.append(_fit_many(tau, np.where(moving, prog, 0.0), ks.astype(np.float64), np.einsum("cm,cm->c", still, still))[0])
+        blocks.append(_fit_many(tau, np.where(moving, prog, 0.0), ks.astype(np.float64), np.einsum("cm,cm->c", still, still)))
     resid = np.concatenate(blocks)
     lo, hi = READINGS[eased]
     r = resid[:, (EXPONENTS >= lo - 1e-9) & (EXPONENTS <= hi + 1e-9)] / (noise**2 / xy.shape[1])

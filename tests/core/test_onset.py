@@ -285,7 +285,7 @@ def test_the_fit_in_every_coordinate_leaves_the_residual_numpys_least_squares_le
     y = np.where(tau[:, None] > 0, 0.3 + np.column_stack([tau**2, -0.5 * tau**1.5]) + 0.01 * rng.standard_normal((m, 2)), 0.0)
     still = 0.01 * rng.standard_normal((rest, 2))
     still -= still.mean(axis=0)  # the rest's offsets from its own mean: in the residual, not in the fit's sums
-    resid, _ = _fit_many(tau[None, rest:], y[None, rest:], np.array([float(rest)]), np.array([float(np.sum(still * still))]))
+    resid = _fit_many(tau[None, rest:], y[None, rest:], np.array([float(rest)]), np.array([float(np.sum(still * still))]))
     for j in (0, 25, len(EXPONENTS) - 1):
         p = EXPONENTS[j]
         x = np.column_stack([np.ones(m), tau**p, tau ** (p + 1)])

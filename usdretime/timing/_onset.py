@@ -169,8 +169,8 @@ def _powers(tau: np.ndarray) -> np.ndarray:
     return out
 
 
-def _fit_many(tau: np.ndarray, y: np.ndarray, n_rest: np.ndarray, rest_ss: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Residual and A of ``y ≈ C + A·tau**p + B·tau**(p+1)``, shape (C, P), for each row of ``tau``, ``y``
+def _fit_many(tau: np.ndarray, y: np.ndarray, n_rest: np.ndarray, rest_ss: np.ndarray) -> np.ndarray:
+    """Residual of ``y ≈ C + A·tau**p + B·tau**(p+1)``, shape (C, P), for each row of ``tau``, ``y``
     (C, m) and every p in EXPONENTS, in closed form, with ``n_rest`` rest samples at level C (their progress's
     sum 0 and sum of squares ``rest_ss``, per row) before the onset. The rest level C is fitted with the motion,
     not taken from the rest alone: a stroke that moves from its first sample has no rest to average, and its first
@@ -220,8 +220,7 @@ def _fit_many(tau: np.ndarray, y: np.ndarray, n_rest: np.ndarray, rest_ss: np.nd
     a, b, c = np.where(one, a1, a), np.where(one, 0.0, b), np.where(one, c1, c)
     # at the least-squares optimum the residual is |y|² − θ·(b0, b1, b2): no (C, P, m) array of residuals is formed
     fitted = c * b0 + a * b1 + b * b2
-    resid = np.maximum(yy - (fitted.sum(axis=2) if vector else fitted), 0.0)
-    return resid, (np.linalg.norm(a, axis=2) if vector else a)
+    return np.maximum(yy - (fitted.sum(axis=2) if vector else fitted), 0.0)
 
 
 def _log_mean(a: np.ndarray, axis: int | None = None) -> np.ndarray:
@@ -329,7 +328,7 @@ def _refine(ph: _Phase, c: float, p: float, scale: float | None = None) -> tuple
     prog = pts - rest if ph.turning else (pts - rest) @ way
     xs = np.linspace(tt[k - 1], tt[k], REFINE_STEPS + 1)[1:-1]
     rows = np.ones(len(xs))
-    resid, _ = _fit_many(
+    resid = _fit_many(
         tt[None, k:] - xs[:, None],
         np.broadcast_to(prog[k:], (len(xs),) + prog[k:].shape),
         k * rows,
@@ -395,7 +394,7 @@ def _fit_candidates(ph: _Phase, cands: np.ndarray) -> list[Fit]:
             prog = np.einsum("cmk,ck->cm", off, u[lo : lo + per])
             still = np.where(moving, 0.0, prog)
             y, rest_ss = np.where(moving, prog, 0.0)[:, k0:], np.einsum("cm,cm->c", still, still)
-        resid, _ = _fit_many(tau, y, k.astype(np.float64), rest_ss)
+        resid = _fit_many(tau, y, k.astype(np.float64), rest_ss)
         j = np.argmin(resid, axis=1)
         total = resid[np.arange(len(c)), j]
         fits.extend(zip(total.tolist(), c.tolist(), EXPONENTS[j].tolist(), resid))
